@@ -5,7 +5,7 @@ Milford. Descriptors are float arrays with one row per image: M places, K refere
 sets, Q queries, D dimensions.
 """
 
-from . import augment, errors, landmarks, reduction, retrieval, scaling, synthetic, variants
+from . import augment, display, errors, landmarks, reduction, retrieval, scaling, synthetic, variants
 from .features import EfficientNetLite0Extractor, PatchNormExtractor, describe, describe_cached, get_extractor
 from .corpus import BOOK_WORLDS, book_worlds, dataset_descriptors, real_datasets
 from .datasets import Dataset, list_datasets, load_dataset
@@ -56,6 +56,7 @@ __all__ = [
     "EfficientNetLite0Extractor",
     "PatchNormExtractor",
     "augment",
+    "display",
     "retrieval",
     "errors",
     "synthetic",

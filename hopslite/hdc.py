@@ -43,7 +43,9 @@ def random_hypervectors(num: int, dim: int, *, kind: str = "gaussian", seed: int
         ``"gaussian"``: uniform random directions (normalised Gaussian vectors, unit
         norm). ``"bipolar"``: entries +-1 with equal probability (the MAP family).
     seed : int
-        Seed of the NumPy generator.
+        Seed of the NumPy generator. The Gaussian draws use the same stream as
+        :func:`gaussian_projection` with the same seed: give the two different seeds
+        when hypervectors must be independent of a projection.
 
     Returns
     -------
@@ -213,7 +215,8 @@ def gaussian_projection(dim_in: int, dim_out: int, seed: int = 0) -> np.ndarray:
     dim_out : int
         o, the projected dimension (usually o << n, but any o >= 1 is allowed).
     seed : int
-        Seed of the NumPy generator that draws the entries.
+        Seed of the NumPy generator that draws the entries (the same stream as
+        :func:`random_hypervectors` with that seed: use different seeds for the two).
 
     Returns
     -------

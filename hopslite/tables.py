@@ -33,6 +33,7 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
+from .display import pipe_table
 from ._validation import check_condition_sets, check_matrix, check_positive_int, check_tolerance
 from .maps import _REDUCERS
 from .metrics import recall_at_n
@@ -457,6 +458,17 @@ class MultiReferenceTable:
             out.append(cells)
         return out
 
+    def markdown_cells(self, decimals: int = 1, *, highlight: bool = True,
+                       oracle: bool = False) -> tuple[list[str], list[list[str]]]:
+        """(header, rows) of :meth:`to_markdown`: cell text with the Markdown marks."""
+        if highlight:
+            cells = self._cells(decimals, lambda s: f"<u>{s}</u>", lambda s: f"**{s}**", oracle)
+        else:
+            cells = self._cells(decimals, str, str, oracle)
+        header = ["references \\ queries"] + [str(c) for c in self.recall.columns]
+        rows = [[str(label)] + row for label, row in zip(self._frame(oracle).index, cells)]
+        return header, rows
+
     def to_markdown(self, decimals: int = 1, *, highlight: bool = True, oracle: bool = False) -> str:
         """A Markdown (GitHub / MyST) table; "-" for the query's own reference set.
 
@@ -464,16 +476,7 @@ class MultiReferenceTable:
         and the best multi-reference method ``**bold**``, as in the paper. With
         ``oracle`` a last row :data:`ORACLE_ROW` gives :attr:`oracle` (never marked).
         """
-        if highlight:
-            cells = self._cells(decimals, lambda s: f"<u>{s}</u>", lambda s: f"**{s}**", oracle)
-        else:
-            cells = self._cells(decimals, str, str, oracle)
-        header = ["references \\ queries"] + [str(c) for c in self.recall.columns]
-        lines = ["| " + " | ".join(header) + " |",
-                 "|" + "|".join([":---"] + ["---:"] * len(self.recall.columns)) + "|"]
-        for label, row in zip(self._frame(oracle).index, cells):
-            lines.append("| " + " | ".join([str(label)] + row) + " |")
-        return "\n".join(lines) + "\n"
+        return pipe_table(*self.markdown_cells(decimals, highlight=highlight, oracle=oracle))
 
     def to_latex(
         self, decimals: int = 1, *, caption: bool = False, label: str | None = None,
