@@ -1,22 +1,26 @@
-# Table of contents (Jupyter Book v1). Every .ipynb listed here is executed by `make test`.
+# Table of contents (Jupyter Book v1). Chapters are numbered across parts (figures: Fig. 3.2). Every .ipynb listed here is executed by `make test`.
 format: jb-book
 root: book/intro
 parts:
   - caption: Foundations
+    numbered: true
     chapters:
       - file: book/hdc_basics
       - file: book/vpr_retrieval
   - caption: The method
+    numbered: true
     chapters:
       - file: book/hops
       - file: book/scaling
   - caption: Applications
+    numbered: true
     chapters:
       - file: book/projection
       - file: book/synthetic
       - file: book/landmarks
       - file: book/identification
   - caption: Extensions
+    numbered: true
     chapters:
       - file: book/beyond
   - caption: Back matter

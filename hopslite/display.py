@@ -50,12 +50,27 @@ def _format_value(value, fmt: str, na_rep: str) -> str:
         return str(value)
 
 
+_MARKUP = re.compile(r"</?u>|\*\*|<[^>]+>|%")
+
+
+def _is_number(cell: str) -> bool:
+    text = _MARKUP.sub("", str(cell)).strip()
+    if text in {"", "-", "nan"}:
+        return True  # blanks do not decide a column's alignment
+    try:
+        float(text.replace(",", ""))
+    except ValueError:
+        return False
+    return True
+
+
 def pipe_table(header, rows) -> str:
-    """A Markdown pipe table: first column left-aligned, the others right-aligned."""
+    """A Markdown pipe table: numeric columns right-aligned, the others (and the first) left."""
     def line(cells):
         return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
 
-    align = "|" + "|".join([":---"] + ["---:"] * (len(header) - 1)) + "|"
+    numeric = [j > 0 and all(_is_number(r[j]) for r in rows) for j in range(len(header))]
+    align = "|" + "|".join("---:" if num else ":---" for num in numeric) + "|"
     return "\n".join([line(header), align] + [line(r) for r in rows]) + "\n"
 
 
@@ -171,6 +186,9 @@ def table(data, caption: str, *, name: str, fmt: str | Mapping[str, str] = "{:.1
             raise ValueError(f"fmt names columns that are not in the table: {sorted(map(str, unknown))}")
     levels = data.index.nlevels if index else 0
     index_names = [_label(n) for n in data.index.names] if index else []
+    if index_names and data.columns.nlevels == 1 and data.columns.name is not None:
+        # a named column axis (a confusion matrix's "predicted") heads the index column
+        index_names[-1] = f"{index_names[-1]} \\ {data.columns.name}".strip()
     header = index_names + [_label(c) for c in data.columns]
     rows = []
     for key, values in zip(data.index, data.itertuples(index=False, name=None)):

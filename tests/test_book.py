@@ -1,6 +1,8 @@
 """The book's sources: every chapter listed, none committed with outputs."""
 
+import ast
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -50,3 +52,103 @@ def test_config_uses_jupyter_book_v1_layout():
     config = yaml.safe_load((REPO_ROOT / "_config.yml").read_text())
     assert config["execute"]["execute_notebooks"] in {"cache", "force", "auto"}
     assert "sphinx_exercise" in config["sphinx"]["extra_extensions"]
+
+
+# -- Numbered figures, tables and equations ------------------------------------------
+# A code cell that draws carries `mystnb.figure` metadata (name, caption): the book
+# wraps its plot in a numbered figure. Tables come from `hl.display.table(...,
+# name=...)`; equations are labelled `$$ ... $$ (eq-...)`. Every label is cited with
+# {numref} or {eq} in the book, except labels containing "-real-": those figures and
+# tables need the optional real datasets and may be missing, so the prose must not
+# {numref} them (a dangling reference fails the -W build).
+DRAWS = re.compile(r"plt\.subplots\(|plt\.figure\(|show_matches\(|heatmap\(")
+MD_DIRECTIVE_NAME = re.compile(r"\{(table|figure)\}[^\n]*\n(?::[a-z-]+:[^\n]*\n)*?:name:\s*(\S+)")
+EQ_LABEL = re.compile(r"\$\$\s*\(([^)\s]+)\)")
+CITED = re.compile(r"\{(?:numref|ref|eq)\}`(?:[^`<]*<)?([^`>]+)>?`")
+LABEL = re.compile(r"^(fig|tab|eq)-[a-z0-9]+(?:-[a-z0-9]+)*$")
+
+
+def _cells(path):
+    return json.loads(path.read_text())["cells"]
+
+
+def _table_names(src: str) -> list[str]:
+    """The literal `name=` of every `display.table(...)` call in a code cell."""
+    from IPython.core.inputtransformer2 import TransformerManager
+
+    tree = ast.parse(TransformerManager().transform_cell(src))  # %magics -> Python
+    names = []
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                and node.func.attr == "table" and isinstance(node.func.value, ast.Attribute)
+                and node.func.value.attr == "display"):
+            name = [k.value for k in node.keywords if k.arg == "name"]
+            assert name and isinstance(name[0], ast.Constant), \
+                f"display.table needs a literal name=: {ast.unparse(node)[:80]}"
+            names.append(name[0].value)
+    return names
+
+
+def _labels(path) -> dict[str, str]:
+    """label -> kind ('figure', 'table', 'equation') defined in one notebook."""
+    found = {}
+    for cell in _cells(path):
+        src = "".join(cell["source"])
+        if cell["cell_type"] == "code":
+            fig = cell.get("metadata", {}).get("mystnb", {}).get("figure")
+            if fig:
+                found[fig["name"]] = "figure"
+            for name in _table_names(src):
+                found[name] = "table"
+        else:
+            for name in EQ_LABEL.findall(src):
+                found[name] = "equation"
+            for kind, name in MD_DIRECTIVE_NAME.findall(src):
+                found[name] = kind
+    return found
+
+
+def _book_text() -> str:
+    sources = NOTEBOOKS + sorted((REPO_ROOT / "book").glob("*.md"))
+    return "\n".join("".join("".join(c["source"]) for c in _cells(p)) if p.suffix == ".ipynb"
+                     else p.read_text() for p in sources)
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_every_plot_is_a_numbered_figure_with_a_caption(path):
+    for i, cell in enumerate(_cells(path)):
+        if cell["cell_type"] != "code" or not DRAWS.search("".join(cell["source"])):
+            continue
+        fig = cell.get("metadata", {}).get("mystnb", {}).get("figure", {})
+        assert fig.get("name") and fig.get("caption", "").strip(), (
+            f"{path.name} cell {i} draws a figure: give it mystnb.figure name and caption")
+        assert fig["name"].startswith("fig-") and LABEL.match(fig["name"]), fig["name"]
+        src = "".join(cell["source"])
+        assert len(re.findall(r"plt\.subplots\(|plt\.figure\(", src)) <= 1, (
+            f"{path.name} cell {i}: one figure per cell (its figure metadata wraps every output)")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_every_label_is_well_formed_and_cited(path):
+    cited = set(CITED.findall(_book_text()))
+    for label, kind in _labels(path).items():
+        assert LABEL.match(label), f"{path.name}: {kind} label {label!r} is not fig-/tab-/eq-..."
+        if "-real-" in label:
+            assert label not in cited, (
+                f"{path.name}: {label} needs optional data; refer to it in words, not by number")
+        else:
+            assert label in cited, f"{path.name}: {kind} {label} is never cited ({{numref}} / {{eq}})"
+
+
+def test_labels_are_unique_across_the_book():
+    seen = {}
+    for path in NOTEBOOKS:
+        for label in _labels(path):
+            assert label not in seen, f"{label} is defined in {seen[label]} and {path.name}"
+            seen[label] = path.name
+
+
+def test_book_has_numbered_figures_tables_and_equations():
+    kinds = [kind for path in NOTEBOOKS for kind in _labels(path).values()]
+    for kind in ("figure", "table", "equation"):
+        assert kind in kinds, f"no numbered {kind} in the book"

@@ -21,7 +21,7 @@ def test_markdown_is_a_named_myst_table_directive_with_formatted_cells():
     assert lines[0] == "::::{table} Recall@1 with $K$ references, `code`."
     assert lines[1] == ":name: tab-x"
     assert lines[3] == "| world | recall | method |"
-    assert lines[4] == "|:---|---:|---:|"
+    assert lines[4] == "|:---|---:|:---|"  # numbers right, text left
     assert lines[5] == "| urban | 12.3 | HOPS |"
     assert lines[6] == "| forest | - | pooling |"
     assert lines[-1] == "::::"
@@ -44,6 +44,11 @@ def test_multi_level_index_and_columns_are_flattened():
     t = table(frame, "c", name="tab-z")
     assert t.header == ["world", "query", "S / R@1", "S / R@5"]
     assert t.rows == [["urban", "night", "1.0", "2.0"]]
+
+
+def test_columns_of_numbers_with_marks_are_right_aligned():
+    md = pipe_table(["m", "a", "b"], [["x", "**1.0**", "p"], ["y", "<u>2.5</u>", "-"], ["z", "-", "q"]])
+    assert md.splitlines()[1] == "|:---|---:|:---|"
 
 
 def test_pipe_characters_in_cells_are_escaped():
@@ -89,3 +94,9 @@ def test_bad_data_is_refused_with_a_clear_message():
         table(_frame(), "c", name="tab-x", fmt={"nope": "{:.1f}"})
     with pytest.raises(ValueError, match="cells"):
         NumberedTable(["a", "b"], [["1"]], caption="c", name="tab-x")
+
+
+def test_a_named_column_axis_heads_the_index_column():
+    frame = pd.DataFrame([[1, 0], [0, 1]], index=pd.Index(["a", "b"], name="true"),
+                         columns=pd.Index(["a", "b"], name="predicted"))
+    assert table(frame, "c", name="tab-c", fmt="{}").header == ["true \\ predicted", "a", "b"]

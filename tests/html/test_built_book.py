@@ -97,6 +97,41 @@ def test_no_broken_image_or_internal_link(page):
     assert not broken, f"{page.name}: {broken}"
 
 
+class _Figures(HTMLParser):
+    """Plot images outside a <figure>, and figures/tables with and without a number."""
+
+    def __init__(self):
+        super().__init__()
+        self.depth, self.loose_images, self.numbers = 0, [], []
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if tag == "figure":
+            self.depth += 1
+        if tag == "img" and "_images/" in (attrs.get("src") or "") and not self.depth:
+            self.loose_images.append(attrs["src"])
+        if tag == "span" and "caption-number" in (attrs.get("class") or ""):
+            self.numbers.append(None)  # filled by handle_data
+
+    def handle_endtag(self, tag):
+        if tag == "figure":
+            self.depth -= 1
+
+    def handle_data(self, data):
+        if self.numbers and self.numbers[-1] is None:
+            self.numbers[-1] = data.strip()
+
+
+@pytest.mark.parametrize("page", _pages() if HTML else [], ids=lambda p: p.name)
+def test_plots_are_numbered_figures(page):
+    found = _Figures()
+    found.feed(page.read_text(encoding="utf-8"))
+    assert not found.loose_images, f"{page.name}: plots outside a numbered figure: {found.loose_images}"
+    unnumbered = [n for n in found.numbers if n and n.startswith(("Fig", "Table"))
+                  and not re.match(r"^(Fig\.|Table) \d+\.\d+ ?$", n)]
+    assert not unnumbered, f"{page.name}: figure/table numbers without the chapter: {unnumbered}"
+
+
 def _dump_dom(page: Path) -> str:
     out = subprocess.run(
         [CHROMIUM, *BROWSER_FLAGS, "--virtual-time-budget=8000", "--dump-dom", page.as_uri()],
@@ -115,3 +150,24 @@ def test_page_loads_in_a_browser_and_equations_render(page):
     if re.search(r'class="math', source):
         assert "mjx-container" in dom, f"{page.name}: equations were not rendered by MathJax"
         assert "math notranslate nohighlight\">\\[" not in dom.replace("\n", "")
+
+
+def _notebook_pages() -> list[Path]:
+    return [p for p in _pages() if (REPO_ROOT / p.relative_to(HTML)).with_suffix(".ipynb").is_file()]
+
+
+@pytest.mark.parametrize("page", _notebook_pages() if HTML else [], ids=lambda p: p.name)
+def test_chapters_have_launch_and_download_buttons(page):
+    config = yaml.safe_load((REPO_ROOT / "_config.yml").read_text())
+    repo = config["repository"]["url"].rstrip("/").removeprefix("https://github.com/")
+    branch = config["repository"]["branch"]
+    source = page.relative_to(HTML).with_suffix(".ipynb").as_posix()
+    links = _parse(page).links
+    want = {
+        "Colab": f"https://colab.research.google.com/github/{repo}/blob/{branch}/{source}",
+        "Binder": f"https://mybinder.org/v2/gh/{repo}/{branch}?urlpath=lab/tree/{source}",
+    }
+    for button, url in want.items():
+        assert url in links, f"{page.name}: no {button} button to {url}"
+    assert any(link.endswith(f"{Path(source).name}") and "_sources" in link for link in links), \
+        f"{page.name}: no .ipynb download button"
