@@ -49,7 +49,14 @@ sphinx:
     math_numfig: true
     html_show_copyright: false
     suppress_warnings: ["mystnb.unknown_mime_type"]
+    # hopslite.display tables carry text/html (Jupyter) and text/markdown (a MyST
+    # {table} directive, numbered): the book renders the Markdown, parsed as MyST.
+    nb_mime_priority_overrides: [["*", "text/markdown", 1]]
+    nb_render_markdown_format: myst
 
+# The book's public home. Launch buttons (Colab, Binder) open the chapters from it, and
+# every chapter's first code cell installs hopslite from it when it is missing there.
+# A fork changes this URL, then runs `python tools/setup_cell.py` (a test checks).
 repository:
   url: https://github.com/hopslite/hops-book
   path_to_book: ""
@@ -57,8 +64,11 @@ repository:
 
 html:
   use_repository_button: true
-  use_issues_button: false
+  use_issues_button: true
+  use_edit_page_button: false
   home_page_in_navbar: true
 
 launch_buttons:
-  notebook_interface: classic
+  notebook_interface: jupyterlab
+  binderhub_url: https://mybinder.org
+  colab_url: https://colab.research.google.com
