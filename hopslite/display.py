@@ -50,7 +50,7 @@ def _format_value(value, fmt: str, na_rep: str) -> str:
         return str(value)
 
 
-_MARKUP = re.compile(r"</?u>|\*\*|<[^>]+>|%")
+_MARKUP = re.compile(r"<[^>]+>|\*|%")
 
 
 def _is_number(cell: str) -> bool:

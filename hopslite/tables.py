@@ -467,6 +467,8 @@ class MultiReferenceTable:
             cells = self._cells(decimals, str, str, oracle)
         header = ["references \\ queries"] + [str(c) for c in self.recall.columns]
         rows = [[str(label)] + row for label, row in zip(self._frame(oracle).index, cells)]
+        if highlight and oracle:  # the oracle row in italics, as in styled()
+            rows[-1] = [c if c in ("", "-") else f"*{c}*" for c in rows[-1]]
         return header, rows
 
     def to_markdown(self, decimals: int = 1, *, highlight: bool = True, oracle: bool = False) -> str:
@@ -474,7 +476,8 @@ class MultiReferenceTable:
 
         With ``highlight`` the best single reference per column is ``<u>underlined</u>``
         and the best multi-reference method ``**bold**``, as in the paper. With
-        ``oracle`` a last row :data:`ORACLE_ROW` gives :attr:`oracle` (never marked).
+        ``oracle`` a last row :data:`ORACLE_ROW` gives :attr:`oracle` (never marked; in
+        italics with ``highlight``).
         """
         return pipe_table(*self.markdown_cells(decimals, highlight=highlight, oracle=oracle))
 

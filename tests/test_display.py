@@ -47,7 +47,7 @@ def test_multi_level_index_and_columns_are_flattened():
 
 
 def test_columns_of_numbers_with_marks_are_right_aligned():
-    md = pipe_table(["m", "a", "b"], [["x", "**1.0**", "p"], ["y", "<u>2.5</u>", "-"], ["z", "-", "q"]])
+    md = pipe_table(["m", "a", "b"], [["x", "**1.0**", "p"], ["y", "<u>2.5</u>", "-"], ["z", "*3*", "q"]])
     assert md.splitlines()[1] == "|:---|---:|:---|"
 
 
@@ -66,7 +66,7 @@ def test_multi_reference_table_keeps_the_paper_marks_and_hops_colour():
     md = t.to_markdown()
     assert "**" in md and "<u>" in md  # best multi bold, best single underlined
     assert hl.plotting.HOPS_COLOR in md
-    assert "oracle" in md
+    assert "| *oracle (any single)* |" in md  # italic, as in the styled HTML
     # the same cells as the package's own Markdown export
     assert mrt.to_markdown(oracle=True).splitlines()[2:] == \
         [line.replace('<span style="color: #1f77b4; font-weight: bold">HOPS</span>', "HOPS")

@@ -230,8 +230,10 @@ def test_oracle_row_in_markdown_and_styled():
     t = hand_table()
     md = t.to_markdown(oracle=True)
     last = md.strip().splitlines()[-1]
-    # the oracle of the hand example: 100, 75, 50, never marked
-    assert last == "| oracle (any single) | 100.0 | 75.0 | 50.0 |"
+    # the oracle of the hand example: 100, 75, 50, never underlined or bold, in italics
+    assert last == "| *oracle (any single)* | *100.0* | *75.0* | *50.0* |"
+    assert t.to_markdown(oracle=True, highlight=False).strip().splitlines()[-1] == \
+        "| oracle (any single) | 100.0 | 75.0 | 50.0 |"
     assert "oracle" not in t.to_markdown()
     assert md.strip().splitlines()[:-1] == t.to_markdown().strip().splitlines()
     pytest.importorskip("jinja2")

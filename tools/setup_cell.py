@@ -38,7 +38,7 @@ def setup_source(root: Path = ROOT) -> list[str]:
         "import importlib.util\n",
         "\n",
         "if importlib.util.find_spec(\"hopslite\") is None:\n",
-        f"    %pip install --quiet \"hopslite[features,book] @ git+{url}@{branch}\"",
+        f"    %pip install --quiet \"hopslite[features,chapters] @ git+{url}@{branch}\"",
     ]
     return lines
 
