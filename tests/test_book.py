@@ -152,3 +152,12 @@ def test_book_has_numbered_figures_tables_and_equations():
     kinds = [kind for path in NOTEBOOKS for kind in _labels(path).values()]
     for kind in ("figure", "table", "equation"):
         assert kind in kinds, f"no numbered {kind} in the book"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_chapters_that_draw_use_the_book_style(path):
+    code = ["".join(c["source"]) for c in _cells(path) if c["cell_type"] == "code"]
+    first_plot = next((i for i, src in enumerate(code) if DRAWS.search(src)), None)
+    if first_plot is not None:
+        styled = [i for i, src in enumerate(code) if "use_book_style()" in src]
+        assert styled and styled[0] < first_plot, f"{path.name}: call use_book_style() before the first plot"
