@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import html
 import math
+import numbers
 import re
 from typing import Mapping
 
@@ -42,7 +43,7 @@ def _check_caption(caption: str) -> str:
 
 
 def _format_value(value, fmt: str, na_rep: str) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
+    if value is None or (isinstance(value, numbers.Real) and math.isnan(value)):  # NumPy floats too
         return na_rep
     try:
         return fmt.format(value)
@@ -155,7 +156,8 @@ def table(data, caption: str, *, name: str, fmt: str | Mapping[str, str] = "{:.1
     index : bool
         Show the DataFrame's index as the first column(s).
     decimals, oracle
-        Passed to :meth:`MultiReferenceTable.to_markdown` / ``styled``.
+        For a multi-reference table: digits, and the oracle row (as in
+        :meth:`MultiReferenceTable.to_markdown` and ``styled``).
     """
     from .tables import MultiReferenceTable
 

@@ -100,3 +100,11 @@ def test_a_named_column_axis_heads_the_index_column():
     frame = pd.DataFrame([[1, 0], [0, 1]], index=pd.Index(["a", "b"], name="true"),
                          columns=pd.Index(["a", "b"], name="predicted"))
     assert table(frame, "c", name="tab-c", fmt="{}").header == ["true \\ predicted", "a", "b"]
+
+
+def test_numpy_nan_shows_as_na_rep():
+    from hopslite.display import _format_value
+
+    for nan in (float("nan"), np.float32("nan"), np.float64("nan")):
+        assert _format_value(nan, "{:.2f}", "-") == "-"
+    assert _format_value(np.float32(0.5), "{:.2f}", "-") == "0.50"

@@ -23,16 +23,11 @@ from stage_book import ROOT, chapter_notebooks
 TAG = "remove-cell"
 
 
-def repository_url(root: Path = ROOT) -> str:
-    config = yaml.safe_load((root / "_config.yml").read_text())
-    return config["repository"]["url"].rstrip("/")
-
-
 def setup_source(root: Path = ROOT) -> list[str]:
-    """The setup cell's source lines."""
-    config = yaml.safe_load((root / "_config.yml").read_text())
-    url, branch = repository_url(root), config["repository"].get("branch", "main")
-    lines = [
+    """The setup cell's source lines, for the repository and branch of ``_config.yml``."""
+    repository = yaml.safe_load((root / "_config.yml").read_text())["repository"]
+    url, branch = repository["url"].rstrip("/"), repository.get("branch", "main")
+    return [
         "# Colab: install hopslite from the book's repository when it is missing\n",
         "# (where the book was set up with `make`, or on Binder, this does nothing).\n",
         "import importlib.util\n",
@@ -40,7 +35,6 @@ def setup_source(root: Path = ROOT) -> list[str]:
         "if importlib.util.find_spec(\"hopslite\") is None:\n",
         f"    %pip install --quiet \"hopslite[features,chapters] @ git+{url}@{branch}\"",
     ]
-    return lines
 
 
 def _is_setup(cell: dict) -> bool:
