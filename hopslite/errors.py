@@ -1,4 +1,4 @@
-"""Top-match frame errors: how far off the best match is, and how fusion moves it (Fig. 4).
+"""Top-match frame errors: how far off the best match is, and how fusion moves it (Fig. 3).
 
 :func:`hopslite.metrics.match_errors` gives the signed frame error of every query's top
 match (0 is the true place). This module sorts those errors into three classes,
@@ -12,7 +12,7 @@ far        abs(e) > near                a wrong place elsewhere on the route
 =========  ===========================  ========================================
 
 and compares two maps query by query (:func:`error_transitions`): does fusing the
-reference sets mostly tighten near misses into exact matches (what the paper's Fig. 4
+reference sets mostly tighten near misses into exact matches (what the paper's Fig. 3
 finds for SALAD) or pull far errors back near the truth (what it finds for NetVLAD)?
 ``near`` is a number of frames chosen by the reader, typically a few times the
 dataset's tolerance; it is an argument everywhere, never a hidden constant.

@@ -1,4 +1,4 @@
-"""Dataset identification: which environment is a query from? (paper, section 4.6)
+"""Dataset identification: which environment is a query from? (paper, section 4.7)
 
 Every reference descriptor of a dataset is bundled into one dataset signature; a
 query is assigned to the dataset whose signature is most similar to it. The

@@ -1,7 +1,7 @@
 """Dimensionality reduction by Gaussian random projection (paper, sections 3.3 and 4.4).
 
 :func:`projection_sweep` measures Recall@N of the best single reference set and of
-HOPS as the descriptors are projected to fewer dimensions (paper Fig. 5);
+HOPS as the descriptors are projected to fewer dimensions (paper Fig. 4);
 :func:`smallest_matching_dim` reads off the smallest dimension at which HOPS still
 matches the best single reference set at full size, and the percentage reduction.
 

@@ -1,4 +1,4 @@
-"""Synthetic reference sets: several "conditions" made from one traverse (paper Sec. 4.5).
+"""Synthetic reference sets: several "conditions" made from one traverse (paper Sec. 4.6).
 
 When only one reference traverse exists, extra reference sets can be made by degrading
 its images (darkening, photon noise, resolution loss, see :mod:`hopslite.augment`).
@@ -30,7 +30,7 @@ from .features import _as_image_list, describe, describe_cached
 __all__ = ["AUGMENTATIONS", "augmentation_params", "augment_images", "augmented_sets",
            "describe_augmented"]
 
-#: The augmentations of the paper's Table 5, by name (functions of :mod:`hopslite.augment`).
+#: The augmentations of the paper's Table 4, by name (functions of :mod:`hopslite.augment`).
 AUGMENTATIONS = {
     "darken": augment.darken,
     "poisson_noise": augment.poisson_noise,

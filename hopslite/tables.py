@@ -1,4 +1,4 @@
-"""Multi-reference comparison tables: the paper's Tables 1-3 and Fig. 3 from descriptors.
+"""Multi-reference comparison tables: the paper's Tables 1-3 and Fig. 2 from descriptors.
 
 :func:`multi_reference_table` takes one (M, D) descriptor array per condition of a
 sequence dataset (row i is place i in every condition) and, for every query condition,
@@ -12,7 +12,7 @@ The result, a :class:`MultiReferenceTable`, knows the best single reference per
 query, the oracle a perfect reference-set selector would reach, the win counts of the
 paper's captions, and prints itself as Markdown, LaTeX (booktabs), CSV or a pandas
 Styler. :func:`fusion_progression` follows HOPS as reference sets are fused one at a
-time (paper Fig. 3); :func:`from_stored` reads a dataset's stored descriptors.
+time (paper Fig. 2); :func:`from_stored` reads a dataset's stored descriptors.
 
 Implementation note: every table cell derives from the cosine similarity matrices
 between pairs of conditions. Each (M, M) matrix is computed once, shared by the
@@ -572,7 +572,7 @@ class MultiReferenceTable:
             return None
 
 
-# -- Fig. 3: fusing the reference sets one at a time ---------------------------------
+# -- Fig. 2: fusing the reference sets one at a time ---------------------------------
 def fusion_progression(
     descriptors: Mapping[str, np.ndarray],
     query: str,
@@ -580,7 +580,7 @@ def fusion_progression(
     tolerance: int = 0,
     n: int = 1,
 ):
-    """Recall@n of HOPS as the reference sets are fused one by one (paper Fig. 3).
+    """Recall@n of HOPS as the reference sets are fused one by one (paper Fig. 2).
 
     Parameters
     ----------
