@@ -966,11 +966,12 @@ def _target(root, name: str, key: str) -> Path:
     return base / f"{name}-{key[:12]}"
 
 
-def _run_parallel(fn, jobs) -> None:
-    """Run ``fn(*job)`` for every job on up to ``os.cpu_count()`` threads.
+def _run_parallel(fn, jobs) -> list:
+    """Run ``fn(*job)`` for every job on up to ``os.cpu_count()`` threads (at most 4).
 
     cv2 and large NumPy operations release the GIL; cv2's own thread pool is switched
-    off meanwhile (its per-call overhead exceeds the gain on 160x120 images).
+    off meanwhile (its per-call overhead exceeds the gain on 160x120 images). Returns
+    the results in the order of ``jobs``.
     """
     import cv2
     from concurrent.futures import ThreadPoolExecutor
@@ -980,12 +981,9 @@ def _run_parallel(fn, jobs) -> None:
     cv2.setNumThreads(1)
     try:
         if workers == 1:
-            for job in jobs:
-                fn(*job)
-        else:
-            with ThreadPoolExecutor(workers) as pool:
-                for f in [pool.submit(fn, *job) for job in jobs]:
-                    f.result()
+            return [fn(*job) for job in jobs]
+        with ThreadPoolExecutor(workers) as pool:
+            return [f.result() for f in [pool.submit(fn, *job) for job in jobs]]
     finally:
         cv2.setNumThreads(previous)
 
@@ -1076,11 +1074,48 @@ _LANDMARK_REF_CONDITIONS = {
 }
 
 
+def _render_landmark(seed: int, lab: int, root: Path) -> tuple[int, int]:
+    """Render landmark ``lab`` into ``root/references/<lab>`` and ``root/queries/<lab>``.
+
+    Every landmark draws from its own stream (``seed``, ``lab``), so landmarks can be
+    rendered in any order or in parallel with the same bytes. Returns the numbers of
+    reference and query views written.
+    """
+    rng = _seed(seed, "landmark", lab)
+    preset = str(rng.choice(["urban", "urban", "urban", "forest", "railway"]))
+    scene = _Scene(preset, 6, int(rng.integers(1 << 31)), step=0.25)
+    centre = _W / 2 + 2.5 * 0.25 * _W
+    conds = PRESETS[preset]["conditions"]
+    renderers: dict[str, _Renderer] = {}
+    n_ref, n_q = int(rng.integers(7, 10)), int(rng.integers(1, 3))
+    for split, n_views in (("references", n_ref), ("queries", n_q)):
+        folder = root / split / f"{lab:05d}"
+        folder.mkdir(parents=True)
+        for j in range(n_views):
+            if split == "references":
+                cname = str(rng.choice(_LANDMARK_REF_CONDITIONS[preset]))
+                dx = rng.uniform(-0.25, 0.25) * _W
+                scale = rng.uniform(0.9, 1.15)
+                roll = rng.uniform(-3, 3)
+            else:
+                cname = str(rng.choice(conds))
+                dx = rng.choice([-1, 1]) * rng.uniform(0.25, 0.45) * _W
+                scale = rng.uniform(0.78, 0.9) if rng.random() < 0.5 else rng.uniform(1.2, 1.35)
+                roll = rng.uniform(-6, 6)
+            if cname not in renderers:
+                renderers[cname] = _Renderer(scene, cname, PRESETS[preset]["params"][cname],
+                                             int(rng.integers(1 << 31)))
+            img = renderers[cname].view(centre + dx, rng.uniform(-5, 5), scale, math.radians(roll))
+            _write_image(folder / f"{j:02d}.jpg", img)
+    return n_ref, n_q
+
+
 def render_landmarks(n_landmarks: int, seed: int = 0, root=None) -> Dataset:
     """Render (or reuse) a Google-Landmarks-v2-micro-like unstructured set.
 
     Every landmark is its own small scene (urban 60 %, forest 20 %, railway 20 %),
-    photographed 7 to 9 times for ``references`` (daylight conditions, near-frontal
+    photographed 7 to 9 times for ``references`` (day conditions, dusk and the
+    railway's snowy winter included, never night; near-frontal
     viewpoints: offsets within a quarter view, zoom 0.9-1.15, roll up to 3 degrees) and
     1 or 2 times for ``queries`` from other viewpoints (offsets of 0.25-0.45 view, zoom
     0.78-0.9 or 1.2-1.35, roll up to 6 degrees) under any condition of its preset,
@@ -1111,35 +1146,8 @@ def render_landmarks(n_landmarks: int, seed: int = 0, root=None) -> Dataset:
     if (target / "dataset.json").is_file():
         return Dataset(target)
     with atomic_dir(target) as tmp:
-        counts = {"references": 0, "queries": 0}
-        for lab in range(n_landmarks):
-            rng = _seed(seed, "landmark", lab)
-            preset = str(rng.choice(["urban", "urban", "urban", "forest", "railway"]))
-            scene = _Scene(preset, 6, int(rng.integers(1 << 31)), step=0.25)
-            centre = _W / 2 + 2.5 * 0.25 * _W
-            conds = PRESETS[preset]["conditions"]
-            renderers: dict[str, _Renderer] = {}
-            n_ref, n_q = int(rng.integers(7, 10)), int(rng.integers(1, 3))
-            for split, n_views in (("references", n_ref), ("queries", n_q)):
-                folder = tmp / split / f"{lab:05d}"
-                folder.mkdir(parents=True)
-                for j in range(n_views):
-                    if split == "references":
-                        cname = str(rng.choice(_LANDMARK_REF_CONDITIONS[preset]))
-                        dx = rng.uniform(-0.25, 0.25) * _W
-                        scale = rng.uniform(0.9, 1.15)
-                        roll = rng.uniform(-3, 3)
-                    else:
-                        cname = str(rng.choice(conds))
-                        dx = rng.choice([-1, 1]) * rng.uniform(0.25, 0.45) * _W
-                        scale = rng.uniform(0.78, 0.9) if rng.random() < 0.5 else rng.uniform(1.2, 1.35)
-                        roll = rng.uniform(-6, 6)
-                    if cname not in renderers:
-                        renderers[cname] = _Renderer(scene, cname, PRESETS[preset]["params"][cname],
-                                                     int(rng.integers(1 << 31)))
-                    img = renderers[cname].view(centre + dx, rng.uniform(-5, 5), scale, math.radians(roll))
-                    _write_image(folder / f"{j:02d}.jpg", img)
-                    counts[split] += 1
+        views = _run_parallel(_render_landmark, [(seed, lab, tmp) for lab in range(n_landmarks)])
+        counts = {"references": sum(r for r, _ in views), "queries": sum(q for _, q in views)}
         _write_meta(tmp, {
             "name": target.name,
             "kind": "landmarks",

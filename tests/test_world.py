@@ -161,3 +161,12 @@ def test_landmarks(tmp_path):
     assert ds.images("queries").shape == (len(qrys), H, W, 3)
     again = render_landmarks(2, seed=1, root=tmp_path / "again")
     assert _files(again) == _files(ds)
+
+
+def test_landmarks_render_the_same_in_parallel_and_in_order(monkeypatch, tmp_path):
+    threaded = render_landmarks(4, seed=2, root=tmp_path / "threaded")
+    monkeypatch.setattr(world, "_run_parallel", lambda fn, jobs: [fn(*job) for job in reversed(jobs)][::-1])
+    serial = render_landmarks(4, seed=2, root=tmp_path / "serial")
+    assert _files(serial) == _files(threaded)
+    counts = threaded.meta["images"]
+    assert counts == {"references": len(threaded.labels("references")), "queries": len(threaded.labels("queries"))}
