@@ -150,6 +150,14 @@ def test_page_loads_in_a_browser_and_equations_render(page):
     if re.search(r'class="math', source):
         assert "mjx-container" in dom, f"{page.name}: equations were not rendered by MathJax"
         assert "math notranslate nohighlight\">\\[" not in dom.replace("\n", "")
+    # Exercises show; their solutions are collapsed until the reader opens them.
+    solutions = re.findall(r'<div class="([^"]*\bsolution\b[^"]*)"', dom)
+    if page in _notebook_pages():
+        assert re.search(r'<div class="[^"]*\bexercise\b', dom), f"{page.name} has no exercise"
+        assert solutions, f"{page.name} has no solution"
+    hidden = [c for c in solutions if "toggle-hidden" in c.split()]
+    assert len(hidden) == len(solutions), \
+        f"{page.name}: {len(solutions) - len(hidden)} of {len(solutions)} solutions are shown on load"
 
 
 def _notebook_pages() -> list[Path]:
