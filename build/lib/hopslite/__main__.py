@@ -1,0 +1,129 @@
+"""Command line: ``python -m hopslite table ...`` prints a multi-reference table.
+
+Examples
+--------
+From a dataset's stored descriptors (``<root>/<dataset>/descriptors/<method>/``)::
+
+    python -m hopslite table nordland-mini --method effnet-b10 --root ../shared/data
+
+From loose .npy files, one (M, D) array per condition, named after the file stems::
+
+    python -m hopslite table --npy summer.npy winter.npy fall.npy --tolerance 0
+
+Errors (missing files, a single condition, misaligned arrays) print one line on
+stderr and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+_FORMATS = ("markdown", "latex", "csv")
+
+
+class _UsageError(Exception):
+    """A problem with the user's input: reported on stderr, exit status 2."""
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m hopslite", description="hopslite command line tools")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    table = sub.add_parser(
+        "table",
+        help="Recall@N of single and multi-reference maps (the paper's Tables 1-3)",
+        description=(
+            "Recall@N of every single reference set and of the multi-reference methods "
+            "(dMat, Pooling, HOPS) for every query condition; a multi-reference method "
+            "never includes the query condition. Give a DATASET with --method, or --npy "
+            "files. Prints the table, then the caption with the win counts (on stderr "
+            "for --format csv, so that stdout stays valid CSV)."
+        ),
+    )
+    table.add_argument("dataset", nargs="?", metavar="DATASET",
+                       help="dataset name (searched in the data roots) or folder")
+    table.add_argument("--method", help="stored descriptor method (descriptors/<METHOD>/)")
+    table.add_argument("--root", help="data root to search for DATASET")
+    table.add_argument("--npy", nargs="+", metavar="FILE", type=Path,
+                       help="one (M, D) .npy file per condition instead of a dataset")
+    table.add_argument("--names", nargs="+", metavar="NAME",
+                       help="condition names for --npy files (default: the file stems)")
+    table.add_argument("--format", choices=_FORMATS, default="markdown", help="output format (default markdown)")
+    table.add_argument("--n", type=int, default=1, help="Recall@N (default 1)")
+    table.add_argument("--tolerance", type=int, default=None,
+                       help="frames of slack (default: the dataset's; 0 for --npy)")
+    table.add_argument("--methods", nargs="+", metavar="M", default=None,
+                       help="rows: single, dmat-mean, dmat-min, dmat-max, dmat-median, pooling, hops "
+                            "(default: single dmat-mean pooling hops)")
+    table.add_argument("--queries", nargs="+", metavar="C", help="query conditions (default all)")
+    table.add_argument("--references", nargs="+", metavar="C", help="reference conditions (default all)")
+    table.add_argument("--decimals", type=int, default=1, help="digits after the point (default 1)")
+    table.set_defaults(func=_table)
+    return parser
+
+
+def _load_npy(files: list[Path], names: list[str] | None) -> dict[str, np.ndarray]:
+    if names is not None and len(names) != len(files):
+        raise _UsageError(f"--names gives {len(names)} names for {len(files)} --npy files")
+    names = names or [f.stem for f in files]
+    if len(set(names)) != len(names):
+        raise _UsageError(f"condition names must differ; got {names} (use --names)")
+    out = {}
+    for name, path in zip(names, files):
+        if not path.is_file():
+            raise _UsageError(f"no such file: {path}")
+        try:
+            out[name] = np.load(path, allow_pickle=False)
+        except Exception as exc:  # noqa: BLE001 - any unreadable file
+            raise _UsageError(f"cannot read {path} as a .npy array: {exc}") from None
+    return out
+
+
+def _table(args) -> str:
+    from .tables import _DEFAULT_METHODS, from_stored, multi_reference_table
+
+    kwargs = dict(n=args.n, methods=args.methods or _DEFAULT_METHODS,
+                  queries=args.queries, references=args.references)
+    if args.npy:
+        if args.dataset or args.method:
+            raise _UsageError("give either DATASET --method METHOD or --npy FILES, not both")
+        descriptors = _load_npy(args.npy, args.names)
+        table = multi_reference_table(
+            descriptors, 0 if args.tolerance is None else args.tolerance, **kwargs
+        )
+    else:
+        if not args.dataset:
+            raise _UsageError("give a DATASET (with --method) or --npy FILES")
+        if not args.method:
+            raise _UsageError("DATASET needs --method METHOD (a folder of descriptors/)")
+        if args.names:
+            raise _UsageError("--names only applies to --npy files")
+        if args.tolerance is not None:
+            kwargs["tolerance"] = args.tolerance
+        table = from_stored(args.dataset, args.method, root=args.root, **kwargs)
+    if args.format == "markdown":
+        return table.to_markdown(args.decimals) + "\n" + table.caption() + "\n"
+    if args.format == "latex":
+        return table.to_latex(args.decimals, caption=True)
+    print(table.caption(), file=sys.stderr)
+    return table.to_csv()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
+    parser = _build_parser()
+    args = parser.parse_args(argv)
+    try:
+        text = args.func(args)
+    except (_UsageError, FileNotFoundError, ValueError, TypeError) as exc:
+        print(f"{parser.prog} {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

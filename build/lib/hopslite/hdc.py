@@ -1,0 +1,254 @@
+"""Hyperdimensional computing operations: bundling (HOPS), binding, permutation and
+Gaussian random projection.
+
+The names follow torchhd's functional API (``bundle``, ``bind``, ``permute``) for
+the MAP (multiply-add-permute) family of vector symbolic architectures, on NumPy
+arrays of real-valued descriptors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validation import check_matrix, check_positive_int, check_reference_sets
+
+__all__ = [
+    "random_hypervectors",
+    "bundle",
+    "PlaceSignatures",
+    "bind",
+    "permute",
+    "gaussian_projection",
+    "project",
+]
+
+
+def _normalize_rows(x: np.ndarray, name: str) -> np.ndarray:
+    norms = np.linalg.norm(x, axis=-1, keepdims=True)
+    if np.any(norms == 0):
+        raise ValueError(f"{name} has all-zero rows; they cannot be L2-normalised")
+    return x / norms
+
+
+def random_hypervectors(num: int, dim: int, *, kind: str = "gaussian", seed: int = 0) -> np.ndarray:
+    """Independent random hypervectors (torchhd: ``torchhd.random``).
+
+    Parameters
+    ----------
+    num : int
+        How many vectors.
+    dim : int
+        n, their dimension.
+    kind : {"gaussian", "bipolar"}
+        ``"gaussian"``: uniform random directions (normalised Gaussian vectors, unit
+        norm). ``"bipolar"``: entries +-1 with equal probability (the MAP family).
+    seed : int
+        Seed of the NumPy generator. The Gaussian draws use the same stream as
+        :func:`gaussian_projection` with the same seed: give the two different seeds
+        when hypervectors must be independent of a projection.
+
+    Returns
+    -------
+    (num, dim) float32 array.
+    """
+    num = check_positive_int(num, "num")
+    dim = check_positive_int(dim, "dim")
+    rng = np.random.default_rng(seed)
+    if kind == "gaussian":
+        x = rng.standard_normal((num, dim), dtype=np.float32)
+        return x / np.linalg.norm(x, axis=1, keepdims=True)
+    if kind == "bipolar":
+        return rng.choice(np.array([-1.0, 1.0], dtype=np.float32), size=(num, dim))
+    raise ValueError(f"kind must be 'gaussian' or 'bipolar'; got {kind!r}")
+
+
+class PlaceSignatures:
+    """One signature per place, stackable one traverse at a time (HOPS, eq. 2).
+
+    The signature of place i is the running element-wise sum of the descriptors of
+    place i from every traverse added so far. Adding a traverse costs O(M * D) time
+    and no extra memory: the traverse itself is not kept.
+
+    Parameters
+    ----------
+    n_places : int
+        M, the number of places.
+    dim : int
+        D, the descriptor dimension.
+    normalize_inputs : bool
+        L2-normalise every descriptor before adding it (the authors' code sums raw
+        descriptors; most VPR networks already output unit vectors).
+
+    Examples
+    --------
+    >>> sig = PlaceSignatures(n_places=3, dim=2)
+    >>> sig.add([[1, 0], [0, 1], [1, 1]]).add([[1, 0], [0, 1], [1, 1]])
+    PlaceSignatures(n_places=3, dim=2, n_traverses=2)
+    >>> sig.signatures[2].tolist()
+    [2.0, 2.0]
+    """
+
+    def __init__(self, n_places: int, dim: int, *, normalize_inputs: bool = False):
+        self._sum = np.zeros(
+            (check_positive_int(n_places, "n_places"), check_positive_int(dim, "dim")),
+            dtype=np.float32,
+        )
+        self.normalize_inputs = bool(normalize_inputs)
+        self._n_traverses = 0
+
+    @classmethod
+    def from_sets(cls, reference_sets, *, normalize_inputs: bool = False) -> "PlaceSignatures":
+        """Stack K aligned reference sets (a sequence of K (M, D) arrays or (K, M, D))."""
+        sets = check_reference_sets(reference_sets)
+        sig = cls(sets.shape[1], sets.shape[2], normalize_inputs=normalize_inputs)
+        for k, descriptors in enumerate(sets):
+            sig._add_checked(descriptors, f"reference_sets[{k}]")
+        return sig
+
+    def add(self, descriptors) -> "PlaceSignatures":
+        """Stack one more traverse: ``descriptors`` (M, D), row i = place i. Returns self."""
+        m, d = self._sum.shape
+        x = check_matrix(descriptors, "descriptors", n_cols=d)
+        if x.shape[0] != m:
+            raise ValueError(
+                f"descriptors has {x.shape[0]} rows; expected one per place ({m})"
+            )
+        return self._add_checked(x, "descriptors")
+
+    def _add_checked(self, x: np.ndarray, name: str) -> "PlaceSignatures":
+        if self.normalize_inputs:
+            x = _normalize_rows(x, name)
+        self._sum += x
+        self._n_traverses += 1
+        return self
+
+    @property
+    def signatures(self) -> np.ndarray:
+        """(M, D) float32 read-only view of the current sums (not normalised)."""
+        view = self._sum.view()
+        view.flags.writeable = False
+        return view
+
+    @property
+    def n_traverses(self) -> int:
+        """How many traverses have been stacked."""
+        return self._n_traverses
+
+    @property
+    def n_places(self) -> int:
+        return self._sum.shape[0]
+
+    @property
+    def dim(self) -> int:
+        return self._sum.shape[1]
+
+    def __repr__(self) -> str:
+        return (
+            f"PlaceSignatures(n_places={self.n_places}, dim={self.dim}, "
+            f"n_traverses={self.n_traverses})"
+        )
+
+
+def bundle(reference_sets, normalize_inputs: bool = False) -> np.ndarray:
+    """Fuse K aligned reference sets into one signature per place (HOPS, eq. 2).
+
+    Parameters
+    ----------
+    reference_sets : sequence of K arrays (M, D), or an array (K, M, D)
+        Descriptors of the same M places under K conditions; row i of every set is
+        place i.
+    normalize_inputs : bool
+        L2-normalise every descriptor before summing (the authors' code sums raw
+        descriptors; most VPR networks already output unit vectors).
+
+    Returns
+    -------
+    (M, D) float32 array: the element-wise sum (not normalised; cosine matching
+    does not need it).
+    """
+    signatures = PlaceSignatures.from_sets(reference_sets, normalize_inputs=normalize_inputs)
+    return signatures.signatures.copy()
+
+
+def bind(a, b) -> np.ndarray:
+    """Bind two hypervectors by element-wise multiplication (MAP binding).
+
+    Parameters
+    ----------
+    a, b : array-like (..., D) of the same shape
+
+    Returns
+    -------
+    float32 array of the same shape. For random bipolar vectors the result is
+    quasi-orthogonal to both inputs, and ``bind(bind(a, b), b) == a``.
+    """
+    a = np.asarray(a, dtype=np.float32)
+    b = np.asarray(b, dtype=np.float32)
+    if a.shape != b.shape:
+        raise ValueError(f"bind needs arrays of one shape; got {a.shape} and {b.shape}")
+    return a * b
+
+
+def permute(x, shifts: int = 1) -> np.ndarray:
+    """Cyclically shift the last axis of ``x`` by ``shifts`` positions (MAP permute).
+
+    Parameters
+    ----------
+    x : array-like (..., D)
+    shifts : int
+        Positions to roll; ``permute(permute(x, s), -s) == x``.
+
+    Returns
+    -------
+    float32 array of the same shape, quasi-orthogonal to ``x`` for random ``x``.
+    """
+    return np.roll(np.asarray(x, dtype=np.float32), int(shifts), axis=-1)
+
+
+def gaussian_projection(dim_in: int, dim_out: int, seed: int = 0) -> np.ndarray:
+    """A Gaussian random projection matrix G (paper eq. 3).
+
+    Parameters
+    ----------
+    dim_in : int
+        n, the descriptor dimension.
+    dim_out : int
+        o, the projected dimension (usually o << n, but any o >= 1 is allowed).
+    seed : int
+        Seed of the NumPy generator that draws the entries (the same stream as
+        :func:`random_hypervectors` with that seed: use different seeds for the two).
+
+    Returns
+    -------
+    (dim_out, dim_in) float32 array with entries drawn from N(0, 1/dim_in), as in
+    the paper. (scikit-learn's ``GaussianRandomProjection`` draws N(0, 1/dim_out),
+    which only rescales every projected vector and leaves cosines unchanged.)
+    """
+    dim_in = check_positive_int(dim_in, "dim_in")
+    dim_out = check_positive_int(dim_out, "dim_out")
+    rng = np.random.default_rng(seed)
+    g = rng.standard_normal((dim_out, dim_in), dtype=np.float32)
+    g *= np.float32(1.0 / np.sqrt(dim_in))
+    return g
+
+
+def project(descriptors, matrix) -> np.ndarray:
+    """Project descriptors with a projection matrix: x_hat = G x for every row x.
+
+    Parameters
+    ----------
+    descriptors : array-like (N, n)
+    matrix : array-like (o, n), e.g. from ``gaussian_projection(n, o)``
+
+    Returns
+    -------
+    (N, o) float32 array.
+    """
+    g = check_matrix(matrix, "matrix")
+    x = check_matrix(descriptors, "descriptors")
+    if x.shape[1] != g.shape[1]:
+        raise ValueError(
+            f"descriptors have {x.shape[1]} dimensions but matrix expects {g.shape[1]} "
+            f"(matrix has shape {g.shape}: (dim_out, dim_in))"
+        )
+    return x @ g.T

@@ -1,0 +1,183 @@
+"""Compressing an unstructured reference set: one HOPS signature per landmark.
+
+A landmark collection (Google Landmarks v2 micro, or ``hl.render_landmarks``) has no
+aligned traverses: each landmark has a varying number of reference photographs. HOPS
+still applies: bundle (sum, paper eq. 2) the descriptors of every landmark's
+references into one signature, and match queries against the signatures. The
+paper's supplementary material compares this with keeping every reference, and with
+keeping every reference but projecting it to fewer dimensions at the same memory.
+
+- :func:`landmark_signatures` bundles the references of each label;
+- :func:`landmark_recall` is Recall@1 by label (correct when the retrieved
+  reference's label equals the query's);
+- :func:`compression_table` builds the comparison table.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ._validation import check_labels, check_matrix, check_positive_int
+from .hdc import PlaceSignatures, gaussian_projection, project
+from .maps import SingleReference
+from .metrics import recall_at_n
+from .similarity import l2_normalize
+
+__all__ = ["landmark_signatures", "landmark_recall", "compression_table"]
+
+_MIB = 2.0**20
+
+
+def _check_descriptors_labels(descriptors, labels, name: str):
+    x = check_matrix(descriptors, name, nonzero_rows=True)
+    y = check_labels(labels, f"labels of {name}", n=x.shape[0])
+    return x, y
+
+
+def landmark_signatures(descriptors, labels, *, normalize_inputs: bool = False):
+    """One HOPS signature per label: the sum of that label's descriptors (paper eq. 2).
+
+    Parameters
+    ----------
+    descriptors : array-like (N, D)
+        Reference descriptors, any order.
+    labels : array-like (N,) of int
+        Landmark label of every row.
+    normalize_inputs : bool
+        L2-normalise every descriptor before summing (as :func:`hopslite.bundle`).
+
+    Returns
+    -------
+    unique_labels : (L,) int64 array, sorted
+    signatures : (L, D) float32 array; row j is the sum of the descriptors with label
+        ``unique_labels[j]`` (what :func:`hopslite.bundle` gives when the views of every
+        label are stacked as aligned sets).
+
+    Raises
+    ------
+    ValueError
+        Shapes disagree, NaN/inf, all-zero rows, or a signature that sums to zero.
+    """
+    x, y = _check_descriptors_labels(descriptors, labels, "descriptors")
+    if normalize_inputs:
+        x = l2_normalize(x)
+    unique, inverse = np.unique(y, return_inverse=True)
+    # Bundle view by view: the v-th reference of every label forms one (partial) set.
+    order = np.argsort(inverse, kind="stable")
+    counts = np.bincount(inverse)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    rank_in_label = np.empty_like(inverse)
+    rank_in_label[order] = np.arange(len(y)) - np.repeat(starts, counts)
+    sig = PlaceSignatures(len(unique), x.shape[1])  # labels with fewer views add zeros
+    for v in range(counts.max()):
+        rows = np.flatnonzero(rank_in_label == v)
+        layer = np.zeros((len(unique), x.shape[1]), dtype=np.float32)
+        layer[inverse[rows]] = x[rows]
+        sig.add(layer)
+    out = sig.signatures.copy()
+    zero = np.flatnonzero(~np.any(out != 0, axis=1))
+    if zero.size:
+        raise ValueError(f"the signature of label {unique[zero[0]]} is zero: its descriptors cancel out")
+    return unique, out
+
+
+def landmark_recall(ref_desc, ref_labels, query_desc, query_labels) -> float:
+    """Recall@1 by label: a query is correct when its nearest reference has its label.
+
+    Parameters
+    ----------
+    ref_desc : array-like (N, D); ref_labels : (N,) int
+    query_desc : array-like (Q, D); query_labels : (Q,) int
+
+    Returns
+    -------
+    float, the fraction of correct queries in [0, 1].
+    """
+    refs, r_lab = _check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
+    queries, q_lab = _check_descriptors_labels(query_desc, query_labels, "query_desc")
+    if queries.shape[1] != refs.shape[1]:
+        raise ValueError(
+            f"query_desc has {queries.shape[1]} dimensions; expected {refs.shape[1]} like ref_desc"
+        )
+    nearest = SingleReference(refs).rank(queries, 1)  # (Q, 1) reference indices
+    return recall_at_n(r_lab[nearest], q_lab, n=1, tolerance=0)[1]
+
+
+def compression_table(
+    ref_desc,
+    ref_labels,
+    query_desc,
+    query_labels,
+    *,
+    seeds: Sequence[int] = (0, 1, 2),
+    projected_dim: int | None = None,
+    one_per_landmark: bool = True,
+):
+    """The paper's GLDv2 table: all references, HOPS per landmark, dimension-reduced.
+
+    Parameters
+    ----------
+    ref_desc : array-like (N, D)
+        Every reference descriptor.
+    ref_labels : array-like (N,) of int
+        Landmark label of every reference.
+    query_desc : array-like (Q, D)
+    query_labels : array-like (Q,) of int
+    seeds : sequence of int
+        Seeds of the Gaussian projections (and of the random pick of the
+        one-reference row); those rows report the mean over seeds and the standard
+        deviation in ``recall_std``.
+    projected_dim : int, optional
+        Dimension of the reduced references; default ``D * L // N``, the largest
+        dimension whose N vectors take no more memory than the L HOPS signatures.
+    one_per_landmark : bool
+        Add a row that keeps one randomly chosen reference per landmark (the same
+        memory as HOPS, without fusing).
+
+    Returns
+    -------
+    pandas.DataFrame indexed by reference set, columns ``n_vectors``, ``dim``,
+    ``memory_mib`` (float32), ``recall@1`` and ``recall_std`` (percent; 0 for the
+    deterministic rows).
+    """
+    import pandas as pd
+
+    refs, r_lab = _check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
+    queries, q_lab = _check_descriptors_labels(query_desc, query_labels, "query_desc")
+    if queries.shape[1] != refs.shape[1]:
+        raise ValueError(
+            f"query_desc has {queries.shape[1]} dimensions; expected {refs.shape[1]} like ref_desc"
+        )
+    seeds = list(seeds)
+    if not seeds:
+        raise ValueError("seeds is empty; give at least one seed")
+    n, d = refs.shape
+    labels, signatures = landmark_signatures(refs, r_lab)
+    if projected_dim is None:
+        projected_dim = max(1, d * len(labels) // n)
+    projected_dim = check_positive_int(projected_dim, "projected_dim")
+
+    def row(name, n_vec, dim, recalls):
+        recalls = 100.0 * np.asarray(recalls, dtype=float)
+        return {"reference set": name, "n_vectors": n_vec, "dim": dim,
+                "memory_mib": n_vec * dim * 4 / _MIB, "recall@1": recalls.mean(),
+                "recall_std": recalls.std() if recalls.size > 1 else 0.0}
+
+    rows = [row("all references", n, d, [landmark_recall(refs, r_lab, queries, q_lab)]),
+            row("HOPS, one per landmark", len(labels), d,
+                [landmark_recall(signatures, labels, queries, q_lab)])]
+    if one_per_landmark:
+        picks = []
+        for s in seeds:
+            rng = np.random.default_rng(s)
+            keep = np.array([rng.choice(np.flatnonzero(r_lab == lab)) for lab in labels])
+            picks.append(landmark_recall(refs[keep], r_lab[keep], queries, q_lab))
+        rows.append(row("one random reference per landmark", len(labels), d, picks))
+    reduced = []
+    for s in seeds:
+        g = gaussian_projection(d, projected_dim, seed=s)
+        reduced.append(landmark_recall(project(refs, g), r_lab, project(queries, g), q_lab))
+    rows.append(row(f"all references, projected to {projected_dim} D", n, projected_dim, reduced))
+    return pd.DataFrame(rows).set_index("reference set")

@@ -1,0 +1,200 @@
+"""Dimensionality reduction by Gaussian random projection (paper, sections 3.3 and 4.4).
+
+:func:`projection_sweep` measures Recall@N of the best single reference set and of
+HOPS as the descriptors are projected to fewer dimensions (paper Fig. 4);
+:func:`smallest_matching_dim` reads off the smallest dimension at which HOPS still
+matches the best single reference set at full size, and the percentage reduction.
+
+The best single reference set of a query condition is chosen once, at full dimension,
+and kept fixed for every projected dimension, as in the paper. Every condition (the
+references and the queries) is projected with the *same* matrix
+``hl.gaussian_projection(D, o, seed)``; the full dimension ``o = D`` uses the original
+descriptors (no projection).
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from ._validation import check_condition_sets, check_matrix, check_positive_int
+from .hdc import gaussian_projection, project
+from .maps import HOPS, SingleReference
+from .metrics import recall_at_n
+
+__all__ = ["best_single_reference", "projection_sweep", "smallest_matching_dim"]
+
+
+def _check_queries(queries, known) -> list[str]:
+    queries = [queries] if isinstance(queries, str) else list(known if queries is None else queries)
+    unknown = [q for q in queries if q not in known]
+    if unknown or not queries:
+        raise ValueError(f"queries must name conditions of {list(known)}; got {queries}")
+    return queries
+
+
+def _recall(ref_map, queries: np.ndarray, n: int, tolerance: int) -> float:
+    ranked = ref_map.rank(queries, k=n)
+    return recall_at_n(ranked, np.arange(queries.shape[0]), n=n, tolerance=tolerance)[n]
+
+
+def best_single_reference(descriptors, query: str, *, tolerance: int = 0, n: int = 1) -> tuple[str, float]:
+    """The single reference condition with the highest Recall@n for ``query``.
+
+    Parameters
+    ----------
+    descriptors : mapping {condition: (M, D) array}, row i = place i everywhere
+    query : str
+        The query condition; every other condition is a candidate reference set.
+    tolerance : int
+        Frames of slack for a correct match (see :func:`hopslite.recall_at_n`).
+    n : int
+        N of Recall@N.
+
+    Returns
+    -------
+    (condition, recall): the best reference condition (ties go to the first in
+    ``descriptors`` order) and its Recall@n as a fraction.
+    """
+    sets = check_condition_sets(descriptors)
+    (query,) = _check_queries(query, sets)
+    n = check_positive_int(n, "n")
+    scores = {c: _recall(SingleReference(x), sets[query], n, tolerance) for c, x in sets.items() if c != query}
+    best = max(scores, key=scores.get)  # max keeps the first of equal values
+    return best, scores[best]
+
+
+def projection_sweep(
+    descriptors,
+    queries=None,
+    dims: Sequence[int] = (32, 64, 128, 256, 512, 1024),
+    seeds: Sequence[int] = (0, 1, 2),
+    *,
+    tolerance: int = 0,
+    n: int = 1,
+    methods: Sequence[str] = ("best single", "HOPS"),
+    all_singles: bool = False,
+    dataset: str = "",
+) -> pd.DataFrame:
+    """Recall@n of the best single reference and of HOPS against projected dimension.
+
+    Parameters
+    ----------
+    descriptors : mapping {condition: (M, D) array}
+        Descriptors of one sequence dataset; row i is place i in every condition.
+    queries : str or sequence of str, optional
+        Query conditions (default: all). For each, the references are all the other
+        conditions: HOPS bundles them all; "best single" is the one with the highest
+        Recall@n at full dimension D (chosen before projecting, then kept).
+    dims : sequence of int
+        Projected dimensions o. ``o == D`` means the original descriptors (no
+        projection, one row per seed with identical values); ``o > D`` is allowed
+        (a random embedding into more dimensions).
+    seeds : sequence of int
+        Seeds of ``hl.gaussian_projection``; one matrix per (o, seed), applied to every
+        condition (references and queries alike).
+    tolerance, n : int
+        As for :func:`hopslite.recall_at_n`.
+    methods : sequence of str
+        Which of "best single" and "HOPS" to measure (with only two conditions HOPS
+        bundles a single reference set and equals it: skip it to save time).
+    all_singles : bool
+        Also record every single reference set (method ``"single: <condition>"``).
+    dataset : str
+        Written to the ``dataset`` column (handy when concatenating sweeps).
+
+    Returns
+    -------
+    pandas.DataFrame, one row per (query, dim, seed, method), columns ``dataset``,
+    ``query``, ``dim``, ``seed``, ``method`` ("best single", "HOPS", ...),
+    ``reference`` (the single reference condition, or "all others"), ``recall``
+    (fraction), ``full_dim`` (D), ``n_references`` (K) and ``projected`` (bool).
+    """
+    sets = check_condition_sets(descriptors)
+    queries = _check_queries(queries, sets)
+    n = check_positive_int(n, "n")
+    full = next(iter(sets.values())).shape[1]
+    dims = [check_positive_int(o, "dims") for o in dims]
+    seeds = [int(s) for s in seeds]
+    if not dims or not seeds:
+        raise ValueError("dims and seeds must each hold at least one value")
+    methods = [methods] if isinstance(methods, str) else list(methods)
+    if not set(methods) <= {"best single", "HOPS"} or len(set(methods)) != len(methods):
+        raise ValueError(f"methods must be distinct names from ['best single', 'HOPS']; got {methods}")
+    best = {q: best_single_reference(sets, q, tolerance=tolerance, n=n)[0] for q in queries}
+
+    rows = []
+    for o in dims:
+        for j, seed in enumerate(seeds):
+            if o == full:
+                if j > 0:  # no projection: every seed gives the same rows
+                    rows.extend([{**r, "seed": seed} for r in rows[-n_rows:]])
+                    continue
+                projected = sets
+            else:
+                g = gaussian_projection(full, o, seed=seed)
+                projected = {c: project(x, g) for c, x in sets.items()}
+            for q in queries:
+                others = [c for c in sets if c != q]
+                maps = {}
+                if "best single" in methods:
+                    maps["best single"] = (best[q], SingleReference(projected[best[q]]))
+                if "HOPS" in methods:
+                    maps["HOPS"] = ("all others", HOPS([projected[c] for c in others]))
+                if all_singles:
+                    maps.update({f"single: {c}": (c, SingleReference(projected[c])) for c in others})
+                for method, (reference, ref_map) in maps.items():
+                    rows.append({
+                        "dataset": dataset, "query": q, "dim": o, "seed": seed, "method": method,
+                        "reference": reference, "recall": _recall(ref_map, projected[q], n, tolerance),
+                        "full_dim": full, "n_references": len(others), "projected": o != full,
+                    })
+            n_rows = len(queries) * len(maps)
+    return pd.DataFrame(rows)
+
+
+def smallest_matching_dim(sweep: pd.DataFrame, *, method: str = "HOPS", target: str = "best single",
+                          atol: float = 1e-9) -> pd.DataFrame:
+    """Smallest projected dimension at which ``method`` still matches full-size ``target``.
+
+    For every (dataset, query) of a :func:`projection_sweep`, the target is the recall
+    of ``target`` at full dimension D; the answer is the smallest dimension o of the
+    sweep such that the seed-averaged recall of ``method`` is >= the target (within
+    ``atol``) at o *and at every larger dimension of the sweep* (so that one lucky
+    dimension below a dip does not count).
+
+    Parameters
+    ----------
+    sweep : DataFrame from :func:`projection_sweep` (must contain dim == D rows)
+    method, target : method names of the sweep
+    atol : float
+        Slack on the comparison of recall fractions.
+
+    Returns
+    -------
+    pandas.DataFrame indexed by (dataset, query) with columns ``target_recall``
+    (fraction), ``smallest_dim`` (NaN when ``method`` never matches, not even at full
+    size), ``full_dim`` and ``reduction_percent`` = 100 (1 - smallest_dim / D).
+    """
+    need = {"dataset", "query", "dim", "seed", "method", "recall", "full_dim"}
+    if not isinstance(sweep, pd.DataFrame) or not need <= set(sweep.columns):
+        raise ValueError(f"sweep must be a DataFrame from projection_sweep with columns {sorted(need)}")
+    for name, value in (("method", method), ("target", target)):
+        if value not in set(sweep["method"]):
+            raise ValueError(f"{name} {value!r} is not a method of the sweep: {sorted(set(sweep['method']))}")
+    mean = sweep.groupby(["dataset", "query", "method", "dim"])["recall"].mean()
+    out = []
+    for (ds, q), part in sweep.groupby(["dataset", "query"], sort=False):
+        full = int(part["full_dim"].iloc[0])
+        if full not in set(part["dim"]):
+            raise ValueError(f"the sweep of ({ds!r}, {q!r}) has no full-dimension ({full}) rows")
+        goal = mean[(ds, q, target, full)]
+        curve = mean[(ds, q, method)].sort_index()
+        ok = (curve.to_numpy() >= goal - atol)[::-1]
+        ok_from_top = np.logical_and.accumulate(ok)[::-1]  # True where this and all larger dims match
+        smallest = curve.index[ok_from_top].min() if ok_from_top.any() else np.nan
+        out.append({"dataset": ds, "query": q, "target_recall": goal, "smallest_dim": smallest,
+                    "full_dim": full, "reduction_percent": 100.0 * (1 - smallest / full)})
+    return pd.DataFrame(out).set_index(["dataset", "query"])

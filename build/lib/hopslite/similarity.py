@@ -1,0 +1,213 @@
+"""Cosine similarity and blocked exact nearest-neighbour search.
+
+All similarities are computed in float32 unless a ``dtype`` is given. Inputs need
+not be normalised: each row is divided by its L2 norm, so zero-norm rows are
+rejected (cosine similarity is undefined for them).
+
+Ties: when several references have the same similarity to a query, the one with the
+lower index ranks first. Every ranking function in hopslite follows this policy.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Iterator
+
+import numpy as np
+
+from ._validation import check_matrix, check_positive_int, squared_norms
+
+__all__ = ["l2_normalize", "cosine_similarity", "paired_cosine", "top_k"]
+
+#: Upper bound on the bytes of one block of scores held at once by ``top_k``.
+DEFAULT_BLOCK_BYTES = 128 * 2**20
+
+
+def l2_normalize(x, *, name: str = "x", dtype=np.float32) -> np.ndarray:
+    """Divide every row of ``x`` by its L2 norm.
+
+    Parameters
+    ----------
+    x : array-like (N, D)
+    dtype : floating dtype of the result.
+
+    Returns
+    -------
+    (N, D) array of ``dtype`` whose rows have unit norm. Zero rows raise ValueError.
+    """
+    x = check_matrix(x, name, dtype=dtype, nonzero_rows=True)
+    return x / np.linalg.norm(x, axis=1, keepdims=True)
+
+
+def _inverse_norms(x: np.ndarray) -> np.ndarray:
+    """1 / ||row|| for every row of a 2-D float array, in its dtype."""
+    return (1.0 / np.sqrt(squared_norms(x))).astype(x.dtype, copy=False)
+
+
+def cosine_similarity(queries, references, *, dtype=np.float32) -> np.ndarray:
+    """Cosine similarity between every query and every reference.
+
+    Parameters
+    ----------
+    queries : array-like (Q, D)
+    references : array-like (M, D)
+        Neither needs to be normalised; zero-norm rows raise ValueError.
+    dtype : floating dtype of the computation and the result (float32 by default).
+
+    Returns
+    -------
+    (Q, M) array of ``dtype`` with values in [-1, 1].
+    """
+    q = check_matrix(queries, "queries", dtype=dtype, nonzero_rows=True)
+    r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True)
+    _check_same_dim(q, r)
+    sims = q @ r.T
+    sims *= _inverse_norms(q)[:, None]
+    sims *= _inverse_norms(r)[None, :]
+    return np.clip(sims, -1.0, 1.0, out=sims)
+
+
+def paired_cosine(a, b, *, dtype=np.float32) -> np.ndarray:
+    """Cosine similarity of corresponding rows: ``cos(a[i], b[i])`` for every i.
+
+    Parameters
+    ----------
+    a, b : array-like (N, D), same shape, nonzero rows
+
+    Returns
+    -------
+    (N,) array of ``dtype``.
+    """
+    a = check_matrix(a, "a", dtype=dtype, nonzero_rows=True)
+    b = check_matrix(b, "b", dtype=dtype, nonzero_rows=True)
+    if a.shape != b.shape:
+        raise ValueError(f"a has shape {a.shape} but b has shape {b.shape}; expected equal shapes")
+    dots = np.einsum("nd,nd->n", a, b)
+    return np.clip(dots * _inverse_norms(a) * _inverse_norms(b), -1.0, 1.0)
+
+
+def _check_same_dim(q: np.ndarray, r: np.ndarray, names=("queries", "references")) -> None:
+    if q.shape[1] != r.shape[1]:
+        raise ValueError(
+            f"{names[0]} have {q.shape[1]} dimensions but {names[1]} have {r.shape[1]}"
+        )
+
+
+def _block_rows(n_cols: int, itemsize: int, block_bytes: int) -> int:
+    """Rows of an (rows, n_cols) score block that fit in ``block_bytes``."""
+    return max(1, block_bytes // max(1, n_cols * itemsize))
+
+
+def _iter_blocks(n: int, rows: int) -> Iterator[slice]:
+    for start in range(0, n, rows):
+        yield slice(start, min(n, start + rows))
+
+
+def select_top_k(scores: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indices and values of the k largest entries of each row, best first.
+
+    Ties go to the lower column index, whatever the row length or k.
+
+    Parameters
+    ----------
+    scores : (B, M) float array
+    k : int, 1 <= k <= M
+
+    Returns
+    -------
+    indices : (B, k) int64
+    values : (B, k), dtype of ``scores``
+    """
+    b, m = scores.shape
+    if k == 1:  # argmax returns the first (lowest-index) maximum
+        idx = np.argmax(scores, axis=1)[:, None]
+        return idx.astype(np.int64), np.take_along_axis(scores, idx, axis=1)
+    if k < m:
+        cand = np.argpartition(-scores, k - 1, axis=1)[:, :k]
+        vals = np.take_along_axis(scores, cand, axis=1)
+        kth = vals.min(axis=1)
+        # argpartition may pick any of several entries equal to the k-th value;
+        # redo those rows exactly so that ties always go to the lower index.
+        n_at_kth = (scores == kth[:, None]).sum(axis=1)
+        n_taken = (vals == kth[:, None]).sum(axis=1)
+        for row in np.flatnonzero(n_at_kth != n_taken):
+            cand[row] = np.argsort(-scores[row], kind="stable")[:k]
+    else:
+        cand = np.broadcast_to(np.arange(m), (b, m)).copy()
+    vals = np.take_along_axis(scores, cand, axis=1)
+    order = np.lexsort((cand, -vals), axis=1)  # by value descending, then index
+    idx = np.take_along_axis(cand, order, axis=1).astype(np.int64)
+    return idx, np.take_along_axis(vals, order, axis=1)
+
+
+def blocked_top_k(
+    n_queries: int,
+    n_candidates: int,
+    score_block: Callable[[slice], np.ndarray],
+    k: int,
+    *,
+    block_bytes: int = DEFAULT_BLOCK_BYTES,
+    itemsize: int = 4,
+    dtype=np.float32,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Run ``select_top_k`` over query blocks scored by ``score_block(rows)``.
+
+    ``score_block`` returns the (rows, n_candidates) scores (larger is better) of the
+    queries in the slice; only one block is alive at a time, so memory stays at
+    about ``block_bytes`` whatever the number of queries.
+    """
+    rows = _block_rows(n_candidates, itemsize, block_bytes)
+    indices = np.empty((n_queries, k), dtype=np.int64)
+    values = np.empty((n_queries, k), dtype=dtype)
+    for block in _iter_blocks(n_queries, rows):
+        indices[block], values[block] = select_top_k(score_block(block), k)
+    return indices, values
+
+
+def top_k(
+    queries,
+    references,
+    k: int = 1,
+    *,
+    dtype=np.float32,
+    block_bytes: int = DEFAULT_BLOCK_BYTES,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The k references most similar (cosine) to each query, best first.
+
+    Exact search, computed in blocks of queries so that the extra memory stays about
+    ``block_bytes`` whatever Q and M (no Q x M matrix is ever formed). Ties go to the
+    lower reference index.
+
+    Parameters
+    ----------
+    queries : array-like (Q, D)
+    references : array-like (M, D)
+        Not necessarily normalised; zero-norm rows raise ValueError.
+    k : int
+        Number of neighbours, 1 <= k <= M.
+    dtype : floating dtype of the computation (float32 by default).
+    block_bytes : int
+        Size of one block of scores, in bytes.
+
+    Returns
+    -------
+    indices : (Q, k) int64 array of reference rows, most similar first.
+    similarities : (Q, k) array of ``dtype``: their cosine similarities.
+    """
+    q = check_matrix(queries, "queries", dtype=dtype, nonzero_rows=True)
+    r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True)
+    _check_same_dim(q, r)
+    k = check_positive_int(k, "k", maximum=r.shape[0])
+    inv_r = _inverse_norms(r)
+    r_t = r.T  # a view: no copy of the references
+
+    def score(block: slice) -> np.ndarray:
+        sims = q[block] @ r_t
+        sims *= inv_r[None, :]  # scaling columns keeps the reference copy-free
+        return sims
+
+    indices, sims = blocked_top_k(
+        q.shape[0], r.shape[0], score, k,
+        block_bytes=block_bytes, itemsize=np.dtype(dtype).itemsize, dtype=dtype,
+    )
+    sims *= _inverse_norms(q)[:, None]  # query norms do not change the ranking
+    return indices, np.clip(sims, -1.0, 1.0, out=sims)

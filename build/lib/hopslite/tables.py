@@ -1,0 +1,704 @@
+"""Multi-reference comparison tables: the paper's Tables 1-3 and Fig. 2 from descriptors.
+
+:func:`multi_reference_table` takes one (M, D) descriptor array per condition of a
+sequence dataset (row i is place i in every condition) and, for every query condition,
+measures Recall@N of
+
+- every single reference set (one row per condition; "-" where reference == query),
+- the multi-reference methods (distance matrix aggregation, pooling, HOPS), each fed
+  every condition *except* the query, as in the paper.
+
+The result, a :class:`MultiReferenceTable`, knows the best single reference per
+query, the oracle a perfect reference-set selector would reach, the win counts of the
+paper's captions, and prints itself as Markdown, LaTeX (booktabs), CSV or a pandas
+Styler. :func:`fusion_progression` follows HOPS as reference sets are fused one at a
+time (paper Fig. 2); :func:`from_stored` reads a dataset's stored descriptors.
+
+Implementation note: every table cell derives from the cosine similarity matrices
+between pairs of conditions. Each (M, M) matrix is computed once, shared by the
+single-reference rows and by every multi-reference method, and by both directions of
+the pair (``cos(a, b) = cos(b, a).T``), so a K-condition table costs K (K - 1) / 2
+matrix products of (M, D) by (D, M). HOPS scores follow from the same matrices,
+because ``cos(q, sum_k r_k) = sum_k |r_k| cos(q, r_k) / |sum_k r_k|``. The results equal
+those of :class:`~hopslite.maps.HOPS`, :class:`~hopslite.maps.Pooling` and
+:class:`~hopslite.maps.DistanceMatrixAggregation` (the tests check it), up to float32
+rounding in near-exact ties.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from .display import pipe_table
+from ._validation import check_condition_sets, check_matrix, check_positive_int, check_tolerance
+from .maps import _REDUCERS
+from .metrics import recall_at_n
+from .plotting import HOPS_COLOR
+from .similarity import DEFAULT_BLOCK_BYTES, _block_rows, _iter_blocks, select_top_k
+
+__all__ = ["MultiReferenceTable", "multi_reference_table", "fusion_progression", "from_stored", "ORACLE_ROW"]
+
+
+_REDUCES = tuple(_REDUCERS)
+_DEFAULT_METHODS = ("single", "dmat mean", "pooling", "hops")
+_VALID_METHODS = ("single",) + tuple(f"dmat {r}" for r in _REDUCES) + ("pooling", "hops")
+
+#: Label of the optional last row of :meth:`MultiReferenceTable.styled` and
+#: :meth:`MultiReferenceTable.to_markdown`: the oracle ceiling.
+ORACLE_ROW = "oracle (any single)"
+
+
+# -- input checks ---------------------------------------------------------------------
+def _check_conditions(names, known: Sequence[str], what: str) -> list[str]:
+    if isinstance(names, str):
+        names = [names]
+    names = list(names)
+    if not names:
+        raise ValueError(f"{what} is empty; give at least one condition of {list(known)}")
+    unknown = [c for c in names if c not in known]
+    if unknown:
+        raise ValueError(f"{what} names unknown condition(s) {unknown}; known: {list(known)}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"{what} lists a condition twice: {names}")
+    return names
+
+
+def _parse_methods(methods) -> list[str]:
+    if isinstance(methods, str):
+        methods = [methods]
+    out = []
+    for m in methods:
+        if not isinstance(m, str):
+            raise TypeError(f"methods must be strings; got {m!r}")
+        key = " ".join(m.lower().replace("-", " ").replace("_", " ").split())
+        if key == "dmat":
+            key = "dmat mean"
+        if key not in _VALID_METHODS:
+            raise ValueError(f"unknown method {m!r}; choose from {list(_VALID_METHODS)}")
+        if key in out:
+            raise ValueError(f"method {m!r} is listed twice in {list(methods)}")
+        out.append(key)
+    if not out:
+        raise ValueError(f"methods is empty; choose from {list(_VALID_METHODS)}")
+    return out
+
+
+def _label(method: str) -> str:
+    if method.startswith("dmat "):
+        return f"dMat {method[5:]}"
+    return {"pooling": "Pooling", "hops": "HOPS"}[method]
+
+
+# -- the shared similarity matrices ---------------------------------------------------
+class _Similarities:
+    """Cosine similarity matrices between conditions, each pair computed once."""
+
+    def __init__(self, descriptors: dict[str, np.ndarray]):
+        self.raw = descriptors
+        self.norms = {c: np.linalg.norm(x, axis=1).astype(np.float32) for c, x in descriptors.items()}
+        self._inverse = {c: 1.0 / v for c, v in self.norms.items()}
+        self._cache: dict[tuple[str, str], np.ndarray] = {}
+
+    def cos(self, query: str, reference: str) -> np.ndarray:
+        """(M, M) float32: entry [i, j] = cos(place i under ``query``, place j under ``reference``)."""
+        a, b = sorted((query, reference))
+        if (a, b) not in self._cache:
+            # scale the product rather than normalised copies: no second (M, D) per condition
+            sims = self.raw[a] @ self.raw[b].T
+            sims *= self._inverse[a][:, None]
+            sims *= self._inverse[b][None, :]
+            self._cache[(a, b)] = sims
+        sims = self._cache[(a, b)]
+        return sims if query == a else sims.T
+
+    def release(self, needed: Iterable[str]) -> None:
+        """Forget the matrices of pairs with neither condition in ``needed``."""
+        needed = set(needed)
+        for pair in [p for p in self._cache if not needed.intersection(p)]:
+            del self._cache[pair]
+
+
+def _recall(ranked: np.ndarray, tolerance: int, n: int) -> tuple[float, np.ndarray]:
+    """Recall@n in % and the (M,) bool per-query hits of ``ranked`` (M, n)."""
+    m = ranked.shape[0]
+    true = np.arange(m)
+    hits = (np.abs(ranked - true[:, None]) <= tolerance).any(axis=1)
+    percent = 100.0 * recall_at_n(ranked, true, n, tolerance)[n]
+    return percent, hits
+
+
+def _multi_scores(sims: _Similarities, query: str, refs: list[str], multi: list[str], n: int):
+    """Top-n places of ``query`` for each multi-reference method: {method: (M, n)}."""
+    m = sims.raw[query].shape[0]
+    ref_norms = np.stack([sims.norms[r] for r in refs])  # (K', M)
+    hops_inv = None
+    if "hops" in multi:
+        total = np.zeros_like(sims.raw[refs[0]])  # float32, as PlaceSignatures sums
+        for r in refs:
+            total += sims.raw[r]
+        signature_norms = np.linalg.norm(total, axis=1)
+        if np.any(signature_norms == 0):
+            i = int(np.flatnonzero(signature_norms == 0)[0])
+            raise ValueError(
+                f"the HOPS signature of place {i} is zero: the descriptors of {refs} cancel out"
+            )
+        hops_inv = (1.0 / signature_norms).astype(np.float32)
+    ranked = {meth: np.empty((m, n), dtype=np.int64) for meth in multi}
+    matrices = [sims.cos(query, r) for r in refs]
+    rows = _block_rows(m, 4 * (3 * len(refs) + 2), DEFAULT_BLOCK_BYTES)  # stack, dists, sort
+    for block in _iter_blocks(m, rows):
+        stack = np.stack([c[block] for c in matrices])  # (K', B, M)
+        dists = None
+        for meth in multi:
+            if meth == "pooling":
+                scores = stack.max(axis=0)
+            elif meth == "hops":
+                scores = np.einsum("kbm,km->bm", stack, ref_norms) * hops_inv[None, :]
+            else:  # dmat: reduce the cosine distances, as DistanceMatrixAggregation does
+                if dists is None:
+                    dists = 1.0 - stack
+                scores = -_REDUCERS[meth[5:]](dists)
+            ranked[meth][block] = select_top_k(np.ascontiguousarray(scores), n)[0]
+    return ranked
+
+
+# -- the table ------------------------------------------------------------------------
+def multi_reference_table(
+    descriptors: Mapping[str, np.ndarray],
+    tolerance: int = 0,
+    *,
+    n: int = 1,
+    methods: Sequence[str] = _DEFAULT_METHODS,
+    queries: Sequence[str] | None = None,
+    references: Sequence[str] | None = None,
+) -> "MultiReferenceTable":
+    """Recall@n of single and multi-reference maps for every query condition (Tables 1-3).
+
+    Parameters
+    ----------
+    descriptors : mapping {condition: array-like (M, D)}
+        At least 2 conditions of the same M places (row i = place i everywhere) in the
+        same D dimensions; no NaN, no all-zero rows. The query of place i is correct
+        when a returned place j has ``|i - j| <= tolerance``.
+    tolerance : int
+        Frames of slack, >= 0 (the paper: RobotCar 2, SFU-Mountain 1, Nordland 0).
+    n : int
+        Recall@n, 1 <= n <= M.
+    methods : sequence of str
+        Rows, in order: ``"single"`` (one row per reference condition),
+        ``"dmat mean"``, ``"dmat min"``, ``"dmat max"``, ``"dmat median"``,
+        ``"pooling"``, ``"hops"``. Case, ``-`` and ``_`` are ignored
+        (``"dmat-mean"`` works); ``"dmat"`` means ``"dmat mean"``.
+    queries : sequence of str, optional
+        Query conditions (columns); default all, in the mapping's order.
+    references : sequence of str, optional
+        Conditions available as references (default all). The single rows are these
+        conditions; a multi-reference method for query q fuses all of them but q.
+
+    Returns
+    -------
+    MultiReferenceTable
+        ``.recall`` is a DataFrame (rows, query conditions) of percentages in
+        [0, 100]; the single-reference cell where reference == query is NaN.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 2 conditions, conditions with different numbers of places or
+        dimensions, NaN/inf or all-zero descriptors, unknown method or condition
+        names, or a query condition left with no reference but itself.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> places = rng.standard_normal((50, 8))
+    >>> d = {c: places + 0.8 * rng.standard_normal((50, 8)) for c in ["a", "b", "c"]}
+    >>> t = multi_reference_table(d)
+    >>> list(t.recall.index)
+    ['a', 'b', 'c', 'dMat mean', 'Pooling', 'HOPS']
+    >>> bool(np.isnan(t.recall.loc["a", "a"]))
+    True
+    """
+    import pandas as pd
+
+    descs = check_condition_sets(descriptors)
+    conds = list(descs)
+    tolerance = check_tolerance(tolerance)
+    n_places = next(iter(descs.values())).shape[0]
+    n = check_positive_int(n, "n", maximum=n_places)
+    methods = _parse_methods(methods)
+    query_conds = conds if queries is None else _check_conditions(queries, conds, "queries")
+    ref_conds = conds if references is None else _check_conditions(references, conds, "references")
+    multi = [m for m in methods if m != "single"]
+    labels = {m: _label(m) for m in multi}
+    clash = set(conds).intersection(labels.values()) if "single" in methods else set()
+    if clash:
+        raise ValueError(f"condition name(s) {sorted(clash)} clash with the method rows {list(labels.values())}")
+    if multi:
+        for q in query_conds:
+            if not [r for r in ref_conds if r != q]:
+                raise ValueError(
+                    f"query condition {q!r} has no reference condition but itself "
+                    f"(references = {ref_conds}); the multi-reference methods need one"
+                )
+
+    single_rows = list(ref_conds) if "single" in methods else []
+    row_labels: list[str] = []
+    for m in methods:
+        row_labels += single_rows if m == "single" else [labels[m]]
+    recall = pd.DataFrame(np.nan, index=pd.Index(row_labels, name="reference"),
+                          columns=pd.Index(query_conds, name="query"), dtype=float)
+    oracle = pd.Series(np.nan, index=recall.columns, name="oracle", dtype=float)
+
+    sims = _Similarities(descs)
+    for i, q in enumerate(query_conds):
+        any_hit = np.zeros(n_places, dtype=bool)
+        for r in single_rows:
+            if r == q:
+                continue
+            ranked = select_top_k(sims.cos(q, r), n)[0]
+            recall.loc[r, q], hits = _recall(ranked, tolerance, n)
+            any_hit |= hits
+        if single_rows and [r for r in single_rows if r != q]:
+            oracle[q] = 100.0 * any_hit.mean()
+        if multi:
+            refs = [r for r in ref_conds if r != q]
+            for meth, ranked in _multi_scores(sims, q, refs, multi, n).items():
+                recall.loc[labels[meth], q] = _recall(ranked, tolerance, n)[0]
+        sims.release(query_conds[i + 1:])
+    return MultiReferenceTable(
+        recall,
+        single_rows=single_rows,
+        multi_rows=[labels[m] for m in multi],
+        oracle=oracle,
+        n=n,
+        tolerance=tolerance,
+    )
+
+
+def _latex_escape(text: str) -> str:
+    table = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
+             "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
+    return "".join(table.get(ch, ch) for ch in str(text))
+
+
+class MultiReferenceTable:
+    """Recall@n of single and multi-reference maps per query condition.
+
+    Made by :func:`multi_reference_table`; not usually built by hand.
+
+    Attributes
+    ----------
+    recall : pandas.DataFrame (rows, query conditions)
+        Recall@n in percent. Rows: the single reference sets, then the
+        multi-reference methods (``"dMat mean"``, ..., ``"Pooling"``, ``"HOPS"``).
+        NaN where a single reference set is the query itself (printed "-").
+    single_rows, multi_rows : list of str
+        Which rows are single reference sets and which are multi-reference methods.
+    oracle : pandas.Series (query conditions,)
+        Percentage of queries that at least one single reference set answers
+        correctly at n: what a perfect per-query selector of the reference set would
+        reach (an upper bound for choosing, not for fusing).
+    n, tolerance : int
+        Recall@n and the tolerance in frames.
+    """
+
+    def __init__(self, recall, *, single_rows, multi_rows, oracle, n, tolerance):
+        self.recall = recall
+        self.single_rows = list(single_rows)
+        self.multi_rows = list(multi_rows)
+        self.oracle = oracle
+        self.n = n
+        self.tolerance = tolerance
+
+    def subset(self, methods: Sequence[str] | None = None, *, queries: Sequence[str] | None = None
+               ) -> "MultiReferenceTable":
+        """The same table with fewer multi-reference rows and/or query columns.
+
+        Lets one computation with every method serve both the paper's main tables
+        (``["dmat mean", "pooling", "hops"]``) and the supplementary one, or drop a query
+        condition the paper does not query. The single-reference rows always stay (a
+        reference condition remains a row even when its query column is dropped); the
+        win counts and the oracle of the result cover the kept rows and columns only.
+
+        Parameters
+        ----------
+        methods : sequence of str, optional
+            Method names as for :func:`multi_reference_table` (``"single"`` may be
+            listed and is ignored); each must be a row of this table. Default: all.
+        queries : sequence of str, optional
+            Query conditions (columns) to keep, in the given order. Default: all.
+        """
+        if methods is None:
+            wanted = list(self.multi_rows)
+        else:
+            wanted = [_label(m) for m in _parse_methods(methods) if m != "single"]
+        missing = [m for m in wanted if m not in self.multi_rows]
+        if missing:
+            raise ValueError(f"the table has no row(s) {missing}; its multi-reference rows are {self.multi_rows}")
+        columns = list(self.recall.columns)
+        if queries is not None:
+            columns = _check_conditions(queries, columns, "queries")
+        rows = self.single_rows + wanted
+        return MultiReferenceTable(self.recall.loc[rows, columns].copy(), single_rows=self.single_rows,
+                                   multi_rows=wanted, oracle=self.oracle[columns].copy(), n=self.n,
+                                   tolerance=self.tolerance)
+
+    # -- summaries ----------------------------------------------------------------
+    @property
+    def best_single(self):
+        """pandas.Series (query conditions,): the best single-reference recall per query."""
+        import pandas as pd
+
+        if not self.single_rows:
+            return pd.Series(np.nan, index=self.recall.columns, name="best single")
+        return self.recall.loc[self.single_rows].max(axis=0, skipna=True).rename("best single")
+
+    @property
+    def best_multi(self):
+        """pandas.Series (query conditions,): the best multi-reference recall per query."""
+        import pandas as pd
+
+        if not self.multi_rows:
+            return pd.Series(np.nan, index=self.recall.columns, name="best multi")
+        return self.recall.loc[self.multi_rows].max(axis=0, skipna=True).rename("best multi")
+
+    @property
+    def wins(self) -> dict[str, tuple[int, int]]:
+        """Win counts of the paper's captions, ``{name: (wins, cases)}``.
+
+        ``"hops_vs_best_single"``: query conditions where HOPS is *strictly* greater
+        than the best single reference set. ``"hops_vs_other_multi"``: query conditions
+        where HOPS is strictly greater than every other multi-reference method in the
+        table. A tie is not a win. Cases are the query conditions where both sides
+        have a value; a key is absent when the table lacks HOPS or the other side.
+        """
+        out: dict[str, tuple[int, int]] = {}
+        if "HOPS" not in self.multi_rows:
+            return out
+        hops = self.recall.loc["HOPS"]
+        if self.single_rows:
+            best = self.best_single
+            ok = hops.notna() & best.notna()
+            out["hops_vs_best_single"] = (int((hops[ok] > best[ok]).sum()), int(ok.sum()))
+        others = [r for r in self.multi_rows if r != "HOPS"]
+        if others:
+            best = self.recall.loc[others].max(axis=0, skipna=True)
+            ok = hops.notna() & best.notna()
+            out["hops_vs_other_multi"] = (int((hops[ok] > best[ok]).sum()), int(ok.sum()))
+        return out
+
+    def caption(self) -> str:
+        """One sentence on the metric and the win counts, like the paper's captions.
+
+        Example: ``"Recall@1 (%), tolerance 0 frames. HOPS beats the best single
+        reference in 3/4 cases and the other multi-reference methods in 2/4 cases."``
+        """
+        text = f"Recall@{self.n} (%), tolerance {self.tolerance} frame{'' if self.tolerance == 1 else 's'}."
+        wins = self.wins
+        parts = []
+        if "hops_vs_best_single" in wins:
+            w, c = wins["hops_vs_best_single"]
+            parts.append(f"the best single reference in {w}/{c} cases")
+        if "hops_vs_other_multi" in wins:
+            w, c = wins["hops_vs_other_multi"]
+            parts.append(f"the other multi-reference methods in {w}/{c} cases")
+        if parts:
+            text += " HOPS beats " + " and ".join(parts) + "."
+        return text
+
+    def _marks(self) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) bool masks: best single (underline) and best multi (bold); ties all marked."""
+        values = self.recall.to_numpy()
+        underline = np.zeros(values.shape, dtype=bool)
+        bold = np.zeros(values.shape, dtype=bool)
+        index = list(self.recall.index)
+        for rows, mask, best in ((self.single_rows, underline, self.best_single),
+                                 (self.multi_rows, bold, self.best_multi)):
+            for r in rows:
+                i = index.index(r)
+                mask[i] = values[i] == best.to_numpy()  # NaN compares False
+        return underline, bold
+
+    # -- output -------------------------------------------------------------------
+    def _frame(self, oracle: bool):
+        """The recall DataFrame, with the oracle appended as a last row if asked."""
+        import pandas as pd
+
+        if not oracle:
+            return self.recall
+        row = self.oracle.reindex(self.recall.columns).rename(ORACLE_ROW).to_frame().T
+        frame = pd.concat([self.recall, row])
+        frame.index.name = self.recall.index.name
+        return frame
+
+    def _cells(self, decimals: int, fmt_under, fmt_bold, oracle: bool = False) -> list[list[str]]:
+        underline, bold = self._marks()
+        if oracle:  # the oracle row is never marked: it is a ceiling, not a method
+            underline = np.vstack([underline, np.zeros((1, underline.shape[1]), dtype=bool)])
+            bold = np.vstack([bold, np.zeros((1, bold.shape[1]), dtype=bool)])
+        out = []
+        for i, row in enumerate(self._frame(oracle).to_numpy()):
+            cells = []
+            for j, v in enumerate(row):
+                if math.isnan(v):
+                    cells.append("-")
+                    continue
+                s = f"{v:.{decimals}f}"
+                if underline[i, j]:
+                    s = fmt_under(s)
+                if bold[i, j]:
+                    s = fmt_bold(s)
+                cells.append(s)
+            out.append(cells)
+        return out
+
+    def markdown_cells(self, decimals: int = 1, *, highlight: bool = True,
+                       oracle: bool = False) -> tuple[list[str], list[list[str]]]:
+        """(header, rows) of :meth:`to_markdown`: cell text with the Markdown marks."""
+        if highlight:
+            cells = self._cells(decimals, lambda s: f"<u>{s}</u>", lambda s: f"**{s}**", oracle)
+        else:
+            cells = self._cells(decimals, str, str, oracle)
+        header = ["references \\ queries"] + [str(c) for c in self.recall.columns]
+        rows = [[str(label)] + row for label, row in zip(self._frame(oracle).index, cells)]
+        if highlight and oracle:  # the oracle row in italics, as in styled()
+            rows[-1] = [c if c in ("", "-") else f"*{c}*" for c in rows[-1]]
+        return header, rows
+
+    def to_markdown(self, decimals: int = 1, *, highlight: bool = True, oracle: bool = False) -> str:
+        """A Markdown (GitHub / MyST) table; "-" for the query's own reference set.
+
+        With ``highlight`` the best single reference per column is ``<u>underlined</u>``
+        and the best multi-reference method ``**bold**``, as in the paper. With
+        ``oracle`` a last row :data:`ORACLE_ROW` gives :attr:`oracle` (never marked; in
+        italics with ``highlight``).
+        """
+        return pipe_table(*self.markdown_cells(decimals, highlight=highlight, oracle=oracle))
+
+    def to_latex(
+        self, decimals: int = 1, *, caption: bool = False, label: str | None = None,
+        color_hops: bool = False,
+    ) -> str:
+        """A booktabs LaTeX table: best single ``\\underline``, best multi ``\\textbf``.
+
+        Parameters
+        ----------
+        decimals : int
+            Digits after the decimal point.
+        caption : bool
+            Wrap the tabular in a ``table`` environment with :meth:`caption`.
+        label : str, optional
+            ``\\label`` of that environment (only with ``caption``).
+        color_hops : bool
+            Write the HOPS row label as ``\\textcolor{HOPS}{HOPS}``, as the paper does;
+            the document then needs ``\\definecolor{HOPS}{RGB}{31,119,180}`` (xcolor).
+        """
+        cells = self._cells(decimals, lambda s: rf"\underline{{{s}}}", lambda s: rf"\textbf{{{s}}}")
+        n_cols = len(self.recall.columns)
+        lines = [
+            rf"\begin{{tabular}}{{l{'r' * n_cols}}}",
+            r"\toprule",
+            rf"References & \multicolumn{{{n_cols}}}{{c}}{{Queries}} \\",
+            rf"\cmidrule(lr){{2-{n_cols + 1}}}",
+            " & " + " & ".join(_latex_escape(c) for c in self.recall.columns) + r" \\",
+            r"\midrule",
+        ]
+        for name, row in zip(self.recall.index, cells):
+            if self.single_rows and self.multi_rows and name == self.multi_rows[0]:
+                lines.append(r"\midrule")
+            name = r"\textcolor{HOPS}{HOPS}" if color_hops and name == "HOPS" else _latex_escape(name)
+            lines.append(" & ".join([name] + row) + r" \\")
+        lines += [r"\bottomrule", r"\end{tabular}"]
+        body = "\n".join(lines)
+        if caption:
+            head = [r"\begin{table}[t]", r"\centering", rf"\caption{{{_latex_escape(self.caption())}}}"]
+            if label:
+                head.append(rf"\label{{{label}}}")
+            body = "\n".join(head + [body, r"\end{table}"])
+        return body + "\n"
+
+    def to_csv(self, path: str | os.PathLike | None = None) -> str | None:
+        """The recall DataFrame as CSV at full precision (NaN as an empty field).
+
+        Returns the text when ``path`` is None, else writes the file and returns None.
+        ``pandas.read_csv(path, index_col=0)`` reads it back.
+        """
+        text = self.recall.to_csv()
+        if path is None:
+            return text
+        with open(path, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        return None
+
+    def styled(self, decimals: int = 1, *, oracle: bool = False):
+        """A pandas Styler for notebooks: best single underlined, best multi bold.
+
+        NaN shows as "-" and the HOPS row label is drawn in the book's HOPS colour
+        (#1f77b4, matplotlib ``tab:blue``). With ``oracle`` a last, italic row
+        :data:`ORACLE_ROW` gives :attr:`oracle` (never underlined or bold).
+        """
+        import pandas as pd
+
+        underline, bold = self._marks()
+        css = np.full(underline.shape, "", dtype=object)
+        css[underline] = "text-decoration: underline;"
+        css[bold] = css[bold] + "font-weight: bold;"
+        frame = self._frame(oracle)
+        if oracle:
+            css = np.vstack([css, np.full((1, css.shape[1]), "font-style: italic;", dtype=object)])
+        css_frame = pd.DataFrame(css, index=frame.index, columns=frame.columns)
+        styler = frame.style.format(precision=decimals, na_rep="-")
+        styler = styler.apply(lambda _: css_frame, axis=None)
+        styler = styler.apply_index(
+            lambda labels: [f"color: {HOPS_COLOR}; font-weight: bold;" if v == "HOPS" else ""
+                            for v in labels],
+            axis=0,
+        )
+        return styler.set_caption(self.caption())
+
+    def __repr__(self) -> str:
+        return self.to_markdown(highlight=False) + self.caption()
+
+    def _repr_html_(self) -> str | None:  # notebooks show the styled table
+        try:
+            return self.styled().to_html()
+        except ImportError:  # pandas' Styler needs jinja2; fall back to the text repr
+            return None
+
+
+# -- Fig. 2: fusing the reference sets one at a time ---------------------------------
+def fusion_progression(
+    descriptors: Mapping[str, np.ndarray],
+    query: str,
+    order: Sequence[str] | None = None,
+    tolerance: int = 0,
+    n: int = 1,
+):
+    """Recall@n of HOPS as the reference sets are fused one by one (paper Fig. 2).
+
+    Parameters
+    ----------
+    descriptors : mapping {condition: array-like (M, D)}
+        As for :func:`multi_reference_table`.
+    query : str
+        The query condition; it is never fused.
+    order : sequence of str, optional
+        Reference conditions in the order they are fused; default all conditions but
+        ``query``, in the mapping's order. A subset is allowed.
+    tolerance : int
+        Frames of slack, >= 0.
+    n : int
+        Recall@n.
+
+    Returns
+    -------
+    pandas.DataFrame with one row per step, index ``n_fused`` = 1 .. len(order), and
+    columns ``added`` (the condition fused at that step), ``single`` (Recall@n of that
+    condition alone), ``best_single`` (the best single set among those fused so far)
+    and ``hops`` (Recall@n of the HOPS signatures of the first ``n_fused`` sets), all
+    in percent. Row 1 has ``hops == single``.
+    """
+    import pandas as pd
+
+    descs = check_condition_sets(descriptors)
+    conds = list(descs)
+    if not isinstance(query, str) or query not in descs:
+        raise ValueError(f"query must be one of the conditions {conds}; got {query!r}")
+    tolerance = check_tolerance(tolerance)
+    n = check_positive_int(n, "n", maximum=next(iter(descs.values())).shape[0])
+    if order is None:
+        order = [c for c in conds if c != query]
+    else:
+        order = _check_conditions(order, conds, "order")
+        if query in order:
+            raise ValueError(f"order must not contain the query condition {query!r}; got {order}")
+
+    sims = _Similarities(descs)
+    weighted = None  # (M, M): sum_k |r_k| cos(q, r_k)
+    total = np.zeros_like(descs[query])  # sum_k r_k (float32), for its norm
+    records = []
+    best = -np.inf
+    for r in order:
+        cos = sims.cos(query, r)
+        single = _recall(select_top_k(cos, n)[0], tolerance, n)[0]
+        best = max(best, single)
+        term = cos * sims.norms[r][None, :]
+        weighted = term if weighted is None else weighted + term
+        total += descs[r]
+        norms = np.linalg.norm(total, axis=1)
+        if np.any(norms == 0):
+            i = int(np.flatnonzero(norms == 0)[0])
+            raise ValueError(f"the HOPS signature of place {i} is zero after fusing {r!r}")
+        scores = weighted * (1.0 / norms).astype(np.float32)[None, :]
+        hops = _recall(select_top_k(scores, n)[0], tolerance, n)[0]
+        records.append({"added": r, "single": single, "best_single": best, "hops": hops})
+        sims.release([])
+    frame = pd.DataFrame.from_records(records, index=pd.RangeIndex(1, len(order) + 1, name="n_fused"))
+    frame.attrs.update(query=query, n=n, tolerance=tolerance)
+    return frame
+
+
+# -- stored descriptors ---------------------------------------------------------------
+def _stored_descriptors(dataset, method: str, conditions: Sequence[str]) -> dict[str, np.ndarray]:
+    name = getattr(dataset, "name", str(dataset))
+    available = list(dataset.descriptor_methods())
+    if method not in available:
+        raise FileNotFoundError(
+            f"dataset {name!r} has no stored descriptors for method {method!r} "
+            f"(expected descriptors/{method}/<condition>.npy); available methods: {available}"
+        )
+    out, missing = {}, []
+    for cond in conditions:
+        x = dataset.descriptors(method, cond)
+        if x is None:
+            missing.append(cond)
+        else:
+            out[cond] = x
+    if missing:
+        raise FileNotFoundError(
+            f"dataset {name!r}, method {method!r}: no stored descriptors for condition(s) "
+            f"{missing} (expected " + ", ".join(f"descriptors/{method}/{c}.npy" for c in missing) + ")"
+        )
+    return out
+
+
+def from_stored(dataset, method: str, *, root=None, **kwargs) -> MultiReferenceTable:
+    """:func:`multi_reference_table` of a dataset's stored descriptors.
+
+    Parameters
+    ----------
+    dataset : hopslite.datasets.Dataset, or a dataset name or folder path
+        A sequence dataset with ``descriptors/<method>/<condition>.npy`` files.
+    method : str
+        The descriptor folder name (see ``Dataset.descriptor_methods()``).
+    root : path, optional
+        Data root used to find ``dataset`` by name (see ``load_dataset``).
+    **kwargs
+        Passed on to :func:`multi_reference_table` (``n``, ``methods``, ``queries``,
+        ``references``, ``tolerance``); ``tolerance`` defaults to the dataset's.
+
+    Raises
+    ------
+    FileNotFoundError
+        The dataset, the method or a needed condition file is missing (named).
+    ValueError
+        A stored file is unreadable or the conditions do not align.
+    """
+    if isinstance(dataset, (str, os.PathLike)):
+        from .datasets import load_dataset
+
+        dataset = load_dataset(dataset, root=root)
+    conds = list(dataset.conditions)
+    needed = set()
+    for key in ("queries", "references"):
+        value = kwargs.get(key)
+        needed.update(conds if value is None else _check_conditions(value, conds, key))
+    descs = _stored_descriptors(dataset, method, [c for c in conds if c in needed])
+    kwargs.setdefault("tolerance", dataset.tolerance)
+    return multi_reference_table(descs, **kwargs)
