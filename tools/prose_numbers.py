@@ -24,8 +24,12 @@ _NUMBER = re.compile(r"(?<![\w.])[-−]?\d+\.\d+")
 _DISPLAY_MATH = re.compile(r"\$\$.*?\$\$", flags=re.S)
 
 
+def _float(number: str) -> float:
+    return float(number.replace("−", "-"))  # the prose writes minus signs as U+2212
+
+
 def _values(text: str) -> set[float]:
-    return {float(m.replace("−", "-")) for m in _NUMBER.findall(text)}
+    return {_float(m) for m in _NUMBER.findall(text)}
 
 
 def _output_text(cell: dict) -> str:
@@ -39,7 +43,7 @@ def _output_text(cell: dict) -> str:
 
 
 def _agrees(quoted: str, shown: set[float]) -> bool:
-    value = float(quoted.replace("−", "-"))
+    value = _float(quoted)
     decimals = len(quoted.split(".")[1])
     return any(abs(round(s * f, decimals) - value) < 1e-9 for s in shown for f in (1, 100, 0.01))
 
