@@ -142,6 +142,8 @@ def test_complete_part_with_416_is_verified_not_refetched(server, tmp_path):
     (tmp_path / "c.bin.part").write_bytes(data)
     dest = dl.download(server.url("/c.bin"), tmp_path / "c.bin", sha256=_sha(data), progress=False)
     assert dest.read_bytes() == data
+    # one request, the resume that got 416; no second request fetched the file again
+    assert server.log == [("/c.bin", "bytes=1000-")]
 
 
 def test_corrupted_file_is_rejected_and_removed(server, tmp_path):
@@ -245,6 +247,13 @@ def _png_bytes(value: int, size=(16, 12)) -> bytes:
     return buf.getvalue()
 
 
+def _greys(folder: Path) -> list[int]:
+    """The grey value of every image of ``folder``, in file-name order."""
+    from PIL import Image
+
+    return [int(np.asarray(Image.open(p))[0, 0, 0]) for p in sorted(folder.iterdir())]
+
+
 def test_prepare_fake_gardens_point_end_to_end(server, tmp_path, monkeypatch):
     n = 5
     files = {f"GP/{c}/Image{i:03d}.jpg": _png_bytes(10 * i + k) for k, c in enumerate(
@@ -264,16 +273,17 @@ def test_prepare_fake_gardens_point_end_to_end(server, tmp_path, monkeypatch):
     assert meta["conditions"] == ["day_left", "day_right", "night_right"]
     assert sorted(p.name for p in (target / "night_right").iterdir()) == [f"{i:05d}.jpg" for i in range(n)]
     assert not (tmp_path / ".downloads" / "gardens-point").exists()  # cleaned after success
-    try:
-        from hopslite.datasets import load_dataset
-    except ImportError:
-        return
-    ds = load_dataset(str(target))
+    import hopslite as hl
+
+    ds = hl.load_dataset(str(target))
     assert list(ds.conditions) == meta["conditions"]
     assert len(ds.image_paths("day_right")) == n
-    # the images kept their order: image i of day_left has grey value 10 * i
-    first = np.asarray(ds.images("day_left"))
-    assert first.shape[0] == n
+    # the images kept their order and their condition: image i of condition c (0, 1,
+    # 2 in the order above) has grey value 10 * i + c
+    for c, condition in enumerate(meta["conditions"]):
+        images = np.asarray(ds.images(condition))
+        assert images.shape == (n, 12, 16, 3)
+        np.testing.assert_allclose(images.mean(axis=(1, 2, 3)), 10 * np.arange(n) + c, atol=1)
 
 
 def test_prepare_failure_leaves_no_dataset(tmp_path):
@@ -295,15 +305,29 @@ def test_prepare_nordland_partitioned_subsamples(tmp_path):
             for section, k in sections.items():
                 folder = src / split / f"{season}_images_{split}" / section
                 folder.mkdir(parents=True)
-                for i in range(k):
-                    (folder / f"{i}.png").write_bytes(_png_bytes(i))
+                for i in range(k):  # a grey value per frame: 10+i, 30+i (train), 50+i (test)
+                    grey = {("train", "section1"): 10, ("train", "section2"): 30, ("test", "section1"): 50}
+                    (folder / f"{i}.png").write_bytes(_png_bytes(grey[split, section] + i))
     target = gd.prepare("nordland", tmp_path / "Partitioned_Nordland_Dataset_lowres", tmp_path / "r" / "nordland",
                         options={"places": 8})
     meta = json.loads((target / "dataset.json").read_text())
     assert meta["places"] == 8 and meta["subsampled_from"] == 15
     assert meta["conditions"] == ["spring", "summer", "fall", "winter"] and meta["tolerance"] == 0
-    assert len(list((target / "winter").iterdir())) == 8
-    assert (target / "frames.csv").read_text().splitlines()[0] == "index,source_frame"
+    # 15 frames (train section1 0-5, section2 0-3, then test section1 0-4), every
+    # second one kept: frames 0, 2, ..., 14, the same frames in every season
+    expected = [10, 12, 14, 30, 32, 50, 52, 54]
+    for season in meta["conditions"]:
+        assert _greys(target / season) == expected, season
+    lines = (target / "frames.csv").read_text().splitlines()
+    assert lines[0] == "index,source_frame"
+    assert lines[1:] == [
+        f"{i},Dataset_images/{split}/spring_images_{split}/{section}/{k}.png"
+        for i, (split, section, k) in enumerate(
+            [("train", "section1", 0), ("train", "section1", 2), ("train", "section1", 4),
+             ("train", "section2", 0), ("train", "section2", 2),
+             ("test", "section1", 0), ("test", "section1", 2), ("test", "section1", 4)]
+        )
+    ]
 
 
 def test_missing_kaggle_credentials_is_a_clear_error(tmp_path, monkeypatch, capsys):
@@ -509,16 +533,19 @@ def test_prepare_landmarks_from_csv_archive(tmp_path):
 
 def test_prepare_st_lucia_pairs_by_ground_truth(tmp_path):
     src = tmp_path / "StLucia_small"
-    for d, k in (("100909_0845", 4), ("180809_1545", 5)):
+    for d, k, grey in (("100909_0845", 4, 0), ("180809_1545", 5, 100)):
         (src / d).mkdir(parents=True)
-        for i in range(k):
-            (src / d / f"{i:04d}.jpg").write_bytes(_png_bytes(i))
+        for i in range(k):  # references grey i, queries grey 100 + j
+            (src / d / f"{i:04d}.jpg").write_bytes(_png_bytes(grey + i))
     gt = np.zeros((4, 5), bool)
     gt[0, 0] = gt[1, [1, 2, 3]] = gt[3, 4] = True  # reference 2 has no match
     np.savez(src / "GT.npz", GThard=gt, GTsoft=gt)
     target = gd.prepare("st-lucia", src, tmp_path / "r" / "st-lucia")
     meta = json.loads((target / "dataset.json").read_text())
     assert meta["places"] == 3 and meta["conditions"] == ["morning", "afternoon"]
+    # references 0, 1, 3 paired with the middle of their matching queries: 0, 2, 4
+    assert _greys(target / "morning") == [0, 1, 3]
+    assert _greys(target / "afternoon") == [100, 102, 104]
 
 
 def test_prepare_sfu_concatenates_parts(tmp_path):
@@ -528,8 +555,11 @@ def test_prepare_sfu_concatenates_parts(tmp_path):
     for part, k in (("part-A", 3), ("part-B", 2)):
         for folder in names.values():
             (src / part / folder).mkdir(parents=True)
-            for i in range(k):
-                (src / part / folder / f"img{i}.png").write_bytes(_png_bytes(i))
+            for i in range(k):  # part-A grey i, part-B grey 50 + i
+                grey = i if part == "part-A" else 50 + i
+                (src / part / folder / f"img{i}.png").write_bytes(_png_bytes(grey))
     target = gd.prepare("sfu-mountain", src, tmp_path / "r" / "sfu-mountain")
     meta = json.loads((target / "dataset.json").read_text())
     assert meta["places"] == 5 and meta["conditions"] == list(names) and meta["tolerance"] == 1
+    for condition in names:  # part-A then part-B, each in its own order
+        assert _greys(target / condition) == [0, 1, 2, 50, 51], condition
