@@ -15,3 +15,16 @@ def test_bench_top_k_runs_and_reports_every_ratio(capsys, monkeypatch):
     assert "top_k / bare products" in out and "full-matrix argsort / top_k" in out
     assert "top-1 agreement between top_k and the full argsort: 100.0000%" in out
     assert set(result["times"]) >= {"bare products", "top_k", "full-matrix argsort"}
+
+
+def test_bench_timings_runs_and_reports_ratios(capsys, monkeypatch):
+    monkeypatch.delenv("HOPSLITE_DATA", raising=False)
+    module = runpy.run_path(str(BENCH / "bench_timings.py"), run_name="bench")
+    result = module["main"](["--images", "20", "--places", "30", "--conditions", "3"])
+    out = capsys.readouterr().out
+    assert "cache hit / cache miss" in out and "image loading: skipped" in out
+    assert set(result["ratios"]) == {
+        "cache hit / cache miss",
+        "multi_reference_table / bare similarity matrices",
+    }
+    assert all(r > 0 for r in result["ratios"].values())

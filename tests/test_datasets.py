@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import time
 from pathlib import Path
 
 import cv2
@@ -293,11 +292,8 @@ needs_shared = pytest.mark.skipif(not (SHARED_DATA / "nordland-mini").is_dir(),
 def test_real_nordland_mini():
     ds = load_dataset("nordland-mini", root=SHARED_DATA)
     assert ds.conditions == ("summer", "winter") and ds.tolerance == 0 and ds.n_places == 3351
-    t = time.perf_counter()
-    summer, winter = ds.images("summer"), ds.images("winter")
-    elapsed = time.perf_counter() - t
+    summer, winter = ds.images("summer"), ds.images("winter")  # timed in benchmarks/bench_timings.py
     assert summer.shape == winter.shape == (3351, 32, 64, 3)
-    assert elapsed < 30, f"reading 6702 tiny PNGs took {elapsed:.1f} s"
     assert ds.image_paths("winter")[-1].name == "03350.png"
 
 

@@ -1,5 +1,4 @@
 import json
-import time
 from pathlib import Path
 
 import numpy as np
@@ -98,6 +97,33 @@ def test_configurations(kwargs, dim):
     out = ex(_images(2, 20, 30))
     assert ex.dim == dim and out.shape == (2, dim)
     json.dumps(ex.config)  # serialisable: it keys the cache
+
+
+@pytest.mark.parametrize("block, channels", [("head", 1280), (15, 320)])
+def test_global_pooling_against_numpy_on_the_feature_map(block, channels):
+    """GeM and average pooling recomputed in NumPy from the unpooled feature map.
+
+    With ``grid`` equal to the feature map's size (2 x 4 at stride 32 for the
+    default 128 x 64 input) and no standardisation, grid pooling is the identity:
+    its descriptor is the feature map itself, flattened and L2-normalised. GeM and
+    the average are positively homogeneous, so that scale drops out after the final
+    L2 normalisation.
+    """
+    images = _images(3, 40, 70, seed=3)
+    fmap = get_extractor("efficientnet-lite0", block=block, grid=(2, 4), standardize=False)(images)
+    fmap = fmap.astype(np.float64).reshape(3, channels, 8)  # (N, C, cells)
+
+    def unit(x):
+        return x / np.linalg.norm(x, axis=1, keepdims=True)
+
+    p = 3.0
+    gem = unit(np.mean(np.maximum(fmap, 1e-6) ** p, axis=2) ** (1 / p))
+    avg = unit(fmap.mean(axis=2))
+    got_gem = get_extractor("efficientnet-lite0", block=block, pooling="gem", gem_p=p)(images)
+    got_avg = get_extractor("efficientnet-lite0", block=block, pooling="avg")(images)
+    np.testing.assert_allclose(got_gem, gem, atol=2e-5)
+    np.testing.assert_allclose(got_avg, avg, atol=2e-5)
+    assert np.abs(gem - avg).max() > 1e-2  # the two poolings differ on these images
 
 
 def test_thread_count_restored(default):
@@ -243,13 +269,14 @@ def test_describe_cached_does_not_load_on_hit():
     assert loads == [1, 1]
 
 
-def test_cache_hit_is_fast_for_6700_images():
-    ims = _images(6700, 32, 64, seed=5)
+def test_cache_hit_does_not_describe_again(monkeypatch):
+    """A cache hit returns the stored descriptors without running the extractor
+    (its speed is measured in benchmarks/bench_cache.py)."""
+    ims = _images(300, 32, 64, seed=5)
     ex = PatchNormExtractor()
-    describe(ims, ex, cache=True)
-    t = time.perf_counter()
-    describe(ims, ex, cache=True)
-    assert time.perf_counter() - t < 1.0
+    first = describe(ims, ex, cache=True)
+    monkeypatch.setattr(features, "_call", lambda *a, **k: pytest.fail("the extractor ran"))
+    np.testing.assert_array_equal(describe(ims, ex, cache=True), first)
 
 
 def test_custom_extractor_without_config_cannot_cache():

@@ -295,16 +295,14 @@ def test_fusion_progression_ends_at_the_table(rng):
     assert prog["best_single"].is_monotonic_increasing
 
 
-def test_big_table_is_fast(rng):
-    # 7 conditions x 800 places x 128 dimensions: 21 similarity matrices, 13 x 7 cells.
-    import time
-
+def test_big_table_shape(rng):
+    # 7 conditions x 800 places x 128 dimensions: 13 x 7 cells (its time relative to
+    # the bare similarity matrices is measured in benchmarks/bench_timings.py).
     base = rng.standard_normal((800, 128), dtype=np.float32)
     descs = {f"c{k}": base + rng.standard_normal((800, 128), dtype=np.float32) for k in range(7)}
-    start = time.perf_counter()
     t = multi_reference_table(descs, methods=ALL_METHODS)
-    assert time.perf_counter() - start < 10
     assert t.recall.shape == (7 + 6, 7)
+    assert np.isnan(t.recall.values).sum() == 7  # each condition is no reference of itself
 
 
 # -- stored descriptors ---------------------------------------------------------------
