@@ -32,6 +32,32 @@ def test_hand_computed_two_sets():
         assert DistanceMatrixAggregation([a, b], reduce).rank(q, k=2).tolist() == [expected]
 
 
+def test_hand_computed_three_sets_where_the_reducers_disagree():
+    # Cosine distances of the query [1, 0] to each place (rows) in each set (columns):
+    dist = np.array([[0.0, 0.9, 0.9],     # mean .600  min 0   max .90  median .90
+                     [0.5, 0.5, 0.5],     # mean .500  min .5  max .50  median .50
+                     [0.2, 0.45, 0.95]])  # mean .533  min .2  max .95  median .45
+    cos = 1 - dist
+    sets = np.stack([cos.T, np.sqrt(1 - cos.T**2)], axis=-1)  # (3 sets, 3 places, 2)
+    q = [[1.0, 0.0]]
+    expected = {"mean": [1, 2, 0], "min": [0, 2, 1], "max": [1, 0, 2], "median": [2, 1, 0]}
+    for reduce, ranking in expected.items():
+        dma = DistanceMatrixAggregation(sets, reduce)
+        assert dma.rank(q, k=3).tolist() == [ranking], reduce
+    np.testing.assert_allclose(
+        DistanceMatrixAggregation(sets, "median").distances(q), [[0.9, 0.5, 0.45]], atol=1e-6
+    )
+    np.testing.assert_allclose(
+        DistanceMatrixAggregation(sets, "mean").distances(q), [[0.6, 0.5, (0.2 + 0.45 + 0.95) / 3]], atol=1e-6
+    )
+    # even K: the median of 4 is the mean of the middle two
+    four = np.concatenate([sets, sets[:1]])  # place distances (0, .9, .9, 0), (.5 x 4), (.2, .45, .95, .2)
+    np.testing.assert_allclose(
+        DistanceMatrixAggregation(four, "median").distances(q), [[0.45, 0.5, 0.325]], atol=1e-6
+    )
+    assert Pooling(sets).rank(q, k=3).tolist() == [[0, 2, 1]]  # the best copy: min distance
+
+
 def test_costs_and_memory():
     sets = np.ones((3, 10, 4), dtype=np.float32)
     single, hops, pooling, *dmas = all_maps(sets)
@@ -87,7 +113,12 @@ def test_dma_blocked_equals_full(rng):
     full = DistanceMatrixAggregation(sets, "median")
     tiny = DistanceMatrixAggregation(sets, "median", block_bytes=1)
     np.testing.assert_array_equal(full.rank(q, 4), tiny.rank(q, 4))
-    expected = np.argsort(full.distances(q), axis=1, kind="stable")[:, :4]
+    # the median of the three cosine distances, computed here in float64
+    s64 = sets.astype(np.float64) / np.linalg.norm(sets, axis=2, keepdims=True)
+    q64 = q.astype(np.float64) / np.linalg.norm(q, axis=1, keepdims=True)
+    median = np.median(1 - np.einsum("qd,kmd->kqm", q64, s64), axis=0)
+    np.testing.assert_allclose(full.distances(q), median, atol=1e-6)
+    expected = np.argsort(median, axis=1, kind="stable")[:, :4]
     np.testing.assert_array_equal(full.rank(q, 4), expected)
 
 

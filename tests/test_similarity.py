@@ -97,11 +97,22 @@ def test_blocked_top_k_equals_brute_force(seed, n_queries, n_refs, dim, k, block
         np.testing.assert_array_equal(idx[clear], expected[clear])
 
 
+# A row on which np.argpartition(-row, 2)[:3] picks columns 5, 6, 15 (numpy 2.4): the
+# three best are 5, 6 and 10, and the tie at 2 must go to the lower index, 10.
+AMBIGUOUS_ROW = [1, 1, 0, 1, 1, 2, 2, 1, 1, 1, 2, 0, 1, 0, 1, 2, 1, 1, 2, 1, 2, 0, 1, 2, 2,
+                 1, 1, 1, 1, 0, 2, 0, 1, 0, 2, 2, 2]
+
+
 def test_select_top_k_ties_when_argpartition_is_ambiguous():
     scores = np.array([[0.5, 0.9, 0.5, 0.5, 0.1, 0.5]], dtype=np.float32)
     idx, vals = select_top_k(scores, 3)
     np.testing.assert_array_equal(idx, [[1, 0, 2]])
     np.testing.assert_array_equal(vals, np.float32([[0.9, 0.5, 0.5]]))
+    scores = np.array([AMBIGUOUS_ROW, AMBIGUOUS_ROW[::-1]], dtype=np.float32)
+    assert sorted(np.argpartition(-scores[0], 2)[:3]) != [5, 6, 10]  # the fix-up is needed
+    idx, vals = select_top_k(scores, 3)
+    np.testing.assert_array_equal(idx, [[5, 6, 10], [0, 1, 2]])
+    np.testing.assert_array_equal(vals, np.full((2, 3), 2, np.float32))
 
 
 def test_top_k_memory_is_blocked(monkeypatch):

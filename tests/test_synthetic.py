@@ -85,9 +85,20 @@ def test_describe_augmented_caches_by_parameters():
 
 
 def test_augmented_descriptors_feed_multi_reference_table():
-    rng = np.random.default_rng(0)
-    places = rng.standard_normal((30, 16)).astype(np.float32)
-    d = {c: places + 0.5 * rng.standard_normal((30, 16)).astype(np.float32)
-         for c in ["original", "darken", "night"]}
-    t = hl.multi_reference_table(d, queries=["night"], references=["original", "darken"])
-    assert list(t.recall.index) == ["original", "darken", "dMat mean", "Pooling", "HOPS"]
+    """describe_augmented's output is the augmented images described, and the table
+    built on it ranks with the reference maps on those very descriptors."""
+    images = _images(n=30, h=24, w=32, seed=4)
+    ex = hl.PatchNormExtractor()
+    refs = synthetic.describe_augmented(images, ("darken", "down_up"), seed=2, extractor=ex)
+    assert list(refs) == ["original", "darken", "down_up"]
+    np.testing.assert_allclose(refs["original"], ex(images), atol=1e-6)
+    darkened = synthetic.augment_images(images, "darken", seed=2)
+    assert not np.array_equal(darkened, images)
+    np.testing.assert_allclose(refs["darken"], ex(darkened), atol=1e-6)
+    night = synthetic.augment_images(images, "poisson_noise", seed=5)
+    d = dict(refs, night=ex(night))
+    t = hl.multi_reference_table(d, queries=["night"], references=["original", "darken", "down_up"])
+    assert list(t.recall.index) == ["original", "darken", "down_up", "dMat mean", "Pooling", "HOPS"]
+    truth = np.arange(len(images))
+    want = 100 * hl.recall_at_n(hl.HOPS(list(refs.values())).rank(d["night"]), truth, 1)[1]
+    assert t.recall.loc["HOPS", "night"] == want

@@ -29,9 +29,14 @@ def test_cosine_pdf_integrates_to_one_with_variance_one_over_n(dim):
 def test_cosine_pdf_matches_simulation(rng):
     dim = 64
     c = np.sum(_unit(rng, 20000, dim) * _unit(rng, 20000, dim), axis=1)
-    hist, edges = np.histogram(c, bins=20, range=(-0.4, 0.4), density=True)
-    centres = (edges[1:] + edges[:-1]) / 2
-    np.testing.assert_allclose(hist, random_cosine_pdf(centres, dim) * (c.size / c.size), atol=0.12)
+    counts, edges = np.histogram(c, bins=20, range=(-0.4, 0.4))
+    # the expected count of every bin (the density integrated over it), and a bound of
+    # 4.5 binomial standard deviations per bin: the density spans 0.02 to 3.2 here, so
+    # one absolute tolerance would be loose in the tails and tight at the centre
+    p = np.array([integrate.quad(lambda x: random_cosine_pdf(x, dim), a, b)[0]
+                  for a, b in zip(edges[:-1], edges[1:])])
+    expected = c.size * p
+    assert np.all(np.abs(counts - expected) <= 4.5 * np.sqrt(expected * (1 - p))), (counts, expected.round())
     assert c.std() == pytest.approx(random_cosine_std(dim), rel=0.03)
 
 
@@ -41,9 +46,9 @@ def test_tail_bound_holds_and_rejects_bad_args(rng):
     for eps in [0.05, 0.1, 0.15, 0.2]:
         assert (c >= eps).mean() <= cosine_tail_bound(dim, eps)
     assert cosine_tail_bound(dim, 0.0) == 1.0
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"eps must lie in \[0, 1\]; got 1.5"):
         cosine_tail_bound(dim, 1.5)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="dim must be >= 1"):
         random_cosine_std(0)
 
 
@@ -58,7 +63,7 @@ def test_bundle_member_and_nonmember_cosines_match_simulation(rng, k):
     sem = member_cos.std() / np.sqrt(trials)
     assert abs(member_cos.mean() - bundle_member_cosine(k, dim)) < 4 * sem + 1e-6
     assert nonmember_cos.std() == pytest.approx(bundle_nonmember_std(k, dim), rel=0.06)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="n_bundled must be >= 1"):
         bundle_member_cosine(0, dim)
 
 

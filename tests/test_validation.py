@@ -54,7 +54,7 @@ def test_check_reference_sets_shapes():
         check_reference_sets([])
     with pytest.raises(ValueError, match=r"got an array of shape \(3, 2\)"):
         check_reference_sets(np.ones((3, 2)))
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match=r"reference_sets must be a sequence .* got a int"):
         check_reference_sets(5)
     with pytest.raises(ValueError, match=r"reference_sets\[1\] contains 1 non-finite"):
         check_reference_sets([np.ones((2, 2)), [[1, np.nan], [1, 1]]])
@@ -66,12 +66,12 @@ def test_check_positive_int_and_labels():
         check_positive_int(3, "k", maximum=2)
     with pytest.raises(ValueError, match="k must be >= 1; got 0"):
         check_positive_int(0, "k")
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="k must be an integer; got 1.5"):
         check_positive_int(1.5, "k")
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="k must be an integer; got True"):
         check_positive_int(True, "k")
     assert check_labels([1.0, 2.0], "t").dtype == np.int64
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="t must hold integers; got dtype float64"):
         check_labels([1.5], "t")
     with pytest.raises(ValueError, match="t has 2 entries; expected 3"):
         check_labels([1, 2], "t", n=3)

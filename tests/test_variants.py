@@ -60,7 +60,7 @@ def test_decayed_bundle_and_running_signatures_agree(rng):
     assert "decay=0.5" in repr(sig)
     with pytest.raises(ValueError, match=r"\[0, 1\]"):
         decayed_bundle(sets, 1.5)
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match=r"decay must be a number in \[0, 1\]; got True"):
         ForgettingSignatures(2, 2, decay=True)
 
 
