@@ -2,6 +2,7 @@
 #   make book   build the book (HTML in _build/html/index.html)
 #   make test   unit tests + every chapter executed with nbmake + the HTML built with -W
 #   make bench  the top_k performance benchmark (needs ~6 GiB RAM and a few minutes)
+#   make mutation  mutation testing of the core modules (mutmut; ~45 min on 2 shared cores)
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -13,7 +14,7 @@ ifneq ($(wildcard ../shared/data),)
 export HOPSLITE_DATA ?= $(abspath ../shared/data)
 endif
 
-.PHONY: book test unit bench clean
+.PHONY: book test unit bench mutation clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -43,5 +44,13 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_top_k.py
 
+# Mutation testing of the core (hdc, similarity, maps, metrics, _validation) against
+# their fast unit tests; configuration in pyproject.toml [tool.mutmut], survivors
+# explained in docs/mutation.md. Not part of `make test` (too slow for CI).
+mutation: $(STAMP)
+	rm -rf mutants
+	$(VENV)/bin/mutmut run --max-children 2
+	$(PY) tools/mutation_score.py
+
 clean:
-	rm -rf _build
+	rm -rf _build mutants

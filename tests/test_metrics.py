@@ -52,3 +52,20 @@ def test_match_errors():
     errors = match_errors([[3, 0], [1, 9], [5, 5]], [1, 1, 8])
     np.testing.assert_array_equal(errors, [2, 0, -3])
     assert errors.dtype == np.int64
+
+
+def test_error_messages_in_full():
+    with pytest.raises(ValueError, match=r"^n is empty; give at least one N$"):
+        recall_at_n([[1]], [1], n=())
+    with pytest.raises(
+        ValueError,
+        match=r"^ranked_places must be 2-D \(Q, k\); got 1-D shape \(2,\) \(use ranked\[:, None\] for a single",
+    ):
+        match_errors([1, 2], [1, 2])
+    with pytest.raises(ValueError, match=r"^ranked_places must be a non-empty \(Q, k\) array; got shape \(2, 0\)$"):
+        recall_at_n(np.zeros((2, 0), int), [1, 2], n=1)
+    with pytest.raises(TypeError, match=r"^ranked_places must hold integer place indices; got dtype float64$"):
+        match_errors([[1.0]], [1])
+    ranked = np.array([[3, 1]], dtype=np.int32)
+    assert recall_at_n(ranked, [1], n=2) == {2: 1.0} and match_errors(ranked, [1]).dtype == np.int64
+    assert recall_at_n(np.array([[3, 1]], dtype=np.uint8), [2], n=(2, 1), tolerance=1) == {2: 1.0, 1: 1.0}

@@ -88,3 +88,84 @@ def test_finite_fast_path_still_locates_bad_values_and_survives_overflow():
 def test_rows_too_small_to_normalise_are_rejected():
     with pytest.raises(ValueError, match="too small to square"):
         check_matrix([[1e-30, 0.0], [1, 1]], "x", nonzero_rows=True)
+
+
+def test_type_errors_describe_what_came():
+    from hopslite._validation import check_condition_sets
+
+    with pytest.raises(TypeError, match=r"^x must be a 2-D numeric array; got a NoneType$"):
+        check_matrix(None, "x")
+    with pytest.raises(TypeError, match=r"^x must be a 2-D numeric array; got a str$"):
+        check_matrix("abc", "x")
+    with pytest.raises(TypeError, match=r"^x must hold real numbers; got dtype complex128$"):
+        check_matrix(np.ones((2, 2)) * 1j, "x")
+    with pytest.raises(ValueError, match=r"^x could not be read as a numeric array \(ragged rows or mixed types\?\)$"):
+        check_matrix(np.array([[1], "a"], dtype=object), "x")
+    with pytest.raises(TypeError, match=r"^s must be a sequence of \(M, D\) arrays or one \(K, M, D\) array; got a dict$"):
+        check_reference_sets({"a": np.ones((2, 2))}, "s")
+    with pytest.raises(TypeError, match=r"^d must be a mapping \{condition name: \(M, D\) array\}; got a list$"):
+        check_condition_sets([np.ones((2, 2))], "d")
+
+
+def test_check_reference_sets_converts_every_set():
+    sets = check_reference_sets([[[1, 2]], np.array([[3, 4]], dtype=np.float64)], dtype=np.float64)
+    assert sets.dtype == np.float64 and sets.tolist() == [[[1.0, 2.0]], [[3.0, 4.0]]]
+    sets = check_reference_sets(np.arange(12).reshape(3, 2, 2))
+    assert sets.dtype == np.float32 and sets.shape == (3, 2, 2) and sets[2, 1, 1] == 11
+    with pytest.raises(ValueError, match=r"^reference_sets\[0\] contains 1 non-finite"):
+        check_reference_sets([[[np.inf, 1.0]], [[1.0, 1.0]]])
+    with pytest.raises(ValueError, match=r"^reference_sets holds 1 sets; at least 2 needed$"):
+        check_reference_sets([np.ones((2, 2))], min_sets=2)
+
+
+def test_check_labels_shapes_and_values():
+    out = check_labels(np.array([3, 1], dtype=np.int32), "t")
+    assert out.dtype == np.int64 and out.tolist() == [3, 1]
+    x = np.array([4, 5], dtype=np.int64)
+    assert check_labels(x, "t") is x  # no copy when already int64
+    assert check_labels([2.0, -1.0], "t").tolist() == [2, -1]
+    assert check_labels([], "t").shape == (0,)
+    with pytest.raises(ValueError, match=r"^t must be 1-D; got shape \(1, 2\)$"):
+        check_labels([[1, 2]], "t")
+    with pytest.raises(TypeError, match=r"^t must hold integers; got dtype float64$"):
+        check_labels([np.nan], "t")
+    with pytest.raises(TypeError, match=r"^t must hold integers; got dtype <U1$"):
+        check_labels(["a"], "t")
+
+
+def test_check_condition_sets():
+    from hopslite._validation import check_condition_sets
+
+    out = check_condition_sets({"day": [[1, 0], [0, 2]], "night": np.ones((2, 2), np.float64)})
+    assert list(out) == ["day", "night"]
+    assert all(v.dtype == np.float32 and v.shape == (2, 2) for v in out.values())
+    np.testing.assert_array_equal(out["day"], [[1, 0], [0, 2]])
+    with pytest.raises(ValueError, match=r"^descriptors holds 1 condition\(s\) \['day'\]; at least 2 are needed"):
+        check_condition_sets({"day": np.ones((2, 2))})
+    with pytest.raises(TypeError, match=r"^descriptors keys must be non-empty condition names; got ''$"):
+        check_condition_sets({"day": np.ones((2, 2)), "": np.ones((2, 2))})
+    with pytest.raises(TypeError, match=r"^descriptors keys must be non-empty condition names; got 3$"):
+        check_condition_sets({"day": np.ones((2, 2)), 3: np.ones((2, 2))})
+    with pytest.raises(
+        ValueError,
+        match=r"^d\['night'\] has 3 places \(rows\); expected 2 like d\['day'\] \(row i must be place i",
+    ):
+        check_condition_sets({"day": np.ones((2, 2)), "night": np.ones((3, 2))}, "d")
+    with pytest.raises(
+        ValueError,
+        match=r"^d\['dusk'\] has 3 dimensions; expected 2 like d\['day'\] \(every condition needs the same",
+    ):
+        check_condition_sets({"day": np.ones((2, 2)), "night": np.ones((2, 2)), "dusk": np.ones((2, 3))}, "d")
+    with pytest.raises(ValueError, match=r"^descriptors\['night'\] has 1 all-zero rows"):
+        check_condition_sets({"day": np.ones((2, 2)), "night": [[1, 1], [0, 0]]})
+
+
+def test_check_tolerance():
+    from hopslite._validation import check_tolerance
+
+    assert check_tolerance(np.int64(2)) == 2 and type(check_tolerance(np.int64(2))) is int
+    assert check_tolerance(0) == 0
+    with pytest.raises(TypeError, match=r"^tolerance must be an integer number of frames; got True$"):
+        check_tolerance(True)
+    with pytest.raises(ValueError, match=r"^tolerance must be >= 0; got -1$"):
+        check_tolerance(-1)
