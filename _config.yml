@@ -49,7 +49,7 @@ sphinx:
     math_numfig: true
     html_show_copyright: false
     suppress_warnings: ["mystnb.unknown_mime_type"]
-    # hopslite.display tables carry text/html (Jupyter) and text/markdown (a MyST
+    # hopslite.report.markup tables carry text/html (Jupyter) and text/markdown (a MyST
     # {table} directive, numbered): the book renders the Markdown, parsed as MyST.
     nb_mime_priority_overrides: [["*", "text/markdown", 1]]
     nb_render_markdown_format: myst

@@ -11,7 +11,7 @@ Usage::
     python benchmarks/calibrate_world.py [--places N] [--seed 0]
         [--presets urban railway forest] [--descriptor auto|default|patchnorm-standin]
 
-``auto`` uses ``hopslite.features.describe`` (the bundled default descriptor) when it
+``auto`` uses ``hopslite.data.features.describe`` (the bundled default descriptor) when it
 imports, else a stand-in: greyscale images resized to 32x24, normalised per 8x8 patch
 (zero mean, unit variance), flattened; cosine nearest neighbour.
 """
@@ -27,7 +27,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hopslite.world import PRESETS, render_world  # noqa: E402
+from hopslite.data.world import PRESETS, render_world  # noqa: E402
 
 
 #: Route lengths: RobotCar (3876) and Nordland (3975) scaled down to 1000 places so a
@@ -52,13 +52,13 @@ def patchnorm_standin(images: np.ndarray, size=(32, 24), patch=8) -> np.ndarray:
 def get_describer(kind: str):
     if kind in ("auto", "default"):
         try:
-            from hopslite.features import describe
+            from hopslite.data.features import describe
 
-            return "hopslite.features.describe (default)", lambda ims: describe(ims, progress=False)
+            return "hopslite.data.features.describe (default)", lambda ims: describe(ims, progress=False)
         except Exception as exc:  # noqa: BLE001 - the module may not exist yet
             if kind == "default":
                 raise
-            print(f"[hopslite.features unavailable ({exc!r}); using the patchnorm stand-in]")
+            print(f"[hopslite.data.features unavailable ({exc!r}); using the patchnorm stand-in]")
     return "patch-normalised 32x24 greyscale stand-in", patchnorm_standin
 
 

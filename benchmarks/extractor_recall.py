@@ -1,5 +1,5 @@
 """Recall@1 of descriptor configurations on nordland-mini (and corridor): the sweep
-that chose ``hopslite.features.DEFAULT_CONFIG``.
+that chose ``hopslite.data.features.DEFAULT_CONFIG``.
 
 Usage (from the repository root)::
 
@@ -38,7 +38,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from hopslite.features import (  # noqa: E402
+from hopslite.data.features import (  # noqa: E402
     DEFAULT_CONFIG,
     EfficientNetLite0Extractor,
     PatchNormExtractor,

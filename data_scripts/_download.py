@@ -10,7 +10,7 @@ bar. The rules every helper follows:
 - Where no checksum is published, the SHA-256 of the first complete download is
   recorded in a sidecar ``<dest>.sha256`` and every later use is checked against it.
 - Archives are extracted into a temporary folder beside the target and renamed into
-  place (``hopslite.cache.atomic_dir``); members that would escape it are refused.
+  place (``hopslite.data.cache.atomic_dir``); members that would escape it are refused.
 - Failures raise :class:`DataScriptError` subclasses with one-line messages; the
   command-line entry points turn them into ``error: ...`` on stderr and exit code 1.
 """
@@ -351,7 +351,7 @@ def extract(archive: str | os.PathLike, dest: str | os.PathLike, *, strip_single
     -------
     Path to ``dest``.
     """
-    from hopslite.cache import atomic_dir
+    from hopslite.data.cache import atomic_dir
 
     archive, dest = Path(archive), Path(dest)
     if dest.is_dir():

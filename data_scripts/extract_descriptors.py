@@ -13,7 +13,7 @@ date). The method folder is assembled in a temporary folder and renamed into pla
 an interrupted run leaves no partial descriptors.
 
 Methods (:data:`METHODS`): ``default`` is the bundled extractor
-(``hopslite.features.describe``); the others load a network through ``torch.hub``
+(``hopslite.data.features.describe``); the others load a network through ``torch.hub``
 (which needs ``torchvision`` for most of them, and downloads their weights on first
 use). ``--hub-source local --hub-repo DIR`` loads ``DIR/hubconf.py`` instead, with
 ``torch.hub.load(DIR, entry, source="local")``.
@@ -46,8 +46,8 @@ IMAGENET_STD = (0.229, 0.224, 0.225)
 METHODS: dict[str, dict] = {
     "default": {
         "kind": "bundled",
-        "dim": None,  # whatever hopslite.features.describe returns
-        "notes": "hopslite.features.describe(images, extractor='default'); no download",
+        "dim": None,  # whatever hopslite.data.features.describe returns
+        "notes": "hopslite.data.features.describe(images, extractor='default'); no download",
     },
     "cosplace": {
         "kind": "hub",
@@ -143,7 +143,7 @@ for _name, _m in METHODS.items():
 def list_images(dataset_dir: Path) -> dict[str, list[Path]]:
     """Image paths per condition, in loader order.
 
-    Uses ``hopslite.datasets.load_dataset`` when it is importable; otherwise reads
+    Uses ``hopslite.data.datasets.load_dataset`` when it is importable; otherwise reads
     ``dataset.json`` and sorts like the loader documents: by index for sequences,
     by label then name for landmark sets.
 
@@ -163,7 +163,7 @@ def list_images(dataset_dir: Path) -> dict[str, list[Path]]:
             f"python -m data_scripts.get_dataset {dataset_dir.name} first"
         )
     try:
-        from hopslite.datasets import load_dataset  # written by another helper
+        from hopslite.data.datasets import load_dataset  # written by another helper
     except ImportError:
         load_dataset = None
     if load_dataset is not None:
@@ -254,11 +254,11 @@ def _hub_describe(model, paths, method, size, batch_size, device, progress):
 
 
 def _bundled_describe(dataset_dir: Path, condition: str, paths, extractor="default"):
-    """``hopslite.features.describe`` on the condition's images (as the loader decodes them)."""
-    from hopslite.features import describe  # written by another helper
+    """``hopslite.data.features.describe`` on the condition's images (as the loader decodes them)."""
+    from hopslite.data.features import describe  # written by another helper
 
     try:
-        from hopslite.datasets import load_dataset
+        from hopslite.data.datasets import load_dataset
     except ImportError:
         load_dataset = None
     if load_dataset is not None:
@@ -328,7 +328,7 @@ def extract(
     Path of ``<dataset>/descriptors/<method>/``, holding one (N, D) float32 ``.npy``
     per condition and ``meta.json``.
     """
-    from hopslite.cache import atomic_path, save_npy_atomic
+    from hopslite.data.cache import atomic_path, save_npy_atomic
 
     if method not in METHODS and not hub_repo:
         raise DataScriptError(f"unknown method {method!r}; choose one of {sorted(METHODS)} or pass --hub-repo")

@@ -1,4 +1,4 @@
-"""Download the paper's data sets and lay them out for ``hopslite.datasets``.
+"""Download the paper's data sets and lay them out for ``hopslite.data.datasets``.
 
 Usage::
 
@@ -686,7 +686,7 @@ def prepare(
     -------
     Path to ``target``.
     """
-    from hopslite.cache import atomic_dir
+    from hopslite.data.cache import atomic_dir
 
     entry = DATASETS[name]
     src, target = Path(src), Path(target)

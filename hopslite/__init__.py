@@ -5,16 +5,18 @@ Milford. Descriptors are float arrays with one row per image: M places, K refere
 sets, Q queries, D dimensions.
 """
 
-from . import augment, display, errors, landmarks, reduction, retrieval, scaling, synthetic, variants
-from .features import EfficientNetLite0Extractor, PatchNormExtractor, describe, describe_cached, get_extractor
-from .corpus import BOOK_WORLDS, book_worlds, dataset_descriptors, real_datasets
-from .datasets import Dataset, list_datasets, load_dataset
+from . import report
+from .data import augment, synthetic
+from .experiments import frame_errors, landmarks, reduction, retrieval, scaling, variants
+from .data.features import EfficientNetLite0Extractor, PatchNormExtractor, describe, describe_cached, get_extractor
+from .data.corpus import BOOK_WORLDS, book_worlds, dataset_descriptors, real_datasets
+from .data.datasets import Dataset, list_datasets, load_dataset
 from .hdc import PlaceSignatures, bind, bundle, gaussian_projection, permute, project, random_hypervectors
-from .identification import dataset_signature, identify_dataset
+from .experiments.identification import dataset_signature, identify_dataset
 from .maps import HOPS, DistanceMatrixAggregation, Pooling, ReferenceMap, SingleReference
 from .metrics import match_errors, recall_at_n
-from .world import PRESETS, render_landmarks, render_world
-from .tables import MultiReferenceTable, from_stored, fusion_progression, multi_reference_table
+from .data.world import PRESETS, render_landmarks, render_world
+from .experiments.tables import MultiReferenceTable, from_stored, fusion_progression, multi_reference_table
 from .similarity import cosine_similarity, l2_normalize, paired_cosine, top_k
 
 __version__ = "0.1.0"
@@ -56,9 +58,9 @@ __all__ = [
     "EfficientNetLite0Extractor",
     "PatchNormExtractor",
     "augment",
-    "display",
+    "report",
     "retrieval",
-    "errors",
+    "frame_errors",
     "synthetic",
     "landmarks",
     "scaling",

@@ -83,7 +83,7 @@ def _load_npy(files: list[Path], names: list[str] | None) -> dict[str, np.ndarra
 
 
 def _table(args) -> str:
-    from .tables import _DEFAULT_METHODS, from_stored, multi_reference_table
+    from .experiments.tables import _DEFAULT_METHODS, from_stored, multi_reference_table
 
     kwargs = dict(n=args.n, methods=args.methods or _DEFAULT_METHODS,
                   queries=args.queries, references=args.references)

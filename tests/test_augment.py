@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from hopslite.augment import darken, down_up, poisson_noise
+from hopslite.data.augment import darken, down_up, poisson_noise
 
 
 def _image(h=24, w=40, seed=1):

@@ -56,7 +56,7 @@ def test_config_uses_jupyter_book_v1_layout():
 
 # -- Numbered figures, tables and equations ------------------------------------------
 # A code cell that draws carries `mystnb.figure` metadata (name, caption): the book
-# wraps its plot in a numbered figure. Tables come from `hl.display.table(...,
+# wraps its plot in a numbered figure. Tables come from `hl.report.table(...,
 # name=...)`; equations are labelled `$$ ... $$ (eq-...)`. Every label is cited with
 # {numref} or {eq} in the book, except labels containing "-real-": those figures and
 # tables need the optional real datasets and may be missing, so the prose must not
@@ -73,7 +73,7 @@ def _cells(path):
 
 
 def _table_names(src: str) -> list[str]:
-    """The literal `name=` of every `display.table(...)` call in a code cell."""
+    """The literal `name=` of every `report.table(...)` call in a code cell."""
     from IPython.core.inputtransformer2 import TransformerManager
 
     tree = ast.parse(TransformerManager().transform_cell(src))  # %magics -> Python
@@ -81,10 +81,10 @@ def _table_names(src: str) -> list[str]:
     for node in ast.walk(tree):
         if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
                 and node.func.attr == "table" and isinstance(node.func.value, ast.Attribute)
-                and node.func.value.attr == "display"):
+                and node.func.value.attr == "report"):
             name = [k.value for k in node.keywords if k.arg == "name"]
             assert name and isinstance(name[0], ast.Constant), \
-                f"display.table needs a literal name=: {ast.unparse(node)[:80]}"
+                f"report.table needs a literal name=: {ast.unparse(node)[:80]}"
             names.append(name[0].value)
     return names
 

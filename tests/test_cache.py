@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from hopslite.cache import atomic_dir, atomic_path, cache_dir, content_key, save_npy_atomic
+from hopslite.data.cache import atomic_dir, atomic_path, cache_dir, content_key, save_npy_atomic
 
 
 def test_cache_dir_follows_env(tmp_path, monkeypatch):

@@ -108,7 +108,7 @@ def _png_1x1() -> bytes:
 
 @pytest.fixture
 def stored(tmp_path):
-    pytest.importorskip("hopslite.datasets")
+    pytest.importorskip("hopslite.data.datasets")
     folder = tmp_path / "toy-set"
     folder.mkdir()
     meta = {"name": "toy-set", "kind": "sequence", "conditions": list(ANGLES), "tolerance": 1}

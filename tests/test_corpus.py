@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from hopslite.corpus import BOOK_WORLDS, dataset_descriptors, real_datasets
-from hopslite.world import render_world
+from hopslite.data.corpus import BOOK_WORLDS, dataset_descriptors, real_datasets
+from hopslite.data.world import render_world
 
 from conftest import SHARED_DATA
 
@@ -10,7 +10,7 @@ from conftest import SHARED_DATA
 def test_dataset_descriptors_prefers_stored_then_caches(tmp_path, monkeypatch):
     ds = render_world("urban", 6, seed=1, root=tmp_path / "worlds")
     calls = []
-    import hopslite.features as features
+    import hopslite.data.features as features
 
     original = features.describe
 
@@ -42,6 +42,6 @@ def test_real_datasets_lists_only_real_sequence_sets(monkeypatch):
 
 
 def test_book_worlds_cover_the_presets():
-    from hopslite.world import PRESETS
+    from hopslite.data.world import PRESETS
 
     assert set(BOOK_WORLDS) == set(PRESETS)

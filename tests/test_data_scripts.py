@@ -265,7 +265,7 @@ def test_prepare_fake_gardens_point_end_to_end(server, tmp_path, monkeypatch):
     assert sorted(p.name for p in (target / "night_right").iterdir()) == [f"{i:05d}.jpg" for i in range(n)]
     assert not (tmp_path / ".downloads" / "gardens-point").exists()  # cleaned after success
     try:
-        from hopslite.datasets import load_dataset
+        from hopslite.data.datasets import load_dataset
     except ImportError:
         return
     ds = load_dataset(str(target))
@@ -482,9 +482,9 @@ def test_default_method_uses_bundled_describe(tiny_dataset, monkeypatch):
         calls.append((arr.shape, extractor))
         return arr.reshape(arr.shape[0], -1)[:, :5]
 
-    fake = types.ModuleType("hopslite.features")
+    fake = types.ModuleType("hopslite.data.features")
     fake.describe = describe
-    monkeypatch.setitem(sys.modules, "hopslite.features", fake)
+    monkeypatch.setitem(sys.modules, "hopslite.data.features", fake)
     out = ed.extract("tiny", "default", root, progress=False)
     assert np.load(out / "a.npy").shape == (3, 5)
     meta = json.loads((out / "meta.json").read_text())

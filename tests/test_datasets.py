@@ -1,4 +1,4 @@
-"""Tests of hopslite.datasets: the on-disk layout, its loader and its error messages."""
+"""Tests of hopslite.data.datasets: the on-disk layout, its loader and its error messages."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 import pytest
 
-from hopslite.datasets import Dataset, data_roots, list_datasets, load_dataset
+from hopslite.data.datasets import Dataset, data_roots, list_datasets, load_dataset
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = Path(os.environ.get("HOPSLITE_SHARED_DATA") or REPO_ROOT.parent / "shared" / "data")

@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hopslite import features
-from hopslite.features import (
+from hopslite.data import features
+from hopslite.data.features import (
     DEFAULT_CONFIG,
     EfficientNetLite0Extractor,
     PatchNormExtractor,

@@ -29,7 +29,7 @@ def test_identify_separates_random_environments(rng):
         identify_dataset(queries, np.zeros((1, 256)))
 
 
-from hopslite.identification import (
+from hopslite.experiments.identification import (
     identification_accuracy,
     identification_table,
     leave_one_out_signatures,

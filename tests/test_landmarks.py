@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import hopslite as hl
-from hopslite.landmarks import compression_table, landmark_recall, landmark_signatures
+from hopslite.experiments.landmarks import compression_table, landmark_recall, landmark_signatures
 
 
 def test_signatures_by_hand():

@@ -4,7 +4,7 @@ matplotlib.use("Agg")
 
 import matplotlib as mpl
 
-from hopslite.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style
+from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style
 
 
 def test_hops_is_the_papers_blue_and_first_in_the_cycle():
@@ -20,7 +20,7 @@ def test_heatmap_annotates_finite_cells_only():
     import numpy as np
     import pytest
 
-    from hopslite.plotting import heatmap
+    from hopslite.report.plotting import heatmap
 
     fig, ax = plt.subplots()
     heatmap([[1.0, np.nan], [3.0, 4.0]], ["a", "b"], ["x", "y"], ax=ax, colorbar_label="%")
@@ -37,7 +37,7 @@ def test_show_matches_borders_follow_correctness():
     import numpy as np
     import pytest
 
-    from hopslite.plotting import CORRECT_COLOR, WRONG_COLOR, show_matches
+    from hopslite.report.plotting import CORRECT_COLOR, WRONG_COLOR, show_matches
 
     img = np.zeros((4, 6, 3), np.uint8)
     fig = show_matches([img, img[..., 0]], [img, img], [img, img], [True, False], row_labels=["q0", "q1"])

@@ -3,7 +3,7 @@ import pandas as pd
 import pytest
 
 import hopslite as hl
-from hopslite.reduction import best_single_reference, projection_sweep, smallest_matching_dim
+from hopslite.experiments.reduction import best_single_reference, projection_sweep, smallest_matching_dim
 
 
 def _world(rng, m=60, d=128, conditions=("a", "b", "c", "d"), noise=(0.6, 0.9, 1.2, 1.5)):

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import hopslite as hl
-from hopslite.retrieval import offset_profile, pick_examples, recall_curve, recall_vs_tolerance
+from hopslite.experiments.retrieval import offset_profile, pick_examples, recall_curve, recall_vs_tolerance
 
 RANKED = np.array([[0, 5, 9], [3, 1, 2], [7, 8, 2], [4, 4, 4]])
 TRUE = np.array([0, 2, 2, 9])

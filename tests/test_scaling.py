@@ -3,7 +3,7 @@ import pandas as pd
 import pytest
 
 import hopslite as hl
-from hopslite import scaling, theory
+from hopslite.experiments import scaling, theory
 
 
 def test_sample_descriptor_model_shapes_and_structure():

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import hopslite as hl
-from hopslite import augment, synthetic
+from hopslite.data import augment, synthetic
 
 
 def _images(n=4, h=12, w=16, seed=0):

@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from hopslite import HOPS, DistanceMatrixAggregation, Pooling, SingleReference, recall_at_n
-from hopslite.tables import MultiReferenceTable, from_stored, fusion_progression, multi_reference_table
+from hopslite.experiments.tables import MultiReferenceTable, from_stored, fusion_progression, multi_reference_table
 
 ALL_METHODS = ["single", "dmat mean", "dmat min", "dmat max", "dmat median", "pooling", "hops"]
 
@@ -331,7 +331,7 @@ def make_stored_dataset(root, descs, method="toy", tolerance=0, name="toy-set"):
 
 
 def test_from_stored(tmp_path):
-    pytest.importorskip("hopslite.datasets")
+    pytest.importorskip("hopslite.data.datasets")
     descs = {c: unit(v) for c, v in ANGLES.items()}
     folder = make_stored_dataset(tmp_path, descs, tolerance=1)
     by_name = from_stored("toy-set", "toy", root=tmp_path)
@@ -341,7 +341,7 @@ def test_from_stored(tmp_path):
 
 
 def test_from_stored_names_what_is_missing(tmp_path):
-    pytest.importorskip("hopslite.datasets")
+    pytest.importorskip("hopslite.data.datasets")
     folder = make_stored_dataset(tmp_path, {c: unit(v) for c, v in ANGLES.items()})
     with pytest.raises(FileNotFoundError, match=r"no stored descriptors for method 'netvlad'.*available methods: \['toy'\]"):
         from_stored(folder, "netvlad")

@@ -3,7 +3,7 @@ import pytest
 from scipy import integrate
 
 from hopslite import bundle, cosine_similarity
-from hopslite.theory import (
+from hopslite.experiments.theory import (
     bundle_member_cosine,
     bundle_nonmember_std,
     cosine_tail_bound,
@@ -64,7 +64,7 @@ def test_bundle_member_and_nonmember_cosines_match_simulation(rng, k):
 
 # --- the descriptor model of the scaling chapter ------------------------------------
 
-from hopslite import theory as _th  # noqa: E402
+from hopslite.experiments import theory as _th  # noqa: E402
 
 
 def test_score_moments_hand_computed():

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from hopslite import HOPS, SingleReference, bundle, cosine_similarity, random_hypervectors, top_k
-from hopslite.variants import (
+from hopslite.experiments.variants import (
     BinaryHOPS,
     ForgettingSignatures,
     binarize,

@@ -1,13 +1,13 @@
-"""Tests of hopslite.world: the procedural multi-condition world (tiny renders only)."""
+"""Tests of hopslite.data.world: the procedural multi-condition world (tiny renders only)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-import hopslite.world as world
-from hopslite.datasets import list_datasets, load_dataset
-from hopslite.world import IMAGE_SIZE, PRESETS, render_landmarks, render_world
+import hopslite.data.world as world
+from hopslite.data.datasets import list_datasets, load_dataset
+from hopslite.data.world import IMAGE_SIZE, PRESETS, render_landmarks, render_world
 
 W, H = IMAGE_SIZE
 

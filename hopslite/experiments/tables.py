@@ -33,12 +33,12 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .display import pipe_table
-from ._validation import check_condition_sets, check_matrix, check_positive_int, check_tolerance
-from .maps import _REDUCERS
-from .metrics import recall_at_n
-from .plotting import HOPS_COLOR
-from .similarity import DEFAULT_BLOCK_BYTES, _block_rows, _iter_blocks, select_top_k
+from ..report.markup import pipe_table
+from .._validation import check_condition_sets, check_matrix, check_positive_int, check_tolerance
+from ..maps import _REDUCERS
+from ..metrics import recall_at_n
+from ..report.plotting import HOPS_COLOR
+from ..similarity import DEFAULT_BLOCK_BYTES, _block_rows, _iter_blocks, select_top_k
 
 __all__ = ["MultiReferenceTable", "multi_reference_table", "fusion_progression", "from_stored", "ORACLE_ROW"]
 
@@ -673,7 +673,7 @@ def from_stored(dataset, method: str, *, root=None, **kwargs) -> MultiReferenceT
 
     Parameters
     ----------
-    dataset : hopslite.datasets.Dataset, or a dataset name or folder path
+    dataset : hopslite.data.datasets.Dataset, or a dataset name or folder path
         A sequence dataset with ``descriptors/<method>/<condition>.npy`` files.
     method : str
         The descriptor folder name (see ``Dataset.descriptor_methods()``).
@@ -691,7 +691,7 @@ def from_stored(dataset, method: str, *, root=None, **kwargs) -> MultiReferenceT
         A stored file is unreadable or the conditions do not align.
     """
     if isinstance(dataset, (str, os.PathLike)):
-        from .datasets import load_dataset
+        from ..data.datasets import load_dataset
 
         dataset = load_dataset(dataset, root=root)
     conds = list(dataset.conditions)

@@ -34,7 +34,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ._validation import check_positive_int
+from .._validation import check_positive_int
 from .cache import cache_dir, content_key, save_npy_atomic
 
 __all__ = [

@@ -37,7 +37,7 @@ def real_datasets(kind: str | None = "sequence", root=None) -> dict[str, Dataset
     Parameters
     ----------
     kind : "sequence", "landmarks" or None (any)
-    root : data root(s), as for :func:`hopslite.datasets.load_dataset`
+    root : data root(s), as for :func:`hopslite.data.datasets.load_dataset`
 
     Returns
     -------
@@ -74,7 +74,7 @@ def dataset_descriptors(
     dataset : Dataset
     extractor : str
         A stored-descriptor method name, or an extractor name for
-        :func:`hopslite.features.get_extractor` (``"default"``, ``"patchnorm"``).
+        :func:`hopslite.data.features.get_extractor` (``"default"``, ``"patchnorm"``).
     conditions : sequence of str, optional
         Default: all of ``dataset.conditions``.
 

@@ -24,7 +24,7 @@ from typing import Mapping
 
 import numpy as np
 
-from ._validation import check_labels, check_positive_int, check_tolerance
+from .._validation import check_labels, check_positive_int, check_tolerance
 
 __all__ = ["ERROR_CLASSES", "classify_errors", "error_transitions", "error_summary", "error_histogram"]
 

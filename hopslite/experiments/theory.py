@@ -10,7 +10,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import optimize, special
 
-from ._validation import check_positive_int
+from .._validation import check_positive_int
 
 __all__ = [
     "random_cosine_pdf",

@@ -3,7 +3,7 @@ import pandas as pd
 import pytest
 
 from hopslite import SingleReference, match_errors, recall_at_n
-from hopslite.errors import (
+from hopslite.experiments.frame_errors import (
     ERROR_CLASSES,
     classify_errors,
     error_histogram,

@@ -19,11 +19,11 @@ from typing import Sequence
 
 import numpy as np
 
-from ._validation import check_labels, check_matrix, check_positive_int
-from .hdc import PlaceSignatures, gaussian_projection, project
-from .maps import SingleReference
-from .metrics import recall_at_n
-from .similarity import l2_normalize
+from .._validation import check_labels, check_matrix, check_positive_int
+from ..hdc import PlaceSignatures, gaussian_projection, project
+from ..maps import SingleReference
+from ..metrics import recall_at_n
+from ..similarity import l2_normalize
 
 __all__ = ["landmark_signatures", "landmark_recall", "compression_table"]
 

@@ -1,7 +1,7 @@
 """Synthetic reference sets: several "conditions" made from one traverse (paper Sec. 4.6).
 
 When only one reference traverse exists, extra reference sets can be made by degrading
-its images (darkening, photon noise, resolution loss, see :mod:`hopslite.augment`).
+its images (darkening, photon noise, resolution loss, see :mod:`hopslite.data.augment`).
 Row i of every synthetic set is still place i, so the sets are aligned like real
 traverses and any multi-reference map (HOPS, pooling, distance-matrix averaging) can
 fuse them.
@@ -30,7 +30,7 @@ from .features import _as_image_list, describe, describe_cached
 __all__ = ["AUGMENTATIONS", "augmentation_params", "augment_images", "augmented_sets",
            "describe_augmented"]
 
-#: The augmentations of the paper's Table 4, by name (functions of :mod:`hopslite.augment`).
+#: The augmentations of the paper's Table 4, by name (functions of :mod:`hopslite.data.augment`).
 AUGMENTATIONS = {
     "darken": augment.darken,
     "poisson_noise": augment.poisson_noise,
@@ -61,7 +61,7 @@ def augmentation_params(name: str, params: Mapping | None = None) -> dict:
     Returns
     -------
     dict parameter name -> value, sorted by name (used in cache keys, so that a
-    change of a default in :mod:`hopslite.augment` changes the key).
+    change of a default in :mod:`hopslite.data.augment` changes the key).
 
     Raises
     ------
@@ -106,7 +106,7 @@ def augment_images(images, name: str, *, seed: int = 0, params: Mapping | None =
         Image i is degraded with ``SeedSequence([seed, crc32(name), i])``: the result
         of image i does not depend on the other images or on the batch size.
     params : mapping, optional
-        Keyword parameters of the augmentation (defaults of :mod:`hopslite.augment`
+        Keyword parameters of the augmentation (defaults of :mod:`hopslite.data.augment`
         otherwise).
 
     Returns

@@ -10,7 +10,7 @@ set); ``docs/data_layout.md`` describes the layout in full. Two kinds exist:
     when ``|i - j| <= tolerance``.
 ``"landmarks"``
     ``<condition>/<label>/<name>.png|jpg``: unstructured sets (Google Landmarks v2
-    micro, :func:`hopslite.world.render_landmarks`) with a variable number of images
+    micro, :func:`hopslite.data.world.render_landmarks`) with a variable number of images
     per landmark; a match is correct when the labels are equal.
 
 Precomputed descriptors may be stored beside the images, in
@@ -61,7 +61,7 @@ def data_roots(root: str | os.PathLike | Sequence[str | os.PathLike] | None = No
     -------
     list of Path: ``root`` if given, else the entries of ``$HOPSLITE_DATA``
     (``os.pathsep``-separated), else ``~/.local/share/hopslite``; then
-    ``cache_dir("worlds")``, where :mod:`hopslite.world` renders.
+    ``cache_dir("worlds")``, where :mod:`hopslite.data.world` renders.
     """
     if root is not None:
         roots = [root] if isinstance(root, (str, os.PathLike)) else list(root)
@@ -447,7 +447,7 @@ class Dataset:
         ``meta`` (JSON-serialisable: extractor, image size, dimension...) is written to
         ``descriptors/<method>/meta.json`` when given.
         """
-        from ._validation import check_matrix
+        from .._validation import check_matrix
 
         self._check_condition(condition)
         if not method or "/" in method or method.startswith("."):

@@ -1,6 +1,6 @@
 """Numbered tables: readable in Jupyter, numbered and cross-referenced in the book.
 
-A chapter ends a cell with ``hl.display.table(frame, "Caption.", name="tab-urban")``.
+A chapter ends a cell with ``hl.report.table(frame, "Caption.", name="tab-urban")``.
 The returned object carries two representations of the same table:
 
 * ``text/html``, which Jupyter shows: the table with its caption above it;
@@ -138,7 +138,7 @@ class NumberedTable:
 def table(data, caption: str, *, name: str, fmt: str | Mapping[str, str] = "{:.1f}",
           na_rep: str = "-", index: bool = True, decimals: int = 1, oracle: bool = False
           ) -> NumberedTable:
-    """A numbered table from a pandas DataFrame or a :class:`~hopslite.tables.MultiReferenceTable`.
+    """A numbered table from a pandas DataFrame or a :class:`~hopslite.experiments.tables.MultiReferenceTable`.
 
     Parameters
     ----------
@@ -159,7 +159,7 @@ def table(data, caption: str, *, name: str, fmt: str | Mapping[str, str] = "{:.1
         For a multi-reference table: digits, and the oracle row (as in
         :meth:`MultiReferenceTable.to_markdown` and ``styled``).
     """
-    from .tables import MultiReferenceTable
+    from ..experiments.tables import MultiReferenceTable
 
     if isinstance(data, MultiReferenceTable):
         from .plotting import HOPS_COLOR

@@ -3,7 +3,7 @@
 - :func:`sample_descriptor_model` draws references and queries from the generative
   model of the scaling chapter (place signal + condition shift + noise), and
   :func:`simulated_recall_at_1` ranks them with the book's maps, to check the
-  closed forms of :mod:`hopslite.theory`;
+  closed forms of :mod:`hopslite.experiments.theory`;
 - :func:`time_maps` times the query of each map on random data as K and M grow, and
   :func:`scaling_exponent` fits the log-log slope of the result;
 - :func:`measure_matmul_rate` measures the float32 matrix-multiply (batched queries)
@@ -20,10 +20,10 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from ._validation import check_matrix, check_positive_int
-from .maps import HOPS, DistanceMatrixAggregation, Pooling, SingleReference
-from .metrics import recall_at_n
-from .similarity import cosine_similarity
+from .._validation import check_matrix, check_positive_int
+from ..maps import HOPS, DistanceMatrixAggregation, Pooling, SingleReference
+from ..metrics import recall_at_n
+from ..similarity import cosine_similarity
 
 __all__ = [
     "METHODS",
@@ -179,7 +179,7 @@ def empirical_snr(queries, signatures) -> float:
 
     Returns
     -------
-    float, comparable to :func:`hopslite.theory.signature_snr`.
+    float, comparable to :func:`hopslite.experiments.theory.signature_snr`.
     """
     q = check_matrix(queries, "queries", nonzero_rows=True)
     r = check_matrix(signatures, "signatures", nonzero_rows=True, n_cols=q.shape[1])

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_matrix, check_positive_int
-from .metrics import match_errors, recall_at_n
+from .._validation import check_matrix, check_positive_int
+from ..metrics import match_errors, recall_at_n
 
 __all__ = ["recall_curve", "recall_vs_tolerance", "offset_profile", "pick_examples"]
 

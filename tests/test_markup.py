@@ -1,11 +1,11 @@
-"""hl.display: numbered tables with an HTML view for Jupyter and a MyST view for the book."""
+"""hl.report: numbered tables with an HTML view for Jupyter and a MyST view for the book."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
 import hopslite as hl
-from hopslite.display import NumberedTable, pipe_table, table
+from hopslite.report.markup import NumberedTable, pipe_table, table
 
 
 def _frame():
@@ -65,7 +65,7 @@ def test_multi_reference_table_keeps_the_paper_marks_and_hops_colour():
     assert t.header == header and len(t.rows) == len(rows)
     md = t.to_markdown()
     assert "**" in md and "<u>" in md  # best multi bold, best single underlined
-    assert hl.plotting.HOPS_COLOR in md
+    assert hl.report.plotting.HOPS_COLOR in md
     assert "| *oracle (any single)* |" in md  # italic, as in the styled HTML
     # the same cells as the package's own Markdown export
     assert mrt.to_markdown(oracle=True).splitlines()[2:] == \
@@ -103,7 +103,7 @@ def test_a_named_column_axis_heads_the_index_column():
 
 
 def test_numpy_nan_shows_as_na_rep():
-    from hopslite.display import _format_value
+    from hopslite.report.markup import _format_value
 
     for nan in (float("nan"), np.float32("nan"), np.float64("nan")):
         assert _format_value(nan, "{:.2f}", "-") == "-"

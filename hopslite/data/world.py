@@ -2,7 +2,7 @@
 
 The real data sets of the paper (Oxford RobotCar, Nordland, SFU-Mountain) are large and
 licensed; this module renders small look-alikes on the fly, in the same folder layout
-(:mod:`hopslite.datasets`), so every loader and chapter runs on them unchanged.
+(:mod:`hopslite.data.datasets`), so every loader and chapter runs on them unchanged.
 
 How a route is made
 -------------------
@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._validation import check_positive_int
+from .._validation import check_positive_int
 from .cache import atomic_dir, cache_dir, content_key
 from .datasets import Dataset
 

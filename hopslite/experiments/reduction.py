@@ -19,10 +19,10 @@ from typing import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from ._validation import check_condition_sets, check_matrix, check_positive_int
-from .hdc import gaussian_projection, project
-from .maps import HOPS, SingleReference
-from .metrics import recall_at_n
+from .._validation import check_condition_sets, check_matrix, check_positive_int
+from ..hdc import gaussian_projection, project
+from ..maps import HOPS, SingleReference
+from ..metrics import recall_at_n
 
 __all__ = ["best_single_reference", "projection_sweep", "smallest_matching_dim"]
 

@@ -15,8 +15,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ._validation import check_matrix, check_positive_int
-from .similarity import cosine_similarity, top_k
+from .._validation import check_matrix, check_positive_int
+from ..similarity import cosine_similarity, top_k
 
 __all__ = [
     "dataset_signature",

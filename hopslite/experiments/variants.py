@@ -20,11 +20,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_matrix, check_positive_int, check_reference_sets
-from .hdc import PlaceSignatures, _normalize_rows, bind, bundle
-from .maps import ReferenceMap
+from .._validation import check_matrix, check_positive_int, check_reference_sets
+from ..hdc import PlaceSignatures, _normalize_rows, bind, bundle
+from ..maps import ReferenceMap
 from .tables import multi_reference_table
-from .similarity import DEFAULT_BLOCK_BYTES, blocked_top_k
+from ..similarity import DEFAULT_BLOCK_BYTES, blocked_top_k
 
 __all__ = [
     "weighted_bundle",
@@ -87,7 +87,7 @@ def reference_quality(reference_sets, tolerance: int = 0) -> np.ndarray:
 
     Set k is used as a single reference map and the other K - 1 sets as queries (row
     i is place i in every set); the result is the mean Recall@1 over those K - 1
-    query sets (the single-reference rows of :func:`hopslite.tables.multi_reference_table`). Only the reference sets are used, never the test queries, so the
+    query sets (the single-reference rows of :func:`hopslite.experiments.tables.multi_reference_table`). Only the reference sets are used, never the test queries, so the
     numbers can weight a bundle (``weighted_bundle``) without touching the test data.
 
     Parameters

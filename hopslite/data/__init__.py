@@ -1,0 +1,18 @@
+"""Where descriptors come from: datasets on disk, procedural worlds, image descriptors.
+
+Everything before the method: images and the descriptor arrays made from them.
+
+- :mod:`~hopslite.data.datasets`: the on-disk dataset layout (``docs/data_layout.md``)
+  and its loader, :func:`load_dataset`;
+- :mod:`~hopslite.data.world`: the procedural multi-condition worlds the book renders
+  when no real data is present;
+- :mod:`~hopslite.data.features`: image descriptors (EfficientNet-Lite0, PatchNorm),
+  cached by content;
+- :mod:`~hopslite.data.augment` and :mod:`~hopslite.data.synthetic`: the synthetic
+  reference sets of the paper's Table 4 (darkening, photon noise, resolution loss);
+- :mod:`~hopslite.data.corpus`: the book's worlds and real datasets, as descriptors;
+- :mod:`~hopslite.data.cache`: the content-keyed cache (``~/.cache/hopslite``), written
+  atomically.
+
+Image decoding and the CNN need the ``features`` extra (OpenCV, PyTorch).
+"""

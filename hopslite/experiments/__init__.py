@@ -1,0 +1,20 @@
+"""The paper's experiments: what the chapters compute with the core.
+
+Each module builds one kind of result from reference maps, rankings and metrics; none
+draws or formats (that is :mod:`hopslite.report`).
+
+- :mod:`~hopslite.experiments.tables`: the multi-reference tables (paper Tables 1-3)
+  and the fusion progression (Fig. 2);
+- :mod:`~hopslite.experiments.frame_errors`: how far the top match lands from the
+  true place (error histograms, summaries, transitions);
+- :mod:`~hopslite.experiments.retrieval`: Recall@N curves, tolerance and offset profiles;
+- :mod:`~hopslite.experiments.reduction`: random projection sweeps (Fig. 4);
+- :mod:`~hopslite.experiments.identification`: which dataset am I in (section 4.7);
+- :mod:`~hopslite.experiments.landmarks`: compressing an unstructured reference set;
+- :mod:`~hopslite.experiments.scaling` and :mod:`~hopslite.experiments.theory`: costs,
+  signal-to-noise and capacity, measured and derived;
+- :mod:`~hopslite.experiments.variants`: extensions beyond the paper (normalisation,
+  binary codes, weighted and decayed bundles, superposed maps).
+
+Table-building functions return pandas objects and need the ``chapters`` extra.
+"""
