@@ -1,0 +1,279 @@
+"""Write `hopslite/experiments/paper.py`: the paper's published numbers, read from its LaTeX.
+
+The module it writes is plain data typed out as Python literals, so that the package
+carries the paper's numbers without the paper. This tool is how those literals were
+made, and `tests/test_paper.py` runs it again against the .tex (when the paper source
+is beside the repository) so that the two cannot drift apart.
+
+Usage::
+
+    python tools/paper_tables.py [PAPER.tex] [--check]
+
+PAPER.tex defaults to ../shared/paper/hops-iccv2025.tex. With --check nothing is
+written; the exit status is 1 when the committed module differs from what the .tex gives.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pprint
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_TEX = ROOT.parent / "shared" / "paper" / "hops-iccv2025.tex"
+MODULE = ROOT / "hopslite" / "experiments" / "paper.py"
+
+# The LaTeX label of each table, and how its rows and columns are named in the package
+# (the condition names of `hopslite.PRESETS`, the method names of `hopslite.maps`).
+MULTI_TABLES = {
+    "table:HDC_refs_RobotCar": ("robotcar", "Table 1", 2,
+                                ["dusk", "night", "overcast", "overcast2", "rain"]),
+    "table:HDC_refs_Nord": ("nordland", "Table 2", 0, ["fall", "spring", "summer", "winter"]),
+    "table:HDC_refs_SFU": ("sfu", "Table 3", 1, ["dry", "dusk", "jan", "nov", "sept", "wet"]),
+}
+ROW_NAMES = {"sunny": "sunny", "dusk": "dusk", "night": "night", "overcast": "overcast",
+             "overcast2": "overcast2", "rain": "rain", "fall": "fall", "spring": "spring",
+             "summer": "summer", "winter": "winter", "dry": "dry", "jan": "jan", "nov": "nov",
+             "sept": "sept", "wet": "wet", "dmat avg": "dmat mean", "pooling": "pooling",
+             "hops (ours)": "hops",
+             "synthetic dark": "synthetic dark", "poisson noise": "poisson noise",
+             "downsample-upsample": "downsample-upsample"}
+MULTI_ROWS = ("dmat mean", "pooling", "hops")
+
+
+def _table_body(tex: str, label: str) -> str:
+    """The LaTeX between the \\begin{table...} that holds `label` and that label."""
+    end = tex.index(f"\\label{{{label}}}")
+    start = tex.rfind("\\begin{table", 0, end)
+    return tex[start:end]
+
+
+def _plain(cell: str) -> str:
+    """A cell without formatting commands, citations, colours and braces."""
+    cell = re.sub(r"~?\\cite\{[^}]*\}", "", cell)
+    cell = re.sub(r"\\textcolor\{[^}]*\}", "", cell)
+    cell = re.sub(r"\\(underline|textbf|multicolumn\{\d+\}\{[^}]*\})", "", cell)
+    return cell.replace("{", "").replace("}", "").strip()
+
+
+def _number(cell: str) -> float | None:
+    text = _plain(cell).replace(",", "")  # thousands separators: 23,294
+    return None if text == "-" else float(text)
+
+
+def _rows(body: str) -> list[list[str]]:
+    """Data rows (split on `\\\\`, cells on `&`), after the last \\hline of the header."""
+    body = re.sub(r"(?m)%.*$", "", body)
+    rows = []
+    for raw in body.split("\\\\"):
+        raw = raw.replace("\\hline", "").replace("\\bottomrule", "").replace("\\toprule", "")
+        cells = [c.strip() for c in raw.split("&")]
+        if len(cells) < 2:
+            continue
+        try:
+            [_number(c) for c in cells[1:]]
+        except ValueError:
+            continue
+        name = _plain(cells[0].splitlines()[-1]).lower()
+        rows.append([name] + cells[1:])
+    return rows
+
+
+def multi_reference_tables(tex: str) -> dict:
+    """Tables 1-3: {dataset: {"table", "tolerance", "queries", "descriptors", "recall"}}."""
+    out = {}
+    for label, (dataset, table, tolerance, queries) in MULTI_TABLES.items():
+        body = _table_body(tex, label)
+        descriptors = re.findall(r"\\textbf\{([A-Za-z0-9]+) \((\d+)D\)\}", body)
+        recall = {name: {} for name, _ in descriptors}
+        for name, *cells in _rows(body):
+            values = [_number(c) for c in cells]
+            if len(values) != len(descriptors) * len(queries):
+                raise ValueError(f"{label}: row {name!r} has {len(values)} values")
+            for d, (descriptor, _) in enumerate(descriptors):
+                chunk = values[d * len(queries):(d + 1) * len(queries)]
+                recall[descriptor][ROW_NAMES[name]] = dict(zip(queries, chunk))
+        out[dataset] = {"table": table, "tolerance": tolerance, "queries": queries,
+                        "descriptors": {n: int(dim) for n, dim in descriptors},
+                        "recall": recall}
+    return out
+
+
+def synthetic_table(tex: str) -> dict:
+    """Table 4 (SALAD, RobotCar, sunny plus three augmentations of it): {row: {query: R@1}}."""
+    queries = ["dusk", "night", "overcast", "overcast2", "rain"]
+    return {ROW_NAMES[name]: dict(zip(queries, map(_number, cells)))
+            for name, *cells in _rows(_table_body(tex, "table:RobotCar_Synth"))}
+
+
+def aggregation_table(tex: str) -> dict:
+    """Supplementary Table 10 (MixVPR, RobotCar): {query: {column: R@1}}."""
+    columns = ["sunny", "dusk", "night", "overcast", "overcast2", "rain",
+               "dmat mean", "pooling", "hops", "dmat min", "dmat max", "dmat median"]
+    return {name: dict(zip(columns, map(_number, cells)))
+            for name, *cells in _rows(_table_body(tex, "table:supp_feat_agg"))}
+
+
+def identification_table(tex: str) -> dict:
+    """Supplementary Table 9 (SALAD): {method: {(dataset, query): accuracy %}}."""
+    queries = ([("robotcar", q) for q in ["dusk", "night", "overcast", "overcast2", "rain"]]
+               + [("nordland", q) for q in ["fall", "spring", "summer", "winter"]]
+               + [("sfu", q) for q in ["dry", "dusk", "jan", "nov", "sept", "wet"]])
+    names = {"single image": "single image", "pooled 10 images": "pooled 10 images",
+             "hops (ours)": "hops"}
+    return {names[name.replace("(10", "10").replace("images)", "images")]:
+            dict(zip(queries, map(_number, cells)))
+            for name, *cells in _rows(_table_body(tex, "table:dset_id"))}
+
+
+def landmarks_table(tex: str) -> dict:
+    """Supplementary Table 8 (SALAD, GLDv2 micro): {strategy: {refs, dim, recall_at_1}}."""
+    rows = {name: [_number(c) for c in cells]
+            for name, *cells in _rows(_table_body(tex, "table:supp_google_lnd"))}
+    strategies = ["all references", "hops", "projection"]
+    return {s: {"references": int(rows["num. of refs."][i]), "dimensions": int(rows["feat. dim."][i]),
+                "recall_at_1": rows["recall@1"][i]} for i, s in enumerate(strategies)}
+
+
+def win_counts(tex: str) -> dict:
+    """The win counts the captions of Tables 1-3 state: {dataset: (vs best single, vs multi)}."""
+    out = {}
+    for label, (dataset, *_rest) in MULTI_TABLES.items():
+        caption = _table_body(tex, label).split("\\caption{", 1)[1]
+        counts = re.findall(r"\\textbf\{(\d+/\d+|100\\%)\}", caption)
+        out[dataset] = tuple("36/36" if c == "100\\%" else c for c in counts[:2])
+    return out
+
+
+_ACCESSORS = '''
+
+def single_reference_matrix(dataset: str, descriptor: str) -> tuple[list[str], list[str], np.ndarray]:
+    """The single-reference block of one of Tables 1-3 as a matrix.
+
+    Parameters
+    ----------
+    dataset : {"robotcar", "nordland", "sfu"}
+    descriptor : str
+        A column group of the table, e.g. ``"NetVLAD"`` or ``"SALAD"``.
+
+    Returns
+    -------
+    references : list of R str
+        The rows (reference conditions), in the paper's order.
+    queries : list of Q str
+        The columns (query conditions), in the paper's order.
+    recall : (R, Q) float64 array
+        Recall@1 in percent; NaN where the paper has no value (reference = query).
+
+    Examples
+    --------
+    >>> refs, queries, r = single_reference_matrix("nordland", "NetVLAD")
+    >>> refs[:2], queries[:2], float(r[refs.index("summer"), queries.index("winter")])
+    (['fall', 'spring'], ['fall', 'spring'], 15.5)
+    """
+    if dataset not in MULTI_REFERENCE:
+        raise ValueError(f"dataset must be one of {sorted(MULTI_REFERENCE)}; got {dataset!r}")
+    table = MULTI_REFERENCE[dataset]
+    if descriptor not in table["recall"]:
+        raise ValueError(f"descriptor must be one of {list(table['recall'])}; got {descriptor!r}")
+    rows = table["recall"][descriptor]
+    references = [r for r in rows if r not in MULTI_ROWS]
+    queries = list(table["queries"])
+    recall = np.array([[np.nan if rows[r][q] is None else rows[r][q] for q in queries]
+                       for r in references], dtype=np.float64)
+    return references, queries, recall
+
+
+def single_reference_rmse(measured, dataset: str, descriptor: str = "NetVLAD") -> tuple[float, int]:
+    """Root-mean-square difference between measured and published single-reference Recall@1.
+
+    Parameters
+    ----------
+    measured : mapping (reference, query) -> float
+        Recall@1 in percent of one reference condition against one query condition.
+    dataset, descriptor : as for :func:`single_reference_matrix`
+
+    Returns
+    -------
+    rmse : float
+        In percentage points, over the cells that both the paper and ``measured`` have.
+    cells : int
+        How many cells entered it.
+
+    Examples
+    --------
+    >>> measured = {("summer", "winter"): 19.5, ("winter", "summer"): 7.9}  # paper: 15.5, 11.9
+    >>> rmse, cells = single_reference_rmse(measured, "nordland")
+    >>> round(rmse, 3), cells
+    (4.0, 2)
+    """
+    references, queries, paper = single_reference_matrix(dataset, descriptor)
+    diffs = [float(value) - paper[references.index(r), queries.index(q)]
+             for (r, q), value in measured.items()
+             if r in references and q in queries and not np.isnan(paper[references.index(r), queries.index(q)])]
+    if not diffs:
+        raise ValueError(f"measured has no (reference, query) cell that {dataset} {descriptor} has; "
+                         f"the paper's references are {references}, its queries {queries}")
+    return float(np.sqrt(np.mean(np.square(diffs)))), len(diffs)
+'''
+
+
+def render(tex: str) -> str:
+    fmt = lambda value: pprint.pformat(value, width=96, sort_dicts=False)  # noqa: E731
+    return f'''"""The paper's published numbers (Malone et al., ICCV 2025, and its supplementary).
+
+Everything in this module is the paper's, not this book's: typed from the paper's LaTeX
+by ``tools/paper_tables.py`` (do not edit by hand; ``tests/test_paper.py`` checks the two
+agree). Recall@1 and accuracies are percentages; ``None`` marks a cell the paper leaves
+empty (a set is never its own query).
+
+- :data:`MULTI_REFERENCE`: Tables 1 (RobotCar), 2 (Nordland) and 3 (SFU-Mountain):
+  ``MULTI_REFERENCE[dataset]["recall"][descriptor][row][query]``, rows being the single
+  reference conditions, then ``"dmat mean"``, ``"pooling"`` and ``"hops"``;
+- :data:`WIN_COUNTS`: the counts the captions of Tables 1-3 state (HOPS better than the
+  best single reference; better than the other multi-reference methods);
+- :data:`SYNTHETIC`: Table 4 (SALAD on RobotCar, sunny and three augmentations of it);
+- :data:`LANDMARKS`: supplementary Table 8 (SALAD on Google Landmarks v2 micro);
+- :data:`IDENTIFICATION`: supplementary Table 9 (SALAD, accuracy per query set);
+- :data:`AGGREGATION`: supplementary Table 10 (MixVPR on RobotCar, every aggregation rule).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MULTI_REFERENCE = {fmt(multi_reference_tables(tex))}
+
+WIN_COUNTS = {fmt(win_counts(tex))}
+
+SYNTHETIC = {fmt(synthetic_table(tex))}
+
+LANDMARKS = {fmt(landmarks_table(tex))}
+
+IDENTIFICATION = {fmt(identification_table(tex))}
+
+AGGREGATION = {fmt(aggregation_table(tex))}
+
+MULTI_ROWS = {MULTI_ROWS!r}
+''' + _ACCESSORS
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("tex", nargs="?", default=str(DEFAULT_TEX))
+    ap.add_argument("--check", action="store_true")
+    args = ap.parse_args(argv)
+    text = render(Path(args.tex).read_text(encoding="utf-8"))
+    if args.check:
+        same = MODULE.exists() and MODULE.read_text(encoding="utf-8") == text
+        print("up to date" if same else f"{MODULE.relative_to(ROOT)} differs from {args.tex}")
+        return 0 if same else 1
+    MODULE.write_text(text, encoding="utf-8")
+    print(f"wrote {MODULE.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
