@@ -2,7 +2,10 @@
 
 Prints, for every preset, the single-reference Recall@1 matrix (rows: the condition
 used as the reference map, columns: the query condition), with the preset's frame
-tolerance. Multi-reference methods (HOPS bundling, distance averaging) are deliberately
+tolerance, then the paper's NetVLAD matrix of the dataset the preset stands for (Table 1
+RobotCar for urban, Table 2 Nordland for railway, Table 3 SFU-Mountain for forest;
+`hopslite.experiments.paper`) and the RMSE between the two over every off-diagonal
+cell the paper reports. Multi-reference methods (HOPS bundling, distance averaging) are deliberately
 not computed here: the world is tuned so that single-reference results span the range
 the paper reports, never so that HOPS looks good.
 
@@ -27,7 +30,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import hopslite as hl  # noqa: E402
 from hopslite.data.world import PRESETS, render_world  # noqa: E402
+from hopslite.experiments import paper  # noqa: E402
+
+#: The paper's dataset each preset stands for, and the descriptor whose single-reference
+#: level the default extractor is calibrated to.
+PAPER_DATASET = {"urban": "robotcar", "railway": "nordland", "forest": "sfu"}
+PAPER_DESCRIPTOR = "NetVLAD"
 
 
 #: Route lengths: RobotCar (3876) and Nordland (3975) scaled down to 1000 places so a
@@ -52,21 +62,24 @@ def patchnorm_standin(images: np.ndarray, size=(32, 24), patch=8) -> np.ndarray:
 def get_describer(kind: str):
     if kind in ("auto", "default"):
         try:
-            from hopslite.data.features import describe
+            from hopslite.data.corpus import dataset_descriptors
 
-            return "hopslite.data.features.describe (default)", lambda ims: describe(ims, progress=False)
+            def cached(ds, conditions):  # through the content-keyed descriptor cache
+                return dataset_descriptors(ds, "default", conditions)
+
+            return "hopslite default extractor (cached)", cached
         except Exception as exc:  # noqa: BLE001 - the module may not exist yet
             if kind == "default":
                 raise
             print(f"[hopslite.data.features unavailable ({exc!r}); using the patchnorm stand-in]")
-    return "patch-normalised 32x24 greyscale stand-in", patchnorm_standin
+    return ("patch-normalised 32x24 greyscale stand-in",
+            lambda ds, conditions: {c: patchnorm_standin(ds.images(c)) for c in conditions})
 
 
 def recall_at_1(ref: np.ndarray, qry: np.ndarray, tolerance: int) -> float:
-    r = ref / np.linalg.norm(ref, axis=1, keepdims=True)
-    q = qry / np.linalg.norm(qry, axis=1, keepdims=True)
-    best = np.argmax(q @ r.T, axis=1)
-    return float(np.mean(np.abs(best - np.arange(len(q))) <= tolerance))
+    """Recall@1 (fraction) of queries ``qry`` against the single reference set ``ref``."""
+    ranked = hl.SingleReference(ref).rank(qry, k=1)
+    return hl.recall_at_n(ranked, np.arange(len(qry)), n=1, tolerance=tolerance)[1]
 
 
 def main(argv=None) -> int:
@@ -86,7 +99,7 @@ def main(argv=None) -> int:
         ds = render_world(preset, args.places or DEFAULT_PLACES[preset], seed=args.seed)
         t1 = time.time()
         conds = tuple(c for c in ds.conditions if args.conditions is None or c in args.conditions)
-        desc = {c: np.asarray(describe(ds.images(c)), np.float32) for c in conds}
+        desc = {c: np.asarray(d, np.float32) for c, d in describe(ds, conds).items()}
         t2 = time.time()
         print(f"\n{preset}: {ds.n_places} places, tolerance {ds.tolerance}, "
               f"render/load {t1 - t0:.1f} s, describe {t2 - t1:.1f} s ({desc[conds[0]].shape[1]} dims)")
@@ -102,7 +115,26 @@ def main(argv=None) -> int:
                 f"{'-':>{width}}" if i == j else f"{matrix[i, j]:>{width}.1f}" for j in range(len(conds))))
         best = np.nanmax(matrix, axis=0)
         print(f"{'best ref':<{width}}" + "".join(f"{b:>{width}.1f}" for b in best))
+        print_paper(preset, {(rc, qc): matrix[i, j] for i, rc in enumerate(conds)
+                             for j, qc in enumerate(conds) if i != j})
     return 0
+
+
+def print_paper(preset: str, measured: dict) -> None:
+    """The paper's single-reference matrix for ``preset`` and the RMSE against ``measured``."""
+    dataset = PAPER_DATASET.get(preset)
+    if dataset is None:
+        return
+    refs, queries, table = paper.single_reference_matrix(dataset, PAPER_DESCRIPTOR)
+    which = paper.MULTI_REFERENCE[dataset]["table"]
+    width = max(len(c) for c in refs) + 1
+    print(f"paper, {which} {PAPER_DESCRIPTOR} (rows: reference, columns: query)")
+    print(" " * width + "".join(f"{q:>{width}}" for q in queries))
+    for i, r in enumerate(refs):
+        print(f"{r:<{width}}" + "".join(
+            f"{'-':>{width}}" if np.isnan(v) else f"{v:>{width}.1f}" for v in table[i]))
+    rmse, cells = paper.single_reference_rmse(measured, dataset, PAPER_DESCRIPTOR)
+    print(f"RMSE against the paper's {PAPER_DESCRIPTOR}: {rmse:.1f} points over {cells} cells")
 
 
 if __name__ == "__main__":
