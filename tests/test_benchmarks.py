@@ -28,3 +28,16 @@ def test_bench_timings_runs_and_reports_ratios(capsys, monkeypatch):
         "multi_reference_table / bare similarity matrices",
     }
     assert all(r > 0 for r in result["ratios"].values())
+
+
+def test_calibrate_world_prints_the_papers_matrix_and_the_rmse(capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path))
+    module = runpy.run_path(str(BENCH / "calibrate_world.py"), run_name="calibrate")
+    assert module["main"](["--presets", "railway", "--places", "24",
+                           "--descriptor", "patchnorm-standin"]) == 0
+    out = capsys.readouterr().out
+    assert "paper, Table 2 NetVLAD" in out
+    rmse_line = [line for line in out.splitlines() if line.startswith("RMSE against")]
+    assert len(rmse_line) == 1 and rmse_line[0].endswith("over 12 cells")
+    # The paper's summer -> winter cell (15.5) is printed in its row.
+    assert any(line.split()[:1] == ["summer"] and "15.5" in line for line in out.splitlines())

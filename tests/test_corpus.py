@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from hopslite.corpus import BOOK_WORLDS, dataset_descriptors, real_datasets
-from hopslite.world import render_world
+from hopslite.data.corpus import BOOK_WORLDS, dataset_descriptors, real_datasets
+from hopslite.data.world import render_world
 
 from conftest import SHARED_DATA
 
@@ -10,7 +10,7 @@ from conftest import SHARED_DATA
 def test_dataset_descriptors_prefers_stored_then_caches(tmp_path, monkeypatch):
     ds = render_world("urban", 6, seed=1, root=tmp_path / "worlds")
     calls = []
-    import hopslite.features as features
+    import hopslite.data.features as features
 
     original = features.describe
 
@@ -52,14 +52,14 @@ def test_real_datasets_lists_only_real_sequence_sets(monkeypatch):
 
 
 def test_book_worlds_cover_the_presets():
-    from hopslite.world import PRESETS
+    from hopslite.data.world import PRESETS
 
     assert set(BOOK_WORLDS) == set(PRESETS)
 
 
 def test_book_worlds_renders_each_preset_at_its_size_and_seed(tmp_path, monkeypatch):
     import hopslite as hl
-    import hopslite.corpus as corpus
+    import hopslite.data.corpus as corpus
 
     # the book's sizes (1000 places) take minutes: the same code on 4 and 3 places
     monkeypatch.setattr(corpus, "BOOK_WORLDS", {"forest": 4, "urban": 3})

@@ -506,9 +506,9 @@ def test_default_method_uses_bundled_describe(tiny_dataset, monkeypatch):
         calls.append((arr.shape, extractor))
         return arr.reshape(arr.shape[0], -1)[:, :5]
 
-    fake = types.ModuleType("hopslite.features")
+    fake = types.ModuleType("hopslite.data.features")
     fake.describe = describe
-    monkeypatch.setitem(sys.modules, "hopslite.features", fake)
+    monkeypatch.setitem(sys.modules, "hopslite.data.features", fake)
     out = ed.extract("tiny", "default", root, progress=False)
     assert np.load(out / "a.npy").shape == (3, 5)
     meta = json.loads((out / "meta.json").read_text())
