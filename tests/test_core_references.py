@@ -338,3 +338,63 @@ def test_recall_and_match_errors_against_a_loop():
     errors = hl.match_errors(ranked, true)
     np.testing.assert_array_equal(errors, [int(row[0]) - int(t) for row, t in zip(ranked, true)])
     assert errors.dtype == np.int64
+
+
+# ------------------------------------------------- survivors of the mutation run
+
+
+def test_paired_cosine_checks_and_clips():
+    rng = np.random.default_rng(0)
+    a = rng.standard_normal((4000, 32)).astype(np.float32)
+    # float32 rounding takes some cos(a_i, a_i) past 1 (and cos(a_i, -a_i) past -1)
+    inv = 1 / np.sqrt(np.einsum("ij,ij->i", a, a))
+    raw = np.einsum("nd,nd->n", a, a) * inv.astype(np.float32) ** 2
+    assert raw.max() > 1
+    assert hl.paired_cosine(a, a).max() <= 1.0 and hl.paired_cosine(a, -a).min() >= -1.0
+    assert hl.cosine_similarity(a[:300], a[:300]).max() <= 1.0
+    assert hl.cosine_similarity(a[:300], -a[:300]).min() >= -1.0
+    got = hl.paired_cosine(a[:5], a[5:10], dtype=np.float64)
+    assert got.dtype == np.float64
+    np.testing.assert_allclose(got, np.diag(ref_cosine(a[:5], a[5:10])), atol=1e-12)
+    with pytest.raises(ValueError, match=r"^a has 1 all-zero rows"):
+        hl.paired_cosine([[0.0, 0.0]], [[1.0, 0.0]])
+    with pytest.raises(ValueError, match=r"^b has 1 all-zero rows"):
+        hl.paired_cosine([[1.0, 0.0]], [[0.0, 0.0]])
+    with pytest.raises(ValueError, match=r"^b contains 1 non-finite"):
+        hl.paired_cosine([[1.0, 0.0]], [[np.nan, 0.0]])
+
+
+def test_l2_normalize_names_and_dtype():
+    x = np.array([[1.0, 2.0, 2.0]])
+    got = hl.l2_normalize(x, dtype=np.float64)
+    assert got.dtype == np.float64
+    np.testing.assert_allclose(got, x / 3.0, rtol=1e-15)
+    assert hl.l2_normalize(x).dtype == np.float32
+    with pytest.raises(ValueError, match=r"^x has 1 all-zero rows"):
+        hl.l2_normalize([[0.0, 0.0]])
+    with pytest.raises(ValueError, match=r"^refs has 1 all-zero rows"):
+        hl.l2_normalize([[0.0, 0.0]], name="refs")
+
+
+def test_hdc_defaults_and_names():
+    np.testing.assert_array_equal(hl.random_hypervectors(3, 8), hl.random_hypervectors(3, 8, seed=0))
+    x = np.arange(24, dtype=np.float32).reshape(2, 3, 4)  # (..., D): the last axis rolls
+    np.testing.assert_array_equal(hl.permute(x), np.roll(x, 1, axis=2))
+    np.testing.assert_array_equal(hl.permute(x, 2)[1, 2], [22, 23, 20, 21])
+    sig = hl.PlaceSignatures(1, 2, normalize_inputs=True)
+    with pytest.raises(ValueError, match=r"^descriptors has all-zero rows"):
+        sig.add([[0.0, 0.0]])
+    with pytest.raises(ValueError, match=r"^reference_sets\[1\] has all-zero rows"):
+        hl.bundle([[[1.0, 0.0]], [[0.0, 0.0]]], normalize_inputs=True)
+
+
+def test_describe_names_array_like_inputs():
+    from hopslite._validation import check_reference_sets
+
+    with pytest.raises(TypeError, match=r"got an array of shape \(\) and dtype float32$"):
+        check_reference_sets(np.float32(5))
+
+
+def test_dma_distances_of_a_one_place_map():
+    dma = hl.DistanceMatrixAggregation([[[1.0, 0.0]], [[0.0, 1.0]]], "mean")
+    np.testing.assert_allclose(dma.distances([[1.0, 0.0]]), [[0.5]], atol=1e-7)
