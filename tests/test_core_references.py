@@ -398,3 +398,15 @@ def test_describe_names_array_like_inputs():
 def test_dma_distances_of_a_one_place_map():
     dma = hl.DistanceMatrixAggregation([[[1.0, 0.0]], [[0.0, 1.0]]], "mean")
     np.testing.assert_allclose(dma.distances([[1.0, 0.0]]), [[0.5]], atol=1e-7)
+
+
+def test_zero_queries_and_reprs():
+    with pytest.raises(ValueError, match=r"^queries has 1 all-zero rows"):
+        hl.cosine_similarity([[0.0, 0.0]], [[1.0, 0.0]])
+    with pytest.raises(ValueError, match=r"^references has 1 all-zero rows"):
+        hl.SingleReference([[0.0, 0.0], [1.0, 0.0]])
+    sets = np.ones((2, 3, 4), np.float32)
+    assert repr(hl.DistanceMatrixAggregation(sets, "median")) == (
+        "DistanceMatrixAggregation(n_places=3, dim=4, n_stored_vectors=6, reduce='median')"
+    )
+    assert repr(hl.HOPS(sets)) == "HOPS(n_places=3, dim=4, n_stored_vectors=3)"
