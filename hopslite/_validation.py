@@ -20,6 +20,99 @@ def _describe(value) -> str:
     return f"a {type(value).__name__}"
 
 
+#: Floating dtypes a computation may run in (the ``dtype=`` arguments).
+FLOAT_DTYPES = (np.float32, np.float64)
+
+
+def check_float_dtype(dtype, name: str = "dtype") -> np.dtype:
+    """Return ``dtype`` as a NumPy dtype if it is float32 or float64, else raise."""
+    try:
+        out = np.dtype(dtype)
+    except TypeError:
+        raise TypeError(f"{name} must be np.float32 or np.float64; got {dtype!r}") from None
+    if out not in [np.dtype(t) for t in FLOAT_DTYPES]:
+        raise TypeError(f"{name} must be np.float32 or np.float64; got {out}")
+    return out
+
+
+def _first_nonfinite(arr: np.ndarray) -> tuple | None:
+    """Index of the first NaN or inf of ``arr``, or None when every entry is finite.
+
+    A finite sum proves every entry finite (NaN and inf propagate); only when the sum
+    is not finite (bad entries, or an overflow of the sum) is the element-wise check run.
+    """
+    if arr.dtype.kind not in "fc":
+        return None
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = np.add.reduce(arr, axis=None)
+    if np.isfinite(total):
+        return None
+    bad = np.argwhere(~np.isfinite(arr))
+    return tuple(int(i) for i in bad[0]) if len(bad) else None
+
+
+def zero_rows(x: np.ndarray) -> np.ndarray:
+    """Boolean mask of the rows (last axis) whose entries are all exactly zero.
+
+    Exact, unlike a test on the norm (which underflows to 0 for tiny rows and
+    overflows to inf for huge ones), and without an (N, D) temporary.
+    """
+    return (x.max(axis=-1) == 0) & (x.min(axis=-1) == 0)
+
+
+def _safe_norm_range(dtype: np.dtype) -> tuple[float, float]:
+    """Squared row norms inside which cosine arithmetic in ``dtype`` is exact-safe.
+
+    Above ``hi`` a dot product or squared norm could overflow (|q . r| <= |q| |r|);
+    below ``lo`` the squares of the largest entries lose bits to subnormals.
+    """
+    info = np.finfo(dtype)
+    return float(info.tiny) / float(info.eps), float(info.max) / 16
+
+
+def scale_rows(x: np.ndarray, source: np.ndarray | None = None) -> np.ndarray:
+    """Rescale by a power of two every row whose squared norm is outside the safe range.
+
+    Cosine similarity does not depend on a row's positive scale, and multiplying by a
+    power of two is exact, so the cosines computed from the result are the ones the
+    ordinary-magnitude rows would give. Rows inside the range are untouched, and when
+    every row is inside it ``x`` itself is returned: results on ordinary inputs are
+    bit-identical to unscaled arithmetic.
+
+    Parameters
+    ----------
+    x : float array (..., D)
+        Rows along the last axis, in the dtype of the computation.
+    source : array (..., D), optional
+        The same values before conversion to ``x``'s dtype (wider, or integers); the
+        out-of-range rows are rescaled from it, so that values that overflowed or
+        underflowed in the conversion are recovered.
+
+    Returns
+    -------
+    float array of ``x``'s dtype and shape; a new array when any row was rescaled.
+    Every row that is not all zero then has its largest magnitude in [0.5, 1).
+    """
+    lo, hi = _safe_norm_range(x.dtype)
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        sq = np.einsum("...d,...d->...", x, x)
+    bad = ~((sq >= lo) & (sq <= hi))
+    if not bad.any():
+        return x
+    src = x if source is None else source
+    rows = src[bad]
+    wide = np.result_type(rows.dtype, np.float64)
+    rows = rows.astype(wide)
+    peak = np.maximum(rows.max(axis=-1), -rows.min(axis=-1))
+    nonzero = peak > 0
+    exponent = np.zeros(peak.shape, dtype=np.int64)
+    exponent[nonzero] = np.frexp(peak[nonzero])[1]
+    out = np.array(x, copy=True)
+    with np.errstate(under="ignore"):
+        out[bad] = np.ldexp(rows, -exponent[:, None]).astype(x.dtype)
+    return out
+
+
 def check_matrix(
     x,
     name: str,
@@ -28,6 +121,7 @@ def check_matrix(
     n_cols: int | None = None,
     nonzero_rows: bool = False,
     allow_empty: bool = False,
+    scaled: bool = False,
 ) -> np.ndarray:
     """Return ``x`` as a C-contiguous 2-D array of ``dtype``, or raise naming ``name``.
 
@@ -45,6 +139,10 @@ def check_matrix(
         Reject rows of zero norm (cosine similarity is undefined for them).
     allow_empty : bool
         Accept N == 0 (D must still be positive).
+    scaled : bool
+        For cosine similarity only: rows whose magnitude would overflow or underflow
+        the arithmetic of ``dtype`` are rescaled by a power of two (see
+        :func:`scale_rows`); ordinary rows are returned bit for bit.
 
     Raises
     ------
@@ -54,6 +152,7 @@ def check_matrix(
         Wrong number of dimensions, empty, non-finite values, wrong column count,
         zero-norm rows.
     """
+    dtype = check_float_dtype(dtype)
     if isinstance(x, (str, bytes)) or x is None:
         raise TypeError(f"{name} must be a 2-D numeric array; got {_describe(x)}")
     try:
@@ -74,24 +173,39 @@ def check_matrix(
         raise ValueError(f"{name} is empty: shape {arr.shape}")
     if n_cols is not None and arr.shape[1] != n_cols:
         raise ValueError(f"{name} has {arr.shape[1]} columns; expected {n_cols}")
-    arr = np.ascontiguousarray(arr, dtype=dtype)
-    # A finite sum proves every entry finite (NaN and inf propagate); only when the
-    # sum is not finite (bad entries, or an overflow) is the element-wise check run.
-    with np.errstate(over="ignore", invalid="ignore"):
-        total = np.add.reduce(arr, axis=None)
-    if not np.isfinite(total) and not np.isfinite(arr).all():
-        bad = np.argwhere(~np.isfinite(arr))
+    source = arr
+    with np.errstate(over="ignore"):
+        arr = np.ascontiguousarray(arr, dtype=dtype)
+    first = _first_nonfinite(source)
+    if first is not None:
+        n_bad = int(np.count_nonzero(~np.isfinite(source)))
         raise ValueError(
-            f"{name} contains {len(bad)} non-finite values (NaN or inf), "
-            f"the first at row {bad[0][0]}, column {bad[0][1]}"
+            f"{name} contains {n_bad} non-finite values (NaN or inf), "
+            f"the first at row {first[0]}, column {first[1]}"
         )
+    if arr is not source and _first_nonfinite(arr) is not None and not scaled:
+        peak = float(np.max(np.abs(source)))
+        raise ValueError(
+            f"{name} holds values up to {peak:.3g}, beyond the range of {dtype} "
+            f"(the dtype of the computation, max {float(np.finfo(dtype).max):.3g})"
+        )
+    if scaled:
+        arr = scale_rows(arr, source if arr is not source else None)
     if nonzero_rows:
-        zero = np.flatnonzero(squared_norms(arr) == 0)
+        zero = np.flatnonzero(zero_rows(arr))
         if zero.size:
             raise ValueError(
-                f"{name} has {zero.size} all-zero rows (or rows too small to square in "
-                f"{arr.dtype}): cosine similarity is undefined; the first is row {zero[0]}"
+                f"{name} has {zero.size} all-zero rows (cosine similarity is undefined); "
+                f"the first is row {zero[0]}"
             )
+        if not scaled:
+            with np.errstate(over="ignore", under="ignore"):
+                tiny = np.flatnonzero(squared_norms(arr) == 0)
+            if tiny.size:
+                raise ValueError(
+                    f"{name} has {tiny.size} rows too small to square in {dtype} "
+                    f"(the first is row {tiny[0]}); rescale them"
+                )
     return arr
 
 
@@ -139,8 +253,16 @@ def check_reference_sets(
     return out
 
 
+def _as_int_scalar(value):
+    """A 0-d integer array becomes its integer; anything else is returned as is."""
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iu":
+        return value[()]
+    return value
+
+
 def check_positive_int(value, name: str, *, maximum: int | None = None) -> int:
     """Return ``value`` as an int in [1, maximum], or raise naming ``name``."""
+    value = _as_int_scalar(value)
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"{name} must be an integer; got {value!r}")
     value = int(value)
@@ -151,9 +273,62 @@ def check_positive_int(value, name: str, *, maximum: int | None = None) -> int:
     return value
 
 
+def check_seed(seed, name: str = "seed"):
+    """Return a random seed as a non-negative int, or raise naming ``name``.
+
+    A ``numpy.random.SeedSequence`` is returned as it is.
+    """
+    if isinstance(seed, np.random.SeedSequence):
+        return seed
+    seed = _as_int_scalar(seed)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise TypeError(f"{name} must be a non-negative integer; got {seed!r}")
+    if seed < 0:
+        raise ValueError(f"{name} must be a non-negative integer; got {seed}")
+    return int(seed)
+
+
+def check_index_array(x, name: str, *, ndim: int, allow_float: bool = False) -> np.ndarray:
+    """Return ``x`` as a non-empty int64 array of ``ndim`` dimensions of indices >= 0.
+
+    Raises a ValueError for ragged lists, negative indices and unsigned values beyond
+    int64 (which would wrap to negative numbers), a TypeError for non-integers
+    (floats with integral values pass when ``allow_float``).
+    """
+    try:
+        arr = np.asarray(x)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{name} could not be read as an array (ragged rows?): {exc}") from None
+    if arr.dtype == object:
+        raise ValueError(f"{name} could not be read as an integer array (ragged rows or mixed types?)")
+    if arr.ndim != ndim:
+        raise ValueError(f"{name} must be {ndim}-D; got {arr.ndim}-D shape {arr.shape}")
+    if arr.size and arr.dtype.kind not in "iu":
+        if (allow_float and arr.dtype.kind == "f" and np.all(np.isfinite(arr))
+                and np.all(arr == np.round(arr))):
+            if np.any(np.abs(arr) >= 2.0**63):
+                raise ValueError(f"{name} holds values beyond the int64 range")
+            arr = arr.astype(np.int64)
+        else:
+            raise TypeError(f"{name} must hold integer place indices; got dtype {arr.dtype}")
+    if arr.size and arr.dtype.kind == "u" and arr.max() > np.iinfo(np.int64).max:
+        raise ValueError(f"{name} holds {arr.max()}, beyond the int64 range of place indices")
+    arr = arr.astype(np.int64, copy=False)
+    if arr.size and arr.min() < 0:
+        where = tuple(int(i) for i in np.argwhere(arr < 0)[0])
+        raise ValueError(
+            f"{name} holds negative place indices (the first, {arr[where]}, at {where}); "
+            "indices must be >= 0"
+        )
+    return arr
+
+
 def check_labels(x, name: str, *, n: int | None = None) -> np.ndarray:
     """Return ``x`` as a 1-D int64 array (of length ``n`` if given), or raise."""
-    arr = np.asarray(x)
+    try:
+        arr = np.asarray(x)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{name} could not be read as an array (ragged?): {exc}") from None
     if arr.ndim != 1:
         raise ValueError(f"{name} must be 1-D; got shape {arr.shape}")
     if arr.size and arr.dtype.kind not in "iu":

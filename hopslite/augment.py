@@ -15,6 +15,8 @@ import numbers
 
 import numpy as np
 
+from ._validation import check_seed
+
 __all__ = ["darken", "poisson_noise", "down_up"]
 
 # Rec. 709 / sRGB luminance weights of linear RGB.
@@ -142,7 +144,7 @@ def darken(
     cast_strength = _check_number(cast_strength, "cast_strength", low=0.0, high=1.0)
     peak_photons = _check_number(peak_photons, "peak_photons", low=0.0, low_open=True)
     read_noise = _check_number(read_noise, "read_noise", low=0.0)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
 
     linear = _srgb_to_linear(image.astype(np.float64) / 255.0)
     signal = exposure * linear**gamma  # steps 2-3: exposure, then tone gamma
@@ -178,7 +180,7 @@ def poisson_noise(image, *, seed=0, peak: float = 30.0) -> np.ndarray:
     """
     image = _check_image(image)
     peak = _check_number(peak, "peak", low=0.0, low_open=True)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     counts = rng.poisson(image.astype(np.float64) * (peak / 255.0))
     return _to_uint8(counts / peak)
 

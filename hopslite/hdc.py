@@ -10,7 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_matrix, check_positive_int, check_reference_sets
+from ._validation import (
+    check_matrix,
+    check_positive_int,
+    check_reference_sets,
+    check_seed,
+    scale_rows,
+    zero_rows,
+)
 
 __all__ = [
     "random_hypervectors",
@@ -24,10 +31,15 @@ __all__ = [
 
 
 def _normalize_rows(x: np.ndarray, name: str) -> np.ndarray:
-    norms = np.linalg.norm(x, axis=-1, keepdims=True)
-    if np.any(norms == 0):
+    if np.any(zero_rows(x)):
         raise ValueError(f"{name} has all-zero rows; they cannot be L2-normalised")
-    return x / norms
+    x = scale_rows(x)  # exact; only rows whose norm would overflow or underflow
+    return x / np.linalg.norm(x, axis=-1, keepdims=True)
+
+
+def _peak(x: np.ndarray) -> float:
+    """Largest magnitude in ``x`` (two reductions, no temporary)."""
+    return float(max(x.max(), -x.min())) if x.size else 0.0
 
 
 def random_hypervectors(num: int, dim: int, *, kind: str = "gaussian", seed: int = 0) -> np.ndarray:
@@ -53,7 +65,7 @@ def random_hypervectors(num: int, dim: int, *, kind: str = "gaussian", seed: int
     """
     num = check_positive_int(num, "num")
     dim = check_positive_int(dim, "dim")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     if kind == "gaussian":
         x = rng.standard_normal((num, dim), dtype=np.float32)
         return x / np.linalg.norm(x, axis=1, keepdims=True)
@@ -95,6 +107,7 @@ class PlaceSignatures:
         )
         self.normalize_inputs = bool(normalize_inputs)
         self._n_traverses = 0
+        self._bound = 0.0  # upper bound on the magnitude of any entry of the sums
 
     @classmethod
     def from_sets(cls, reference_sets, *, normalize_inputs: bool = False) -> "PlaceSignatures":
@@ -118,7 +131,22 @@ class PlaceSignatures:
     def _add_checked(self, x: np.ndarray, name: str) -> "PlaceSignatures":
         if self.normalize_inputs:
             x = _normalize_rows(x, name)
-        self._sum += x
+        bound = self._bound + _peak(x)
+        limit = float(np.finfo(self._sum.dtype).max) / 2
+        if bound <= limit:  # |a + b| <= |a| + |b|: no entry can overflow
+            self._sum += x
+        else:
+            with np.errstate(over="ignore"):
+                total = self._sum + x
+            if not np.isfinite(total).all():
+                raise ValueError(
+                    f"adding {name} overflows the float32 signatures (entries up to "
+                    f"{_peak(x):.3g} on sums up to {_peak(self._sum):.3g}); rescale the "
+                    "descriptors (cosine matching ignores each row's scale)"
+                )
+            self._sum[...] = total
+            bound = _peak(total)
+        self._bound = bound
         self._n_traverses += 1
         return self
 
@@ -226,7 +254,7 @@ def gaussian_projection(dim_in: int, dim_out: int, seed: int = 0) -> np.ndarray:
     """
     dim_in = check_positive_int(dim_in, "dim_in")
     dim_out = check_positive_int(dim_out, "dim_out")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     g = rng.standard_normal((dim_out, dim_in), dtype=np.float32)
     g *= np.float32(1.0 / np.sqrt(dim_in))
     return g
@@ -243,6 +271,13 @@ def project(descriptors, matrix) -> np.ndarray:
     Returns
     -------
     (N, o) float32 array.
+
+    Raises
+    ------
+    ValueError
+        Bad shapes or values, or a projected value beyond the float32 range. Rows of
+        extreme magnitude are projected after an exact power-of-two rescaling, so no
+        intermediate sum overflows when the result itself is representable.
     """
     g = check_matrix(matrix, "matrix")
     x = check_matrix(descriptors, "descriptors")
@@ -251,4 +286,31 @@ def project(descriptors, matrix) -> np.ndarray:
             f"descriptors have {x.shape[1]} dimensions but matrix expects {g.shape[1]} "
             f"(matrix has shape {g.shape}: (dim_out, dim_in))"
         )
-    return x @ g.T
+    g_scaled = scale_rows(g)
+    x_scaled = scale_rows(x)
+    if g_scaled is g and x_scaled is x:
+        return x @ g.T
+    # Undo the power-of-two scales on the result, in float64 to check the range.
+    g_exp = _row_exponents(g, g_scaled)
+    x_exp = _row_exponents(x, x_scaled)
+    with np.errstate(over="ignore", under="ignore"):
+        y = np.ldexp((x_scaled @ g_scaled.T).astype(np.float64), x_exp[:, None] + g_exp[None, :])
+        out = y.astype(np.float32)
+    if not np.isfinite(out).all():
+        raise ValueError(
+            f"projecting descriptors (values up to {_peak(x):.3g}) with matrix (values up to "
+            f"{_peak(g):.3g}) gives values beyond the float32 range; rescale the descriptors"
+        )
+    return out
+
+
+def _row_exponents(x: np.ndarray, scaled: np.ndarray) -> np.ndarray:
+    """The power of two e per row with ``x = scaled * 2**e`` (0 for untouched rows)."""
+    if scaled is x:
+        return np.zeros(x.shape[0], dtype=np.int64)
+    px = np.maximum(x.max(axis=1), -x.min(axis=1)).astype(np.float64)
+    ps = np.maximum(scaled.max(axis=1), -scaled.min(axis=1)).astype(np.float64)
+    e = np.zeros(x.shape[0], dtype=np.int64)
+    ok = (px > 0) & (ps > 0)
+    e[ok] = np.frexp(px[ok])[1] - np.frexp(ps[ok])[1]
+    return e

@@ -15,7 +15,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ._validation import check_matrix, check_positive_int
+from ._validation import check_matrix, check_positive_int, check_seed
 from .similarity import cosine_similarity, top_k
 
 __all__ = [
@@ -191,7 +191,7 @@ def random_exemplars(datasets, n: int, seed: int = 0, query=None) -> tuple[np.nd
     n = check_positive_int(n, "n")
     if query is not None:
         query = _check_query(datasets, query)
-    return _exemplars(datasets, n, np.random.default_rng(seed), query)
+    return _exemplars(datasets, n, np.random.default_rng(check_seed(seed)), query)
 
 
 def identification_accuracy(
@@ -265,7 +265,7 @@ def identification_accuracy(
         truth = names.index(name)
         record("HOPS signature", -1, identify_dataset(x, _signatures(sums, (name, cond))))
         for n in n_random:
-            draws = [_exemplars(datasets, n, np.random.default_rng(seed), (name, cond)) for seed in seeds]
+            draws = [_exemplars(datasets, n, np.random.default_rng(check_seed(seed)), (name, cond)) for seed in seeds]
             for rule in rules:
                 if rule == "nearest":
                     candidates = [e for e, _ in draws]

@@ -1,6 +1,7 @@
 """Reference maps: one class per way of matching queries against K reference sets.
 
-Every map has the same interface:
+Every map copies its reference descriptors (later edits of the caller's arrays do
+not change it) and has the same interface:
 
 - ``rank(queries, k=1) -> (Q, k)`` int64 array of distinct place indices, best first
   (ties go to the lower place index);
@@ -22,7 +23,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_matrix, check_positive_int, check_reference_sets
+from ._validation import (
+    check_matrix,
+    check_positive_int,
+    check_reference_sets,
+    scale_rows,
+    zero_rows,
+)
 from .hdc import PlaceSignatures
 from .similarity import (
     DEFAULT_BLOCK_BYTES,
@@ -35,9 +42,9 @@ __all__ = ["ReferenceMap", "SingleReference", "HOPS", "Pooling", "DistanceMatrix
 
 
 def _check_nonzero(x: np.ndarray, name: str) -> None:
-    norms = np.linalg.norm(x, axis=-1)
-    if np.any(norms == 0):
-        where = np.argwhere(norms == 0)[0]
+    zero = zero_rows(x)
+    if np.any(zero):
+        where = np.argwhere(zero)[0]
         raise ValueError(
             f"{name} has all-zero descriptors (cosine similarity is undefined), "
             f"the first at index {tuple(int(i) for i in where)}"
@@ -80,7 +87,7 @@ class ReferenceMap:
         return self.n_stored_vectors
 
     def _check_rank_args(self, queries, k) -> tuple[np.ndarray, int]:
-        q = check_matrix(queries, "queries", nonzero_rows=True)
+        q = check_matrix(queries, "queries", nonzero_rows=True, scaled=True)
         if q.shape[1] != self._dim:
             raise ValueError(
                 f"queries have {q.shape[1]} dimensions but the map's references have "
@@ -119,16 +126,22 @@ class SingleReference(ReferenceMap):
     Parameters
     ----------
     references : array-like (M, D)
-        One descriptor per place; row i is place i. Need not be normalised.
+        One descriptor per place; row i is place i. Need not be normalised. Copied,
+        like the inputs of every map: editing the caller's array later does not
+        change the map.
     """
 
     def __init__(self, references):
-        self._references = check_matrix(references, "references", nonzero_rows=True)
+        refs = check_matrix(references, "references", nonzero_rows=True)
+        if np.may_share_memory(refs, references):
+            refs = refs.copy()
+        refs.flags.writeable = False
+        self._references = refs
         super().__init__(*self._references.shape)
 
     @property
     def references(self) -> np.ndarray:
-        """(M, D) float32 stored descriptors."""
+        """(M, D) float32 stored descriptors (read-only)."""
         return self._references
 
     def _rank(self, q: np.ndarray, k: int) -> np.ndarray:
@@ -240,9 +253,11 @@ class DistanceMatrixAggregation(ReferenceMap):
     def __init__(self, reference_sets, reduce: str = "mean", *, block_bytes: int = DEFAULT_BLOCK_BYTES):
         if reduce not in _REDUCERS:
             raise ValueError(f"reduce must be one of {sorted(_REDUCERS)}; got {reduce!r}")
+        block_bytes = check_positive_int(block_bytes, "block_bytes")
         sets = check_reference_sets(reference_sets)
         _check_nonzero(sets, "reference_sets")
         self.reduce = reduce
+        sets = scale_rows(sets)  # exact; only rows that would overflow or underflow
         self._sets = sets * _inverse_norms(sets.reshape(-1, sets.shape[2])).reshape(
             sets.shape[:2] + (1,)
         )

@@ -4,24 +4,31 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_labels, check_positive_int, check_tolerance
+from ._validation import check_index_array, check_positive_int, check_tolerance
 
 __all__ = ["recall_at_n", "match_errors"]
 
 
 def _check_ranked(ranked_places, true_places) -> tuple[np.ndarray, np.ndarray]:
-    ranked = np.asarray(ranked_places)
-    if ranked.ndim == 1:
+    try:
+        ndim = np.ndim(ranked_places)
+    except (ValueError, TypeError):
+        ndim = 2  # ragged: check_index_array names it
+    if ndim == 1:
         raise ValueError(
-            f"ranked_places must be 2-D (Q, k); got 1-D shape {ranked.shape} "
+            f"ranked_places must be 2-D (Q, k); got 1-D shape {np.shape(ranked_places)} "
             "(use ranked[:, None] for a single prediction per query)"
         )
-    if ranked.ndim != 2 or ranked.shape[0] == 0 or ranked.shape[1] == 0:
+    ranked = check_index_array(ranked_places, "ranked_places", ndim=2)
+    if ranked.shape[0] == 0 or ranked.shape[1] == 0:
         raise ValueError(f"ranked_places must be a non-empty (Q, k) array; got shape {ranked.shape}")
-    if ranked.dtype.kind not in "iu":
-        raise TypeError(f"ranked_places must hold integer place indices; got dtype {ranked.dtype}")
-    true = check_labels(true_places, "true_places", n=ranked.shape[0])
-    return ranked.astype(np.int64, copy=False), true
+    true = check_index_array(true_places, "true_places", ndim=1, allow_float=True)
+    if true.shape[0] != ranked.shape[0]:
+        raise ValueError(
+            f"true_places has {true.shape[0]} entries; expected {ranked.shape[0]} "
+            "(one per row of ranked_places)"
+        )
+    return ranked, true
 
 
 def recall_at_n(ranked_places, true_places, n=(1, 5, 10), tolerance: int = 0) -> dict[int, float]:
@@ -33,9 +40,9 @@ def recall_at_n(ranked_places, true_places, n=(1, 5, 10), tolerance: int = 0) ->
     Parameters
     ----------
     ranked_places : array-like (Q, k) of int
-        Place indices per query, best first (e.g. ``ReferenceMap.rank``).
+        Place indices (>= 0) per query, best first (e.g. ``ReferenceMap.rank``).
     true_places : array-like (Q,) of int
-        The true place of every query.
+        The true place (>= 0) of every query.
     n : int or sequence of int
         Each N must be between 1 and k.
     tolerance : int
@@ -47,7 +54,15 @@ def recall_at_n(ranked_places, true_places, n=(1, 5, 10), tolerance: int = 0) ->
     """
     ranked, true = _check_ranked(ranked_places, true_places)
     tolerance = check_tolerance(tolerance)
-    ns = [n] if np.isscalar(n) else list(n)
+    if n is None or isinstance(n, (str, bytes, float)):
+        raise TypeError(f"n must be an integer or a sequence of integers; got {n!r}")
+    if np.ndim(n) == 0:
+        ns = [n]
+    else:
+        try:
+            ns = list(np.asarray(n).ravel()) if isinstance(n, np.ndarray) else list(n)
+        except TypeError:
+            raise TypeError(f"n must be an integer or a sequence of integers; got {n!r}") from None
     if not ns:
         raise ValueError("n is empty; give at least one N")
     ns = [check_positive_int(v, "n", maximum=ranked.shape[1]) for v in ns]

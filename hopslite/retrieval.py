@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_matrix, check_positive_int
+from ._validation import check_matrix, check_positive_int, check_seed
 from .metrics import match_errors, recall_at_n
 
 __all__ = ["recall_curve", "recall_vs_tolerance", "offset_profile", "pick_examples"]
@@ -177,7 +177,7 @@ def pick_examples(
     if n_correct + n_wrong == 0:
         raise ValueError("n_correct and n_wrong are both 0; ask for at least one example")
     is_correct = np.abs(errors) <= tolerance
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     chosen = []
     for want, pool, what in ((n_correct, np.flatnonzero(is_correct), "correct"),
                              (n_wrong, np.flatnonzero(~is_correct), "wrong")):

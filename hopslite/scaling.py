@@ -20,7 +20,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from ._validation import check_matrix, check_positive_int
+from ._validation import check_matrix, check_positive_int, check_seed
 from .maps import HOPS, DistanceMatrixAggregation, Pooling, SingleReference
 from .metrics import recall_at_n
 from .similarity import cosine_similarity
@@ -105,7 +105,7 @@ def sample_descriptor_model(
     sp = _check_sigma(sigma_place, "sigma_place")
     ss = _check_sigma(sigma_shift, "sigma_shift")
     se = _check_sigma(sigma_noise, "sigma_noise")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     scale = np.float32(1 / np.sqrt(n))
 
     def gauss(shape, sigma):
@@ -245,7 +245,7 @@ def time_maps(
     dim = check_positive_int(dim, "dim")
     n_queries = check_positive_int(n_queries, "n_queries")
     repeats = check_positive_int(repeats, "repeats")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     queries = rng.standard_normal((n_queries, dim), dtype=np.float32)
     rows = []
     for m in ms:
@@ -307,7 +307,7 @@ def measure_matmul_rate(dim: int = 2560, n_rows: int = 4000, n_queries: int = 50
     n_queries = check_positive_int(n_queries, "n_queries")
     stream_rows = check_positive_int(stream_rows, "stream_rows")
     repeats = check_positive_int(repeats, "repeats")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     refs = rng.standard_normal((n_rows, dim), dtype=np.float32)
     queries = rng.standard_normal((n_queries, dim), dtype=np.float32)
     t_mm = _best_time(lambda: queries @ refs.T, repeats)

@@ -1,8 +1,11 @@
 """Cosine similarity and blocked exact nearest-neighbour search.
 
-All similarities are computed in float32 unless a ``dtype`` is given. Inputs need
-not be normalised: each row is divided by its L2 norm, so zero-norm rows are
-rejected (cosine similarity is undefined for them).
+All similarities are computed in float32 unless a ``dtype`` (float32 or float64) is
+given. Inputs need not be normalised: each row is divided by its L2 norm, so all-zero
+rows are rejected (cosine similarity is undefined for them). Rows of any finite
+magnitude are accepted: a row whose squared norm would overflow or underflow is first
+rescaled by a power of two, which is exact and does not change its cosines (ordinary
+rows are never touched, see ``_validation.scale_rows``).
 
 Ties: when several references have the same similarity to a query, the one with the
 lower index ranks first. Every ranking function in hopslite follows this policy.
@@ -14,7 +17,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from ._validation import check_matrix, check_positive_int, squared_norms
+from ._validation import check_float_dtype, check_matrix, check_positive_int, squared_norms
 
 __all__ = ["l2_normalize", "cosine_similarity", "paired_cosine", "top_k"]
 
@@ -34,7 +37,7 @@ def l2_normalize(x, *, name: str = "x", dtype=np.float32) -> np.ndarray:
     -------
     (N, D) array of ``dtype`` whose rows have unit norm. Zero rows raise ValueError.
     """
-    x = check_matrix(x, name, dtype=dtype, nonzero_rows=True)
+    x = check_matrix(x, name, dtype=dtype, nonzero_rows=True, scaled=True)
     return x / np.linalg.norm(x, axis=1, keepdims=True)
 
 
@@ -57,8 +60,8 @@ def cosine_similarity(queries, references, *, dtype=np.float32) -> np.ndarray:
     -------
     (Q, M) array of ``dtype`` with values in [-1, 1].
     """
-    q = check_matrix(queries, "queries", dtype=dtype, nonzero_rows=True)
-    r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True)
+    q = check_matrix(queries, "queries", dtype=dtype, nonzero_rows=True, scaled=True)
+    r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True, scaled=True)
     _check_same_dim(q, r)
     sims = q @ r.T
     sims *= _inverse_norms(q)[:, None]
@@ -77,8 +80,8 @@ def paired_cosine(a, b, *, dtype=np.float32) -> np.ndarray:
     -------
     (N,) array of ``dtype``.
     """
-    a = check_matrix(a, "a", dtype=dtype, nonzero_rows=True)
-    b = check_matrix(b, "b", dtype=dtype, nonzero_rows=True)
+    a = check_matrix(a, "a", dtype=dtype, nonzero_rows=True, scaled=True)
+    b = check_matrix(b, "b", dtype=dtype, nonzero_rows=True, scaled=True)
     if a.shape != b.shape:
         raise ValueError(f"a has shape {a.shape} but b has shape {b.shape}; expected equal shapes")
     dots = np.einsum("nd,nd->n", a, b)
@@ -193,8 +196,10 @@ def top_k(
     indices : (Q, k) int64 array of reference rows, most similar first.
     similarities : (Q, k) array of ``dtype``: their cosine similarities.
     """
-    q = check_matrix(queries, "queries", dtype=dtype, nonzero_rows=True)
-    r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True)
+    dtype = check_float_dtype(dtype)
+    block_bytes = check_positive_int(block_bytes, "block_bytes")
+    q = check_matrix(queries, "queries", dtype=dtype, nonzero_rows=True, scaled=True)
+    r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True, scaled=True)
     _check_same_dim(q, r)
     k = check_positive_int(k, "k", maximum=r.shape[0])
     inv_r = _inverse_norms(r)

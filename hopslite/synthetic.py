@@ -90,9 +90,11 @@ def _image_seed(seed: int, name: str, index: int) -> np.random.SeedSequence:
 
 
 def _check_seed(seed) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer; got {seed!r}")
-    return int(seed)
+    from ._validation import check_seed
+
+    if isinstance(seed, np.random.SeedSequence):
+        raise TypeError(f"seed must be a non-negative integer; got {seed!r}")
+    return check_seed(seed)
 
 
 def augment_images(images, name: str, *, seed: int = 0, params: Mapping | None = None) -> np.ndarray:

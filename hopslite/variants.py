@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_matrix, check_positive_int, check_reference_sets
+from ._validation import check_matrix, check_positive_int, check_reference_sets, check_seed
 from .hdc import PlaceSignatures, _normalize_rows, bind, bundle
 from .maps import ReferenceMap
 from .tables import multi_reference_table
@@ -418,7 +418,7 @@ def majority_bundle(reference_sets, *, seed: int = 0) -> np.ndarray:
     bits = 2 * ones > n_sets
     ties = 2 * ones == n_sets
     if np.any(ties):
-        coin = np.random.default_rng(seed).random(bits.shape) < 0.5
+        coin = np.random.default_rng(check_seed(seed)).random(bits.shape) < 0.5
         bits = np.where(ties, coin, bits)
     return np.packbits(bits, axis=1)
 

@@ -938,9 +938,11 @@ def _check_preset(preset) -> str:
 
 
 def _check_seed(seed) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer; got {seed!r}")
-    return int(seed)
+    from ._validation import check_seed
+
+    if isinstance(seed, np.random.SeedSequence):
+        raise TypeError(f"seed must be a non-negative integer; got {seed!r}")
+    return check_seed(seed)
 
 
 _JPEG_QUALITY = 92
