@@ -29,6 +29,16 @@ class _UsageError(Exception):
     """A problem with the user's input: reported on stderr, exit status 2."""
 
 
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0; got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0; got {value}")
+    return value
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m hopslite", description="hopslite command line tools")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -60,7 +70,7 @@ def _build_parser() -> argparse.ArgumentParser:
                             "(default: single dmat-mean pooling hops)")
     table.add_argument("--queries", nargs="+", metavar="C", help="query conditions (default all)")
     table.add_argument("--references", nargs="+", metavar="C", help="reference conditions (default all)")
-    table.add_argument("--decimals", type=int, default=1, help="digits after the point (default 1)")
+    table.add_argument("--decimals", type=_non_negative_int, default=1, help="digits after the point (default 1)")
     table.set_defaults(func=_table)
     return parser
 
@@ -76,9 +86,17 @@ def _load_npy(files: list[Path], names: list[str] | None) -> dict[str, np.ndarra
         if not path.is_file():
             raise _UsageError(f"no such file: {path}")
         try:
-            out[name] = np.load(path, allow_pickle=False)
+            loaded = np.load(path, allow_pickle=False)
         except Exception as exc:  # noqa: BLE001 - any unreadable file
             raise _UsageError(f"cannot read {path} as a .npy array: {exc}") from None
+        if not isinstance(loaded, np.ndarray):  # an .npz archive
+            keys = list(loaded.files)
+            loaded.close()
+            raise _UsageError(
+                f"--npy: {path} is an .npz archive (arrays {keys[:5]}), not one .npy array; "
+                "save one (M, D) array per condition with np.save"
+            )
+        out[name] = loaded
     return out
 
 

@@ -198,14 +198,6 @@ def check_matrix(
                 f"{name} has {zero.size} all-zero rows (cosine similarity is undefined); "
                 f"the first is row {zero[0]}"
             )
-        if not scaled:
-            with np.errstate(over="ignore", under="ignore"):
-                tiny = np.flatnonzero(squared_norms(arr) == 0)
-            if tiny.size:
-                raise ValueError(
-                    f"{name} has {tiny.size} rows too small to square in {dtype} "
-                    f"(the first is row {tiny[0]}); rescale them"
-                )
     return arr
 
 

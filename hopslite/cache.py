@@ -2,7 +2,11 @@
 
 Everything cached is keyed by content (a SHA-256 over every input that changes the
 result) and written under a temporary name, then renamed, so an interrupted run never
-leaves a half-written entry behind.
+leaves a half-written entry behind. The temporary name records the writer's process id
+and host; a temporary whose writer is gone (a run killed mid-write) is removed by the
+next write into the same folder. An entry that cannot be read back as what was stored
+(empty, truncated, a folder, the wrong shape or dtype, NaN) is a miss: it is removed with
+a :class:`CacheWarning`, recomputed and replaced atomically (:func:`load_npy_entry`).
 
 The cache folder is ``$HOPSLITE_CACHE`` when set, else ``~/.cache/hopslite``.
 """
@@ -13,14 +17,34 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import shutil
+import socket
 import tempfile
+import time
+import warnings
 from pathlib import Path
 from typing import Iterator
 
 import numpy as np
 
-__all__ = ["cache_dir", "content_key", "atomic_path", "atomic_dir", "save_npy_atomic"]
+__all__ = [
+    "CacheWarning",
+    "cache_dir",
+    "content_key",
+    "atomic_path",
+    "atomic_dir",
+    "save_npy_atomic",
+    "load_npy_entry",
+    "remove_stale_temporaries",
+]
+
+#: Age after which a temporary is stale whatever its writer (another host, old format).
+STALE_AFTER_S = 24 * 3600
+
+
+class CacheWarning(UserWarning):
+    """A cache entry was unreadable or wrong and is recomputed."""
 
 
 def cache_dir(*parts: str) -> Path:
@@ -64,17 +88,88 @@ def content_key(*parts) -> str:
     return h.hexdigest()
 
 
+def _host() -> str:
+    return re.sub(r"[^A-Za-z0-9_.]", "_", socket.gethostname()) or "host"
+
+
+def _temp_prefix(path: Path) -> str:
+    """``.<name>.tmp-<pid>-<host>-``: the writer of a temporary can be told from its name."""
+    return f".{path.name}.tmp-{os.getpid()}-{_host()}-"
+
+
+_MARKED = re.compile(r"^\..+\.tmp-(\d+)-(.+)-[a-z0-9_]{8}(\.[^.]*)?$")
+_LEGACY = re.compile(r"^\.(.+)\.[a-z0-9_]{8}(\.[^.]*)?$")
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, OSError):
+        return True  # exists (another user's) or cannot tell: keep it
+    return True
+
+
+def _is_stale(entry: os.DirEntry, now: float) -> bool:
+    try:
+        age = now - entry.stat(follow_symlinks=False).st_mtime
+    except OSError:
+        return False
+    marked = _MARKED.match(entry.name)
+    if marked:
+        if marked.group(2) == _host() and not _pid_alive(int(marked.group(1))):
+            return True
+        return age > STALE_AFTER_S
+    legacy = _LEGACY.match(entry.name)  # temporaries written before the pid marker
+    if legacy and age > STALE_AFTER_S:
+        final_suffix = Path(legacy.group(1)).suffix
+        if entry.is_dir(follow_symlinks=False):
+            return legacy.group(2) is None
+        return legacy.group(2) == (final_suffix or ".tmp")
+    return False
+
+
+def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
+    """Remove the temporaries that killed writers left in ``folder``; return them.
+
+    A temporary (``.<name>.tmp-<pid>-<host>-XXXXXXXX[.suffix]``) is stale when its
+    writer ran on this host and is no longer alive, or when it is older than
+    :data:`STALE_AFTER_S` seconds. Temporaries of live writers are never touched.
+    """
+    folder = Path(folder)
+    removed = []
+    now = time.time()
+    try:
+        entries = [e for e in os.scandir(folder) if e.name.startswith(".")]
+    except OSError:
+        return removed
+    for entry in entries:
+        if not _is_stale(entry, now):
+            continue
+        path = Path(entry.path)
+        if entry.is_dir(follow_symlinks=False):
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
+        removed.append(path)
+    return removed
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary file path beside ``path``; rename it to ``path`` on success.
 
-    On an exception the temporary file is removed and ``path`` is left untouched.
+    On an exception the temporary file is removed and ``path`` is left untouched;
+    a writer killed outright leaves a temporary that the next write into the same
+    folder removes (:func:`remove_stale_temporaries`).
     The temporary name keeps the final suffix, so writers that add one do not
     (``np.save`` would turn ``x.tmp`` into ``x.tmp.npy``).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix or ".tmp")
+    remove_stale_temporaries(path.parent)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=_temp_prefix(path), suffix=path.suffix or ".tmp")
     os.close(fd)
     tmp_path = Path(tmp)
     try:
@@ -90,11 +185,13 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary folder beside ``path``; rename it to ``path`` on success.
 
     If ``path`` appeared meanwhile (another process finished first), the new copy
-    is discarded and the existing one kept.
+    is discarded and the existing one kept. Stale temporaries of killed writers in
+    the same folder are removed first (:func:`remove_stale_temporaries`).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}."))
+    remove_stale_temporaries(path.parent)
+    tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=_temp_prefix(path)))
     try:
         yield tmp
         try:
@@ -114,3 +211,54 @@ def save_npy_atomic(path: str | os.PathLike, array: np.ndarray) -> Path:
         with open(tmp, "wb") as f:
             np.save(f, np.asarray(array), allow_pickle=False)
     return path
+
+
+def _discard(path: Path, why: str) -> None:
+    warnings.warn(f"cache entry {path} {why}; it is removed and recomputed", CacheWarning, stacklevel=3)
+    try:
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink(missing_ok=True)
+    except OSError:
+        pass  # replaced by the atomic write, or reported by it
+
+
+def load_npy_entry(
+    path: str | os.PathLike, *, n_rows: int | None = None, dtype=np.float32
+) -> np.ndarray | None:
+    """Read a cached (N, D) array, or None for a miss.
+
+    A missing entry is a silent miss. An entry that is not what the cache stores (not
+    a regular file, empty or truncated, not a ``.npy``, not 2-D with D > 0, another
+    dtype than ``dtype``, another row count than ``n_rows``, NaN or inf) is removed
+    with a :class:`CacheWarning` and reported as a miss, so that the caller
+    recomputes and atomically replaces it. Pickles are never loaded.
+    """
+    path = Path(path)
+    if not os.path.lexists(path):
+        return None
+    if not path.is_file():
+        _discard(path, "is not a regular file")
+        return None
+    try:
+        arr = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        _discard(path, f"cannot be read ({type(exc).__name__}: {exc})")
+        return None
+    if not isinstance(arr, np.ndarray):
+        _discard(path, "is not a .npy array")
+        return None
+    problem = None
+    if arr.ndim != 2 or arr.shape[1] == 0:
+        problem = f"has shape {arr.shape}, not (N, D)"
+    elif arr.dtype != np.dtype(dtype):
+        problem = f"has dtype {arr.dtype}, not {np.dtype(dtype)}"
+    elif n_rows is not None and arr.shape[0] != n_rows:
+        problem = f"has {arr.shape[0]} rows, not {n_rows}"
+    elif not np.isfinite(arr).all():
+        problem = "holds NaN or inf"
+    if problem is not None:
+        _discard(path, problem)
+        return None
+    return arr

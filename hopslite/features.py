@@ -578,13 +578,9 @@ def _call(extractor, images, batch_size, progress) -> np.ndarray:
 
 
 def _load(path: Path, n: int | None) -> np.ndarray | None:
-    try:
-        arr = np.load(path, allow_pickle=False)
-    except (OSError, ValueError):  # missing or unreadable: recompute
-        return None
-    if arr.ndim != 2 or (n is not None and arr.shape[0] != n):
-        return None
-    return arr
+    from .cache import load_npy_entry
+
+    return load_npy_entry(path, n_rows=n)  # a bad entry is a miss, with a warning
 
 
 def describe(

@@ -438,6 +438,8 @@ class MultiReferenceTable:
         return frame
 
     def _cells(self, decimals: int, fmt_under, fmt_bold, oracle: bool = False) -> list[list[str]]:
+        if isinstance(decimals, bool) or not isinstance(decimals, (int, np.integer)) or decimals < 0:
+            raise ValueError(f"decimals must be an integer >= 0; got {decimals!r}")
         underline, bold = self._marks()
         if oracle:  # the oracle row is never marked: it is a ceiling, not a method
             underline = np.vstack([underline, np.zeros((1, underline.shape[1]), dtype=bool)])

@@ -223,7 +223,10 @@ def test_corrupt_entry_is_recomputed(tmp_path):
     describe(_images(2), ex, cache=True)
     (path,) = (tmp_path / "cache" / "descriptors").glob("*.npy")
     path.write_bytes(b"not a npy file")
-    out = describe(_images(2), ex, cache=True)
+    from hopslite.cache import CacheWarning
+
+    with pytest.warns(CacheWarning, match="cannot be read"):
+        out = describe(_images(2), ex, cache=True)
     assert ex.calls == 2 and out.shape == (2, 4)
 
 

@@ -1,0 +1,320 @@
+"""Adversarial inputs (issue 12): no silent wrong answer, a clear error otherwise.
+
+Each test here failed before the fix it guards: extreme magnitudes, unchecked
+``dtype=``, negative or wrapped indices, the maps' copy policy, error messages that did
+not name the argument, the CLI's arguments, and the descriptor cache's bad entries and
+killed writers.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hopslite as hl
+from hopslite.__main__ import main as cli_main
+from hopslite.cache import CacheWarning, atomic_dir, load_npy_entry, remove_stale_temporaries, save_npy_atomic
+from hopslite.features import describe
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _data(seed=0, q=6, m=9, d=12):
+    rng = np.random.default_rng(seed)
+    f = lambda n: rng.standard_normal((n, d)).astype(np.float32)  # noqa: E731
+    return f(q), f(m), f(m)
+
+
+def _cos64(q, r):
+    q = np.asarray(q, np.float64)
+    r = np.asarray(r, np.float64)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    r = r / np.linalg.norm(r, axis=1, keepdims=True)
+    return q @ r.T
+
+
+# -- magnitudes ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("scale", [1e20, 1e30, 2.0**126, 1e-20, 1e-30])
+def test_cosine_of_extreme_magnitudes_is_exact(scale):
+    q, a, _ = _data()
+    qs, as_ = q * np.float32(scale), a * np.float32(scale)
+    with np.errstate(all="raise"):  # no overflow warning either
+        sims = hl.cosine_similarity(qs, as_)
+        idx, vals = hl.top_k(qs, as_, k=3)
+    np.testing.assert_allclose(sims, _cos64(q, a), atol=1e-6)
+    np.testing.assert_array_equal(idx, hl.top_k(q, a, k=3)[0])
+    np.testing.assert_allclose(vals, hl.top_k(q, a, k=3)[1], atol=1e-6)
+    np.testing.assert_allclose(hl.paired_cosine(qs, as_[:6]), np.diag(_cos64(q, a[:6])), atol=1e-6)
+    unit = hl.l2_normalize(qs)
+    np.testing.assert_allclose(np.linalg.norm(unit, axis=1), 1, atol=1e-6)
+
+
+def test_float64_inputs_beyond_float32_are_rescaled_before_conversion():
+    q, a, _ = _data(1)
+    big, tiny = q.astype(np.float64) * 1e300, a.astype(np.float64) * 1e-300
+    np.testing.assert_allclose(hl.cosine_similarity(big, tiny), _cos64(q, a), atol=1e-6)
+    # without the cosine's scale invariance the overflow is an error naming the argument
+    with pytest.raises(ValueError, match=r"descriptors holds values up to .*e\+300, beyond the range of float32"):
+        hl.project(big, hl.gaussian_projection(12, 4))
+
+
+def test_maps_rank_extreme_magnitudes_like_ordinary_ones():
+    q, a, b = _data(2)
+    for s in (np.float32(1e20), np.float32(1e-25)):
+        assert np.array_equal(hl.HOPS([a * s, b * s]).rank(q * s, 3), hl.HOPS([a, b]).rank(q, 3))
+        assert np.array_equal(hl.Pooling([a * s, b * s]).rank(q, 3), hl.Pooling([a, b]).rank(q, 3))
+        assert np.array_equal(hl.SingleReference(a * s).rank(q * s, 2), hl.SingleReference(a).rank(q, 2))
+        for reduce in ("mean", "median"):
+            got = hl.DistanceMatrixAggregation([a * s, b * s], reduce).rank(q * s, 2)
+            assert np.array_equal(got, hl.DistanceMatrixAggregation([a, b], reduce).rank(q, 2))
+
+
+def test_signature_overflow_is_an_error_and_leaves_the_sums_untouched():
+    _, a, _ = _data(3)
+    big = a / np.abs(a).max() * np.float32(3e38)
+    with pytest.raises(ValueError, match=r"reference_sets\[1\] overflows the float32 signatures"):
+        hl.HOPS([big, big])
+    sig = hl.PlaceSignatures(*a.shape).add(big)
+    with pytest.raises(ValueError, match="descriptors overflows"):
+        sig.add(big)
+    assert sig.n_traverses == 1 and np.array_equal(sig.signatures, big)
+    # opposite signs cannot overflow: accepted
+    assert np.isfinite(hl.bundle([big, -big])).all()
+
+
+def test_projection_of_huge_rows_is_exact_or_an_error():
+    q, _, _ = _data(4)
+    g = hl.gaussian_projection(12, 5, seed=1)
+    s = np.float32(2.0**100)
+    np.testing.assert_array_equal(hl.project(q * s, g), hl.project(q, g) * s)
+    with pytest.raises(ValueError, match="beyond the float32 range"):
+        hl.project(q / np.abs(q).max() * np.float32(3e38), g * 100)
+
+
+# -- dtype, indices, messages --------------------------------------------------------
+
+@pytest.mark.parametrize("dtype", [np.float16, np.complex64, np.int64, "abc", object])
+def test_dtype_must_be_float32_or_float64(dtype):
+    q, a, _ = _data()
+    for fn in (hl.cosine_similarity, hl.top_k, hl.paired_cosine):
+        with pytest.raises(TypeError, match="dtype must be np.float32 or np.float64"):
+            fn(q, a[:6], dtype=dtype)
+    with pytest.raises(TypeError, match="dtype"):
+        hl.l2_normalize(q, dtype=dtype)
+
+
+@pytest.mark.parametrize("bad", [
+    [[-1]],
+    [[np.iinfo(np.int64).min]],
+    np.array([[np.iinfo(np.uint64).max]], dtype=np.uint64),
+])
+def test_negative_or_wrapping_indices_are_refused(bad):
+    with pytest.raises(ValueError, match="ranked_places holds"):
+        hl.recall_at_n(bad, [0], n=1, tolerance=1)
+    with pytest.raises(ValueError, match="ranked_places holds"):
+        hl.match_errors(bad, [0])
+    with pytest.raises(ValueError, match="true_places holds"):
+        hl.recall_at_n([[0]], np.asarray(bad).ravel(), n=1)
+
+
+def test_recall_arguments_are_named():
+    assert hl.recall_at_n([[0, 1]], [1], n=np.array(2)) == {2: 1.0}
+    assert hl.recall_at_n([[0, 1]], [1], n=np.array([1, 2])) == {1: 0.0, 2: 1.0}
+    for n in (None, "1", 1.5):
+        with pytest.raises(TypeError, match="n must be an integer or a sequence"):
+            hl.recall_at_n([[0]], [0], n=n)
+    with pytest.raises(ValueError, match="ranked_places could not be read"):
+        hl.recall_at_n([[0, 1], [1]], [0, 1], n=1)
+    with pytest.raises(ValueError, match="true_places could not be read"):
+        hl.recall_at_n([[0], [1]], [[0], [1, 2]], n=1)
+
+
+@pytest.mark.parametrize("fn", [
+    lambda s: hl.gaussian_projection(4, 2, seed=s),
+    lambda s: hl.random_hypervectors(2, 4, seed=s),
+])
+def test_bad_seeds_are_named(fn):
+    with pytest.raises(ValueError, match="seed must be a non-negative integer; got -1"):
+        fn(-1)
+    with pytest.raises(TypeError, match="seed must be a non-negative integer; got 'abc'"):
+        fn("abc")
+    assert np.array_equal(fn(np.array(3)), fn(3))
+
+
+def test_bad_block_bytes_are_named():
+    q, a, b = _data()
+    with pytest.raises(TypeError, match="block_bytes must be an integer"):
+        hl.top_k(q, a, block_bytes="x")
+    with pytest.raises(ValueError, match="block_bytes must be >= 1"):
+        hl.top_k(q, a, block_bytes=0)
+    with pytest.raises(TypeError, match="block_bytes"):
+        hl.DistanceMatrixAggregation([a, b], block_bytes=1.5)
+
+
+def test_every_map_copies_its_references():
+    q, a, b = _data(5)
+    before = {}
+    maps = {
+        "single": (lambda x, y: hl.SingleReference(x)),
+        "hops": (lambda x, y: hl.HOPS([x, y])),
+        "pooling": (lambda x, y: hl.Pooling([x, y])),
+        "dmat": (lambda x, y: hl.DistanceMatrixAggregation([x, y])),
+    }
+    for name, make in maps.items():
+        x, y = a.copy(), b.copy()
+        m = make(x, y)
+        before[name] = m.rank(q, 3)
+        x[:] = -x  # the caller edits its arrays afterwards
+        y[:] = 0
+        assert np.array_equal(m.rank(q, 3), before[name]), name
+    ref = hl.SingleReference(a).references
+    with pytest.raises(ValueError, match="read-only"):
+        ref[0, 0] = 1
+
+
+# -- command line ---------------------------------------------------------------------
+
+def test_cli_refuses_negative_decimals_and_npz(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    for c in "ab":
+        np.save(tmp_path / f"{c}.npy", rng.standard_normal((10, 4)).astype(np.float32))
+    np.savez(tmp_path / "z.npz", x=np.ones((10, 4)))
+    files = [str(tmp_path / "a.npy"), str(tmp_path / "b.npy")]
+    with pytest.raises(SystemExit) as exc:
+        cli_main(["table", "--npy", *files, "--decimals", "-1"])
+    assert exc.value.code == 2
+    assert "argument --decimals: expected an integer >= 0; got -1" in capsys.readouterr().err
+    assert cli_main(["table", "--npy", files[0], str(tmp_path / "z.npz")]) == 2
+    err = capsys.readouterr().err
+    assert "--npy:" in err and "z.npz is an .npz archive" in err and err.count("\n") == 1
+
+
+def test_table_decimals_are_checked():
+    rng = np.random.default_rng(0)
+    sets = {c: rng.standard_normal((10, 4)).astype(np.float32) for c in "abc"}
+    table = hl.multi_reference_table(sets, 0)
+    with pytest.raises(ValueError, match="decimals must be an integer >= 0; got -1"):
+        table.to_markdown(-1)
+    with pytest.raises(ValueError, match="decimals"):
+        table.to_latex(1.5)
+
+
+# -- caches ---------------------------------------------------------------------------
+
+class _Counting:
+    name = "counting"
+    config = {"v": 1}
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, images):
+        self.calls += 1
+        return np.asarray(images, np.float32).reshape(len(images), -1)[:, :4] + 1.0
+
+
+def _images():
+    return np.random.default_rng(0).integers(0, 256, (3, 4, 4, 3), dtype=np.uint8)
+
+
+@pytest.mark.parametrize("corrupt", ["empty", "folder", "int8", "nan", "shape", "truncated", "pickle"])
+def test_bad_cache_entries_are_misses_and_replaced(tmp_path, corrupt):
+    ex = _Counting()
+    good = describe(_images(), ex, cache=tmp_path)
+    (path,) = tmp_path.glob("*.npy")
+    path.unlink()
+    if corrupt == "empty":
+        path.write_bytes(b"")
+    elif corrupt == "folder":
+        path.mkdir()
+        (path / "x").write_text("x")
+    elif corrupt == "int8":
+        np.save(path, good.astype(np.int8))
+    elif corrupt == "nan":
+        np.save(path, np.full_like(good, np.nan))
+    elif corrupt == "shape":
+        np.save(path, good[:2])
+    elif corrupt == "truncated":
+        np.save(path, good)
+        path.write_bytes(path.read_bytes()[:-7])
+    else:
+        np.save(path, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    with pytest.warns(CacheWarning, match=str(path.name)):
+        out = describe(_images(), ex, cache=tmp_path)
+    assert ex.calls == 2
+    np.testing.assert_array_equal(out, good)
+    np.testing.assert_array_equal(np.load(path), good)  # atomically replaced
+    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]
+
+
+def test_load_npy_entry_miss_is_silent(tmp_path, recwarn):
+    assert load_npy_entry(tmp_path / "nothing.npy") is None
+    assert not recwarn.list
+
+
+_WRITER = textwrap.dedent("""
+    import sys, time
+    from pathlib import Path
+    from hopslite.cache import atomic_path, atomic_dir
+    target = Path(sys.argv[1])
+    if sys.argv[2] == "file":
+        with atomic_path(target) as tmp:
+            with open(tmp, "wb") as f:
+                f.write(b"x" * 1_000_000)
+                f.flush()
+                print("writing", flush=True)
+                time.sleep(60)
+    else:
+        with atomic_dir(target) as tmp:
+            (tmp / "half").write_text("x")
+            print("writing", flush=True)
+            time.sleep(60)
+""")
+
+
+@pytest.mark.parametrize("kind", ["file", "dir"])
+def test_killed_writer_leaves_no_entry_and_its_temporary_is_removed(tmp_path, kind):
+    target = tmp_path / ("entry.npy" if kind == "file" else "world")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-c", _WRITER, str(target), kind],
+                            stdout=subprocess.PIPE, text=True, env=env)
+    try:
+        assert proc.stdout.readline().strip() == "writing"
+        temps = [p for p in tmp_path.iterdir()]
+        assert len(temps) == 1 and temps[0].name.startswith(f".{target.name}.tmp-{proc.pid}-")
+        # a live writer's temporary is never touched
+        assert remove_stale_temporaries(tmp_path) == [] and temps[0].exists()
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+        proc.stdout.close()
+    assert not target.exists() and temps[0].exists()
+    if kind == "file":
+        save_npy_atomic(target, np.ones((2, 2), np.float32))
+    else:
+        with atomic_dir(target) as tmp:
+            (tmp / "done").write_text("ok")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]
+
+
+def test_old_temporaries_of_other_writers_are_removed(tmp_path):
+    old = tmp_path / ".x.npy.tmp-1-otherhost-abcdefgh.npy"
+    legacy = tmp_path / ".y.npy.k2j4h6g8.npy"
+    fresh = tmp_path / ".z.npy.tmp-1-otherhost-abcdefgh.npy"
+    keep = tmp_path / ".hidden"
+    for p in (old, legacy, fresh, keep):
+        p.write_bytes(b"x")
+    day_ago = os.stat(old).st_mtime - 2 * 24 * 3600
+    for p in (old, legacy, keep):
+        os.utime(p, (day_ago, day_ago))
+    removed = remove_stale_temporaries(tmp_path)
+    assert sorted(removed) == sorted([old, legacy])
+    assert fresh.exists() and keep.exists()
