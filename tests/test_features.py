@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hopslite import features
-from hopslite.features import (
+from hopslite.data import features
+from hopslite.data.features import (
     DEFAULT_CONFIG,
     EfficientNetLite0Extractor,
     PatchNormExtractor,
@@ -223,7 +223,7 @@ def test_corrupt_entry_is_recomputed(tmp_path):
     describe(_images(2), ex, cache=True)
     (path,) = (tmp_path / "cache" / "descriptors").glob("*.npy")
     path.write_bytes(b"not a npy file")
-    from hopslite.cache import CacheWarning
+    from hopslite.data.cache import CacheWarning
 
     with pytest.warns(CacheWarning, match="cannot be read"):
         out = describe(_images(2), ex, cache=True)

@@ -20,8 +20,8 @@ import pytest
 
 import hopslite as hl
 from hopslite.__main__ import main as cli_main
-from hopslite.cache import CacheWarning, atomic_dir, load_npy_entry, remove_stale_temporaries, save_npy_atomic
-from hopslite.features import describe
+from hopslite.data.cache import CacheWarning, atomic_dir, load_npy_entry, remove_stale_temporaries, save_npy_atomic
+from hopslite.data.features import describe
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -263,7 +263,7 @@ def test_load_npy_entry_miss_is_silent(tmp_path, recwarn):
 _WRITER = textwrap.dedent("""
     import sys, time
     from pathlib import Path
-    from hopslite.cache import atomic_path, atomic_dir
+    from hopslite.data.cache import atomic_path, atomic_dir
     target = Path(sys.argv[1])
     if sys.argv[2] == "file":
         with atomic_path(target) as tmp:

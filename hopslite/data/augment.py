@@ -15,7 +15,7 @@ import numbers
 
 import numpy as np
 
-from ._validation import check_seed
+from .._validation import check_seed
 
 __all__ = ["darken", "poisson_noise", "down_up"]
 
