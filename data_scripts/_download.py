@@ -6,7 +6,11 @@ bar. The rules every helper follows:
 - A download streams into ``<dest>.part`` and is renamed to ``<dest>`` only once its
   size and SHA-256 check out, so a final file is always a complete, verified file.
 - A ``.part`` left by an interrupted run is resumed with an HTTP ``Range`` request; a
-  server that ignores ``Range`` (answers 200) is read again from byte 0.
+  server that ignores ``Range`` (answers 200), answers 206 from another offset, or
+  answers 416 with a total that is not the ``.part``'s size, is read again from byte 0.
+- A body shorter than its ``Content-Length`` / ``Content-Range`` (a connection closed
+  early) is never promoted: it stays in ``.part`` for a resume and the call raises
+  :class:`NetworkError`; a longer one is removed (:class:`ChecksumError`).
 - Where no checksum is published, the SHA-256 of the first complete download is
   recorded in a sidecar ``<dest>.sha256`` and every later use is checked against it.
 - Archives are extracted into a temporary folder beside the target and renamed into
@@ -158,6 +162,14 @@ def _content_range_start(value: str | None) -> int | None:
         return None
 
 
+def _content_range_total(value: str | None) -> int | None:
+    # "bytes 100-199/200" or "bytes */200" -> 200; "bytes 0-99/*" -> None
+    if not value or not value.startswith("bytes ") or "/" not in value:
+        return None
+    tail = value.rsplit("/", 1)[1].strip()
+    return int(tail) if tail.isdigit() else None
+
+
 def _verify(path: Path, url: str, size: int | None, sha256: str | None) -> str:
     """Check ``path``'s size and SHA-256; remove it and raise on a mismatch."""
     actual_size = path.stat().st_size
@@ -252,20 +264,44 @@ def download(
             request_headers["Range"] = f"bytes={offset}-"
         response = _open(url, request_headers, timeout)
         if isinstance(response, urllib.error.HTTPError):  # 416
+            remote = _content_range_total(response.headers.get("Content-Range"))
             response.close()
             if offset and attempt == 0:
-                # Either the .part is already complete or it is junk: verify below,
-                # and restart from scratch if that fails.
-                try:
-                    _verify(part, url, size, expected)
+                if remote == offset:  # the .part is already the whole file: verify below
                     break
-                except ChecksumError:
-                    continue
+                # A .part longer than the remote file, or of unknown relation to it: junk.
+                print(
+                    f"note: {part.name} holds {offset} bytes but the server has "
+                    f"{'an unknown number of' if remote is None else remote} bytes; starting again from byte 0",
+                    file=sys.stderr,
+                )
+                part.unlink()
+                continue
             raise DownloadError(f"cannot download {url}: HTTP 416 Range Not Satisfiable")
         with response:
             status = getattr(response, "status", 200)
-            if offset and status == 206 and _content_range_start(response.headers.get("Content-Range")) == offset:
-                mode = "ab"
+            content_range = response.headers.get("Content-Range")
+            length = response.headers.get("Content-Length")
+            length = int(length) if length and length.strip().isdigit() else None
+            if status == 206:
+                start = _content_range_start(content_range)
+                if start != offset:
+                    if offset and attempt == 0:
+                        print(
+                            f"note: asked {url} for bytes from {offset}, the server answered from "
+                            f"{start}; starting again from byte 0",
+                            file=sys.stderr,
+                        )
+                        part.unlink()
+                        continue
+                    raise DownloadError(
+                        f"cannot download {url}: HTTP 206 from byte {start} when byte {offset} "
+                        f"was asked for (Content-Range {content_range!r})"
+                    )
+                mode = "ab" if offset else "wb"
+                total = _content_range_total(content_range)
+                if total is None and length is not None:
+                    total = offset + length
             else:
                 if offset:
                     print(
@@ -273,22 +309,24 @@ def download(
                         file=sys.stderr,
                     )
                 mode, offset = "wb", 0
-            length = response.headers.get("Content-Length")
-            total = offset + int(length) if length and length.isdigit() else size
+                total = length
             bar = None
             if progress:
                 from tqdm.auto import tqdm
 
                 bar = tqdm(
-                    total=total, initial=offset, unit="B", unit_scale=True, unit_divisor=1024,
-                    desc=dest.name, file=sys.stderr, leave=False,
+                    total=total if total is not None else size, initial=offset, unit="B",
+                    unit_scale=True, unit_divisor=1024, desc=dest.name, file=sys.stderr, leave=False,
                 )
             try:
+                # read1: what has arrived, so that a stall keeps every byte received
+                read = getattr(response, "read1", response.read)
                 with open(part, mode) as f:
                     while True:
                         try:
-                            chunk = response.read(_CHUNK)
+                            chunk = read(_CHUNK)
                         except (ConnectionError, socket.timeout, TimeoutError, OSError) as exc:
+                            f.flush()
                             raise NetworkError(
                                 _explain_network(url, exc)
                                 + f"; {part.stat().st_size if part.exists() else 0} bytes kept in {part.name} for a resume"
@@ -301,6 +339,19 @@ def download(
             finally:
                 if bar is not None:
                     bar.close()
+        received = part.stat().st_size
+        if total is not None and received < total:
+            # http.client returns b"" when the connection closes early: never promote that.
+            raise NetworkError(
+                f"cannot download {url}: the connection closed after {received} of {total} "
+                f"bytes; {received} bytes kept in {part.name} for a resume (run again)"
+            )
+        if total is not None and received > total:
+            part.unlink(missing_ok=True)
+            raise ChecksumError(
+                f"{url}: received {received} bytes but the server announced {total}. "
+                "The partial file was removed; run again to retry"
+            )
         break
 
     digest = _verify(part, url, size, expected)
@@ -321,6 +372,18 @@ def _is_within(base: Path, target: Path) -> bool:
         return False
 
 
+def _check_member_name(archive: Path, name: str, base: Path) -> None:
+    """Refuse an archive member whose path is absolute or leaves ``base``."""
+    parts = name.replace("\\", "/").split("/")
+    if (
+        name.startswith(("/", "\\"))
+        or (len(name) > 1 and name[1] == ":")  # a Windows drive
+        or ".." in parts
+        or not _is_within(base, base / name)
+    ):
+        raise DataScriptError(f"{archive}: refusing member {name!r}: its path is absolute or outside the target folder")
+
+
 def _archive_kind(path: Path) -> str:
     name = path.name.lower()
     if zipfile.is_zipfile(path):
@@ -335,7 +398,8 @@ def extract(archive: str | os.PathLike, dest: str | os.PathLike, *, strip_single
 
     The archive is unpacked into a temporary folder beside ``dest``, which is renamed
     to ``dest`` only when every member was written. Members with absolute paths or
-    ``..`` components, links pointing outside, and device files are refused.
+    ``..`` components, links pointing outside, and device files are refused with a
+    one-line :class:`DataScriptError` (nothing is extracted), as are unreadable archives.
 
     Parameters
     ----------
@@ -358,22 +422,37 @@ def extract(archive: str | os.PathLike, dest: str | os.PathLike, *, strip_single
         return dest
     kind = _archive_kind(archive)
     with atomic_dir(dest) as tmp:
-        if kind == "zip":
-            with zipfile.ZipFile(archive) as zf:
-                for member in zf.infolist():
-                    target = tmp / member.filename
-                    if member.filename.startswith(("/", "\\")) or not _is_within(tmp, target):
-                        raise DataScriptError(f"{archive}: refusing member {member.filename!r} outside the target")
-                zf.extractall(tmp)
-        else:
-            with tarfile.open(archive) as tf:
-                if hasattr(tarfile, "data_filter"):
-                    tf.extractall(tmp, filter="data")
-                else:  # pragma: no cover - Python < 3.11.4
-                    for member in tf.getmembers():
-                        if not _is_within(tmp, tmp / member.name) or member.isdev():
-                            raise DataScriptError(f"{archive}: refusing member {member.name!r}")
-                    tf.extractall(tmp)
+        try:
+            if kind == "zip":
+                with zipfile.ZipFile(archive) as zf:
+                    for member in zf.infolist():
+                        _check_member_name(archive, member.filename, tmp)
+                    zf.extractall(tmp)
+            else:
+                with tarfile.open(archive) as tf:
+                    members = tf.getmembers()
+                    for member in members:
+                        _check_member_name(archive, member.name, tmp)
+                        if member.isdev():
+                            raise DataScriptError(
+                                f"{archive}: refusing member {member.name!r}: a device file"
+                            )
+                    if hasattr(tarfile, "data_filter"):
+                        tf.extractall(tmp, members=members, filter="data")
+                    else:  # pragma: no cover - Python < 3.11.4
+                        for member in members:
+                            if (member.issym() or member.islnk()) and not _is_within(
+                                tmp, (tmp / member.name).parent / member.linkname
+                            ):
+                                raise DataScriptError(f"{archive}: refusing member {member.name!r}")
+                        tf.extractall(tmp, members=members)
+        except DataScriptError:
+            raise
+        except getattr(tarfile, "FilterError", ()) as exc:  # refused by the data filter
+            name = getattr(getattr(exc, "tarinfo", None), "name", "?")
+            raise DataScriptError(f"{archive}: refusing member {name!r}: {exc}") from None
+        except (tarfile.TarError, zipfile.BadZipFile, EOFError, OSError) as exc:
+            raise DataScriptError(f"cannot extract {archive}: {type(exc).__name__}: {exc}") from None
         if strip_single_root:
             entries = [p for p in tmp.iterdir() if p.name != "__MACOSX"]
             if len(entries) == 1 and entries[0].is_dir():
