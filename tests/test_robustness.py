@@ -318,3 +318,139 @@ def test_old_temporaries_of_other_writers_are_removed(tmp_path):
     removed = remove_stale_temporaries(tmp_path)
     assert sorted(removed) == sorted([old, legacy])
     assert fresh.exists() and keep.exists()
+
+
+# -- loaders --------------------------------------------------------------------------
+
+def _png(path: Path, seed=0):
+    import cv2
+
+    img = np.random.default_rng(seed).integers(0, 256, (8, 16, 3), dtype=np.uint8)
+    assert cv2.imwrite(str(path), img)
+
+
+def _sequence(root: Path, conditions=("a", "b"), n=3, name="toy") -> Path:
+    import json
+
+    folder = root / name
+    for c in conditions:
+        (folder / c).mkdir(parents=True, exist_ok=True)
+        for i in range(n):
+            _png(folder / c / f"{i}.png", i)
+    (folder / "dataset.json").write_text(json.dumps(
+        {"name": name, "kind": "sequence", "conditions": list(conditions), "tolerance": 0}))
+    return folder
+
+
+@pytest.fixture
+def _no_user_roots(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path_factory.mktemp("cache")))
+    monkeypatch.delenv("HOPSLITE_DATA", raising=False)
+
+
+@pytest.mark.parametrize("bad", ["..", ".", "a/..", "..\\x", "x\x00"])
+def test_condition_names_that_leave_the_dataset_are_refused(tmp_path, bad, _no_user_roots):
+    import json
+
+    folder = _sequence(tmp_path / "data", conditions=("a",))
+    _sequence(tmp_path, conditions=("a",), name="data")  # the parent holds images too
+    meta = json.loads((folder / "dataset.json").read_text())
+    meta["conditions"] = ["a", bad]
+    (folder / "dataset.json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="plain folder names inside the dataset"):
+        hl.load_dataset(folder)
+
+
+def test_descriptor_names_that_leave_the_dataset_are_refused(tmp_path, _no_user_roots):
+    folder = _sequence(tmp_path / "d")
+    np.save(tmp_path / "a.npy", np.ones((3, 4), np.float32))  # outside the dataset
+    ds = hl.load_dataset(folder)
+    for method in ("../..", "..", "x/../../..", "."):
+        with pytest.raises(ValueError, match="method must be a plain folder name"):
+            ds.descriptors(method, "a")
+        with pytest.raises(ValueError, match="method"):
+            ds.descriptor_meta(method)
+    with pytest.raises(ValueError, match="unknown condition"):
+        ds.descriptors("m", "../a")
+
+
+def test_links_out_of_the_dataset_are_refused_unless_allowed(tmp_path, _no_user_roots):
+    folder = _sequence(tmp_path / "d", conditions=("a",))
+    outside = _sequence(tmp_path / "elsewhere", conditions=("b",))
+    # a condition folder that is a link to another dataset's folder
+    os.symlink(outside / "b", folder / "b")
+    import json
+
+    (folder / "dataset.json").write_text(json.dumps(
+        {"name": "toy", "kind": "sequence", "conditions": ["a", "b"], "tolerance": 0}))
+    with pytest.raises(ValueError, match=r"b resolves to .*outside the dataset folder"):
+        hl.load_dataset(folder)
+    ds = hl.load_dataset(folder, allow_external_links=True)  # the documented opt-in
+    assert ds.images("b").shape == (3, 8, 16, 3)
+    # an image that is a link to a file outside
+    os.unlink(folder / "b")
+    (folder / "b").mkdir()
+    for i in range(3):
+        _png(folder / "b" / f"{i}.png", i)
+    os.unlink(folder / "a" / "2.png")
+    os.symlink("/etc/passwd", folder / "a" / "2.png")
+    with pytest.raises(ValueError, match=r"2.png resolves to /etc/passwd"):
+        hl.load_dataset(folder)
+    # links that stay inside the dataset are fine
+    os.unlink(folder / "a" / "2.png")
+    os.symlink(folder / "b" / "2.png", folder / "a" / "2.png")
+    ds = hl.load_dataset(folder)
+    np.testing.assert_array_equal(ds.images("a")[2], ds.images("b")[2])
+    # a descriptor file that is a link out of the dataset
+    (folder / "descriptors" / "m").mkdir(parents=True)
+    np.save(tmp_path / "x.npy", np.ones((3, 4), np.float32))
+    os.symlink(tmp_path / "x.npy", folder / "descriptors" / "m" / "a.npy")
+    with pytest.raises(ValueError, match="outside the dataset folder"):
+        ds.descriptors("m", "a")
+
+
+def test_landmark_label_folder_link_out_of_the_dataset_is_refused(tmp_path, _no_user_roots):
+    import json
+
+    folder = tmp_path / "lm"
+    (folder / "references" / "1").mkdir(parents=True)
+    _png(folder / "references" / "1" / "x.png")
+    (tmp_path / "out").mkdir()
+    _png(tmp_path / "out" / "y.png")
+    os.symlink(tmp_path / "out", folder / "references" / "2")
+    (folder / "dataset.json").write_text(json.dumps(
+        {"name": "lm", "kind": "landmarks", "conditions": ["references"], "tolerance": 0}))
+    with pytest.raises(ValueError, match="outside the dataset folder"):
+        hl.load_dataset(folder)
+    assert hl.load_dataset(folder, allow_external_links=True).labels("references").tolist() == [1, 2]
+
+
+def _huge_png_header(width: int, height: int) -> bytes:
+    import struct
+    import zlib
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    chunk = lambda tag, data: (struct.pack(">I", len(data)) + tag + data  # noqa: E731
+                               + struct.pack(">I", zlib.crc32(tag + data)))
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(b"\0" * 64)) + chunk(b"IEND", b"")
+
+
+def _huge_jpeg_header(width: int, height: int) -> bytes:
+    import struct
+
+    sof = struct.pack(">BHHB", 8, height, width, 3) + b"\x01\x11\x00\x02\x11\x00\x03\x11\x00"
+    return b"\xff\xd8" + b"\xff\xe0" + struct.pack(">H", 16) + b"JFIF\0\1\1\0\0\1\0\1\0\0" \
+        + b"\xff\xc0" + struct.pack(">H", len(sof) + 2) + sof + b"\xff\xd9"
+
+
+@pytest.mark.parametrize("make", [_huge_png_header, _huge_jpeg_header])
+def test_image_headers_are_checked_before_decoding(tmp_path, make, _no_user_roots):
+    folder = _sequence(tmp_path / "d")
+    (folder / "a" / "1.png").write_bytes(make(50000, 50000))
+    ds = hl.load_dataset(folder)
+    with pytest.raises(ValueError, match=r"1.png: its (PNG|JPEG) header claims 50000 x 50000 pixels"):
+        ds.images("a")
+    (folder / "a" / "1.png").write_bytes(b"GIF89a" + b"\0" * 100)
+    with pytest.raises(ValueError, match=r"1.png: not a PNG or JPEG"):
+        ds.images("a")
+    assert ds.images("b").shape == (3, 8, 16, 3)

@@ -17,6 +17,14 @@ Precomputed descriptors may be stored beside the images, in
 ``descriptors/<method>/<condition>.npy`` (row i = image i of that condition in loader
 order), with an optional ``descriptors/<method>/meta.json``.
 
+What a loader reads: only ``dataset.json``, the condition folders it lists, their image
+files and ``descriptors/<method>/`` inside the dataset folder. Condition and method names
+that leave the folder (``..``, a path) are refused, and so is a symbolic link (folder,
+image, descriptor file) that resolves outside it, unless the dataset is opened with
+``allow_external_links=True``. Image headers are checked before decoding: a file that
+is not a PNG or JPEG, or claims more than :data:`MAX_IMAGE_PIXELS` pixels, is refused
+with a ValueError naming it.
+
 Datasets are found by name in the *data roots*: the ``root`` argument when given, else
 the folders listed in ``$HOPSLITE_DATA`` (separated by ``os.pathsep``), else
 ``~/.local/share/hopslite``; rendered procedural worlds in ``cache_dir("worlds")`` are
@@ -47,6 +55,37 @@ IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 _REQUIRED_KEYS = {"name": str, "kind": str, "conditions": list, "tolerance": int}
 _DESCRIPTORS = "descriptors"
 _CACHE_ENTRIES = 4  # decoded conditions kept in memory per Dataset
+#: Largest image (width x height) the loader decodes; larger headers are refused.
+MAX_IMAGE_PIXELS = 2**26
+
+
+def check_plain_name(value, what: str) -> str:
+    """Return ``value`` if it names one entry inside a folder, else raise ValueError.
+
+    Refused: non-strings, empty names, ``.`` and ``..``, and names holding a path
+    separator or a NUL byte (they would leave the folder).
+    """
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"{what} must be a non-empty folder name; got {value!r}")
+    if value in (".", "..") or any(c in value for c in ("/", "\\", "\0")) or (
+        os.altsep and os.altsep in value
+    ):
+        raise ValueError(f"{what} must be a plain folder name inside the dataset; got {value!r}")
+    return value
+
+
+def _check_inside(path: Path, root: Path, allow_external_links: bool) -> Path:
+    """Refuse ``path`` when it resolves outside ``root`` (a link), unless allowed."""
+    if allow_external_links:
+        return path
+    real = path.resolve()
+    if real != root and root not in real.parents:
+        raise ValueError(
+            f"{path} resolves to {real}, outside the dataset folder {root}; the loader "
+            "does not follow links out of a dataset (open it with allow_external_links=True "
+            "to allow them)"
+        )
+    return path
 
 
 def data_roots(root: str | os.PathLike | Sequence[str | os.PathLike] | None = None) -> list[Path]:
@@ -79,12 +118,19 @@ def _natural_key(name: str):
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", name)]
 
 
-def _image_files(folder: Path) -> list[Path]:
-    return [
-        p
-        for p in folder.iterdir()
-        if p.is_file() and not p.name.startswith(".") and p.suffix.lower() in IMAGE_SUFFIXES
-    ]
+def _image_files(folder: Path, root: Path | None = None, allow_external_links: bool = True) -> list[Path]:
+    """Image files of ``folder``; symbolic links must resolve inside ``root``."""
+    out = []
+    with os.scandir(folder) as entries:
+        for e in entries:
+            if e.name.startswith(".") or Path(e.name).suffix.lower() not in IMAGE_SUFFIXES:
+                continue
+            p = Path(e.path)
+            if e.is_symlink() and root is not None:
+                _check_inside(p, root, allow_external_links)
+            if e.is_file():
+                out.append(p)
+    return out
 
 
 def _read_json(path: Path) -> dict:
@@ -107,10 +153,18 @@ def _read_json(path: Path) -> dict:
     if meta["kind"] not in KINDS:
         raise ValueError(f"{path}: 'kind' must be one of {KINDS}; got {meta['kind']!r}")
     conds = meta["conditions"]
-    if not conds or not all(isinstance(c, str) and c and "/" not in c for c in conds):
+    if not conds or not isinstance(conds, list):
         raise ValueError(
             f"{path}: 'conditions' must be a non-empty list of folder names; got {conds!r}"
         )
+    for c in conds:
+        try:
+            check_plain_name(c, "condition")
+        except ValueError:
+            raise ValueError(
+                f"{path}: 'conditions' must be a non-empty list of plain folder names inside "
+                f"the dataset; got {c!r} in {conds!r}"
+            ) from None
     if len(set(conds)) != len(conds):
         raise ValueError(f"{path}: 'conditions' lists a folder twice: {conds!r}")
     if _DESCRIPTORS in conds:
@@ -130,15 +184,65 @@ def _read_json(path: Path) -> dict:
     return meta
 
 
+def _header_size(buf: np.ndarray) -> tuple[str, int, int] | None:
+    """(format, width, height) from a PNG or JPEG header, or None if neither."""
+    data = buf[: 1 << 16].tobytes()
+    if data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) >= 24 and data[12:16] == b"IHDR":
+        return "PNG", int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+    if data[:2] != b"\xff\xd8":
+        return None
+    i = 2
+    data = buf.tobytes() if buf.size > len(data) else data  # markers may run past 64 KiB
+    while i + 4 <= len(data):
+        if data[i] != 0xFF:
+            return "JPEG", 0, 0  # not a marker: let the decoder judge
+        marker = data[i + 1]
+        if marker == 0xFF:
+            i += 1
+            continue
+        if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7:
+            i += 2
+            continue
+        length = int.from_bytes(data[i + 2 : i + 4], "big")
+        if marker in (0xC0, 0xC1, 0xC2, 0xC3, 0xC5, 0xC6, 0xC7, 0xC9, 0xCA, 0xCB, 0xCD, 0xCE, 0xCF):
+            if i + 9 > len(data):
+                break
+            height = int.from_bytes(data[i + 5 : i + 7], "big")
+            width = int.from_bytes(data[i + 7 : i + 9], "big")
+            return "JPEG", width, height
+        if marker == 0xDA or length < 2:
+            break
+        i += 2 + length
+    return "JPEG", 0, 0
+
+
 def _decode(path: Path) -> np.ndarray:
-    """Read one image as RGB uint8 (H, W, 3); greyscale becomes 3 equal channels."""
+    """Read one image as RGB uint8 (H, W, 3); greyscale becomes 3 equal channels.
+
+    The header is checked first: a file that is not a PNG or JPEG, or whose header
+    claims more than :data:`MAX_IMAGE_PIXELS` pixels, is refused before any large
+    allocation. Every failure is a ValueError naming the file.
+    """
     import cv2
 
     try:
         buf = np.fromfile(path, dtype=np.uint8)
     except OSError as exc:
         raise ValueError(f"cannot read image {path}: {exc}") from None
-    img = cv2.imdecode(buf, cv2.IMREAD_COLOR) if buf.size else None
+    if buf.size:
+        header = _header_size(buf)
+        if header is None:
+            raise ValueError(f"cannot decode image {path}: not a PNG or JPEG file")
+        fmt, width, height = header
+        if width * height > MAX_IMAGE_PIXELS:
+            raise ValueError(
+                f"image {path}: its {fmt} header claims {width} x {height} pixels, more than "
+                f"the loader's limit of {MAX_IMAGE_PIXELS} (hopslite.data.datasets.MAX_IMAGE_PIXELS)"
+            )
+    try:
+        img = cv2.imdecode(buf, cv2.IMREAD_COLOR) if buf.size else None
+    except cv2.error as exc:
+        raise ValueError(f"cannot decode image {path}: {str(exc).strip().splitlines()[-1]}") from None
     if img is None:
         raise ValueError(f"cannot decode image {path} (corrupt, empty or not an image)")
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
@@ -151,6 +255,15 @@ class Dataset:
     validated on construction (``dataset.json``, condition folders, file naming);
     images are decoded only when asked for and the last few decoded conditions are
     kept in memory.
+
+    Parameters
+    ----------
+    path : path-like
+        The dataset folder.
+    allow_external_links : bool
+        Follow symbolic links (condition or label folders, images, descriptor files)
+        that resolve outside the dataset folder. Off by default: such a link raises a
+        ValueError naming it.
 
     Attributes
     ----------
@@ -169,10 +282,13 @@ class Dataset:
         The whole of ``dataset.json``.
     """
 
-    def __init__(self, path: str | os.PathLike):
+    def __init__(self, path: str | os.PathLike, *, allow_external_links: bool = False):
         self.path = Path(path).expanduser().resolve()
+        self.allow_external_links = bool(allow_external_links)
         if not self.path.is_dir():
             raise FileNotFoundError(f"dataset folder {self.path} does not exist")
+        if (self.path / "dataset.json").is_symlink():
+            self._inside(self.path / "dataset.json")
         meta = _read_json(self.path / "dataset.json")
         self.meta = meta
         self.name: str = meta["name"]
@@ -188,17 +304,24 @@ class Dataset:
                 raise FileNotFoundError(
                     f"condition folder {self.path / cond} listed in dataset.json is missing"
                 )
+            self._inside(self.path / cond)
         if self.kind == "sequence":
             self._index_sequence()
         else:
             self._index_landmarks()
+
+    def _inside(self, path: Path) -> Path:
+        return _check_inside(path, self.path, self.allow_external_links)
+
+    def _images_of(self, folder: Path) -> list[Path]:
+        return _image_files(folder, self.path, self.allow_external_links)
 
     # -- indexing -------------------------------------------------------------------
     def _index_sequence(self) -> None:
         for cond in self.conditions:
             folder = self.path / cond
             by_index: dict[int, Path] = {}
-            for p in _image_files(folder):
+            for p in self._images_of(folder):
                 if not p.stem.isdigit():
                     raise ValueError(
                         f"{p}: sequence images must be named <index>{p.suffix} "
@@ -243,7 +366,7 @@ class Dataset:
         groups: dict[str, dict[str, list[Path]]] = {}
         for cond in self.conditions:
             folder = self.path / cond
-            stray = _image_files(folder)
+            stray = self._images_of(folder)
             if stray:
                 raise ValueError(
                     f"{stray[0]}: landmark images must sit in a label folder, "
@@ -251,7 +374,9 @@ class Dataset:
                 )
             groups[cond] = {}
             for sub in sorted(p for p in folder.iterdir() if p.is_dir() and not p.name.startswith(".")):
-                files = sorted(_image_files(sub), key=lambda p: _natural_key(p.name))
+                if sub.is_symlink():
+                    self._inside(sub)
+                files = sorted(self._images_of(sub), key=lambda p: _natural_key(p.name))
                 if files:
                     groups[cond][sub.name] = files
             if not groups[cond]:
@@ -270,7 +395,7 @@ class Dataset:
             self._labels[cond] = np.asarray(labels, dtype=np.int64)
 
     def _check_condition(self, condition: str) -> str:
-        if condition not in self._files:
+        if not isinstance(condition, str) or condition not in self._files:
             raise ValueError(
                 f"unknown condition {condition!r} for dataset {self.name!r}; "
                 f"expected one of {list(self.conditions)}"
@@ -405,9 +530,11 @@ class Dataset:
             NaN/inf; the message names the file.
         """
         self._check_condition(condition)
+        check_plain_name(method, "method")
         path = self.path / _DESCRIPTORS / method / f"{condition}.npy"
         if not path.is_file():
             return None
+        self._inside(path)
         try:
             arr = np.load(path, allow_pickle=False)
         except Exception as exc:  # noqa: BLE001 - corrupt file of any sort
@@ -431,9 +558,11 @@ class Dataset:
 
     def descriptor_meta(self, method: str) -> dict:
         """Return ``descriptors/<method>/meta.json`` as a dict ({} when absent)."""
+        check_plain_name(method, "method")
         path = self.path / _DESCRIPTORS / method / "meta.json"
         if not path.is_file():
             return {}
+        self._inside(path)
         try:
             return json.loads(path.read_text(encoding="utf-8"))
         except (UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -450,7 +579,8 @@ class Dataset:
         from .._validation import check_matrix
 
         self._check_condition(condition)
-        if not method or "/" in method or method.startswith("."):
+        check_plain_name(method, "method")
+        if method.startswith("."):
             raise ValueError(f"method must be a plain folder name; got {method!r}")
         arr = check_matrix(descriptors, "descriptors", dtype=np.float32)
         n = len(self._files[condition])
@@ -491,7 +621,7 @@ def list_datasets(root=None) -> list[str]:
     return sorted({p.name for r in data_roots(root) for p in _candidates(r)})
 
 
-def load_dataset(name_or_path: str | os.PathLike, root=None) -> Dataset:
+def load_dataset(name_or_path: str | os.PathLike, root=None, *, allow_external_links: bool = False) -> Dataset:
     """Open a dataset by folder path or by name.
 
     Parameters
@@ -502,6 +632,9 @@ def load_dataset(name_or_path: str | os.PathLike, root=None) -> Dataset:
         in a dataset's ``dataset.json``.
     root : path or sequence of paths, optional
         Data roots to search instead of ``$HOPSLITE_DATA`` / the default root.
+    allow_external_links : bool
+        Follow symbolic links that resolve outside the dataset folder (refused by
+        default, see the module docstring).
 
     Returns
     -------
@@ -524,11 +657,11 @@ def load_dataset(name_or_path: str | os.PathLike, root=None) -> Dataset:
     if looks_like_path or (direct / "dataset.json").is_file():
         if not direct.is_dir():
             raise FileNotFoundError(f"dataset folder {direct} does not exist")
-        return Dataset(direct)
+        return Dataset(direct, allow_external_links=allow_external_links)
     roots = data_roots(root)
     for r in roots:
         if (r / text / "dataset.json").is_file():
-            return Dataset(r / text)
+            return Dataset(r / text, allow_external_links=allow_external_links)
     for r in roots:  # fall back to the name declared inside dataset.json
         for p in _candidates(r):
             try:
@@ -536,7 +669,7 @@ def load_dataset(name_or_path: str | os.PathLike, root=None) -> Dataset:
             except (OSError, ValueError, AttributeError):
                 continue
             if declared == text:
-                return Dataset(p)
+                return Dataset(p, allow_external_links=allow_external_links)
     found = sorted({p.name for r in roots for p in _candidates(r)})
     raise FileNotFoundError(
         f"dataset {text!r} not found; searched {[str(r) for r in roots]} "
