@@ -26,6 +26,8 @@ FLOAT_DTYPES = (np.float32, np.float64)
 
 def check_float_dtype(dtype, name: str = "dtype") -> np.dtype:
     """Return ``dtype`` as a NumPy dtype if it is float32 or float64, else raise."""
+    if dtype is None:  # np.dtype(None) would silently mean float64
+        raise TypeError(f"{name} must be np.float32 or np.float64; got None")
     try:
         out = np.dtype(dtype)
     except TypeError:
