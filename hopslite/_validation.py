@@ -373,6 +373,7 @@ def check_condition_sets(descriptors, name: str = "descriptors") -> dict[str, np
 
 def check_tolerance(tolerance) -> int:
     """Return a frame tolerance as a non-negative int, or raise naming ``tolerance``."""
+    tolerance = _as_int_scalar(tolerance)
     if isinstance(tolerance, bool) or not isinstance(tolerance, (int, np.integer)):
         raise TypeError(f"tolerance must be an integer number of frames; got {tolerance!r}")
     if tolerance < 0:
