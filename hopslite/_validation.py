@@ -138,7 +138,7 @@ def check_matrix(
     n_cols : int, optional
         Required number of columns D.
     nonzero_rows : bool
-        Reject rows of zero norm (cosine similarity is undefined for them).
+        Reject all-zero rows (cosine similarity is undefined for them).
     allow_empty : bool
         Accept N == 0 (D must still be positive).
     scaled : bool
@@ -151,8 +151,8 @@ def check_matrix(
     TypeError
         ``x`` is not numeric (strings, objects, complex numbers).
     ValueError
-        Wrong number of dimensions, empty, non-finite values, wrong column count,
-        zero-norm rows.
+        Wrong number of dimensions, empty, non-finite values, values beyond the
+        range of ``dtype``, wrong column count, all-zero rows.
     """
     dtype = check_float_dtype(dtype)
     if isinstance(x, (str, bytes)) or x is None:
@@ -193,6 +193,13 @@ def check_matrix(
         )
     if scaled:
         arr = scale_rows(arr, source if arr is not source else None)
+    elif arr is not source and arr.size and source.dtype.kind == "f":
+        lost = np.flatnonzero(zero_rows(arr) & ~zero_rows(source))
+        if lost.size:
+            raise ValueError(
+                f"{name} has {lost.size} rows that underflow to zero in {dtype} "
+                f"(the first is row {lost[0]}); rescale them"
+            )
     if nonzero_rows:
         zero = np.flatnonzero(zero_rows(arr))
         if zero.size:

@@ -128,11 +128,12 @@ class SingleReference(ReferenceMap):
     references : array-like (M, D)
         One descriptor per place; row i is place i. Need not be normalised. Copied,
         like the inputs of every map: editing the caller's array later does not
-        change the map.
+        change the map. Rows whose norm would overflow or underflow float32 are
+        stored multiplied by a power of two (their cosines are unchanged).
     """
 
     def __init__(self, references):
-        refs = check_matrix(references, "references", nonzero_rows=True)
+        refs = check_matrix(references, "references", nonzero_rows=True, scaled=True)
         if np.may_share_memory(refs, references):
             refs = refs.copy()
         refs.flags.writeable = False

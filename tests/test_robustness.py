@@ -61,6 +61,9 @@ def test_float64_inputs_beyond_float32_are_rescaled_before_conversion():
     q, a, _ = _data(1)
     big, tiny = q.astype(np.float64) * 1e300, a.astype(np.float64) * 1e-300
     np.testing.assert_allclose(hl.cosine_similarity(big, tiny), _cos64(q, a), atol=1e-6)
+    assert np.array_equal(hl.SingleReference(tiny).rank(big, 3), hl.SingleReference(a).rank(q, 3))
+    with pytest.raises(ValueError, match=r"reference_sets\[0\] has 9 rows that underflow to zero in float32"):
+        hl.HOPS([tiny])
     # without the cosine's scale invariance the overflow is an error naming the argument
     with pytest.raises(ValueError, match=r"descriptors holds values up to .*e\+300, beyond the range of float32"):
         hl.project(big, hl.gaussian_projection(12, 4))
