@@ -457,3 +457,19 @@ def test_image_headers_are_checked_before_decoding(tmp_path, make, _no_user_root
     with pytest.raises(ValueError, match=r"1.png: not a PNG or JPEG"):
         ds.images("a")
     assert ds.images("b").shape == (3, 8, 16, 3)
+
+
+def test_dataset_names_do_not_leave_the_data_roots(tmp_path, _no_user_roots, monkeypatch):
+    outside = _sequence(tmp_path, name="outside")
+    (outside / "root").mkdir()  # a data root whose parent is a dataset
+    (tmp_path / "cwd").mkdir()
+    monkeypatch.chdir(tmp_path / "cwd")
+    with pytest.raises(ValueError, match="dataset name '..' is not a plain folder name"):
+        hl.load_dataset("..", root=outside / "root")
+
+
+def test_extractor_names_cannot_leave_the_cache_folder(tmp_path):
+    ex = _Counting()
+    ex.name = "../../escaped"
+    describe(_images(), ex, cache=tmp_path / "c")
+    assert [p.parent for p in tmp_path.rglob("*.npy")] == [tmp_path / "c"]

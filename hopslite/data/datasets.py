@@ -659,6 +659,13 @@ def load_dataset(name_or_path: str | os.PathLike, root=None, *, allow_external_l
             raise FileNotFoundError(f"dataset folder {direct} does not exist")
         return Dataset(direct, allow_external_links=allow_external_links)
     roots = data_roots(root)
+    try:
+        check_plain_name(text, "dataset name")
+    except ValueError:
+        raise ValueError(
+            f"dataset name {text!r} is not a plain folder name; give a path to a dataset "
+            "folder, or the name of a folder in the data roots"
+        ) from None
     for r in roots:
         if (r / text / "dataset.json").is_file():
             return Dataset(r / text, allow_external_links=allow_external_links)

@@ -29,6 +29,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import re
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -548,7 +549,9 @@ def _extractor_parts(extractor) -> tuple:
 def _cache_file(key: str, extractor, cache) -> Path:
     folder = cache_dir("descriptors") if cache is True else Path(cache)
     folder.mkdir(parents=True, exist_ok=True)
-    name = getattr(extractor, "name", type(extractor).__name__)
+    name = str(getattr(extractor, "name", type(extractor).__name__))
+    # the name becomes part of a file name: keep it inside the cache folder
+    name = re.sub(r"[^A-Za-z0-9_.+-]", "_", name).lstrip(".") or "extractor"
     return folder / f"{name}-{key[:40]}.npy"
 
 
