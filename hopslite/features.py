@@ -49,7 +49,7 @@ __all__ = [
 
 #: Bumped whenever a change to this module changes the descriptors it computes; part
 #: of every cache key, so old cache entries are never returned after such a change.
-VERSION = 1
+VERSION = 2  # 2: batch norm folded into the convolutions (descriptors change by ~1e-6)
 
 #: The configuration behind ``get_extractor("default")``: 128x64 input (twice the
 #: 64x32 of nordland-mini), block 5 (the first 80-channel block, stride 16, so a 4x8
@@ -170,6 +170,17 @@ def _progress_bar(total: int, progress, desc: str):
 # ------------------------------------------------------------------------ the CNN
 
 
+def default_threads() -> int:
+    """Torch threads the extractor uses by default: half the logical CPUs, at least 1.
+
+    Measured with ``benchmarks/extractor_speed.py`` on a 2-CPU machine shared with
+    other processes: one thread described 1.9 to 2.6 times more images per second than
+    two, whose OpenMP workers wait for each other whenever another process holds a
+    core (and two logical CPUs of a cloud machine are often one physical core).
+    """
+    return max(1, (os.cpu_count() or 1) // 2)
+
+
 @functools.lru_cache(maxsize=None)
 def _weights_path() -> Path:
     try:
@@ -200,7 +211,11 @@ def weights_sha256() -> str:
 
 @functools.lru_cache(maxsize=None)
 def _network():
-    """The pretrained EfficientNet-Lite0 (eval mode, channels-last), built once."""
+    """The pretrained EfficientNet-Lite0 as published (eval mode, channels-last), built once.
+
+    This is the reference network: :func:`_fused_network` computes the same function
+    faster, and the tests and ``benchmarks/extractor_speed.py`` compare the two.
+    """
     import torch
     from efficientnet_lite_pytorch import EfficientNet
 
@@ -212,6 +227,71 @@ def _network():
     net.eval()
     for p in net.parameters():
         p.requires_grad_(False)
+    return net.to(memory_format=torch.channels_last)
+
+
+def _same_conv(conv, bn):
+    """``conv`` (TensorFlow "SAME" padding) followed by ``bn`` (eval), as one module.
+
+    The batch norm is folded into the convolution's weights and bias (an affine map
+    after a linear one is linear). Where SAME padding is symmetric (every stride-1
+    convolution here) it is passed to the convolution itself instead of materialising
+    a padded copy of the input; the asymmetric case (stride 2) pads as the original.
+    """
+    import math
+
+    import torch
+    import torch.nn.functional as F
+    from torch.nn.utils.fusion import fuse_conv_bn_eval
+
+    fused = fuse_conv_bn_eval(conv, bn)
+
+    class SameConv(torch.nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.weight, self.bias = fused.weight, fused.bias
+            self.stride, self.groups = tuple(fused.stride), fused.groups
+            self.dilation = tuple(fused.dilation)
+
+        def forward(self, x):
+            (ih, iw), (kh, kw) = x.shape[-2:], self.weight.shape[-2:]
+            (sh, sw), (dh, dw) = self.stride, self.dilation
+            ph = max((math.ceil(ih / sh) - 1) * sh + (kh - 1) * dh + 1 - ih, 0)
+            pw = max((math.ceil(iw / sw) - 1) * sw + (kw - 1) * dw + 1 - iw, 0)
+            if ph % 2 == 0 and pw % 2 == 0:
+                return F.conv2d(x, self.weight, self.bias, self.stride, (ph // 2, pw // 2),
+                                self.dilation, self.groups)
+            x = F.pad(x, [pw // 2, pw - pw // 2, ph // 2, ph - ph // 2])
+            return F.conv2d(x, self.weight, self.bias, self.stride, 0, self.dilation, self.groups)
+
+    return SameConv()
+
+
+@functools.lru_cache(maxsize=None)
+def _fused_network():
+    """:func:`_network` with every batch norm folded into its convolution.
+
+    Same function up to float rounding (relative differences of about 1e-6 in the
+    descriptors, checked by the tests), with in-place ReLU6 and no padded copies where
+    the padding is symmetric: what :class:`EfficientNetLite0Extractor` runs.
+    """
+    import copy
+
+    import torch
+
+    net = copy.deepcopy(_network())
+    identity = torch.nn.Identity
+    net._conv_stem, net._bn0 = _same_conv(net._conv_stem, net._bn0), identity()
+    net._conv_head, net._bn1 = _same_conv(net._conv_head, net._bn1), identity()
+    net._swish = torch.nn.ReLU6(inplace=True)
+    for block in net._blocks:
+        if hasattr(block, "_expand_conv"):
+            block._expand_conv, block._bn0 = _same_conv(block._expand_conv, block._bn0), identity()
+        block._depthwise_conv, block._bn1 = _same_conv(block._depthwise_conv, block._bn1), identity()
+        block._project_conv, block._bn2 = _same_conv(block._project_conv, block._bn2), identity()
+        if getattr(block, "has_se", False):
+            raise RuntimeError("EfficientNet-Lite0 has no squeeze-and-excitation; unexpected network")
+        block._swish = torch.nn.ReLU6(inplace=True)
     return net.to(memory_format=torch.channels_last)
 
 
@@ -256,8 +336,8 @@ class EfficientNetLite0Extractor:
     batch_size : int
         Images per forward pass.
     num_threads : int, optional
-        Torch intra-op threads during a call (restored afterwards); default
-        ``os.cpu_count()``.
+        Torch intra-op threads during a call (restored afterwards); default half the
+        logical CPUs, at least 1 (:func:`default_threads`).
     progress : bool, optional
         Show a tqdm progress bar; by default only for more than 500 images.
 
@@ -350,11 +430,13 @@ class EfficientNetLite0Extractor:
             batch /= _IMAGENET_STD
         return batch.transpose(0, 3, 1, 2)
 
-    def _forward(self, x):
+    def _forward(self, x, network=None):
+        """float32 (B, 3, H, W) input -> (B, D) descriptors, with ``network`` (default
+        the fused one; :func:`_network` gives the reference)."""
         import torch
         import torch.nn.functional as F
 
-        net = _network()
+        net = _fused_network() if network is None else network
         x = torch.from_numpy(x).contiguous(memory_format=torch.channels_last)
         y = net._swish(net._bn0(net._conv_stem(x)))
         last = len(net._blocks) - 1 if self.block == "head" else self.block
@@ -397,7 +479,7 @@ class EfficientNetLite0Extractor:
         progress = self.progress if progress is None else progress
         out = np.empty((len(images), self.dim), dtype=np.float32)
         threads_before = torch.get_num_threads()
-        torch.set_num_threads(self.num_threads or os.cpu_count() or 1)
+        torch.set_num_threads(self.num_threads or default_threads())
         # Flush denormal floats to zero: tiny activations otherwise slow CPU kernels
         # several-fold; the effect on the descriptors is below float32 resolution.
         torch.set_flush_denormal(True)

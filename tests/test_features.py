@@ -100,6 +100,26 @@ def test_configurations(kwargs, dim):
     json.dumps(ex.config)  # serialisable: it keys the cache
 
 
+@pytest.mark.parametrize("kwargs", [{}, {"block": "head", "pooling": "gem"}, {"block": 10, "input_size": (97, 61)}])
+def test_fused_network_matches_the_published_one(kwargs):
+    """Batch norm folded into the convolutions: the descriptors agree to ~1e-5 relative.
+
+    The reference is the network as published (batch norms separate, padded copies);
+    odd input sizes exercise the asymmetric SAME padding of the stride-2 convolutions.
+    """
+    ex = get_extractor("default", **kwargs)
+    ims = features._as_image_list(_images(5, 40, 70, seed=3))
+    x = ex._prepare(ims)
+    reference = ex._forward(x, features._network())
+    fused = ex._forward(x, features._fused_network())
+    assert fused.shape == reference.shape == (5, ex.dim)
+    scale = np.abs(reference).max()
+    assert np.abs(fused - reference).max() <= 1e-5 * scale
+    assert not np.array_equal(fused, reference)  # they do differ in the last bits: VERSION 2
+    # what the extractor returns (it also flushes denormals and sets its thread count)
+    assert np.abs(ex(ims) - reference).max() <= 1e-5 * scale
+
+
 def test_thread_count_restored(default):
     import torch
 
