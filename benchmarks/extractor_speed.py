@@ -38,7 +38,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from hopslite import features  # noqa: E402
+from hopslite.data import features  # noqa: E402
 
 
 def sample_images(n: int) -> tuple[list[np.ndarray], str]:

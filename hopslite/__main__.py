@@ -1,4 +1,5 @@
-"""Command line: ``python -m hopslite table ...`` prints a multi-reference table.
+"""Command line: ``python -m hopslite table ...`` prints a multi-reference table;
+``python -m hopslite cache-key`` prints the versions the cache is keyed on.
 
 Examples
 --------
@@ -62,7 +63,34 @@ def _build_parser() -> argparse.ArgumentParser:
     table.add_argument("--references", nargs="+", metavar="C", help="reference conditions (default all)")
     table.add_argument("--decimals", type=int, default=1, help="digits after the point (default 1)")
     table.set_defaults(func=_table)
+    key = sub.add_parser(
+        "cache-key",
+        help="the versions that invalidate the descriptor/world cache, as one line",
+        description=(
+            "Print the versions every cache entry is keyed on: the procedural world "
+            "generator's, the descriptor extractor's and the synthetic augmentations' "
+            "(e.g. world10-features2-synthetic1). CI combines it with a hash of "
+            "requirements.txt (torch, the weights package) to key its copy of the cache."
+        ),
+    )
+    key.set_defaults(func=_cache_key)
     return parser
+
+
+def cache_key() -> str:
+    """``world<G>-features<F>-synthetic<S>``: the code versions in every cache key.
+
+    A change of any of them (or of the pinned requirements, which CI hashes beside
+    it) makes the cached renders or descriptors unreachable, so a saved copy of the
+    cache is only worth restoring when this string is unchanged.
+    """
+    from .data import features, synthetic, world
+
+    return f"world{world.GENERATOR_VERSION}-features{features.VERSION}-synthetic{synthetic._VERSION}"
+
+
+def _cache_key(args) -> str:
+    return cache_key() + "\n"
 
 
 def _load_npy(files: list[Path], names: list[str] | None) -> dict[str, np.ndarray]:

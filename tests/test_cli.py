@@ -146,3 +146,19 @@ def test_python_dash_m(npy_files):
     proc = subprocess.run([sys.executable, "-m", "hopslite", "table", "--npy", *npy_files],
                           capture_output=True, text=True, cwd=REPO_ROOT)
     assert proc.returncode == 0 and CAPTION in proc.stdout
+
+
+@pytest.mark.parametrize("module, attr", [("world", "GENERATOR_VERSION"), ("features", "VERSION"),
+                                          ("synthetic", "_VERSION")])
+def test_cache_key_follows_every_version(module, attr, monkeypatch, capsys):
+    """CI keys its saved cache on this line: bumping any version must change it."""
+    import importlib
+
+    assert main(["cache-key"]) == 0
+    before = capsys.readouterr().out
+    mod = importlib.import_module(f"hopslite.data.{module}")
+    assert f"{getattr(mod, attr)}" in before
+    monkeypatch.setattr(mod, attr, getattr(mod, attr) + 1)
+    assert main(["cache-key"]) == 0
+    after = capsys.readouterr().out
+    assert after != before and after.count("\n") == 1 and " " not in after.strip()

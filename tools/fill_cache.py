@@ -1,0 +1,100 @@
+"""Fill the descriptor/world cache for the whole book once (``make cache``).
+
+Every chapter renders the book's procedural worlds and describes their images on
+first use; on a machine with an empty cache (a fresh Colab runtime, a student's
+laptop) that is most of a chapter's time. This script does all of it once, in the
+order the chapters need it, with a progress bar per step:
+
+* the three worlds of ``hl.book_worlds()`` and the 500 procedural landmarks of the
+  landmarks chapter (rendered in parallel processes);
+* the default descriptors of every condition of each of them, and of the real
+  datasets found in ``$HOPSLITE_DATA`` (nordland-mini here);
+* the synthetic reference sets of the synthetic chapter (the urban world's sunny
+  traverse and both nordland-mini seasons, each with its three augmentations, and the
+  exercise's darkened copies of the first 300 sunny places at three exposures).
+
+The calls are the chapters' own (same functions, same arguments), so every entry is
+exactly the one a chapter then reads; ``tests/test_fill_cache.py`` checks that the
+chapters make no cached call this plan does not cover. The cache folder is
+``$HOPSLITE_CACHE`` or ``~/.cache/hopslite``.
+
+Usage: python tools/fill_cache.py [--quiet]
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import hopslite as hl  # noqa: E402
+from hopslite.data import synthetic  # noqa: E402
+from hopslite.data.world import render_landmarks, render_world  # noqa: E402
+
+#: The landmark set of the landmarks chapter (``hl.render_landmarks(500)``).
+LANDMARKS = 500
+#: The synthetic chapter: (dataset, reference condition) pairs given to
+#: ``synthetic.describe_augmented(ds.images(condition), original=condition)``.
+AUGMENTED = [("urban", "sunny"), ("nordland-mini", "summer"), ("nordland-mini", "winter")]
+#: The synthetic chapter's exercise: the first 300 sunny places darkened at these exposures.
+EXERCISE_SUBSET, EXERCISE_EXPOSURES = slice(0, 300), (0.5, 0.2, 0.05)
+
+
+def plan() -> list[tuple[str, object]]:
+    """The steps, in order: (label, function of no arguments)."""
+    steps: list[tuple[str, object]] = []
+    worlds: dict = {}
+
+    def render(preset, n):
+        def step():
+            worlds[preset] = render_world(preset, n, seed=0)
+        return step
+
+    for preset, n in hl.BOOK_WORLDS.items():
+        steps.append((f"render {preset} world ({n} places)", render(preset, n)))
+    steps.append((f"render {LANDMARKS} landmarks", lambda: worlds.__setitem__(
+        "landmarks", render_landmarks(LANDMARKS))))
+
+    def describe(name):
+        return lambda: hl.dataset_descriptors(worlds[name], progress=True)
+
+    for name in [*hl.BOOK_WORLDS, "landmarks"]:
+        steps.append((f"describe {name}", describe(name)))
+    real = hl.real_datasets()
+    for name in real:
+        steps.append((f"describe {name}", lambda ds=real[name]: hl.dataset_descriptors(ds, progress=True)))
+    datasets = lambda name: worlds[name] if name in worlds else real.get(name)  # noqa: E731
+    for name, condition in AUGMENTED:
+        if name in hl.BOOK_WORLDS or name in real:
+            steps.append((f"augment {name} {condition}", lambda n=name, c=condition: synthetic.describe_augmented(
+                datasets(n).images(c), original=c, progress=True)))
+    for exposure in EXERCISE_EXPOSURES:
+        steps.append((f"exercise: darken sunny, exposure {exposure}", lambda e=exposure: synthetic.describe_augmented(
+            worlds["urban"].images("sunny")[EXERCISE_SUBSET], ("darken",), original="sunny",
+            params={"darken": {"exposure": e}}, progress=True)))
+    return steps
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv not in ([], ["--quiet"]):
+        print(__doc__, file=sys.stderr)
+        return 2
+    from tqdm.auto import tqdm
+
+    quiet = argv == ["--quiet"]
+    start = time.perf_counter()
+    steps = plan()
+    with tqdm(total=len(steps), desc="book cache", unit="step", disable=quiet) as bar:
+        for label, step in steps:
+            bar.set_postfix_str(label)
+            step()
+            bar.update(1)
+    print(f"cache filled in {time.perf_counter() - start:.0f} s: {hl.data.cache.cache_dir()}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
