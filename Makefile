@@ -2,6 +2,8 @@
 #   make book   build the book (HTML in _build/html/index.html)
 #   make test   unit tests + every chapter executed with nbmake + the HTML built with -W
 #   make bench  the top_k performance benchmark (needs ~6 GiB RAM and a few minutes)
+#   make cache  render the book's worlds and describe their images once (before a class)
+#   make env    only create the environment
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -13,7 +15,7 @@ ifneq ($(wildcard ../shared/data),)
 export HOPSLITE_DATA ?= $(abspath ../shared/data)
 endif
 
-.PHONY: book test unit bench clean
+.PHONY: env book test unit bench cache clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -21,6 +23,8 @@ $(STAMP): requirements.txt pyproject.toml
 	$(PY) -m pip install --quiet -r requirements.txt
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $@
+
+env: $(STAMP)
 
 book: $(STAMP)
 	$(VENV)/bin/jupyter-book build . --warningiserror --keep-going
@@ -42,6 +46,11 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_top_k.py
+
+# Every world, landmark render, descriptor and augmentation the chapters use, once,
+# into ~/.cache/hopslite (or $$HOPSLITE_CACHE), with a progress bar.
+cache: $(STAMP)
+	$(PY) tools/fill_cache.py
 
 clean:
 	rm -rf _build

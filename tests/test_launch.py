@@ -32,6 +32,30 @@ def test_every_chapter_opens_with_the_current_setup_cell():
     assert setup_cell.stale_chapters() == []
 
 
+def test_every_file_that_names_the_repository_names_the_configured_one():
+    assert setup_cell.foreign_addresses() == []
+
+
+def test_foreign_repository_addresses_are_reported(tmp_path):
+    """A fork that moved the URL in _config.yml is told which files still name the old home."""
+    (tmp_path / "_config.yml").write_text("repository:\n  url: https://github.com/me/my-book\n")
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "README.md").write_text(
+        "Read it at https://me.github.io/my-book/ or https://github.com/me/my-book.git;\n"
+        "fork OWNER/REPO: https://github.com/OWNER/REPO; see https://docs.github.com/en/pages.\n")
+    (tmp_path / "docs" / "x.md").write_text(
+        "[Binder](https://mybinder.org/v2/gh/hopslite/hops-book/main) and "
+        "https://colab.research.google.com/github/Me/My-Book/blob/main/a.ipynb and "
+        "https://hopslite.github.io/hops-book\n")
+    assert setup_cell.foreign_addresses(tmp_path) == [
+        "docs/x.md: mybinder.org/v2/gh/hopslite/hops-book",
+        "docs/x.md: hopslite.github.io/hops-book",
+    ]
+    (tmp_path / "_config.yml").write_text("repository:\n  url: https://gitlab.com/me/my-book\n")
+    with pytest.raises(ValueError, match="repository.url"):
+        setup_cell.foreign_addresses(tmp_path)
+
+
 def test_setup_cell_installs_from_the_configured_repository_with_existing_extras():
     config = yaml.safe_load((REPO_ROOT / "_config.yml").read_text())
     req = _install_requirement()
@@ -73,3 +97,76 @@ def test_binder_environment_installs_the_requirements_and_the_package():
     assert any("download.pytorch.org/whl/cpu" in line for line in req)
     post = REPO_ROOT / "binder" / "postBuild"
     assert os.access(post, os.X_OK) and "pip install --no-deps -e ." in post.read_text()
+
+
+def _chapter_imports() -> set[str]:
+    """Top-level modules imported by the chapters' code cells (magics skipped)."""
+    import ast
+
+    names = set()
+    for path in setup_cell.chapter_notebooks():
+        for cell in json.loads(path.read_text())["cells"]:
+            if cell["cell_type"] != "code":
+                continue
+            source = "\n".join(line[: len(line) - len(line.lstrip())] + "pass"
+                               if line.lstrip().startswith(("%", "!")) else line
+                               for line in "".join(cell["source"]).splitlines())
+            for node in ast.walk(ast.parse(source)):
+                if isinstance(node, ast.Import):
+                    names.update(a.name.split(".")[0] for a in node.names)
+                elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                    names.add(node.module.split(".")[0])
+    return names
+
+
+@pytest.mark.skipif(shutil.which("git") is None or not (REPO_ROOT / ".git").exists(),
+                    reason="needs a git checkout")
+def test_binder_environment_builds_offline_and_imports_what_the_chapters_import(tmp_path):
+    """What Binder does, offline: resolve binder/requirements.txt, run postBuild, import.
+
+    A fresh virtual environment sees the packages of the environment running the tests
+    (a .pth line; they are installed from the same requirements.txt), and pip resolves
+    binder/requirements.txt in it with --dry-run --no-index: every pin (through its
+    ``-r ../requirements.txt``) must already be satisfied, so nothing would be
+    downloaded. Then binder/postBuild installs a copy of the committed package
+    (editable, offline), and the new environment's Python imports every module the
+    chapters import, the extractor's network included, with hopslite from that copy.
+    Not covered offline: downloading the wheels (PyTorch's CPU index) on mybinder.org.
+    """
+    import sysconfig
+
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    python = venv / "bin" / "python"
+    site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                               capture_output=True, text=True, check=True).stdout.strip())
+    (site / "tests-environment.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    env = {**os.environ, "PIP_DISABLE_PIP_VERSION_CHECK": "1", "PIP_NO_INDEX": "1",
+           "PIP_NO_BUILD_ISOLATION": "0",  # pip's inverted spelling: build without isolation
+           "PATH": f"{venv / 'bin'}{os.pathsep}{os.environ['PATH']}"}
+    env.pop("PYTHONPATH", None)
+    report = tmp_path / "report.json"
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--dry-run",
+                    "--quiet", "--report", str(report), "-r", str(REPO_ROOT / "binder" / "requirements.txt")],
+                   check=True, env=env, cwd=tmp_path)
+    would_install = [item["metadata"]["name"] for item in json.loads(report.read_text())["install"]]
+    assert would_install == [], f"binder/requirements.txt pins what the tests' environment lacks: {would_install}"
+
+    repo = tmp_path / "repo"
+    files = subprocess.run(["git", "-C", str(REPO_ROOT), "ls-files", "hopslite", "pyproject.toml", "README.md",
+                            "LICENSE", "binder"], capture_output=True, text=True, check=True).stdout.split()
+    for name in files:
+        (repo / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(REPO_ROOT / name, repo / name)
+    subprocess.run(["bash", "binder/postBuild"], check=True, env=env, cwd=repo, capture_output=True)
+
+    modules = sorted(_chapter_imports())
+    assert {"hopslite", "numpy", "matplotlib", "pandas"} <= set(modules), modules
+    code = ("import importlib, hopslite\n"
+            f"for m in {modules!r}: importlib.import_module(m)\n"
+            "from hopslite.data import features\n"
+            "features._fused_network()\n"  # torch, the network package and its bundled weights
+            "print(hopslite.__file__)")
+    out = subprocess.run([str(python), "-c", code], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == str(repo / "hopslite" / "__init__.py")

@@ -6,13 +6,21 @@ in ``_config.yml``, the one source of that URL) when, and only when, it is missi
 machine set up with ``make`` the cell does nothing. The cell is tagged ``remove-cell``:
 the HTML book does not show it.
 
+The check also reads every other file that names the repository (README, docs/,
+binder/, the GitHub workflows, the book's Markdown pages): each GitHub, GitHub Pages,
+Binder or Colab address of a repository there must be the configured one (``OWNER/REPO``
+stands for it in instructions), so a fork that changes ``_config.yml`` is told what
+else still points at the old home.
+
 Usage: python tools/setup_cell.py          # write the cell into every chapter
-       python tools/setup_cell.py --check  # exit 1 if a chapter's cell is missing or stale
+       python tools/setup_cell.py --check  # exit 1 if a chapter's cell is missing or
+                                           # stale, or a file names another repository
 """
 
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -21,6 +29,46 @@ import yaml
 from stage_book import ROOT, chapter_notebooks
 
 TAG = "remove-cell"
+
+
+#: Files besides the chapters that may name the repository (globs below the root).
+URL_FILES = ("README.md", "docs/**/*.md", "binder/*", ".github/**/*.yml", "book/*.md", "_config.yml")
+#: Addresses of a GitHub repository: github.com/O/R, O.github.io/R (Pages),
+#: mybinder.org/v2/gh/O/R (Binder), colab.research.google.com/github/O/R (Colab).
+_REPO_ADDRESS = re.compile(
+    r"(?:(?<![\w.])github\.com/|mybinder\.org/v2/gh/|colab\.research\.google\.com/github/)"
+    r"(?P<owner>[\w.-]+)/(?P<repo>[\w.-]+)"
+    r"|(?P<pages_owner>[\w-]+)\.github\.io/(?P<pages_repo>[\w.-]+)"
+)
+
+
+def repository(root: Path = ROOT) -> tuple[str, str]:
+    """``(owner/name, branch)`` of the book's repository, from ``_config.yml``."""
+    config = yaml.safe_load((root / "_config.yml").read_text())["repository"]
+    url = config["url"].rstrip("/")
+    prefix = "https://github.com/"
+    if not url.startswith(prefix) or url.count("/") != 4:
+        raise ValueError(f"_config.yml repository.url must be {prefix}OWNER/REPO; got {url!r}")
+    return url.removeprefix(prefix), config.get("branch", "main")
+
+
+def foreign_addresses(root: Path = ROOT) -> list[str]:
+    """``"file: address"`` for every repository address in :data:`URL_FILES` that is not
+    the configured repository (or the placeholder ``OWNER/REPO``)."""
+    want = repository(root)[0].lower()
+    bad = []
+    for pattern in URL_FILES:
+        for path in sorted(root.glob(pattern)):
+            if not path.is_file():
+                continue
+            for m in _REPO_ADDRESS.finditer(path.read_text(errors="replace")):
+                owner = m["owner"] or m["pages_owner"]
+                repo = (m["repo"] or m["pages_repo"]).removesuffix(".git").rstrip(".")
+                if f"{owner}/{repo}" == "OWNER/REPO":
+                    continue
+                if f"{owner}/{repo}".lower() != want:
+                    bad.append(f"{path.relative_to(root).as_posix()}: {m[0]}")
+    return bad
 
 
 def setup_source(root: Path = ROOT) -> list[str]:
@@ -68,9 +116,14 @@ def write(root: Path = ROOT) -> None:
 
 if __name__ == "__main__":
     if sys.argv[1:] == ["--check"]:
-        stale = stale_chapters()
+        stale, foreign = stale_chapters(), foreign_addresses()
         if stale:
-            sys.exit(f"setup cell missing or stale in {stale}: run python tools/setup_cell.py")
+            print(f"setup cell missing or stale in {stale}: run python tools/setup_cell.py",
+                  file=sys.stderr)
+        if foreign:
+            print("these name another repository than _config.yml's repository.url "
+                  f"(edit them by hand): {foreign}", file=sys.stderr)
+        sys.exit(1 if stale or foreign else 0)
     elif sys.argv[1:]:
         sys.exit(__doc__)
     else:

@@ -1,0 +1,46 @@
+# Pages: build the book (the README's `make book`) on every push to main and publish
+# _build/html with GitHub's own Pages actions. Enable it once in the repository's
+# Settings -> Pages -> Source: "GitHub Actions" (docs/publishing.md).
+name: Pages
+on:
+  push:
+    branches: [main]
+  workflow_dispatch:
+permissions:
+  contents: read
+  pages: write
+  id-token: write
+concurrency:
+  group: pages
+  cancel-in-progress: false
+jobs:
+  build:
+    runs-on: ubuntu-latest
+    container: python:3.11-bookworm
+    timeout-minutes: 60
+    steps:
+      - uses: actions/checkout@v4
+      - name: Environment and caches
+        id: env
+        uses: ./.github/actions/environment
+      - name: Build the book
+        run: make book
+      - name: Save the descriptor/world cache
+        if: always() && steps.env.outputs.cache-key != '' && steps.env.outputs.cache-hit != 'true'
+        uses: actions/cache/save@v4
+        with:
+          path: ~/.cache/hopslite
+          key: ${{ steps.env.outputs.cache-key }}
+      - uses: actions/configure-pages@v5
+      - uses: actions/upload-pages-artifact@v3
+        with:
+          path: _build/html
+  deploy:
+    needs: build
+    runs-on: ubuntu-latest
+    environment:
+      name: github-pages
+      url: ${{ steps.deployment.outputs.page_url }}
+    steps:
+      - id: deployment
+        uses: actions/deploy-pages@v4

@@ -1,0 +1,128 @@
+"""The GitHub workflows run the README's commands, so the two cannot drift apart."""
+
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+import yaml
+
+import hopslite as hl
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+WORKFLOWS = REPO_ROOT / ".github" / "workflows"
+SHARED = REPO_ROOT / ".github" / "actions" / "environment" / "action.yml"
+
+
+def _load(path: Path) -> dict:
+    doc = yaml.safe_load(path.read_text())
+    if True in doc:  # YAML 1.1 reads the key `on` as a boolean
+        doc["on"] = doc.pop(True)
+    return doc
+
+
+def _steps(doc: dict) -> list[dict]:
+    """Every step of a workflow's jobs, the shared composite action's inlined."""
+    out = []
+    jobs = doc["jobs"].values() if "jobs" in doc else [{"steps": doc["runs"]["steps"]}]
+    for job in jobs:
+        for step in job.get("steps", []):
+            if step.get("uses") == "./.github/actions/environment":
+                out.extend(_steps(_load(SHARED)))
+            else:
+                out.append(step)
+    return out
+
+
+def _commands(doc: dict) -> list[str]:
+    """Shell commands of the run steps, split at && and newlines."""
+    cmds = []
+    for step in _steps(doc):
+        for line in step.get("run", "").splitlines():
+            cmds.extend(part.strip() for part in line.split("&&") if part.strip())
+    return cmds
+
+
+def _readme_quick_start() -> list[str]:
+    text = (REPO_ROOT / "README.md").read_text()
+    section = text.split("## Quick start", 1)[1].split("\n## ", 1)[0]
+    block = re.search(r"```bash\n(.*?)```", section, re.S).group(1)
+    return [line.split("#", 1)[0].strip() for line in block.splitlines() if line.split("#", 1)[0].strip()]
+
+
+def _make_targets() -> set[str]:
+    return set(re.findall(r"^([a-z][a-z-]*):", (REPO_ROOT / "Makefile").read_text(), re.M))
+
+
+@pytest.fixture(scope="module")
+def ci():
+    return _load(WORKFLOWS / "ci.yml")
+
+
+@pytest.fixture(scope="module")
+def pages():
+    return _load(WORKFLOWS / "pages.yml")
+
+
+def test_readme_quick_start_is_make_book_and_make_test():
+    assert _readme_quick_start() == ["make book", "make test"]
+
+
+def test_ci_runs_the_readme_test_command_on_push_and_pull_request(ci):
+    assert {"push", "pull_request"} <= set(ci["on"])
+    readme = _readme_quick_start()
+    test_cmd = next(c for c in readme if c.endswith(" test"))
+    assert test_cmd in _commands(ci)
+    assert "make test" in (REPO_ROOT / ".ci" / "run").read_text()  # the local CI: the same command
+
+
+def test_pages_builds_with_the_readme_book_command_and_deploys_from_main(pages):
+    assert pages["on"]["push"]["branches"] == ["main"]
+    book_cmd = next(c for c in _readme_quick_start() if c.endswith(" book"))
+    assert book_cmd in _commands(pages)
+    uses = [s.get("uses", "").split("@")[0] for s in _steps(pages)]
+    for action in ("actions/configure-pages", "actions/upload-pages-artifact", "actions/deploy-pages"):
+        assert action in uses, action
+    upload = next(s for s in _steps(pages) if s.get("uses", "").startswith("actions/upload-pages-artifact"))
+    # where `make book` writes the HTML, as the README says
+    assert upload["with"]["path"] == "_build/html" and "_build/html/index.html" in (REPO_ROOT / "README.md").read_text()
+    assert pages["permissions"]["pages"] == "write" and pages["permissions"]["id-token"] == "write"
+    deploy = pages["jobs"]["deploy"]
+    assert deploy["needs"] == "build" and deploy["environment"]["name"] == "github-pages"
+
+
+@pytest.mark.parametrize("name", ["ci.yml", "pages.yml"])
+def test_workflows_use_python_3_11_and_existing_make_targets(name):
+    doc = _load(WORKFLOWS / name)
+    images = {job["container"] for job in doc["jobs"].values() if "container" in job}
+    assert images == {"python:3.11-bookworm"}  # the README's Python 3.11, Debian packages
+    targets = _make_targets()
+    for cmd in _commands(doc):
+        words = shlex.split(cmd)
+        if words[0] == "make":
+            assert set(words[1:]) <= targets, f"{name}: {cmd!r} names a target the Makefile lacks"
+
+
+def test_ci_installs_debian_chromium_for_the_browser_checks(ci):
+    cmds = _commands(ci)
+    assert any(re.fullmatch(r"(DEBIAN_FRONTEND=\S+ )?apt-get install .*\bchromium\b.*", c) for c in cmds), cmds
+    assert "shutil.which(\"chromium\")" in (REPO_ROOT / "tests" / "html" / "test_built_book.py").read_text()
+
+
+def test_caches_are_keyed_on_what_invalidates_them(ci, pages, monkeypatch, tmp_path):
+    shared = _steps(_load(SHARED))
+    pip = next(s for s in shared if s.get("with", {}).get("path") == "~/.cache/pip")
+    assert "hashFiles('requirements.txt')" in pip["with"]["key"]
+    key_step = next(s for s in shared if s.get("id") == "key")
+    assert "hashFiles('requirements.txt')" in key_step["run"]
+    assert ".venv/bin/python -m hopslite cache-key" in key_step["run"]
+    restore = next(s for s in shared if s.get("id") == "restore")
+    # the folder the library caches into by default
+    monkeypatch.delenv("HOPSLITE_CACHE", raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path))
+    assert restore["with"]["path"] == "~/.cache/hopslite"
+    assert hl.data.cache.cache_dir() == tmp_path / ".cache" / "hopslite"
+    for doc in (ci, pages):
+        saves = [s for s in _steps(doc) if s.get("uses", "").startswith("actions/cache/save")]
+        assert [s["with"] for s in saves] == [{"path": "~/.cache/hopslite",
+                                               "key": "${{ steps.env.outputs.cache-key }}"}]
