@@ -15,3 +15,31 @@ def test_bench_top_k_runs_and_reports_every_ratio(capsys, monkeypatch):
     assert "top_k / bare products" in out and "full-matrix argsort / top_k" in out
     assert "top-1 agreement between top_k and the full argsort: 100.0000%" in out
     assert set(result["times"]) >= {"bare products", "top_k", "full-matrix argsort"}
+
+
+def test_chapter_times_runs_cold_then_warm_in_a_fresh_cache(tmp_path, capsys, monkeypatch):
+    """A two-cell notebook that writes into the cache: the cold run must see an empty one."""
+    import nbformat
+
+    nb = nbformat.v4.new_notebook(cells=[
+        nbformat.v4.new_code_cell("import os, pathlib\ncache = pathlib.Path(os.environ['HOPSLITE_CACHE'])"),
+        nbformat.v4.new_code_cell("marker = cache / 'seen'\n"
+                                  "open('runs.txt', 'a').write(f'{marker.exists()}\\n')\nmarker.touch()"),
+    ])
+    nbformat.write(nb, tmp_path / "tiny.ipynb")
+    monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "user-cache"))
+    module = runpy.run_path(str(BENCH / "chapter_times.py"), run_name="bench")
+    times = module["main"](["--book", str(tmp_path), "tiny"])
+    assert set(times["tiny"]) == {"cold", "warm"} and all(t > 0 for t in times["tiny"].values())
+    # cold saw an empty cache, warm the one cold filled; the user's cache was not touched
+    assert (tmp_path / "runs.txt").read_text() == "False\nTrue\n"
+    assert not (tmp_path / "user-cache").exists()
+    assert "tiny" in capsys.readouterr().out
+
+
+def test_extractor_speed_runs_and_reports_the_ratio(capsys):
+    module = runpy.run_path(str(BENCH / "extractor_speed.py"), run_name="bench")
+    result = module["main"](["--images", "4", "--repeats", "1", "--batch-size", "2"])
+    out = capsys.readouterr().out
+    assert "describe / bare reference forward" in out and "images/s" in out
+    assert 0 < result["relative_difference"] < 1e-4
