@@ -14,15 +14,17 @@ order the chapters need it, with a progress bar per step:
   exercise's darkened copies of the first 300 sunny places at three exposures).
 
 The calls are the chapters' own (same functions, same arguments), so every entry is
-exactly the one a chapter then reads; ``tests/test_fill_cache.py`` checks that the
-chapters make no cached call this plan does not cover. The cache folder is
-``$HOPSLITE_CACHE`` or ``~/.cache/hopslite``.
+exactly the one a chapter then reads. ``tests/test_fill_cache.py`` reads the chapters'
+code and fails when a chapter renders or describes through a call this plan does not
+make (another landmark count, world seed, augmentation source or exposure, or a
+direct ``describe``). The cache folder is ``$HOPSLITE_CACHE`` or ``~/.cache/hopslite``.
 
 Usage: python tools/fill_cache.py [--quiet]
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -62,7 +64,7 @@ def plan() -> list[tuple[str, object]]:
 
     for name in [*hl.BOOK_WORLDS, "landmarks"]:
         steps.append((f"describe {name}", describe(name)))
-    real = hl.real_datasets()
+    real = hl.real_datasets(kind=None)  # sequences and landmark sets
     for name in real:
         steps.append((f"describe {name}", lambda ds=real[name]: hl.dataset_descriptors(ds, progress=True)))
     datasets = lambda name: worlds[name] if name in worlds else real.get(name)  # noqa: E731
@@ -85,14 +87,21 @@ def main(argv: list[str] | None = None) -> int:
     from tqdm.auto import tqdm
 
     quiet = argv == ["--quiet"]
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     steps = plan()
+    timings = []
     with tqdm(total=len(steps), desc="book cache", unit="step", disable=quiet) as bar:
         for label, step in steps:
             bar.set_postfix_str(label)
+            wall, cpu = time.perf_counter(), time.process_time()
             step()
+            timings.append((label, time.perf_counter() - wall, time.process_time() - cpu))
             bar.update(1)
-    print(f"cache filled in {time.perf_counter() - start:.0f} s: {hl.data.cache.cache_dir()}")
+    if not quiet:  # CPU seconds (all threads of this process) depend less on other load
+        for label, wall, cpu in timings:
+            print(f"  {label:44s} {wall:7.1f} s  (CPU {cpu:7.1f} s)")
+    print(f"cache filled in {time.perf_counter() - start:.0f} s (CPU {time.process_time() - cpu_start:.0f} s, "
+          f"load average {os.getloadavg()[0]:.1f}): {hl.data.cache.cache_dir()}")
     return 0
 
 

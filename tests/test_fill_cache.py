@@ -1,0 +1,92 @@
+"""`make cache` (tools/fill_cache.py) fills what the chapters read: checked on their code."""
+
+import ast
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO_ROOT / "tools"))
+
+import fill_cache  # noqa: E402
+from stage_book import chapter_notebooks  # noqa: E402
+
+CACHED = {"render_world", "render_landmarks", "book_worlds", "describe", "describe_cached",
+          "describe_augmented", "dataset_descriptors", "real_datasets"}
+
+
+def _calls() -> list[tuple[str, str, ast.Call, str]]:
+    """(chapter, function name, call node, cell source) of every cache-filling call."""
+    out = []
+    for path in chapter_notebooks(REPO_ROOT):
+        for cell in json.loads(path.read_text())["cells"]:
+            if cell["cell_type"] != "code":
+                continue
+            source = "\n".join(line[: len(line) - len(line.lstrip())] + "pass"
+                               if line.lstrip().startswith(("%", "!")) else line
+                               for line in "".join(cell["source"]).splitlines())
+            for node in ast.walk(ast.parse(source)):
+                if isinstance(node, ast.Call):
+                    f = node.func
+                    name = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", "")
+                    if name in CACHED:
+                        out.append((path.stem, name, node, source))
+    return out
+
+
+@pytest.fixture(scope="module")
+def calls():
+    found = _calls()
+    assert found, "no chapter renders or describes anything?"
+    return found
+
+
+def test_chapters_describe_only_through_the_planned_helpers(calls):
+    direct = [(ch, name) for ch, name, _, _ in calls if name in {"describe", "describe_cached", "render_world"}]
+    assert direct == [], "a direct call caches entries that make cache does not fill"
+
+
+def test_worlds_and_landmarks_are_the_planned_ones(calls):
+    for chapter, name, node, _ in calls:
+        if name == "book_worlds":
+            assert not node.args and not node.keywords, f"{chapter}: book_worlds with arguments (seed 0 planned)"
+        if name == "render_landmarks":
+            assert [ast.literal_eval(a) for a in node.args] == [fill_cache.LANDMARKS] and not node.keywords, chapter
+        if name == "dataset_descriptors":  # the default extractor, every condition
+            assert len(node.args) == 1 and not node.keywords, f"{chapter}: {ast.unparse(node)}"
+
+
+def test_augmentations_are_the_planned_ones(calls):
+    """Every describe_augmented call is one of the plan's (source, original, params)."""
+    seen = set()
+    for chapter, name, node, source in calls:
+        if name != "describe_augmented":
+            continue
+        call = ast.unparse(node)
+        if call == "synthetic.describe_augmented(urban.images('sunny'), original='sunny')":
+            seen.add(("urban", "sunny"))
+        elif call == "synthetic.describe_augmented(nordland.images(ref), original=ref)":
+            assert 'for ref, query in [("summer", "winter"), ("winter", "summer")]' in source, chapter
+            seen.update({("nordland-mini", "summer"), ("nordland-mini", "winter")})
+            assert 'nordland = hl.real_datasets().get("nordland-mini")' in "".join(
+                "".join(c["source"]) for c in json.loads((REPO_ROOT / "book" / f"{chapter}.ipynb").read_text())["cells"])
+        elif call.startswith("synthetic.describe_augmented(urban.images('sunny')[subset], ('darken',)"):
+            assert "params={'darken': {'exposure': exposure}}" in call, call
+            exposures = [e for e in fill_cache.EXERCISE_EXPOSURES]
+            assert f"for exposure in {exposures}" in source, chapter
+            s = fill_cache.EXERCISE_SUBSET
+            assert f"subset = slice({s.start}, {s.stop})" in source, chapter
+            seen.add("exercise")
+        else:
+            pytest.fail(f"{chapter}: {call} is not in tools/fill_cache.py's plan")
+    assert seen == {*fill_cache.AUGMENTED, "exercise"}
+
+
+def test_plan_lists_every_step_once_in_order():
+    labels = [label for label, _ in fill_cache.plan()]
+    assert len(labels) == len(set(labels))
+    assert labels[:4] == ["render urban world (1000 places)", "render railway world (1000 places)",
+                          "render forest world (385 places)", f"render {fill_cache.LANDMARKS} landmarks"]
+    assert labels.index("describe landmarks") < labels.index("augment urban sunny")
