@@ -170,3 +170,17 @@ def test_binder_environment_builds_offline_and_imports_what_the_chapters_import(
     out = subprocess.run([str(python), "-c", code], capture_output=True, text=True, env=env, cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == str(repo / "hopslite" / "__init__.py")
+
+
+@pytest.mark.skipif(tomllib is None, reason="needs tomllib (Python 3.11)")
+def test_colab_install_stays_small():
+    """The setup cell's extras pull no book tooling and only a torch Colab already has."""
+    project = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"]
+    extras = project["optional-dependencies"]
+    reqs = [Requirement(r) for r in project["dependencies"]]
+    for extra in _install_requirement().extras:
+        reqs += [Requirement(r) for r in extras[extra]]
+    names = {r.name.lower() for r in reqs}
+    assert not names & {"jupyter-book", "jupyterlab", "sphinx", "myst-nb", "pytest", "hopslite"}, names
+    torch = next(r for r in reqs if r.name == "torch")
+    assert torch.specifier.contains("2.1") and not torch.url  # any Colab torch >= 2.1 satisfies it
