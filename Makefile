@@ -3,6 +3,8 @@
 #   make test   unit tests + every chapter executed with nbmake + the HTML built with -W
 #   make bench  the top_k performance benchmark (needs ~6 GiB RAM and a few minutes)
 #   make mutation  mutation testing of the core modules (mutmut; ~45 min on 2 shared cores)
+#   make cache  render the book's worlds and describe their images once (before a class)
+#   make env    only create the environment
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -14,7 +16,7 @@ ifneq ($(wildcard ../shared/data),)
 export HOPSLITE_DATA ?= $(abspath ../shared/data)
 endif
 
-.PHONY: book test unit bench mutation clean
+.PHONY: env book test unit bench cache mutation clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,6 +24,8 @@ $(STAMP): requirements.txt pyproject.toml
 	$(PY) -m pip install --quiet -r requirements.txt
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $@
+
+env: $(STAMP)
 
 book: $(STAMP)
 	$(VENV)/bin/jupyter-book build . --warningiserror --keep-going
@@ -43,6 +47,11 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_top_k.py
+
+# Every world, landmark render, descriptor and augmentation the chapters use, once,
+# into ~/.cache/hopslite (or $$HOPSLITE_CACHE), with a progress bar.
+cache: $(STAMP)
+	$(PY) tools/fill_cache.py
 
 # Mutation testing of the core (hdc, similarity, maps, metrics, _validation) against
 # their fast unit tests; configuration in pyproject.toml [tool.mutmut], survivors
