@@ -161,3 +161,41 @@ def test_chapters_that_draw_use_the_book_style(path):
     if first_plot is not None:
         styled = [i for i, src in enumerate(code) if "use_book_style()" in src]
         assert styled and styled[0] < first_plot, f"{path.name}: call use_book_style() before the first plot"
+
+
+# -- MyST comments ---------------------------------------------------------------------
+# In MyST Markdown a line that starts with `%` is a comment: it vanishes from the HTML
+# while Jupyter shows it (a sentence wrapped as "... 70.6\n% on dusk" loses a line).
+FENCE = re.compile(r"^\s*(`{3,}|~{3,})")
+
+
+def _comment_lines(markdown: str) -> list[str]:
+    """Lines of a Markdown text that MyST reads as comments (outside code fences)."""
+    found, fence = [], None
+    for line in markdown.split("\n"):
+        opened = FENCE.match(line)
+        if opened:
+            mark = opened.group(1)[0]
+            fence = None if fence == mark else (fence or mark)
+            continue
+        if fence is None and line.lstrip().startswith("%"):
+            found.append(line)
+    return found
+
+
+def test_comment_lines_found_outside_fences_only():
+    text = "a sentence ending at 70.6\n% on dusk\n```python\n%timeit f()\n```\n  %x"
+    assert _comment_lines(text) == ["% on dusk", "  %x"]
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS + sorted((REPO_ROOT / "book").glob("*.md")),
+                         ids=lambda p: p.name)
+def test_no_markdown_line_starts_with_percent(path):
+    if path.suffix == ".md":
+        cells = [(0, path.read_text())]
+    else:
+        cells = [(i, "".join(c["source"])) for i, c in enumerate(_cells(path))
+                 if c["cell_type"] == "markdown"]
+    bad = [(i, line) for i, text in cells for line in _comment_lines(text)]
+    assert not bad, (f"{path.name}: Markdown lines starting with % are MyST comments and "
+                     f"vanish from the book (rewrap them): {bad}")
