@@ -8,6 +8,9 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.hopslite-installed
 
+# No progress bars in the built book (hopslite's bars stay on in Jupyter).
+export HOPSLITE_PROGRESS ?= 0
+
 # The real data beside the repository, when present (CI has it); see docs/data_layout.md.
 ifneq ($(wildcard ../shared/data),)
 export HOPSLITE_DATA ?= $(abspath ../shared/data)
@@ -30,13 +33,15 @@ unit: $(STAMP)
 	$(PY) -m pytest tests
 
 # Unit tests and every chapter (executed once, by nbmake, in a staged copy of the
-# book), then the HTML of that executed copy built with warnings as errors, then
+# book), then a scan of the executed outputs for debris (warnings, paths, progress
+# bars), then the HTML of that executed copy built with warnings as errors, then
 # checks of the built HTML (links, images; pages and equations in headless chromium
 # when it is installed).
 test: $(STAMP)
 	rm -rf _test_book
 	$(PY) tools/stage_book.py _test_book
 	$(PY) -m pytest tests $$(cat _test_book/chapters.txt) --nbmake --nbmake-timeout=900 --overwrite --durations=15
+	HOPSLITE_EXECUTED_BOOK=$(CURDIR)/_test_book $(PY) -m pytest tests/outputs
 	$(VENV)/bin/jupyter-book build _test_book --warningiserror --keep-going
 	HOPSLITE_BUILT_HTML=$(CURDIR)/_test_book/_build/html $(PY) -m pytest tests/html
 

@@ -159,8 +159,15 @@ def _check_size(value, name: str) -> tuple[int, int]:
 
 
 def _progress_bar(total: int, progress, desc: str):
-    """A tqdm bar when ``progress`` is True, or None -> shown for runs over 500 images."""
-    if progress is None:
+    """A tqdm bar when ``progress`` is True, or None -> shown for runs over 500 images.
+
+    ``HOPSLITE_PROGRESS=0`` in the environment turns every bar off: ``make book`` and
+    ``make test`` set it, so the built book shows no bars while a reader running the
+    cells in Jupyter sees them (``tqdm.auto``: a widget bar where ipywidgets is installed).
+    """
+    if os.environ.get("HOPSLITE_PROGRESS", "").strip().lower() in {"0", "false", "no", "off"}:
+        progress = False
+    elif progress is None:
         progress = total > 500
     from tqdm.auto import tqdm
 

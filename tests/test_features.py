@@ -115,6 +115,12 @@ def test_progress_bar_can_be_disabled(default, capsys):
     assert "efficientnet-lite0" in capsys.readouterr().err
 
 
+def test_progress_environment_variable_turns_every_bar_off(default, capsys, monkeypatch):
+    monkeypatch.setenv("HOPSLITE_PROGRESS", "0")  # make book / make test: no bars in the HTML
+    describe(_images(3), default, progress=True)
+    assert capsys.readouterr().err == ""
+
+
 @pytest.mark.parametrize(
     "bad, exc, match",
     [
