@@ -2,6 +2,7 @@
 #   make book   build the book (HTML in _build/html/index.html)
 #   make test   unit tests + every chapter executed with nbmake + the HTML built with -W
 #   make bench  the top_k performance benchmark (needs ~6 GiB RAM and a few minutes)
+#   make student  copies of the chapters without their solutions, in student/
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -16,7 +17,7 @@ ifneq ($(wildcard ../shared/data),)
 export HOPSLITE_DATA ?= $(abspath ../shared/data)
 endif
 
-.PHONY: book test unit bench clean
+.PHONY: book test unit bench student clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -47,6 +48,10 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_top_k.py
+
+# Student copies of the chapters: every exercise, no solution (open with jupyter lab student/).
+student: $(STAMP)
+	$(PY) tools/student.py student
 
 clean:
 	rm -rf _build

@@ -8,6 +8,7 @@ exclude_patterns:
   - .venv
   - _build
   - _test_book
+  - student
   - .pytest_cache
   - "**/.pytest_cache"
   - .hypothesis
