@@ -42,9 +42,17 @@ sphinx:
     - sphinx_togglebutton
     - sphinxcontrib.bibtex
     - sphinx-mathjax-offline  # MathJax served from _static: equations render offline
+  # book/_ext/bib_labels.py: the pybtex style "author_year", whose bibliography labels
+  # ("Malone et al., 2025") match the author-year citations in the text.
+  local_extensions:
+    bib_labels: book/_ext
   config:
     bibtex_bibfiles: ["book/references.bib"]
     bibtex_reference_style: author_year
+    bibtex_default_style: author_year
+    # The book's CSS (legible captions, scrolling tables and equations, Jupyter-only lines).
+    html_static_path: ["book/_static"]
+    html_css_files: ["hops.css"]
     nb_execution_raise_on_error: true
     numfig: true
     math_numfig: true
