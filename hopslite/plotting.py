@@ -1,58 +1,158 @@
 """One figure style for the whole book.
 
 The paper draws HOPS in RGB(31, 119, 180), matplotlib's ``tab:blue``; every chapter
-keeps HOPS that colour and gives the other methods the colours below.
+keeps HOPS that colour and gives the other methods the colours below, taken from the
+colour-blind-safe palette of Okabe and Ito (without its blue, which HOPS replaces).
+
+Figures are read in the book's text column, about :data:`COLUMN_PX` = 690 pixels wide:
+a wider figure is shrunk to it, and its text with it. :func:`use_book_style` sets font
+sizes and a default width (:data:`COLUMN_IN` inches at 100 dpi, one pixel per dot) such
+that text stays at least :data:`MIN_TEXT_PX` pixels high; :func:`illegible_text` lists
+the texts of a figure that would not, and in IPython every figure shown is checked and
+a :class:`IllegibleFigureWarning` names the culprits (the book's tests fail on it).
 """
 
 from __future__ import annotations
 
-__all__ = ["METHOD_COLORS", "HOPS_COLOR", "CORRECT_COLOR", "WRONG_COLOR", "use_book_style", "heatmap", "show_matches"]
+import warnings
+
+__all__ = ["METHOD_COLORS", "HOPS_COLOR", "CORRECT_COLOR", "WRONG_COLOR", "PALETTE", "COLUMN_PX",
+           "COLUMN_IN", "MIN_TEXT_PX", "IllegibleFigureWarning", "use_book_style", "palette",
+           "illegible_text", "heatmap", "show_matches"]
 
 #: The paper's HOPS colour, RGB(31, 119, 180).
 HOPS_COLOR = "#1f77b4"
 
+#: Distinguishable colours for the lines of one figure, HOPS's first: Okabe-Ito's orange,
+#: bluish green, vermillion, reddish purple, sky blue, yellow-brown, black and grey.
+PALETTE = [HOPS_COLOR, "#e69f00", "#009e73", "#d55e00", "#cc79a7", "#56b4e9", "#a08000", "#000000",
+           "#999999"]
+
 #: Colour per method, shared by every figure of the book.
 METHOD_COLORS = {
     "HOPS": HOPS_COLOR,
-    "single": "#7f7f7f",  # tab:gray
-    "best single": "#2c2c2c",
-    "pooling": "#ff7f0e",  # tab:orange
-    "dmat mean": "#2ca02c",  # tab:green
-    "dmat min": "#9467bd",  # tab:purple
-    "dmat max": "#8c564b",  # tab:brown
-    "dmat median": "#e377c2",  # tab:pink
-    "theory": "#d62728",  # tab:red
+    "single": "#999999",  # grey
+    "best single": "#000000",
+    "pooling": "#e69f00",  # orange
+    "dmat mean": "#009e73",  # bluish green
+    "dmat min": "#cc79a7",  # reddish purple
+    "dmat max": "#56b4e9",  # sky blue
+    "dmat median": "#a08000",  # dark yellow
+    "theory": "#d55e00",  # vermillion
 }
 
+#: Width of the book's text column in CSS pixels, and the smallest text height wanted there.
+COLUMN_PX = 690
+MIN_TEXT_PX = 9.0
+#: The default figure width in inches: at ``figure.dpi`` = 100 it fills the column 1:1.
+COLUMN_IN = COLUMN_PX / 100
+
 _STYLE = {
-    "figure.figsize": (6.4, 3.6),
-    "figure.dpi": 110,
+    "figure.figsize": (COLUMN_IN, 3.6),
+    "figure.dpi": 100,
     "savefig.dpi": 150,
     "axes.grid": True,
     "grid.alpha": 0.3,
     "axes.spines.top": False,
     "axes.spines.right": False,
-    "axes.titlesize": "medium",
-    "axes.labelsize": "medium",
-    "legend.frameon": False,
-    "legend.fontsize": "small",
-    "font.size": 10,
+    "font.size": 11,
+    "axes.titlesize": 11,
+    "axes.labelsize": 11,
+    "xtick.labelsize": 10,
+    "ytick.labelsize": 10,
+    "legend.fontsize": 10,
+    "legend.title_fontsize": 10,
+    "legend.frameon": True,
+    "legend.framealpha": 0.85,
+    "legend.edgecolor": "none",
+    "figure.titlesize": 12,
 }
 
 
+class IllegibleFigureWarning(UserWarning):
+    """A figure has text smaller than MIN_TEXT_PX pixels at the book's column width."""
+
+
 def use_book_style() -> None:
-    """Apply the book's matplotlib style (call once in a chapter's setup cell)."""
+    """Apply the book's matplotlib style (call once in a chapter's setup cell).
+
+    In IPython it also checks every figure it shows (see :func:`illegible_text`).
+    """
     import matplotlib as mpl
 
     mpl.rcParams.update(_STYLE)
-    mpl.rcParams["axes.prop_cycle"] = mpl.cycler(
-        color=[HOPS_COLOR, "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"]
-    )
+    mpl.rcParams["axes.prop_cycle"] = mpl.cycler(color=PALETTE[:-1])
+    _check_figures_on_display()
+
+
+def palette(n: int) -> list[str]:
+    """``n`` distinguishable colours (HOPS's blue first); at most ``len(PALETTE)``."""
+    if not isinstance(n, int) or not 1 <= n <= len(PALETTE):
+        raise ValueError(f"n must be an integer from 1 to {len(PALETTE)}; got {n!r}")
+    return PALETTE[:n]
+
+
+def illegible_text(fig, *, column_px: float = COLUMN_PX, min_px: float = MIN_TEXT_PX):
+    """Texts of a figure smaller than ``min_px`` pixels once it is shown in the column.
+
+    The figure is measured as Jupyter draws it (``bbox_inches="tight"`` at the figure's
+    dpi); an image wider than ``column_px`` is shrunk to it, and its text with it.
+
+    Returns
+    -------
+    list of (text, pixels) pairs, smallest first; empty when every text is legible.
+    """
+    from matplotlib.text import Text
+
+    renderer = fig.canvas.get_renderer()
+    width_px = (fig.get_tightbbox(renderer).width + 0.2) * fig.dpi  # 0.1 in padding each side
+    scale = min(1.0, column_px / width_px)
+    found = []
+    for text in fig.findobj(Text):
+        if text.get_visible() and text.get_text().strip() and text.get_figure(root=True) is fig:
+            px = text.get_fontsize() * fig.dpi / 72 * scale
+            if px < min_px:
+                found.append((text.get_text(), round(px, 1)))
+    return sorted(set(found), key=lambda item: item[1])
+
+
+def _check_figures_on_display() -> None:
+    """Wrap IPython's PNG formatter of figures so that every figure shown is checked."""
+    try:
+        from IPython import get_ipython
+    except ImportError:  # pragma: no cover - IPython is a dependency of the book only
+        return
+    shell = get_ipython()
+    if shell is None:
+        return
+    import matplotlib.pyplot  # noqa: F401  (activates the inline backend's formatters)
+    from matplotlib.figure import Figure
+
+    formatter = shell.display_formatter.formatters["image/png"]
+    try:
+        original = formatter.lookup_by_type(Figure)
+    except KeyError:
+        return
+    if getattr(original, "_hopslite_checked", False):
+        return
+
+    def checked(fig, *args, **kwargs):
+        small = illegible_text(fig)
+        if small:
+            shown = ", ".join(f"{t[:30]!r} {px} px" for t, px in small[:6])
+            warnings.warn(
+                f"{len(small)} text(s) below {MIN_TEXT_PX:g} px at the book's {COLUMN_PX} px "
+                f"column: {shown}; make the figure narrower or its fonts larger, or split it",
+                IllegibleFigureWarning, stacklevel=2)
+        return original(fig, *args, **kwargs)
+
+    checked._hopslite_checked = True
+    formatter.for_type(Figure, checked)
 
 
 #: Border colours of the qualitative figures: a correct match, a wrong one.
-CORRECT_COLOR = "#2ca02c"
-WRONG_COLOR = "#d62728"
+CORRECT_COLOR = "#009e73"
+WRONG_COLOR = "#d55e00"
 
 
 def heatmap(values, row_labels, col_labels, *, ax=None, fmt="{:.1f}", cmap="viridis",
@@ -88,7 +188,7 @@ def heatmap(values, row_labels, col_labels, *, ax=None, fmt="{:.1f}", cmap="viri
         for (r, c), v in np.ndenumerate(values):
             if np.isfinite(v):
                 light = (v - lo) / (hi - lo + 1e-12) < 0.5
-                ax.text(c, r, fmt.format(v), ha="center", va="center", fontsize="small",
+                ax.text(c, r, fmt.format(v), ha="center", va="center",
                         color="white" if light else "black")
     if colorbar_label is not None:
         ax.figure.colorbar(image, ax=ax, label=colorbar_label)

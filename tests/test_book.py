@@ -199,3 +199,24 @@ def test_no_markdown_line_starts_with_percent(path):
     bad = [(i, line) for i, text in cells for line in _comment_lines(text)]
     assert not bad, (f"{path.name}: Markdown lines starting with % are MyST comments and "
                      f"vanish from the book (rewrap them): {bad}")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_plotting_cells_are_collapsed(path):
+    """A figure's code folds away in the book (`hide-input`); the method code stays shown."""
+    for i, cell in enumerate(_cells(path)):
+        if cell["cell_type"] == "code" and cell.get("metadata", {}).get("mystnb", {}).get("figure"):
+            assert "hide-input" in cell["metadata"].get("tags", []), \
+                f"{path.name} cell {i} draws a figure: tag it hide-input"
+
+
+def test_exercises_have_a_heading_that_jupyter_shows():
+    """Jupyter cannot render the exercise directive: a line only Jupyter shows (the book's
+    CSS hides .jupyter-only) numbers it as the book does, Exercise <chapter>.<k>."""
+    for chapter, path in enumerate(chapter_notebooks(REPO_ROOT), start=1):
+        text = "\n".join("".join(c["source"]) for c in _cells(path) if c["cell_type"] == "markdown")
+        blocks = re.findall(r"(?:^|\n)(.*)\n\n(?:`{3,}|:{3,})\{exercise\}", text)
+        assert blocks, f"{path.name} has no exercise"
+        want = [f'<span class="jupyter-only">**Exercise {chapter}.{k}**</span>'
+                for k in range(1, len(blocks) + 1)]
+        assert blocks == want, f"{path.name}: exercise headings {blocks}, expected {want}"

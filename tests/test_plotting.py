@@ -48,3 +48,33 @@ def test_show_matches_borders_follow_correctness():
     plt.close(fig)
     with pytest.raises(ValueError, match="one equal, nonzero length"):
         show_matches([img], [img, img], [img], [True])
+
+
+def test_illegible_text_flags_small_text_in_a_wide_figure_only():
+    import matplotlib.pyplot as plt
+
+    from hopslite.plotting import COLUMN_IN, illegible_text
+
+    use_book_style()
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 3))  # fits the column: drawn 1:1
+    ax.plot([0, 1], [0, 1], label="HOPS")
+    ax.legend()
+    ax.set_xlabel("dimension")
+    assert illegible_text(fig) == []
+    fig.set_size_inches(15, 3)  # shrunk by about 2.2 into the column: 10-11 pt -> ~6 px
+    small = dict(illegible_text(fig))
+    assert "dimension" in small and "HOPS" in small and all(px < 9 for px in small.values())
+    ax.set_xlabel("dimension", fontsize=30)
+    assert "dimension" not in dict(illegible_text(fig))
+    plt.close(fig)
+
+
+def test_palette_is_distinct_and_starts_with_hops():
+    import pytest
+
+    from hopslite.plotting import PALETTE, palette
+
+    assert palette(3) == PALETTE[:3] and palette(1) == [HOPS_COLOR]
+    assert len(set(PALETTE)) == len(PALETTE)
+    with pytest.raises(ValueError, match="n must be an integer from 1 to"):
+        palette(len(PALETTE) + 1)

@@ -179,3 +179,113 @@ def test_chapters_have_launch_and_download_buttons(page):
         assert url in links, f"{page.name}: no {button} button to {url}"
     assert any(link.endswith(f"{Path(source).name}") and "_sources" in link for link in links), \
         f"{page.name}: no .ipynb download button"
+
+
+# -- Layout at a desktop and a phone width ---------------------------------------------
+# A script added to a copy of the page measures, once MathJax has typeset, every display
+# equation and every table: content wider than its box is "overflowing"; overflowing
+# content that no scrolling box (overflow-x auto/scroll) holds, or a box that reaches
+# past the text column, is "clipped" (the reader cannot see all of it).
+LAYOUT_SCRIPT = """
+<script>
+(function () {
+  function scroller(el) {
+    for (var a = el; a && a !== document.body; a = a.parentElement) {
+      var s = getComputedStyle(a).overflowX;
+      if (s === "auto" || s === "scroll") return a;
+    }
+    return null;
+  }
+  function measure(el, content, box, label) {
+    if (!el.offsetParent) return null;  /* hidden, e.g. inside a collapsed solution */
+    var column = document.querySelector("article.bd-article") || document.querySelector("main") || document.body;
+    var right = Math.min(column.getBoundingClientRect().right, document.documentElement.clientWidth) + 1;
+    var wide = content.getBoundingClientRect().width > box.clientWidth + 1 || box.scrollWidth > box.clientWidth + 1;
+    var holder = scroller(box);
+    var clipped = (wide && !holder) || box.getBoundingClientRect().right > right ||
+                  (holder && holder.getBoundingClientRect().right > right);
+    return {label: label, wide: wide, clipped: clipped,
+            content: Math.round(content.getBoundingClientRect().width), box: box.clientWidth};
+  }
+  function report() {
+    var out = {width: window.innerWidth, equations: [], tables: []};
+    document.querySelectorAll('mjx-container[display="true"]').forEach(function (el) {
+      var m = measure(el, el.firstElementChild || el, el, (el.closest("div.math") || el).id ||
+                      el.textContent.slice(0, 40));
+      if (m) out.equations.push(m);
+    });
+    document.querySelectorAll("table").forEach(function (el) {
+      var cap = el.querySelector("caption");
+      var m = measure(el, el, el.parentElement, el.id || (cap ? cap.textContent.slice(0, 50) : "table"));
+      if (m) out.tables.push(m);
+    });
+    var pre = document.createElement("pre");
+    pre.id = "hops-layout-report";
+    pre.textContent = JSON.stringify(out);
+    document.body.appendChild(pre);
+  }
+  window.addEventListener("load", function () {
+    var ready = (window.MathJax && MathJax.startup && MathJax.startup.promise) || Promise.resolve();
+    ready.then(function () { setTimeout(report, 300); });
+  });
+})();
+</script>
+"""
+
+
+def _layout(page: Path, width: int) -> dict:
+    import json
+
+    probe = page.with_name(f"_layout_probe_{page.name}")
+    probe.write_text(page.read_text(encoding="utf-8").replace("</body>", LAYOUT_SCRIPT + "</body>"),
+                     encoding="utf-8")
+    try:
+        out = subprocess.run(
+            [CHROMIUM, *BROWSER_FLAGS, f"--window-size={width},900", "--virtual-time-budget=10000",
+             "--dump-dom", probe.as_uri()], capture_output=True, text=True, timeout=120)
+    finally:
+        probe.unlink()
+    found = re.search(r'<pre id="hops-layout-report">(.*?)</pre>', out.stdout, re.S)
+    assert found, f"{page.name}: the layout probe did not report at {width} px ({out.stderr[-500:]})"
+    import html as html_lib
+
+    return json.loads(html_lib.unescape(found.group(1)))
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
+@pytest.mark.parametrize("width", [1280, 400])
+@pytest.mark.parametrize("page", _pages() if HTML else [], ids=lambda p: p.name)
+def test_no_equation_or_table_is_clipped(page, width):
+    layout = _layout(page, width)
+    clipped = [("equation", e) for e in layout["equations"] if e["clipped"]]
+    clipped += [("table", t) for t in layout["tables"] if t["clipped"]]
+    assert not clipped, f"{page.name} at {width} px: clipped {clipped}"
+    if width >= 1280:  # on a desktop every equation fits the column without scrolling
+        wide = [e for e in layout["equations"] if e["wide"]]
+        assert not wide, f"{page.name} at {width} px: equations wider than the column: {wide}"
+
+
+SCREENSHOTS = {"landing": "book/intro.html", "hops": "book/hops.html",
+               "scaling-equations": "book/scaling.html#equation-eq-scaling-model"}
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
+@pytest.mark.parametrize("width", [1280, 400])
+@pytest.mark.parametrize("name", list(SCREENSHOTS))
+def test_screenshots_for_review(name, width):
+    """Screenshots to look at after a change of style, in the build's screenshots/ folder."""
+    page, _, fragment = SCREENSHOTS[name].partition("#")
+    url = (Path(HTML) / page).as_uri() + (f"#{fragment}" if fragment else "")
+    if fragment:
+        assert f'id="{fragment}"' in (Path(HTML) / page).read_text(encoding="utf-8"), \
+            f"{page} has no anchor {fragment}"
+    folder = Path(HTML).parent / "screenshots"
+    folder.mkdir(exist_ok=True)
+    target = folder / f"{name}-{width}.png"
+    target.unlink(missing_ok=True)
+    subprocess.run([CHROMIUM, *BROWSER_FLAGS, "--hide-scrollbars", f"--window-size={width},1000",
+                    "--virtual-time-budget=10000", f"--screenshot={target}", url],
+                   capture_output=True, text=True, timeout=120)
+    header = target.read_bytes()[:24]
+    assert header[:8] == b"\x89PNG\r\n\x1a\n", f"no screenshot of {url}"
+    assert int.from_bytes(header[16:20], "big") == width

@@ -63,7 +63,7 @@ def output_debris(nb: dict) -> list[str]:
             if kind == "stream":
                 text = _text(out.get("text", ""))
                 if out.get("name") == "stderr" and text.strip():
-                    found.append(f"cell {i}: output on stderr: {text.strip()[:160]!r}")
+                    found.append(f"cell {i}: output on stderr: {text.strip()[:400]!r}")
                 texts.append(text)
             if kind in ("display_data", "execute_result"):
                 data = out.get("data", {})
