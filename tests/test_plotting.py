@@ -4,7 +4,7 @@ matplotlib.use("Agg")
 
 import matplotlib as mpl
 
-from hopslite.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style
+from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style
 
 
 def test_hops_is_the_papers_blue_and_first_in_the_cycle():
@@ -20,7 +20,7 @@ def test_heatmap_annotates_finite_cells_only():
     import numpy as np
     import pytest
 
-    from hopslite.plotting import heatmap
+    from hopslite.report.plotting import heatmap
 
     fig, ax = plt.subplots()
     heatmap([[1.0, np.nan], [3.0, 4.0]], ["a", "b"], ["x", "y"], ax=ax, colorbar_label="%")
@@ -37,7 +37,7 @@ def test_show_matches_borders_follow_correctness():
     import numpy as np
     import pytest
 
-    from hopslite.plotting import CORRECT_COLOR, WRONG_COLOR, show_matches
+    from hopslite.report.plotting import CORRECT_COLOR, WRONG_COLOR, show_matches
 
     img = np.zeros((4, 6, 3), np.uint8)
     fig = show_matches([img, img[..., 0]], [img, img], [img, img], [True, False], row_labels=["q0", "q1"])
@@ -53,7 +53,7 @@ def test_show_matches_borders_follow_correctness():
 def test_illegible_text_flags_small_text_in_a_wide_figure_only():
     import matplotlib.pyplot as plt
 
-    from hopslite.plotting import COLUMN_IN, illegible_text
+    from hopslite.report.plotting import COLUMN_IN, illegible_text
 
     use_book_style()
     fig, ax = plt.subplots(figsize=(COLUMN_IN, 3))  # fits the column: drawn 1:1
@@ -72,7 +72,7 @@ def test_illegible_text_flags_small_text_in_a_wide_figure_only():
 def test_palette_is_distinct_and_starts_with_hops():
     import pytest
 
-    from hopslite.plotting import PALETTE, palette
+    from hopslite.report.plotting import PALETTE, palette
 
     assert palette(3) == PALETTE[:3] and palette(1) == [HOPS_COLOR]
     assert len(set(PALETTE)) == len(PALETTE)
