@@ -36,6 +36,7 @@ def test_labels_of_the_books_references():
     labels = _labels(parse_file(str(REPO_ROOT / "book" / "references.bib")))
     assert labels["malone2025hops"] == "Malone et al., 2025"
     assert labels["neubert2021hyperdimensional"] == "Neubert and Schubert, 2021"
+    assert all("\\" not in label and "{" not in label for label in labels.values()), labels
     assert len(set(labels.values())) == len(labels)
 
 
@@ -48,3 +49,6 @@ def test_one_author_and_clashing_labels_get_letters():
     labels = _labels(bib)
     assert sorted([labels["a1"], labels["a2"]]) == ["Vershynin, 2018a", "Vershynin, 2018b"]
     assert labels["b"] == "van der Maaten and Hinton, 2008"
+    accented = parse_string("@article{c, author = {Arandjelovi{\\'c}, Relja and Gronat, Petr and Sivic, Josef},"
+                            " title = {N}, journal = {J}, year = {2016}}", "bibtex")
+    assert _labels(accented)["c"] == "Arandjelović et al., 2016"

@@ -220,3 +220,12 @@ def test_exercises_have_a_heading_that_jupyter_shows():
         want = [f'<span class="jupyter-only">**Exercise {chapter}.{k}**</span>'
                 for k in range(1, len(blocks) + 1)]
         assert blocks == want, f"{path.name}: exercise headings {blocks}, expected {want}"
+
+
+def test_landing_page_reading_times_are_the_estimates_of_the_chapters():
+    from reading_time import rows
+
+    intro = (REPO_ROOT / "book" / "intro.md").read_text()
+    shown = dict(re.findall(r"\{doc\}`[^`<]*<(\w+)>` \| (\d+) min \|", intro))
+    assert shown == {stem: str(minutes) for stem, _, minutes in rows(REPO_ROOT)}, \
+        "book/intro.md's reading times differ from tools/reading_time.py: update the table"

@@ -289,3 +289,24 @@ def test_screenshots_for_review(name, width):
     header = target.read_bytes()[:24]
     assert header[:8] == b"\x89PNG\r\n\x1a\n", f"no screenshot of {url}"
     assert int.from_bytes(header[16:20], "big") == width
+
+
+def _text_of(fragment: str) -> str:
+    import html as html_lib
+
+    return " ".join(html_lib.unescape(re.sub(r"<[^>]+>", "", fragment)).split())
+
+
+def test_citations_in_the_text_read_like_the_bibliography_labels():
+    references = Path(HTML) / "book" / "references.html"
+    labels = {_text_of(m) for m in re.findall(
+        r'<span class="label"><span class="fn-bracket">\[</span>(.*?)<span class="fn-bracket">\]',
+        references.read_text(encoding="utf-8"), re.S)}
+    assert labels, "no bibliography labels on the references page"
+    cited = set()
+    for page in _pages():
+        cited |= {_text_of(m) for m in re.findall(
+            r'<a class="reference internal" href="[^"]*references\.html#[^"]*"[^>]*>(.*?)</a>',
+            page.read_text(encoding="utf-8"), re.S)}
+    assert cited, "no citation links in the book"
+    assert cited <= labels, f"citations without the same label in the bibliography: {cited - labels}"
