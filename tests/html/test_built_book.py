@@ -219,6 +219,7 @@ LAYOUT_SCRIPT = """
       var m = measure(el, el, el.parentElement, el.id || (cap ? cap.textContent.slice(0, 50) : "table"));
       if (m) out.tables.push(m);
     });
+    if (window.parent !== window) { window.parent.postMessage(JSON.stringify(out), "*"); return; }
     var pre = document.createElement("pre");
     pre.id = "hops-layout-report";
     pre.textContent = JSON.stringify(out);
@@ -233,23 +234,43 @@ LAYOUT_SCRIPT = """
 """
 
 
+# Headless chromium will not make its window narrower than 500 px, so a page is loaded
+# in an <iframe> of the wanted width (its own viewport: media queries and layout follow it).
+FRAME = """<!DOCTYPE html><html><body style="margin:0">
+<iframe src="{src}" style="border:0;width:{width}px;height:{height}px;display:block"></iframe>
+<script>window.addEventListener("message", function (e) {{
+  var pre = document.createElement("pre"); pre.id = "hops-layout-report";
+  pre.textContent = e.data; document.body.appendChild(pre); }});</script>
+</body></html>"""
+
+
+def _framed(page: Path, src: str, width: int, height: int) -> Path:
+    frame = page.with_name(f"_frame_{width}_{page.name}")
+    frame.write_text(FRAME.format(src=src, width=width, height=height), encoding="utf-8")
+    return frame
+
+
 def _layout(page: Path, width: int) -> dict:
+    import html as html_lib
     import json
 
     probe = page.with_name(f"_layout_probe_{page.name}")
     probe.write_text(page.read_text(encoding="utf-8").replace("</body>", LAYOUT_SCRIPT + "</body>"),
                      encoding="utf-8")
+    frame = _framed(page, probe.name, width, 900)
     try:
         out = subprocess.run(
-            [CHROMIUM, *BROWSER_FLAGS, f"--window-size={width},900", "--virtual-time-budget=10000",
-             "--dump-dom", probe.as_uri()], capture_output=True, text=True, timeout=120)
+            [CHROMIUM, *BROWSER_FLAGS, f"--window-size={max(width, 500) + 20},900",
+             "--virtual-time-budget=10000", "--dump-dom", frame.as_uri()],
+            capture_output=True, text=True, timeout=120)
     finally:
         probe.unlink()
+        frame.unlink()
     found = re.search(r'<pre id="hops-layout-report">(.*?)</pre>', out.stdout, re.S)
     assert found, f"{page.name}: the layout probe did not report at {width} px ({out.stderr[-500:]})"
-    import html as html_lib
-
-    return json.loads(html_lib.unescape(found.group(1)))
+    report = json.loads(html_lib.unescape(found.group(1)))
+    assert report["width"] == width, f"the page was laid out {report['width']} px wide, not {width}"
+    return report
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
@@ -283,9 +304,24 @@ def test_screenshots_for_review(name, width):
     folder.mkdir(exist_ok=True)
     target = folder / f"{name}-{width}.png"
     target.unlink(missing_ok=True)
-    subprocess.run([CHROMIUM, *BROWSER_FLAGS, "--hide-scrollbars", f"--window-size={width},1000",
-                    "--virtual-time-budget=10000", f"--screenshot={target}", url],
-                   capture_output=True, text=True, timeout=120)
+    height = 1000
+    frame = None
+    if width < 500:  # narrower than chromium's window: frame the page, then crop to the frame
+        frame = _framed(Path(HTML) / page, Path(page).name + (f"#{fragment}" if fragment else ""),
+                        width, height)
+        url = frame.as_uri()
+    try:
+        subprocess.run([CHROMIUM, *BROWSER_FLAGS, "--hide-scrollbars",
+                        f"--window-size={max(width, 500)},{height}", "--virtual-time-budget=10000",
+                        f"--screenshot={target}", url], capture_output=True, text=True, timeout=120)
+    finally:
+        if frame is not None:
+            frame.unlink()
+    if frame is not None and target.is_file():
+        from PIL import Image
+
+        with Image.open(target) as shot:
+            shot.crop((0, 0, width, height)).save(target)
     header = target.read_bytes()[:24]
     assert header[:8] == b"\x89PNG\r\n\x1a\n", f"no screenshot of {url}"
     assert int.from_bytes(header[16:20], "big") == width
