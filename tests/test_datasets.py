@@ -76,6 +76,8 @@ def test_good_sequence_loads(tmp_path):
     assert ds.labels("b").dtype == np.int64
     assert [p.name for p in ds.image_paths("a")][:2] == ["00000.png", "00001.png"]
     assert "toy" in repr(ds) and "places=5" in repr(ds)
+    assert ds.summary().startswith("toy (") and "5 places" in ds.summary() and "a=5, b=5" in ds.summary()
+    assert str(folder.resolve()) not in ds.summary() and str(folder.resolve()) in repr(ds)
 
 
 def test_images_are_copies_and_resizable(tmp_path):

@@ -465,6 +465,15 @@ class Dataset:
                 tmp.write_text(json.dumps(meta, indent=2, sort_keys=True, default=repr))
         return path
 
+    def summary(self) -> str:
+        """One line for a reader: name, kind, places, tolerance and images per condition.
+
+        Unlike the repr it leaves out the folder, a path of the machine that ran it.
+        """
+        counts = ", ".join(f"{c}={len(self._files[c])}" for c in self.conditions)
+        return (f"{self.name} ({self.kind}): {self.n_places} places, tolerance {self.tolerance}, "
+                f"images: {counts}")
+
     def __repr__(self) -> str:
         counts = ", ".join(f"{c}={len(self._files[c])}" for c in self.conditions)
         return (
