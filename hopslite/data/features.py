@@ -169,9 +169,13 @@ def _progress_bar(total: int, progress, desc: str):
         progress = False
     elif progress is None:
         progress = total > 500
+    if not progress:  # tqdm.auto is not even imported: in a notebook without ipywidgets it warns
+        from tqdm import tqdm
+
+        return tqdm(total=total, disable=True)
     from tqdm.auto import tqdm
 
-    return tqdm(total=total, desc=desc, unit="img", disable=not progress, leave=False)
+    return tqdm(total=total, desc=desc, unit="img", leave=False)
 
 
 # ------------------------------------------------------------------------ the CNN
