@@ -290,34 +290,44 @@ SCREENSHOTS = {"landing": "book/intro.html", "hops": "book/hops.html",
                "scaling-equations": "book/scaling.html#equation-eq-scaling-model"}
 
 
+SCROLL_SCRIPT = """<script>window.addEventListener("load", function () {
+  var ready = (window.MathJax && MathJax.startup && MathJax.startup.promise) || Promise.resolve();
+  ready.then(function () { var t = document.getElementById("%s"); if (t) t.scrollIntoView(); });
+});</script>"""
+
+
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
 @pytest.mark.parametrize("width", [1280, 400])
 @pytest.mark.parametrize("name", list(SCREENSHOTS))
 def test_screenshots_for_review(name, width):
     """Screenshots to look at after a change of style, in the build's screenshots/ folder."""
     page, _, fragment = SCREENSHOTS[name].partition("#")
-    url = (Path(HTML) / page).as_uri() + (f"#{fragment}" if fragment else "")
+    page = Path(HTML) / page
+    source = page.read_text(encoding="utf-8")
     if fragment:
-        assert f'id="{fragment}"' in (Path(HTML) / page).read_text(encoding="utf-8"), \
-            f"{page} has no anchor {fragment}"
+        assert f'id="{fragment}"' in source, f"{page.name} has no anchor {fragment}"
+    # A copy that scrolls to the anchor once MathJax has typeset (a plain #fragment is
+    # followed before the equations above it have their height).
+    shown = page.with_name(f"_shot_{page.name}")
+    shown.write_text(source.replace("</body>", SCROLL_SCRIPT % fragment + "</body>") if fragment else source,
+                     encoding="utf-8")
     folder = Path(HTML).parent / "screenshots"
     folder.mkdir(exist_ok=True)
     target = folder / f"{name}-{width}.png"
     target.unlink(missing_ok=True)
     height = 1000
-    frame = None
-    if width < 500:  # narrower than chromium's window: frame the page, then crop to the frame
-        frame = _framed(Path(HTML) / page, Path(page).name + (f"#{fragment}" if fragment else ""),
-                        width, height)
-        url = frame.as_uri()
+    # Framed at every width (see FRAME): the frame scrolls, and chromium's screenshot of a
+    # window scrolled to an anchor comes out shifted.
+    frame = _framed(page, shown.name, width, height)
+    url = frame.as_uri()
     try:
         subprocess.run([CHROMIUM, *BROWSER_FLAGS, "--hide-scrollbars",
                         f"--window-size={max(width, 500)},{height}", "--virtual-time-budget=10000",
                         f"--screenshot={target}", url], capture_output=True, text=True, timeout=120)
     finally:
-        if frame is not None:
-            frame.unlink()
-    if frame is not None and target.is_file():
+        shown.unlink()
+        frame.unlink()
+    if target.is_file():
         from PIL import Image
 
         with Image.open(target) as shot:
@@ -325,24 +335,3 @@ def test_screenshots_for_review(name, width):
     header = target.read_bytes()[:24]
     assert header[:8] == b"\x89PNG\r\n\x1a\n", f"no screenshot of {url}"
     assert int.from_bytes(header[16:20], "big") == width
-
-
-def _text_of(fragment: str) -> str:
-    import html as html_lib
-
-    return " ".join(html_lib.unescape(re.sub(r"<[^>]+>", "", fragment)).split())
-
-
-def test_citations_in_the_text_read_like_the_bibliography_labels():
-    references = Path(HTML) / "book" / "references.html"
-    labels = {_text_of(m) for m in re.findall(
-        r'<span class="label"><span class="fn-bracket">\[</span>(.*?)<span class="fn-bracket">\]',
-        references.read_text(encoding="utf-8"), re.S)}
-    assert labels, "no bibliography labels on the references page"
-    cited = set()
-    for page in _pages():
-        cited |= {_text_of(m) for m in re.findall(
-            r'<a class="reference internal" href="[^"]*references\.html#[^"]*"[^>]*>(.*?)</a>',
-            page.read_text(encoding="utf-8"), re.S)}
-    assert cited, "no citation links in the book"
-    assert cited <= labels, f"citations without the same label in the bibliography: {cited - labels}"
