@@ -78,3 +78,32 @@ def test_palette_is_distinct_and_starts_with_hops():
     assert len(set(PALETTE)) == len(PALETTE)
     with pytest.raises(ValueError, match="n must be an integer from 1 to"):
         palette(len(PALETTE) + 1)
+
+
+def test_figures_shown_in_ipython_are_checked(monkeypatch):
+    import types
+    import warnings
+
+    import IPython
+    import matplotlib.pyplot as plt
+    import pytest
+    from IPython.core.formatters import PNGFormatter
+    from matplotlib.figure import Figure
+
+    from hopslite.report.plotting import IllegibleFigureWarning
+
+    fig, ax = plt.subplots(figsize=(16, 3))  # before the fake shell: pyplot hooks into a real one
+    png = PNGFormatter()
+    png.for_type(Figure, lambda fig, *a, **k: b"png")  # as the inline backend registers it
+    shell = types.SimpleNamespace(display_formatter=types.SimpleNamespace(formatters={"image/png": png}))
+    monkeypatch.setattr(IPython, "get_ipython", lambda: shell)
+    use_book_style()
+    use_book_style()  # a second call does not wrap twice
+    ax.set_xlabel("a label shrunk below 9 px")
+    with pytest.warns(IllegibleFigureWarning, match=r"text\(s\) below 9 px at the book.s 690 px column"):
+        assert png.lookup_by_type(Figure)(fig) == b"png"
+    fig.set_size_inches(6, 3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        png.lookup_by_type(Figure)(fig)
+    plt.close(fig)
