@@ -3,6 +3,7 @@
 #   make test   unit tests + every chapter executed with nbmake + the HTML built with -W
 #   make bench  the top_k performance benchmark (needs ~6 GiB RAM and a few minutes)
 #   make student  copies of the chapters without their solutions, in student/
+#   make mutation  mutation testing of the core modules (mutmut; ~45 min on 2 shared cores)
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -17,7 +18,7 @@ ifneq ($(wildcard ../shared/data),)
 export HOPSLITE_DATA ?= $(abspath ../shared/data)
 endif
 
-.PHONY: book test unit bench student clean
+.PHONY: book test unit bench student mutation clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -53,5 +54,13 @@ bench: $(STAMP)
 student: $(STAMP)
 	$(PY) tools/student.py student
 
+# Mutation testing of the core (hdc, similarity, maps, metrics, _validation) against
+# their fast unit tests; configuration in pyproject.toml [tool.mutmut], survivors
+# explained in docs/mutation.md. Not part of `make test` (too slow for CI).
+mutation: $(STAMP)
+	rm -rf mutants
+	$(VENV)/bin/mutmut run --max-children 2
+	$(PY) tools/mutation_score.py
+
 clean:
-	rm -rf _build
+	rm -rf _build mutants

@@ -17,6 +17,19 @@ def test_bench_top_k_runs_and_reports_every_ratio(capsys, monkeypatch):
     assert set(result["times"]) >= {"bare products", "top_k", "full-matrix argsort"}
 
 
+def test_bench_timings_runs_and_reports_ratios(capsys, monkeypatch):
+    monkeypatch.delenv("HOPSLITE_DATA", raising=False)
+    module = runpy.run_path(str(BENCH / "bench_timings.py"), run_name="bench")
+    result = module["main"](["--images", "20", "--places", "30", "--conditions", "3"])
+    out = capsys.readouterr().out
+    assert "cache hit / cache miss" in out and "image loading: skipped" in out
+    assert set(result["ratios"]) == {
+        "cache hit / cache miss",
+        "multi_reference_table / bare similarity matrices",
+    }
+    assert all(r > 0 for r in result["ratios"].values())
+
+
 def test_calibrate_world_prints_the_papers_matrix_and_the_rmse(capsys, monkeypatch, tmp_path):
     monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path))
     module = runpy.run_path(str(BENCH / "calibrate_world.py"), run_name="calibrate")
