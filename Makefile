@@ -2,6 +2,7 @@
 #   make book   build the book (HTML in _build/html/index.html)
 #   make test   unit tests + every chapter executed with nbmake + the HTML built with -W
 #   make bench  the top_k performance benchmark (needs ~6 GiB RAM and a few minutes)
+#   make student  copies of the chapters without their solutions, in student/
 #   make mutation  mutation testing of the core modules (mutmut; ~45 min on 2 shared cores)
 #   make cache  render the book's worlds and describe their images once (before a class)
 #   make env    only create the environment
@@ -11,12 +12,15 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.hopslite-installed
 
+# No progress bars in the built book (hopslite's bars stay on in Jupyter).
+export HOPSLITE_PROGRESS ?= 0
+
 # The real data beside the repository, when present (CI has it); see docs/data_layout.md.
 ifneq ($(wildcard ../shared/data),)
 export HOPSLITE_DATA ?= $(abspath ../shared/data)
 endif
 
-.PHONY: env book test unit bench cache mutation clean
+.PHONY: env book test unit bench cache student mutation clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -35,13 +39,15 @@ unit: $(STAMP)
 	$(PY) -m pytest tests
 
 # Unit tests and every chapter (executed once, by nbmake, in a staged copy of the
-# book), then the HTML of that executed copy built with warnings as errors, then
+# book), then a scan of the executed outputs for debris (warnings, paths, progress
+# bars), then the HTML of that executed copy built with warnings as errors, then
 # checks of the built HTML (links, images; pages and equations in headless chromium
 # when it is installed).
 test: $(STAMP)
 	rm -rf _test_book
 	$(PY) tools/stage_book.py _test_book
 	$(PY) -m pytest tests $$(cat _test_book/chapters.txt) --nbmake --nbmake-timeout=900 --overwrite --durations=15
+	HOPSLITE_EXECUTED_BOOK=$(CURDIR)/_test_book $(PY) -m pytest tests/outputs
 	$(VENV)/bin/jupyter-book build _test_book --warningiserror --keep-going
 	HOPSLITE_BUILT_HTML=$(CURDIR)/_test_book/_build/html $(PY) -m pytest tests/html
 
@@ -51,7 +57,11 @@ bench: $(STAMP)
 # Every world, landmark render, descriptor and augmentation the chapters use, once,
 # into ~/.cache/hopslite (or $$HOPSLITE_CACHE), with a progress bar.
 cache: $(STAMP)
-	$(PY) tools/fill_cache.py
+	HOPSLITE_PROGRESS=1 $(PY) tools/fill_cache.py
+
+# Student copies of the chapters: every exercise, no solution (open with jupyter lab student/).
+student: $(STAMP)
+	$(PY) tools/student.py student
 
 # Mutation testing of the core (hdc, similarity, maps, metrics, _validation) against
 # their fast unit tests; configuration in pyproject.toml [tool.mutmut], survivors

@@ -48,3 +48,62 @@ def test_show_matches_borders_follow_correctness():
     plt.close(fig)
     with pytest.raises(ValueError, match="one equal, nonzero length"):
         show_matches([img], [img, img], [img], [True])
+
+
+def test_illegible_text_flags_small_text_in_a_wide_figure_only():
+    import matplotlib.pyplot as plt
+
+    from hopslite.report.plotting import COLUMN_IN, illegible_text
+
+    use_book_style()
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 3))  # fits the column: drawn 1:1
+    ax.plot([0, 1], [0, 1], label="HOPS")
+    ax.legend()
+    ax.set_xlabel("dimension")
+    assert illegible_text(fig) == []
+    fig.set_size_inches(15, 3)  # shrunk by about 2.2 into the column: 10-11 pt -> ~6 px
+    small = dict(illegible_text(fig))
+    assert "dimension" in small and "HOPS" in small and all(px < 9 for px in small.values())
+    ax.set_xlabel("dimension", fontsize=30)
+    assert "dimension" not in dict(illegible_text(fig))
+    plt.close(fig)
+
+
+def test_palette_is_distinct_and_starts_with_hops():
+    import pytest
+
+    from hopslite.report.plotting import PALETTE, palette
+
+    assert palette(3) == PALETTE[:3] and palette(1) == [HOPS_COLOR]
+    assert len(set(PALETTE)) == len(PALETTE)
+    with pytest.raises(ValueError, match="n must be an integer from 1 to"):
+        palette(len(PALETTE) + 1)
+
+
+def test_figures_shown_in_ipython_are_checked(monkeypatch):
+    import types
+    import warnings
+
+    import IPython
+    import matplotlib.pyplot as plt
+    import pytest
+    from IPython.core.formatters import PNGFormatter
+    from matplotlib.figure import Figure
+
+    from hopslite.report.plotting import IllegibleFigureWarning
+
+    fig, ax = plt.subplots(figsize=(16, 3))  # before the fake shell: pyplot hooks into a real one
+    png = PNGFormatter()
+    png.for_type(Figure, lambda fig, *a, **k: b"png")  # as the inline backend registers it
+    shell = types.SimpleNamespace(display_formatter=types.SimpleNamespace(formatters={"image/png": png}))
+    monkeypatch.setattr(IPython, "get_ipython", lambda: shell)
+    use_book_style()
+    use_book_style()  # a second call does not wrap twice
+    ax.set_xlabel("a label shrunk below 9 px")
+    with pytest.warns(IllegibleFigureWarning, match=r"text\(s\) below 9 px at the book.s 690 px column"):
+        assert png.lookup_by_type(Figure)(fig) == b"png"
+    fig.set_size_inches(6, 3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        png.lookup_by_type(Figure)(fig)
+    plt.close(fig)

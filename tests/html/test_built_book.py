@@ -179,3 +179,159 @@ def test_chapters_have_launch_and_download_buttons(page):
         assert url in links, f"{page.name}: no {button} button to {url}"
     assert any(link.endswith(f"{Path(source).name}") and "_sources" in link for link in links), \
         f"{page.name}: no .ipynb download button"
+
+
+# -- Layout at a desktop and a phone width ---------------------------------------------
+# A script added to a copy of the page measures, once MathJax has typeset, every display
+# equation and every table: content wider than its box is "overflowing"; overflowing
+# content that no scrolling box (overflow-x auto/scroll) holds, or a box that reaches
+# past the text column, is "clipped" (the reader cannot see all of it).
+LAYOUT_SCRIPT = """
+<script>
+(function () {
+  function scroller(el) {
+    for (var a = el; a && a !== document.body; a = a.parentElement) {
+      var s = getComputedStyle(a).overflowX;
+      if (s === "auto" || s === "scroll") return a;
+    }
+    return null;
+  }
+  function measure(el, content, box, label) {
+    if (!el.offsetParent) return null;  /* hidden, e.g. inside a collapsed solution */
+    var column = document.querySelector("article.bd-article") || document.querySelector("main") || document.body;
+    var right = Math.min(column.getBoundingClientRect().right, document.documentElement.clientWidth) + 1;
+    var wide = content.getBoundingClientRect().width > box.clientWidth + 1 || box.scrollWidth > box.clientWidth + 1;
+    var holder = scroller(box);
+    var clipped = (wide && !holder) || box.getBoundingClientRect().right > right ||
+                  (holder && holder.getBoundingClientRect().right > right);
+    return {label: label, wide: wide, clipped: clipped,
+            content: Math.round(content.getBoundingClientRect().width), box: box.clientWidth};
+  }
+  function report() {
+    var out = {width: window.innerWidth, equations: [], tables: []};
+    document.querySelectorAll('mjx-container[display="true"]').forEach(function (el) {
+      var m = measure(el, el.firstElementChild || el, el, (el.closest("div.math") || el).id ||
+                      el.textContent.slice(0, 40));
+      if (m) out.equations.push(m);
+    });
+    document.querySelectorAll("table").forEach(function (el) {
+      var cap = el.querySelector("caption");
+      var m = measure(el, el, el.parentElement, el.id || (cap ? cap.textContent.slice(0, 50) : "table"));
+      if (m) out.tables.push(m);
+    });
+    if (window.parent !== window) { window.parent.postMessage(JSON.stringify(out), "*"); return; }
+    var pre = document.createElement("pre");
+    pre.id = "hops-layout-report";
+    pre.textContent = JSON.stringify(out);
+    document.body.appendChild(pre);
+  }
+  window.addEventListener("load", function () {
+    var ready = (window.MathJax && MathJax.startup && MathJax.startup.promise) || Promise.resolve();
+    ready.then(function () { setTimeout(report, 300); });
+  });
+})();
+</script>
+"""
+
+
+# Headless chromium will not make its window narrower than 500 px, so a page is loaded
+# in an <iframe> of the wanted width (its own viewport: media queries and layout follow it).
+FRAME = """<!DOCTYPE html><html><body style="margin:0">
+<iframe src="{src}" style="border:0;width:{width}px;height:{height}px;display:block"></iframe>
+<script>window.addEventListener("message", function (e) {{
+  var pre = document.createElement("pre"); pre.id = "hops-layout-report";
+  pre.textContent = e.data; document.body.appendChild(pre); }});</script>
+</body></html>"""
+
+
+def _framed(page: Path, src: str, width: int, height: int) -> Path:
+    frame = page.with_name(f"_frame_{width}_{page.name}")
+    frame.write_text(FRAME.format(src=src, width=width, height=height), encoding="utf-8")
+    return frame
+
+
+def _layout(page: Path, width: int) -> dict:
+    import html as html_lib
+    import json
+
+    probe = page.with_name(f"_layout_probe_{page.name}")
+    probe.write_text(page.read_text(encoding="utf-8").replace("</body>", LAYOUT_SCRIPT + "</body>"),
+                     encoding="utf-8")
+    frame = _framed(page, probe.name, width, 900)
+    try:
+        out = subprocess.run(
+            [CHROMIUM, *BROWSER_FLAGS, f"--window-size={max(width, 500) + 20},900",
+             "--virtual-time-budget=10000", "--dump-dom", frame.as_uri()],
+            capture_output=True, text=True, timeout=120)
+    finally:
+        probe.unlink()
+        frame.unlink()
+    found = re.search(r'<pre id="hops-layout-report">(.*?)</pre>', out.stdout, re.S)
+    assert found, f"{page.name}: the layout probe did not report at {width} px ({out.stderr[-500:]})"
+    report = json.loads(html_lib.unescape(found.group(1)))
+    assert report["width"] == width, f"the page was laid out {report['width']} px wide, not {width}"
+    return report
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
+@pytest.mark.parametrize("width", [1280, 400])
+@pytest.mark.parametrize("page", _pages() if HTML else [], ids=lambda p: p.name)
+def test_no_equation_or_table_is_clipped(page, width):
+    layout = _layout(page, width)
+    clipped = [("equation", e) for e in layout["equations"] if e["clipped"]]
+    clipped += [("table", t) for t in layout["tables"] if t["clipped"]]
+    assert not clipped, f"{page.name} at {width} px: clipped {clipped}"
+    if width >= 1280:  # on a desktop every equation fits the column without scrolling
+        wide = [e for e in layout["equations"] if e["wide"]]
+        assert not wide, f"{page.name} at {width} px: equations wider than the column: {wide}"
+
+
+SCREENSHOTS = {"landing": "book/intro.html", "hops": "book/hops.html",
+               "scaling-equations": "book/scaling.html#equation-eq-scaling-model"}
+
+
+SCROLL_SCRIPT = """<script>window.addEventListener("load", function () {
+  var ready = (window.MathJax && MathJax.startup && MathJax.startup.promise) || Promise.resolve();
+  ready.then(function () { var t = document.getElementById("%s"); if (t) t.scrollIntoView(); });
+});</script>"""
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
+@pytest.mark.parametrize("width", [1280, 400])
+@pytest.mark.parametrize("name", list(SCREENSHOTS))
+def test_screenshots_for_review(name, width):
+    """Screenshots to look at after a change of style, in the build's screenshots/ folder."""
+    page, _, fragment = SCREENSHOTS[name].partition("#")
+    page = Path(HTML) / page
+    source = page.read_text(encoding="utf-8")
+    if fragment:
+        assert f'id="{fragment}"' in source, f"{page.name} has no anchor {fragment}"
+    # A copy that scrolls to the anchor once MathJax has typeset (a plain #fragment is
+    # followed before the equations above it have their height).
+    shown = page.with_name(f"_shot_{page.name}")
+    shown.write_text(source.replace("</body>", SCROLL_SCRIPT % fragment + "</body>") if fragment else source,
+                     encoding="utf-8")
+    folder = Path(HTML).parent / "screenshots"
+    folder.mkdir(exist_ok=True)
+    target = folder / f"{name}-{width}.png"
+    target.unlink(missing_ok=True)
+    height = 1000
+    # Framed at every width (see FRAME): the frame scrolls, and chromium's screenshot of a
+    # window scrolled to an anchor comes out shifted.
+    frame = _framed(page, shown.name, width, height)
+    url = frame.as_uri()
+    try:
+        subprocess.run([CHROMIUM, *BROWSER_FLAGS, "--hide-scrollbars",
+                        f"--window-size={max(width, 500)},{height}", "--virtual-time-budget=10000",
+                        f"--screenshot={target}", url], capture_output=True, text=True, timeout=120)
+    finally:
+        shown.unlink()
+        frame.unlink()
+    if target.is_file():
+        from PIL import Image
+
+        with Image.open(target) as shot:
+            shot.crop((0, 0, width, height)).save(target)
+    header = target.read_bytes()[:24]
+    assert header[:8] == b"\x89PNG\r\n\x1a\n", f"no screenshot of {url}"
+    assert int.from_bytes(header[16:20], "big") == width
