@@ -25,7 +25,7 @@ import tracemalloc
 import numpy as np
 
 import hopslite as hl
-from hopslite.similarity import DEFAULT_BLOCK_BYTES, _block_rows
+from hopslite.similarity import DEFAULT_BLOCK_BYTES, block_rows
 
 
 def timed(fn, repeats: int):
@@ -63,7 +63,7 @@ def main(argv=None) -> dict:
     )
     print(f"Q = {args.queries:,}, M = {args.refs:,}, D = {args.dim:,}, k = {args.k}, float32")
 
-    rows = _block_rows(args.refs, 4, DEFAULT_BLOCK_BYTES)
+    rows = block_rows(args.refs, 4, DEFAULT_BLOCK_BYTES)
     refs_t = refs.T
 
     def bare():

@@ -83,9 +83,10 @@ def _load_npy(files: list[Path], names: list[str] | None) -> dict[str, np.ndarra
 
 
 def _table(args) -> str:
-    from .experiments.tables import _DEFAULT_METHODS, from_stored, multi_reference_table
+    from .experiments.tables import DEFAULT_METHODS, from_stored, multi_reference_table
+    from .report.multi_reference import to_latex, to_markdown
 
-    kwargs = dict(n=args.n, methods=args.methods or _DEFAULT_METHODS,
+    kwargs = dict(n=args.n, methods=args.methods or DEFAULT_METHODS,
                   queries=args.queries, references=args.references)
     if args.npy:
         if args.dataset or args.method:
@@ -105,9 +106,9 @@ def _table(args) -> str:
             kwargs["tolerance"] = args.tolerance
         table = from_stored(args.dataset, args.method, root=args.root, **kwargs)
     if args.format == "markdown":
-        return table.to_markdown(args.decimals) + "\n" + table.caption() + "\n"
+        return to_markdown(table, args.decimals) + "\n" + table.caption() + "\n"
     if args.format == "latex":
-        return table.to_latex(args.decimals, caption=True)
+        return to_latex(table, args.decimals, caption=True)
     print(table.caption(), file=sys.stderr)
     return table.to_csv()
 

@@ -100,6 +100,20 @@ def squared_norms(x: np.ndarray) -> np.ndarray:
     return np.einsum("ij,ij->i", x, x)
 
 
+def check_nonzero_norms(norms: np.ndarray, name: str) -> None:
+    """Raise ValueError when any of ``norms`` (any shape) is zero, naming the first index.
+
+    The one zero-norm check of the maps and the tables: a zero vector has no cosine
+    similarity (a HOPS signature is zero when its place's descriptors cancel out).
+    """
+    zero = np.argwhere(np.asarray(norms) == 0)
+    if zero.size:
+        raise ValueError(
+            f"{name} has all-zero descriptors (cosine similarity is undefined), "
+            f"the first at index {tuple(int(i) for i in zero[0])}"
+        )
+
+
 def check_reference_sets(
     reference_sets, name: str = "reference_sets", *, dtype=np.float32, min_sets: int = 1
 ) -> np.ndarray:

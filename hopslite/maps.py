@@ -22,31 +22,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_matrix, check_positive_int, check_reference_sets
+from ._validation import check_matrix, check_nonzero_norms, check_positive_int, check_reference_sets
 from .hdc import PlaceSignatures
-from .similarity import (
-    DEFAULT_BLOCK_BYTES,
-    _inverse_norms,
-    blocked_top_k,
-    top_k,
-)
+from .similarity import DEFAULT_BLOCK_BYTES, blocked_top_k, inverse_norms, top_k
 
-__all__ = ["ReferenceMap", "SingleReference", "HOPS", "Pooling", "DistanceMatrixAggregation"]
+__all__ = ["ReferenceMap", "SingleReference", "HOPS", "Pooling", "DistanceMatrixAggregation",
+           "REDUCTIONS", "reduce_distances", "METHOD_LABELS", "BEST_SINGLE", "method_key",
+           "method_label", "build_map", "vectors_per_place", "memory_bytes"]
 
 
 def _check_nonzero(x: np.ndarray, name: str) -> None:
-    norms = np.linalg.norm(x, axis=-1)
-    if np.any(norms == 0):
-        where = np.argwhere(norms == 0)[0]
-        raise ValueError(
-            f"{name} has all-zero descriptors (cosine similarity is undefined), "
-            f"the first at index {tuple(int(i) for i in where)}"
-        )
+    check_nonzero_norms(np.linalg.norm(x, axis=-1), name)
 
 
 class ReferenceMap:
     """Common interface of the reference maps (see the module docstring)."""
 
+    #: Whether the map keeps all K reference sets (K vectors per place) or one
+    #: vector per place; :func:`vectors_per_place` reads it.
+    keeps_every_set = False
     #: Number of D-dimensional vectors kept per place.
     _vectors_per_place = 1
 
@@ -171,6 +165,45 @@ class HOPS(SingleReference):
         """K, the number of reference sets fused so far."""
         return self._signatures.n_traverses
 
+    @staticmethod
+    def scores_from_similarities(similarities, reference_norms, signature_norms) -> np.ndarray:
+        """HOPS scores from the cosines to each reference set: no signature needed.
+
+        The cosine to a place signature ``s_i = sum_k r_i^k`` follows from the cosines
+        to its K descriptors, ``cos(q, s_i) = sum_k |r_i^k| cos(q, r_i^k) / |s_i|``, so a
+        table that already holds every (Q, M) similarity matrix gets HOPS for the price
+        of a weighted sum (``hopslite.experiments.tables`` does this).
+
+        Parameters
+        ----------
+        similarities : (K, Q, M) float32 array
+            ``similarities[k, j, i] = cos(query j, place i in reference set k)``.
+        reference_norms : (K, M) float32 array
+            ``|r_i^k|``, the L2 norms of the reference descriptors.
+        signature_norms : (M,) float32 array
+            ``|s_i|``, the norms of the signatures (nonzero).
+
+        Returns
+        -------
+        (Q, M) float32 array: ``cos(query j, s_i)``, larger is better.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> rng = np.random.default_rng(0)
+        >>> sets = rng.standard_normal((3, 5, 8)).astype(np.float32)
+        >>> q = rng.standard_normal((2, 8)).astype(np.float32)
+        >>> sims = np.stack([cosine_similarity(q, r) for r in sets])
+        >>> scores = HOPS.scores_from_similarities(
+        ...     sims, np.linalg.norm(sets, axis=2), np.linalg.norm(sets.sum(0), axis=1))
+        >>> bool(np.allclose(scores, cosine_similarity(q, sets.sum(0)), atol=1e-6))
+        True
+        >>> bool((scores.argmax(1) == HOPS(sets).rank(q)[:, 0]).all())
+        True
+        """
+        weighted = np.einsum("kbm,km->bm", similarities, reference_norms)
+        return weighted * (1.0 / signature_norms).astype(np.float32)[None, :]
+
 
 class Pooling(ReferenceMap):
     """All K * M reference vectors in one set; a hit on any copy of place i is place i.
@@ -179,38 +212,66 @@ class Pooling(ReferenceMap):
     ----------
     reference_sets : sequence of K arrays (M, D), or an array (K, M, D)
 
+    block_bytes : int
+        Bytes of one block of K similarity rows held at once while ranking.
+
     Notes
     -----
-    The pooled vectors are stored place-major (row ``i * K + k`` is place i under
-    condition k), so that ties go to the lower place index as everywhere else.
+    A place's score is its best cosine over the K sets
+    (:meth:`scores_from_similarities`); ties go to the lower place index, as
+    everywhere else.
     """
 
-    def __init__(self, reference_sets):
+    keeps_every_set = True
+
+    def __init__(self, reference_sets, *, block_bytes: int = DEFAULT_BLOCK_BYTES):
         sets = check_reference_sets(reference_sets)
         _check_nonzero(sets, "reference_sets")
         n_sets, n_places, dim = sets.shape
         self._n_sets = n_sets
         self._vectors_per_place = n_sets
+        # place-major: row i * K + k is place i under condition k
         self._pooled = np.ascontiguousarray(sets.transpose(1, 0, 2)).reshape(-1, dim)
+        self.inverse_norms = inverse_norms(self._pooled)
+        self._block_bytes = block_bytes
         super().__init__(n_places, dim)
 
+    @staticmethod
+    def scores_from_similarities(similarities) -> np.ndarray:
+        """Pooling scores: a place scores its best match over the K reference sets.
+
+        Parameters
+        ----------
+        similarities : (K, Q, M) float array
+            ``similarities[k, j, i]``: query j against place i in reference set k
+            (cosines; any positive scale per query gives the same ranking).
+
+        Returns
+        -------
+        (Q, M) array, ``max_k similarities[k]``, larger is better.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> sims = np.array([[[0.1, 0.9]], [[0.8, 0.2]]])  # K = 2 sets, Q = 1, M = 2
+        >>> Pooling.scores_from_similarities(sims)
+        array([[0.8, 0.9]])
+        """
+        return similarities.max(axis=0)
+
     def _rank(self, q: np.ndarray, k: int) -> np.ndarray:
-        # Each place owns K rows, so the best K * k rows hold at least k places.
-        rows = top_k(q, self._pooled, min(k * self._n_sets, self._pooled.shape[0]))[0]
-        places = rows // self._n_sets
-        return _first_distinct(places, k)
+        n_sets, n_places = self._n_sets, self._n_places
+        pooled_t = self._pooled.T  # a view: no copy of the references
 
+        def score(block: slice) -> np.ndarray:
+            sims = q[block] @ pooled_t  # (B, M * K), place-major columns
+            sims *= self.inverse_norms[None, :]  # the query norm does not change the ranking
+            stack = sims.reshape(sims.shape[0], n_places, n_sets).transpose(2, 0, 1)  # (K, B, M)
+            return self.scores_from_similarities(stack)
 
-def _first_distinct(places: np.ndarray, k: int) -> np.ndarray:
-    """The first k distinct values of every row of ``places`` (Q, L), in order."""
-    order = np.argsort(places, axis=1, kind="stable")
-    sorted_places = np.take_along_axis(places, order, axis=1)
-    first_sorted = np.ones_like(sorted_places, dtype=bool)
-    first_sorted[:, 1:] = sorted_places[:, 1:] != sorted_places[:, :-1]
-    first = np.empty_like(first_sorted)
-    np.put_along_axis(first, order, first_sorted, axis=1)
-    positions = np.argsort(~first, axis=1, kind="stable")[:, :k]
-    return np.take_along_axis(places, positions, axis=1)
+        indices, _ = blocked_top_k(q.shape[0], n_places, score, k,
+                                   block_bytes=self._block_bytes, itemsize=4 * n_sets)
+        return indices
 
 
 _REDUCERS = {
@@ -219,6 +280,34 @@ _REDUCERS = {
     "max": lambda d: d.max(axis=0),
     "median": lambda d: np.median(d, axis=0),
 }
+
+#: The reductions of :class:`DistanceMatrixAggregation`, in the paper's order.
+REDUCTIONS = tuple(_REDUCERS)
+
+
+def reduce_distances(distances, reduce: str = "mean") -> np.ndarray:
+    """Reduce K distance matrices to one, as distance-matrix aggregation does.
+
+    Parameters
+    ----------
+    distances : (K, Q, M) float array
+    reduce : {"mean", "min", "max", "median"}
+        ``"mean"`` is the paper's eq. 6; the others are its supplementary variants.
+
+    Returns
+    -------
+    (Q, M) array of the dtype of ``distances``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> d = np.array([[[0.2, 0.4]], [[0.6, 0.0]]], dtype=np.float32)
+    >>> reduce_distances(d, "mean")
+    array([[0.4, 0.2]], dtype=float32)
+    """
+    if reduce not in _REDUCERS:
+        raise ValueError(f"reduce must be one of {list(_REDUCERS)}; got {reduce!r}")
+    return _REDUCERS[reduce](distances)
 
 
 class DistanceMatrixAggregation(ReferenceMap):
@@ -237,13 +326,15 @@ class DistanceMatrixAggregation(ReferenceMap):
         Bytes of one block of K distance rows held at once while ranking.
     """
 
+    keeps_every_set = True
+
     def __init__(self, reference_sets, reduce: str = "mean", *, block_bytes: int = DEFAULT_BLOCK_BYTES):
         if reduce not in _REDUCERS:
             raise ValueError(f"reduce must be one of {sorted(_REDUCERS)}; got {reduce!r}")
         sets = check_reference_sets(reference_sets)
         _check_nonzero(sets, "reference_sets")
         self.reduce = reduce
-        self._sets = sets * _inverse_norms(sets.reshape(-1, sets.shape[2])).reshape(
+        self._sets = sets * inverse_norms(sets.reshape(-1, sets.shape[2])).reshape(
             sets.shape[:2] + (1,)
         )
         self._vectors_per_place = sets.shape[0]
@@ -255,16 +346,44 @@ class DistanceMatrixAggregation(ReferenceMap):
         q, _ = self._check_rank_args(queries, 1)
         return self._reduced_distances(q / np.linalg.norm(q, axis=1, keepdims=True))
 
+    def _similarities(self, unit_queries: np.ndarray) -> np.ndarray:
+        """(K, B, M) cosines of unit queries to every normalised reference set."""
+        return np.einsum("bd,kmd->kbm", unit_queries, self._sets, optimize=True)
+
     def _reduced_distances(self, unit_queries: np.ndarray) -> np.ndarray:
-        dists = 1.0 - np.einsum("bd,kmd->kbm", unit_queries, self._sets, optimize=True)
-        return _REDUCERS[self.reduce](dists).astype(np.float32, copy=False)
+        return reduce_distances(1.0 - self._similarities(unit_queries), self.reduce)
+
+    @staticmethod
+    def scores_from_similarities(similarities, reduce: str = "mean") -> np.ndarray:
+        """Distance-matrix aggregation scores from the cosines to each reference set.
+
+        The cosine distances ``1 - similarities`` are reduced over the K sets by
+        ``reduce``; the score is minus the reduced distance, so larger is better.
+
+        Parameters
+        ----------
+        similarities : (K, Q, M) float32 array of cosine similarities
+        reduce : {"mean", "min", "max", "median"}
+
+        Returns
+        -------
+        (Q, M) float32 array.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> sims = np.array([[[0.1, 0.9]], [[0.8, 0.2]]], dtype=np.float32)
+        >>> DistanceMatrixAggregation.scores_from_similarities(sims, "min")
+        array([[-0.19999999, -0.1       ]], dtype=float32)
+        """
+        return -reduce_distances(1.0 - similarities, reduce)
 
     def _rank(self, q: np.ndarray, k: int) -> np.ndarray:
         q = q / np.linalg.norm(q, axis=1, keepdims=True)
         indices, _ = blocked_top_k(
             q.shape[0],
             self._n_places,
-            lambda block: -self._reduced_distances(q[block]),
+            lambda block: self.scores_from_similarities(self._similarities(q[block]), self.reduce),
             k,
             block_bytes=self._block_bytes,
             itemsize=4 * (self._sets.shape[0] + 1),
@@ -273,3 +392,135 @@ class DistanceMatrixAggregation(ReferenceMap):
 
     def __repr__(self) -> str:
         return super().__repr__()[:-1] + f", reduce={self.reduce!r})"
+
+
+# -- the one registry of method names -------------------------------------------------
+#: Every method's key (what functions accept) and label (what tables and figures
+#: print), in the paper's order. ``"single"`` is one reference set; the table rows
+#: of single sets carry their condition names instead.
+METHOD_LABELS = {
+    "single": "single",
+    "dmat mean": "dMat mean",
+    "dmat min": "dMat min",
+    "dmat max": "dMat max",
+    "dmat median": "dMat median",
+    "pooling": "Pooling",
+    "hops": "HOPS",
+}
+
+#: Label of the best single reference set per query (chosen with the query's ground
+#: truth: an upper bound for choosing one set, as in the paper's tables).
+BEST_SINGLE = "best single"
+
+_MAP_CLASSES = {"single": SingleReference, "pooling": Pooling, "hops": HOPS,
+                **{f"dmat {r}": DistanceMatrixAggregation for r in REDUCTIONS}}
+
+
+def method_key(name: str) -> str:
+    """The registry key of a method name: case, ``-`` and ``_`` ignored, ``"dmat"`` = ``"dmat mean"``.
+
+    Parameters
+    ----------
+    name : str
+        A key or a label of :data:`METHOD_LABELS` (``"HOPS"``, ``"dMat-mean"``, ...).
+
+    Returns
+    -------
+    str, a key of :data:`METHOD_LABELS`.
+
+    Examples
+    --------
+    >>> method_key("dMat-mean"), method_key("HOPS"), method_key("dmat")
+    ('dmat mean', 'hops', 'dmat mean')
+    """
+    if not isinstance(name, str):
+        raise TypeError(f"a method name must be a string; got {name!r}")
+    key = " ".join(name.lower().replace("-", " ").replace("_", " ").split())
+    if key == "dmat":
+        key = "dmat mean"
+    if key not in METHOD_LABELS:
+        raise ValueError(f"unknown method {name!r}; choose from {list(METHOD_LABELS)}")
+    return key
+
+
+def method_label(name: str) -> str:
+    """The printed label of a method (``"hops"`` -> ``"HOPS"``, ``"dmat min"`` -> ``"dMat min"``).
+
+    Examples
+    --------
+    >>> method_label("dmat min"), method_label("pooling")
+    ('dMat min', 'Pooling')
+    """
+    return METHOD_LABELS[method_key(name)]
+
+
+def build_map(method: str, reference_sets) -> ReferenceMap:
+    """The reference map of a method over K reference sets (``"single"`` uses set 0).
+
+    Parameters
+    ----------
+    method : str
+        A name accepted by :func:`method_key`.
+    reference_sets : sequence of K arrays (M, D), or an array (K, M, D)
+
+    Returns
+    -------
+    ReferenceMap
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> sets = np.random.default_rng(0).standard_normal((3, 10, 4))
+    >>> build_map("dmat median", sets)
+    DistanceMatrixAggregation(n_places=10, dim=4, n_stored_vectors=30, reduce='median')
+    """
+    key = method_key(method)
+    if key == "single":
+        return SingleReference(check_reference_sets(reference_sets)[0])
+    if key.startswith("dmat "):
+        return DistanceMatrixAggregation(reference_sets, key[5:])
+    return _MAP_CLASSES[key](reference_sets)
+
+
+def vectors_per_place(method: str, n_sets) -> np.ndarray:
+    """Stored D-dimensional vectors per place: 1 for ``single`` and ``hops``, K for the
+    methods that keep every set (``pooling``, ``dmat ...``); the maps' ``n_stored_vectors``
+    over M.
+
+    Examples
+    --------
+    >>> vectors_per_place("hops", 10), vectors_per_place("pooling", 10)
+    (array(1.), array(10.))
+    """
+    cls = _MAP_CLASSES[method_key(method)]
+    k = np.asarray(n_sets, dtype=np.float64)
+    if np.any(k < 1):
+        raise ValueError(f"n_sets must be >= 1; got {k}")
+    return k if cls.keeps_every_set else np.ones_like(k)
+
+
+def memory_bytes(n_places, n_sets, dim, method: str, bytes_per_value=4.0) -> np.ndarray:
+    """Bytes of the stored descriptors of a map, M * (vectors per place) * D * bytes.
+
+    Parameters
+    ----------
+    n_places, n_sets, dim : int or arrays (broadcast), M, K and D
+    method : str, a name accepted by :func:`method_key`
+    bytes_per_value : float or array; 4 for float32, 1/8 for 1-bit codes
+
+    Returns
+    -------
+    float64 array (no integer overflow at planet scale). For float32 it equals the
+    maps' ``memory_bytes``.
+
+    Examples
+    --------
+    >>> float(memory_bytes(1000, 5, 512, "hops")), float(memory_bytes(1000, 5, 512, "pooling"))
+    (2048000.0, 10240000.0)
+    """
+    m = np.asarray(n_places, dtype=np.float64)
+    d = np.asarray(dim, dtype=np.float64)
+    b = np.asarray(bytes_per_value, dtype=np.float64)
+    if np.any(m < 1) or np.any(d < 1) or np.any(b <= 0):
+        raise ValueError("n_places and dim must be >= 1 and bytes_per_value > 0")
+    return m * vectors_per_place(method, n_sets) * d * b

@@ -38,7 +38,7 @@ def l2_normalize(x, *, name: str = "x", dtype=np.float32) -> np.ndarray:
     return x / np.linalg.norm(x, axis=1, keepdims=True)
 
 
-def _inverse_norms(x: np.ndarray) -> np.ndarray:
+def inverse_norms(x: np.ndarray) -> np.ndarray:
     """1 / ||row|| for every row of a 2-D float array, in its dtype."""
     return (1.0 / np.sqrt(squared_norms(x))).astype(x.dtype, copy=False)
 
@@ -61,8 +61,8 @@ def cosine_similarity(queries, references, *, dtype=np.float32) -> np.ndarray:
     r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True)
     _check_same_dim(q, r)
     sims = q @ r.T
-    sims *= _inverse_norms(q)[:, None]
-    sims *= _inverse_norms(r)[None, :]
+    sims *= inverse_norms(q)[:, None]
+    sims *= inverse_norms(r)[None, :]
     return np.clip(sims, -1.0, 1.0, out=sims)
 
 
@@ -82,7 +82,7 @@ def paired_cosine(a, b, *, dtype=np.float32) -> np.ndarray:
     if a.shape != b.shape:
         raise ValueError(f"a has shape {a.shape} but b has shape {b.shape}; expected equal shapes")
     dots = np.einsum("nd,nd->n", a, b)
-    return np.clip(dots * _inverse_norms(a) * _inverse_norms(b), -1.0, 1.0)
+    return np.clip(dots * inverse_norms(a) * inverse_norms(b), -1.0, 1.0)
 
 
 def _check_same_dim(q: np.ndarray, r: np.ndarray, names=("queries", "references")) -> None:
@@ -92,12 +92,12 @@ def _check_same_dim(q: np.ndarray, r: np.ndarray, names=("queries", "references"
         )
 
 
-def _block_rows(n_cols: int, itemsize: int, block_bytes: int) -> int:
+def block_rows(n_cols: int, itemsize: int, block_bytes: int) -> int:
     """Rows of an (rows, n_cols) score block that fit in ``block_bytes``."""
     return max(1, block_bytes // max(1, n_cols * itemsize))
 
 
-def _iter_blocks(n: int, rows: int) -> Iterator[slice]:
+def iter_blocks(n: int, rows: int) -> Iterator[slice]:
     for start in range(0, n, rows):
         yield slice(start, min(n, start + rows))
 
@@ -155,10 +155,10 @@ def blocked_top_k(
     queries in the slice; only one block is alive at a time, so memory stays at
     about ``block_bytes`` whatever the number of queries.
     """
-    rows = _block_rows(n_candidates, itemsize, block_bytes)
+    rows = block_rows(n_candidates, itemsize, block_bytes)
     indices = np.empty((n_queries, k), dtype=np.int64)
     values = np.empty((n_queries, k), dtype=dtype)
-    for block in _iter_blocks(n_queries, rows):
+    for block in iter_blocks(n_queries, rows):
         indices[block], values[block] = select_top_k(score_block(block), k)
     return indices, values
 
@@ -197,7 +197,7 @@ def top_k(
     r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True)
     _check_same_dim(q, r)
     k = check_positive_int(k, "k", maximum=r.shape[0])
-    inv_r = _inverse_norms(r)
+    inv_r = inverse_norms(r)
     r_t = r.T  # a view: no copy of the references
 
     def score(block: slice) -> np.ndarray:
@@ -209,5 +209,5 @@ def top_k(
         q.shape[0], r.shape[0], score, k,
         block_bytes=block_bytes, itemsize=np.dtype(dtype).itemsize, dtype=dtype,
     )
-    sims *= _inverse_norms(q)[:, None]  # query norms do not change the ranking
+    sims *= inverse_norms(q)[:, None]  # query norms do not change the ranking
     return indices, np.clip(sims, -1.0, 1.0, out=sims)

@@ -61,14 +61,14 @@ def test_multi_reference_table_keeps_the_paper_marks_and_hops_colour():
     descs = {c: hl.l2_normalize(place + 0.9 * rng.normal(size=place.shape)) for c in "abc"}
     mrt = hl.multi_reference_table(descs, tolerance=0)
     t = table(mrt, mrt.caption(), name="tab-mrt", oracle=True)
-    header, rows = mrt.markdown_cells(1, oracle=True)
+    header, rows = hl.report.markdown_cells(mrt, 1, oracle=True)
     assert t.header == header and len(t.rows) == len(rows)
     md = t.to_markdown()
     assert "**" in md and "<u>" in md  # best multi bold, best single underlined
     assert hl.report.plotting.HOPS_COLOR in md
     assert "| *oracle (any single)* |" in md  # italic, as in the styled HTML
     # the same cells as the package's own Markdown export
-    assert mrt.to_markdown(oracle=True).splitlines()[2:] == \
+    assert hl.report.to_markdown(mrt, oracle=True).splitlines()[2:] == \
         [line.replace('<span style="color: #1f77b4; font-weight: bold">HOPS</span>', "HOPS")
          for line in md.splitlines()[5:-1]]
 

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+import hopslite as hl
 from hopslite import HOPS, DistanceMatrixAggregation, Pooling, SingleReference, recall_at_n
 from hopslite.experiments.tables import MultiReferenceTable, from_stored, fusion_progression, multi_reference_table
 
@@ -179,7 +180,7 @@ def test_wins_are_strict(paper_like):
 
 
 def test_latex_marks_the_right_cells(paper_like):
-    tex = paper_like.to_latex()
+    tex = hl.report.to_latex(paper_like)
     rows = {line.split(" & ")[0]: line.split(" & ")[1:] for line in tex.splitlines() if line.endswith(r"\\")}
     assert rows["r0"] == ["-", r"\underline{70.0}", r"30.0 \\"]
     assert rows["r1"] == [r"\underline{60.0}", "-", r"\underline{80.0} \\"]
@@ -187,21 +188,21 @@ def test_latex_marks_the_right_cells(paper_like):
     assert rows["Pooling"] == ["65.0", r"\textbf{75.0}", r"\textbf{79.0} \\"]
     assert rows["HOPS"] == [r"\textbf{70.0}", r"\textbf{75.0}", r"60.0 \\"]
     assert tex.count(r"\midrule") == 2 and r"\toprule" in tex and r"\bottomrule" in tex
-    wrapped = paper_like.to_latex(caption=True, label="tab:x")
+    wrapped = hl.report.to_latex(paper_like, caption=True, label="tab:x")
     assert r"\caption{Recall@1 (\%), tolerance 2 frames." in wrapped and r"\label{tab:x}" in wrapped
-    assert "\n" + r"\textcolor{HOPS}{HOPS} & \textbf{70.0}" in paper_like.to_latex(color_hops=True)
+    assert "\n" + r"\textcolor{HOPS}{HOPS} & \textbf{70.0}" in hl.report.to_latex(paper_like, color_hops=True)
 
 
 def test_latex_escapes_condition_names():
     t = multi_reference_table({"over_cast": unit(ANGLES["a"]), "rain&sun": unit(ANGLES["b"])})
-    tex = t.to_latex()
+    tex = hl.report.to_latex(t)
     assert r"over\_cast" in tex and r"rain\&sun" in tex
 
 
 def test_markdown_round_trip_and_marks(paper_like):
-    md = paper_like.to_markdown()
+    md = hl.report.to_markdown(paper_like)
     assert "<u>70.0</u>" in md and "**75.0**" in md and "| r0 | - |" in md
-    plain = paper_like.to_markdown(highlight=False)
+    plain = hl.report.to_markdown(paper_like, highlight=False)
     lines = plain.strip().splitlines()
     header = [c.strip() for c in lines[0].strip("|").split("|")]
     body = [[c.strip() for c in line.strip("|").split("|")] for line in lines[2:]]
@@ -220,7 +221,7 @@ def test_csv_round_trip(tmp_path):
 
 def test_styled_for_notebooks(paper_like):
     pytest.importorskip("jinja2")
-    html = paper_like.styled().to_html()
+    html = hl.report.styled(paper_like).to_html()
     assert "text-decoration: underline" in html and "font-weight: bold" in html
     assert "#1f77b4" in html and ">-<" in html
     assert "2/3" in html  # the caption
@@ -228,18 +229,18 @@ def test_styled_for_notebooks(paper_like):
 
 def test_oracle_row_in_markdown_and_styled():
     t = hand_table()
-    md = t.to_markdown(oracle=True)
+    md = hl.report.to_markdown(t, oracle=True)
     last = md.strip().splitlines()[-1]
     # the oracle of the hand example: 100, 75, 50, never underlined or bold, in italics
     assert last == "| *oracle (any single)* | *100.0* | *75.0* | *50.0* |"
-    assert t.to_markdown(oracle=True, highlight=False).strip().splitlines()[-1] == \
+    assert hl.report.to_markdown(t, oracle=True, highlight=False).strip().splitlines()[-1] == \
         "| oracle (any single) | 100.0 | 75.0 | 50.0 |"
-    assert "oracle" not in t.to_markdown()
-    assert md.strip().splitlines()[:-1] == t.to_markdown().strip().splitlines()
+    assert "oracle" not in hl.report.to_markdown(t)
+    assert md.strip().splitlines()[:-1] == hl.report.to_markdown(t).strip().splitlines()
     pytest.importorskip("jinja2")
-    html = t.styled(oracle=True).to_html()
+    html = hl.report.styled(t, oracle=True).to_html()
     assert "oracle (any single)" in html and "font-style: italic" in html
-    assert "oracle" not in t.styled().to_html()
+    assert "oracle" not in hl.report.styled(t).to_html()
     assert list(t.recall.index)[-1] == "HOPS"  # the table itself is unchanged
 
 

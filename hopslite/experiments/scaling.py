@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import functools
 import time
 from typing import Sequence
 
@@ -21,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from .._validation import check_matrix, check_positive_int
-from ..maps import HOPS, DistanceMatrixAggregation, Pooling, SingleReference
+from ..maps import build_map, memory_bytes, method_key, vectors_per_place
 from ..metrics import recall_at_n
 from ..similarity import cosine_similarity
 
@@ -39,13 +40,9 @@ __all__ = [
     "extrapolate",
 ]
 
-#: The maps compared, by the book's method names: a function of the (K, M, D) sets.
-METHODS = {
-    "single": lambda sets: SingleReference(sets[0]),
-    "hops": lambda sets: HOPS(sets),
-    "pooling": lambda sets: Pooling(sets),
-    "dmat mean": lambda sets: DistanceMatrixAggregation(sets, "mean"),
-}
+#: The maps compared, by their keys in :data:`hopslite.maps.METHOD_LABELS`: a function
+#: of the (K, M, D) sets (:func:`hopslite.maps.build_map`; ``"single"`` uses set 0).
+METHODS = {m: functools.partial(build_map, m) for m in ("single", "hops", "pooling", "dmat mean")}
 
 
 def _check_methods(methods) -> list[str]:
@@ -321,47 +318,15 @@ def measure_matmul_rate(dim: int = 2560, n_rows: int = 4000, n_queries: int = 50
     }
 
 
-def vectors_per_place(method: str, n_sets) -> np.ndarray:
-    """Stored D-dimensional vectors per place: 1 for ``single`` and ``hops``, K for
-    ``pooling`` and ``dmat mean`` (the maps' ``n_stored_vectors`` over M)."""
-    _check_methods(method)
-    k = np.asarray(n_sets, dtype=np.float64)
-    if np.any(k < 1):
-        raise ValueError(f"n_sets must be >= 1; got {k}")
-    return np.ones_like(k) if method in ("single", "hops") else k
-
-
-def memory_bytes(n_places, n_sets, dim, method: str, bytes_per_value=4.0) -> np.ndarray:
-    """Bytes of the stored descriptors of a map, M * (vectors per place) * D * bytes.
-
-    Parameters
-    ----------
-    n_places, n_sets, dim : int or arrays (broadcast), M, K and D
-    method : name from :data:`METHODS`
-    bytes_per_value : float or array; 4 for float32, 1/8 for 1-bit codes
-
-    Returns
-    -------
-    float64 array (no integer overflow at planet scale). For float32 it equals the
-    maps' ``memory_bytes``.
-    """
-    m = np.asarray(n_places, dtype=np.float64)
-    d = np.asarray(dim, dtype=np.float64)
-    b = np.asarray(bytes_per_value, dtype=np.float64)
-    if np.any(m < 1) or np.any(d < 1) or np.any(b <= 0):
-        raise ValueError("n_places and dim must be >= 1 and bytes_per_value > 0")
-    return m * vectors_per_place(method, n_sets) * d * b
-
-
 def query_flops(n_places, n_sets, dim, method: str) -> np.ndarray:
     """Floating-point operations of one exact query: 2 D per stored vector (a
-    multiply and an add per dimension), plus, for ``dmat mean``, K M additions to
-    average the K distance rows. Float64 array broadcast from M, K and D."""
+    multiply and an add per dimension), plus, for the ``dmat`` methods, K M operations
+    to reduce the K distance rows. Float64 array broadcast from M, K and D."""
     m = np.asarray(n_places, dtype=np.float64)
     d = np.asarray(dim, dtype=np.float64)
     k = np.asarray(n_sets, dtype=np.float64)
     flops = 2.0 * d * m * vectors_per_place(method, k)
-    if method == "dmat mean":
+    if method_key(method).startswith("dmat "):
         flops = flops + k * m
     return flops
 

@@ -27,25 +27,21 @@ rounding in near-exact ties.
 
 from __future__ import annotations
 
-import math
 import os
 from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ..report.markup import pipe_table
-from .._validation import check_condition_sets, check_matrix, check_positive_int, check_tolerance
-from ..maps import _REDUCERS
+from .._validation import check_condition_sets, check_nonzero_norms, check_positive_int, check_tolerance
+from ..maps import HOPS, METHOD_LABELS, DistanceMatrixAggregation, Pooling, method_key, method_label
 from ..metrics import recall_at_n
-from ..report.plotting import HOPS_COLOR
-from ..similarity import DEFAULT_BLOCK_BYTES, _block_rows, _iter_blocks, select_top_k
+from ..similarity import DEFAULT_BLOCK_BYTES, block_rows, iter_blocks, select_top_k
 
 __all__ = ["MultiReferenceTable", "multi_reference_table", "fusion_progression", "from_stored", "ORACLE_ROW"]
 
 
-_REDUCES = tuple(_REDUCERS)
-_DEFAULT_METHODS = ("single", "dmat mean", "pooling", "hops")
-_VALID_METHODS = ("single",) + tuple(f"dmat {r}" for r in _REDUCES) + ("pooling", "hops")
+#: The rows of a table when ``methods`` is not given: the paper's Tables 1-3.
+DEFAULT_METHODS = ("single", "dmat mean", "pooling", "hops")
 
 #: Label of the optional last row of :meth:`MultiReferenceTable.styled` and
 #: :meth:`MultiReferenceTable.to_markdown`: the oracle ceiling.
@@ -74,23 +70,13 @@ def _parse_methods(methods) -> list[str]:
     for m in methods:
         if not isinstance(m, str):
             raise TypeError(f"methods must be strings; got {m!r}")
-        key = " ".join(m.lower().replace("-", " ").replace("_", " ").split())
-        if key == "dmat":
-            key = "dmat mean"
-        if key not in _VALID_METHODS:
-            raise ValueError(f"unknown method {m!r}; choose from {list(_VALID_METHODS)}")
+        key = method_key(m)
         if key in out:
             raise ValueError(f"method {m!r} is listed twice in {list(methods)}")
         out.append(key)
     if not out:
-        raise ValueError(f"methods is empty; choose from {list(_VALID_METHODS)}")
+        raise ValueError(f"methods is empty; choose from {list(METHOD_LABELS)}")
     return out
-
-
-def _label(method: str) -> str:
-    if method.startswith("dmat "):
-        return f"dMat {method[5:]}"
-    return {"pooling": "Pooling", "hops": "HOPS"}[method]
 
 
 # -- the shared similarity matrices ---------------------------------------------------
@@ -135,33 +121,25 @@ def _multi_scores(sims: _Similarities, query: str, refs: list[str], multi: list[
     """Top-n places of ``query`` for each multi-reference method: {method: (M, n)}."""
     m = sims.raw[query].shape[0]
     ref_norms = np.stack([sims.norms[r] for r in refs])  # (K', M)
-    hops_inv = None
+    signature_norms = None
     if "hops" in multi:
         total = np.zeros_like(sims.raw[refs[0]])  # float32, as PlaceSignatures sums
         for r in refs:
             total += sims.raw[r]
         signature_norms = np.linalg.norm(total, axis=1)
-        if np.any(signature_norms == 0):
-            i = int(np.flatnonzero(signature_norms == 0)[0])
-            raise ValueError(
-                f"the HOPS signature of place {i} is zero: the descriptors of {refs} cancel out"
-            )
-        hops_inv = (1.0 / signature_norms).astype(np.float32)
+        check_nonzero_norms(signature_norms, f"the HOPS signatures of {refs} (the reference sets cancel out)")
     ranked = {meth: np.empty((m, n), dtype=np.int64) for meth in multi}
     matrices = [sims.cos(query, r) for r in refs]
-    rows = _block_rows(m, 4 * (3 * len(refs) + 2), DEFAULT_BLOCK_BYTES)  # stack, dists, sort
-    for block in _iter_blocks(m, rows):
+    rows = block_rows(m, 4 * (3 * len(refs) + 2), DEFAULT_BLOCK_BYTES)  # stack, dists, sort
+    for block in iter_blocks(m, rows):
         stack = np.stack([c[block] for c in matrices])  # (K', B, M)
-        dists = None
-        for meth in multi:
+        for meth in multi:  # the maps' own scoring, on the shared similarity matrices
             if meth == "pooling":
-                scores = stack.max(axis=0)
+                scores = Pooling.scores_from_similarities(stack)
             elif meth == "hops":
-                scores = np.einsum("kbm,km->bm", stack, ref_norms) * hops_inv[None, :]
-            else:  # dmat: reduce the cosine distances, as DistanceMatrixAggregation does
-                if dists is None:
-                    dists = 1.0 - stack
-                scores = -_REDUCERS[meth[5:]](dists)
+                scores = HOPS.scores_from_similarities(stack, ref_norms, signature_norms)
+            else:
+                scores = DistanceMatrixAggregation.scores_from_similarities(stack, meth[5:])
             ranked[meth][block] = select_top_k(np.ascontiguousarray(scores), n)[0]
     return ranked
 
@@ -172,7 +150,7 @@ def multi_reference_table(
     tolerance: int = 0,
     *,
     n: int = 1,
-    methods: Sequence[str] = _DEFAULT_METHODS,
+    methods: Sequence[str] = DEFAULT_METHODS,
     queries: Sequence[str] | None = None,
     references: Sequence[str] | None = None,
 ) -> "MultiReferenceTable":
@@ -235,7 +213,7 @@ def multi_reference_table(
     query_conds = conds if queries is None else _check_conditions(queries, conds, "queries")
     ref_conds = conds if references is None else _check_conditions(references, conds, "references")
     multi = [m for m in methods if m != "single"]
-    labels = {m: _label(m) for m in multi}
+    labels = {m: method_label(m) for m in multi}
     clash = set(conds).intersection(labels.values()) if "single" in methods else set()
     if clash:
         raise ValueError(f"condition name(s) {sorted(clash)} clash with the method rows {list(labels.values())}")
@@ -279,12 +257,6 @@ def multi_reference_table(
         n=n,
         tolerance=tolerance,
     )
-
-
-def _latex_escape(text: str) -> str:
-    table = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
-             "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
-    return "".join(table.get(ch, ch) for ch in str(text))
 
 
 class MultiReferenceTable:
@@ -337,7 +309,7 @@ class MultiReferenceTable:
         if methods is None:
             wanted = list(self.multi_rows)
         else:
-            wanted = [_label(m) for m in _parse_methods(methods) if m != "single"]
+            wanted = [method_label(m) for m in _parse_methods(methods) if m != "single"]
         missing = [m for m in wanted if m not in self.multi_rows]
         if missing:
             raise ValueError(f"the table has no row(s) {missing}; its multi-reference rows are {self.multi_rows}")
@@ -412,8 +384,16 @@ class MultiReferenceTable:
             text += " HOPS beats " + " and ".join(parts) + "."
         return text
 
-    def _marks(self) -> tuple[np.ndarray, np.ndarray]:
-        """(rows, cols) bool masks: best single (underline) and best multi (bold); ties all marked."""
+    def marks(self, oracle: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Where the best values are, as the paper marks them; ties are all marked.
+
+        Returns
+        -------
+        underline, bold : (rows, query conditions) bool arrays
+            The best single reference per query (the paper underlines it) and the best
+            multi-reference method (bold). With ``oracle`` both get a last all-False
+            row for the oracle row of :meth:`frame` (a ceiling, never a method).
+        """
         values = self.recall.to_numpy()
         underline = np.zeros(values.shape, dtype=bool)
         bold = np.zeros(values.shape, dtype=bool)
@@ -423,11 +403,14 @@ class MultiReferenceTable:
             for r in rows:
                 i = index.index(r)
                 mask[i] = values[i] == best.to_numpy()  # NaN compares False
+        if oracle:
+            underline = np.vstack([underline, np.zeros((1, underline.shape[1]), dtype=bool)])
+            bold = np.vstack([bold, np.zeros((1, bold.shape[1]), dtype=bool)])
         return underline, bold
 
-    # -- output -------------------------------------------------------------------
-    def _frame(self, oracle: bool):
-        """The recall DataFrame, with the oracle appended as a last row if asked."""
+    # -- data views (the formatted views are in hopslite.report.multi_reference) ------
+    def frame(self, oracle: bool = False):
+        """The recall DataFrame, with the oracle appended as a last row :data:`ORACLE_ROW` if asked."""
         import pandas as pd
 
         if not oracle:
@@ -436,92 +419,6 @@ class MultiReferenceTable:
         frame = pd.concat([self.recall, row])
         frame.index.name = self.recall.index.name
         return frame
-
-    def _cells(self, decimals: int, fmt_under, fmt_bold, oracle: bool = False) -> list[list[str]]:
-        underline, bold = self._marks()
-        if oracle:  # the oracle row is never marked: it is a ceiling, not a method
-            underline = np.vstack([underline, np.zeros((1, underline.shape[1]), dtype=bool)])
-            bold = np.vstack([bold, np.zeros((1, bold.shape[1]), dtype=bool)])
-        out = []
-        for i, row in enumerate(self._frame(oracle).to_numpy()):
-            cells = []
-            for j, v in enumerate(row):
-                if math.isnan(v):
-                    cells.append("-")
-                    continue
-                s = f"{v:.{decimals}f}"
-                if underline[i, j]:
-                    s = fmt_under(s)
-                if bold[i, j]:
-                    s = fmt_bold(s)
-                cells.append(s)
-            out.append(cells)
-        return out
-
-    def markdown_cells(self, decimals: int = 1, *, highlight: bool = True,
-                       oracle: bool = False) -> tuple[list[str], list[list[str]]]:
-        """(header, rows) of :meth:`to_markdown`: cell text with the Markdown marks."""
-        if highlight:
-            cells = self._cells(decimals, lambda s: f"<u>{s}</u>", lambda s: f"**{s}**", oracle)
-        else:
-            cells = self._cells(decimals, str, str, oracle)
-        header = ["references \\ queries"] + [str(c) for c in self.recall.columns]
-        rows = [[str(label)] + row for label, row in zip(self._frame(oracle).index, cells)]
-        if highlight and oracle:  # the oracle row in italics, as in styled()
-            rows[-1] = [c if c in ("", "-") else f"*{c}*" for c in rows[-1]]
-        return header, rows
-
-    def to_markdown(self, decimals: int = 1, *, highlight: bool = True, oracle: bool = False) -> str:
-        """A Markdown (GitHub / MyST) table; "-" for the query's own reference set.
-
-        With ``highlight`` the best single reference per column is ``<u>underlined</u>``
-        and the best multi-reference method ``**bold**``, as in the paper. With
-        ``oracle`` a last row :data:`ORACLE_ROW` gives :attr:`oracle` (never marked; in
-        italics with ``highlight``).
-        """
-        return pipe_table(*self.markdown_cells(decimals, highlight=highlight, oracle=oracle))
-
-    def to_latex(
-        self, decimals: int = 1, *, caption: bool = False, label: str | None = None,
-        color_hops: bool = False,
-    ) -> str:
-        """A booktabs LaTeX table: best single ``\\underline``, best multi ``\\textbf``.
-
-        Parameters
-        ----------
-        decimals : int
-            Digits after the decimal point.
-        caption : bool
-            Wrap the tabular in a ``table`` environment with :meth:`caption`.
-        label : str, optional
-            ``\\label`` of that environment (only with ``caption``).
-        color_hops : bool
-            Write the HOPS row label as ``\\textcolor{HOPS}{HOPS}``, as the paper does;
-            the document then needs ``\\definecolor{HOPS}{RGB}{31,119,180}`` (xcolor).
-        """
-        cells = self._cells(decimals, lambda s: rf"\underline{{{s}}}", lambda s: rf"\textbf{{{s}}}")
-        n_cols = len(self.recall.columns)
-        lines = [
-            rf"\begin{{tabular}}{{l{'r' * n_cols}}}",
-            r"\toprule",
-            rf"References & \multicolumn{{{n_cols}}}{{c}}{{Queries}} \\",
-            rf"\cmidrule(lr){{2-{n_cols + 1}}}",
-            " & " + " & ".join(_latex_escape(c) for c in self.recall.columns) + r" \\",
-            r"\midrule",
-        ]
-        for name, row in zip(self.recall.index, cells):
-            if self.single_rows and self.multi_rows and name == self.multi_rows[0]:
-                lines.append(r"\midrule")
-            name = r"\textcolor{HOPS}{HOPS}" if color_hops and name == "HOPS" else _latex_escape(name)
-            lines.append(" & ".join([name] + row) + r" \\")
-        lines += [r"\bottomrule", r"\end{tabular}"]
-        body = "\n".join(lines)
-        if caption:
-            head = [r"\begin{table}[t]", r"\centering", rf"\caption{{{_latex_escape(self.caption())}}}"]
-            if label:
-                head.append(rf"\label{{{label}}}")
-            body = "\n".join(head + [body, r"\end{table}"])
-        return body + "\n"
 
     def to_csv(self, path: str | os.PathLike | None = None) -> str | None:
         """The recall DataFrame as CSV at full precision (NaN as an empty field).
@@ -536,40 +433,9 @@ class MultiReferenceTable:
             fh.write(text)
         return None
 
-    def styled(self, decimals: int = 1, *, oracle: bool = False):
-        """A pandas Styler for notebooks: best single underlined, best multi bold.
-
-        NaN shows as "-" and the HOPS row label is drawn in the book's HOPS colour
-        (#1f77b4, matplotlib ``tab:blue``). With ``oracle`` a last, italic row
-        :data:`ORACLE_ROW` gives :attr:`oracle` (never underlined or bold).
-        """
-        import pandas as pd
-
-        underline, bold = self._marks()
-        css = np.full(underline.shape, "", dtype=object)
-        css[underline] = "text-decoration: underline;"
-        css[bold] = css[bold] + "font-weight: bold;"
-        frame = self._frame(oracle)
-        if oracle:
-            css = np.vstack([css, np.full((1, css.shape[1]), "font-style: italic;", dtype=object)])
-        css_frame = pd.DataFrame(css, index=frame.index, columns=frame.columns)
-        styler = frame.style.format(precision=decimals, na_rep="-")
-        styler = styler.apply(lambda _: css_frame, axis=None)
-        styler = styler.apply_index(
-            lambda labels: [f"color: {HOPS_COLOR}; font-weight: bold;" if v == "HOPS" else ""
-                            for v in labels],
-            axis=0,
-        )
-        return styler.set_caption(self.caption())
-
     def __repr__(self) -> str:
-        return self.to_markdown(highlight=False) + self.caption()
-
-    def _repr_html_(self) -> str | None:  # notebooks show the styled table
-        try:
-            return self.styled().to_html()
-        except ImportError:  # pandas' Styler needs jinja2; fall back to the text repr
-            return None
+        frame = self.recall.to_string(float_format=lambda v: f"{v:.1f}", na_rep="-")
+        return f"{type(self).__name__}(n={self.n}, tolerance={self.tolerance})\n{frame}\n{self.caption()}"
 
 
 # -- Fig. 2: fusing the reference sets one at a time ---------------------------------
@@ -622,6 +488,7 @@ def fusion_progression(
     sims = _Similarities(descs)
     weighted = None  # (M, M): sum_k |r_k| cos(q, r_k)
     total = np.zeros_like(descs[query])  # sum_k r_k (float32), for its norm
+    unit_norms = np.ones((1, total.shape[0]), dtype=np.float32)
     records = []
     best = -np.inf
     for r in order:
@@ -632,10 +499,10 @@ def fusion_progression(
         weighted = term if weighted is None else weighted + term
         total += descs[r]
         norms = np.linalg.norm(total, axis=1)
-        if np.any(norms == 0):
-            i = int(np.flatnonzero(norms == 0)[0])
-            raise ValueError(f"the HOPS signature of place {i} is zero after fusing {r!r}")
-        scores = weighted * (1.0 / norms).astype(np.float32)[None, :]
+        check_nonzero_norms(norms, f"the HOPS signatures after fusing {r!r} (the reference sets cancel out)")
+        # HOPS's scoring on the running weighted sum, passed as one set of unit norms
+        # (the sum grows by one term per step instead of being recomputed over k)
+        scores = HOPS.scores_from_similarities(weighted[None], unit_norms, norms)
         hops = _recall(select_top_k(scores, n)[0], tolerance, n)[0]
         records.append({"added": r, "single": single, "best_single": best, "hops": hops})
         sims.release([])

@@ -4,10 +4,16 @@ Nothing here computes a result; computing modules never import this package.
 
 - :mod:`~hopslite.report.markup`: :func:`table`, a numbered table that shows as HTML
   in Jupyter and as a MyST ``{table}`` in the book (``hl.report.table(frame,
-  "Caption.", name="tab-x")``), and :func:`pipe_table`;
+  "Caption.", name="tab-x")``);
+- :mod:`~hopslite.report.multi_reference`: the paper's multi-reference table as
+  Markdown, LaTeX or a pandas Styler (:func:`to_markdown`, :func:`to_latex`,
+  :func:`styled`), with its marks (best single underlined, best multi bold);
+- :mod:`~hopslite.report.markdown`: :func:`pipe_table`, the Markdown table writer;
 - :mod:`~hopslite.report.plotting`: the book's matplotlib style, colours and plots.
 """
 
-from .markup import NumberedTable, pipe_table, table
+from .markdown import pipe_table
+from .markup import NumberedTable, table
+from .multi_reference import markdown_cells, styled, to_latex, to_markdown
 
-__all__ = ["NumberedTable", "table", "pipe_table"]
+__all__ = ["NumberedTable", "table", "pipe_table", "styled", "to_markdown", "to_latex", "markdown_cells"]

@@ -22,6 +22,11 @@ import numbers
 import re
 from typing import Mapping
 
+from ..experiments.tables import MultiReferenceTable
+from . import multi_reference
+from .markdown import pipe_table
+from .plotting import HOPS_COLOR
+
 __all__ = ["NumberedTable", "table", "pipe_table"]
 
 _NAME = re.compile(r"^[a-z][a-z0-9]*(?:-[a-z0-9]+)*$")
@@ -49,30 +54,6 @@ def _format_value(value, fmt: str, na_rep: str) -> str:
         return fmt.format(value)
     except (ValueError, TypeError):  # strings and other non-numbers under a numeric format
         return str(value)
-
-
-_MARKUP = re.compile(r"<[^>]+>|\*|%")
-
-
-def _is_number(cell: str) -> bool:
-    text = _MARKUP.sub("", str(cell)).strip()
-    if text in {"", "-", "nan"}:
-        return True  # blanks do not decide a column's alignment
-    try:
-        float(text.replace(",", ""))
-    except ValueError:
-        return False
-    return True
-
-
-def pipe_table(header, rows) -> str:
-    """A Markdown pipe table: numeric columns right-aligned, the others (and the first) left."""
-    def line(cells):
-        return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
-
-    numeric = [j > 0 and all(_is_number(r[j]) for r in rows) for j in range(len(header))]
-    align = "|" + "|".join("---:" if num else ":---" for num in numeric) + "|"
-    return "\n".join([line(header), align] + [line(r) for r in rows]) + "\n"
 
 
 def _label(key) -> str:
@@ -157,19 +138,15 @@ def table(data, caption: str, *, name: str, fmt: str | Mapping[str, str] = "{:.1
         Show the DataFrame's index as the first column(s).
     decimals, oracle
         For a multi-reference table: digits, and the oracle row (as in
-        :meth:`MultiReferenceTable.to_markdown` and ``styled``).
+        :func:`hopslite.report.multi_reference.to_markdown` and ``styled``).
     """
-    from ..experiments.tables import MultiReferenceTable
-
     if isinstance(data, MultiReferenceTable):
-        from .plotting import HOPS_COLOR
-
-        header, rows = data.markdown_cells(decimals, oracle=oracle)
+        header, rows = multi_reference.markdown_cells(data, decimals, oracle=oracle)
         for row in rows:  # the paper's HOPS colour, as in the styled HTML
             if row[0] == "HOPS":
                 row[0] = f'<span style="color: {HOPS_COLOR}; font-weight: bold">HOPS</span>'
         return NumberedTable(header, rows, caption=caption, name=name,
-                             html_body=data.styled(decimals, oracle=oracle).to_html())
+                             html_body=multi_reference.styled(data, decimals, oracle=oracle).to_html())
 
     import pandas as pd
 
