@@ -20,10 +20,34 @@ __all__ = [
     "permute",
     "gaussian_projection",
     "project",
+    "normalize_rows",
 ]
 
 
-def _normalize_rows(x: np.ndarray, name: str) -> np.ndarray:
+def normalize_rows(x: np.ndarray, name: str = "x") -> np.ndarray:
+    """Divide every vector along the last axis of ``x`` by its L2 norm, keeping the dtype.
+
+    Unlike :func:`hopslite.l2_normalize` (a checked (N, D) matrix, float32 out), this
+    takes an already checked float array of any rank, such as a (K, M, D) stack of
+    reference sets, and returns the same shape and dtype.
+
+    Parameters
+    ----------
+    x : float array (..., D)
+    name : str
+        Name of ``x`` in the error message.
+
+    Returns
+    -------
+    array like ``x`` whose vectors have unit norm. Zero vectors raise ValueError.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> normalize_rows(np.array([[3.0, 4.0], [0.0, 2.0]]))
+    array([[0.6, 0.8],
+           [0. , 1. ]])
+    """
     norms = np.linalg.norm(x, axis=-1, keepdims=True)
     if np.any(norms == 0):
         raise ValueError(f"{name} has all-zero rows; they cannot be L2-normalised")
@@ -50,6 +74,17 @@ def random_hypervectors(num: int, dim: int, *, kind: str = "gaussian", seed: int
     Returns
     -------
     (num, dim) float32 array.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = random_hypervectors(2, 10_000, seed=0)
+    >>> x.shape, bool(np.allclose(np.linalg.norm(x, axis=1), 1.0))
+    ((2, 10000), True)
+    >>> bool(abs(x[0] @ x[1]) < 0.05)  # quasi-orthogonal: |cos| ~ 1 / sqrt(n)
+    True
+    >>> sorted(set(random_hypervectors(1, 8, kind="bipolar").ravel().tolist()))
+    [-1.0, 1.0]
     """
     num = check_positive_int(num, "num")
     dim = check_positive_int(dim, "dim")
@@ -117,7 +152,7 @@ class PlaceSignatures:
 
     def _add_checked(self, x: np.ndarray, name: str) -> "PlaceSignatures":
         if self.normalize_inputs:
-            x = _normalize_rows(x, name)
+            x = normalize_rows(x, name)
         self._sum += x
         self._n_traverses += 1
         return self
@@ -165,6 +200,14 @@ def bundle(reference_sets, normalize_inputs: bool = False) -> np.ndarray:
     -------
     (M, D) float32 array: the element-wise sum (not normalised; cosine matching
     does not need it).
+
+    Examples
+    --------
+    >>> summer = [[1.0, 0.0], [0.0, 1.0]]
+    >>> winter = [[0.5, 0.5], [0.0, 2.0]]
+    >>> bundle([summer, winter])
+    array([[1.5, 0.5],
+           [0. , 3. ]], dtype=float32)
     """
     signatures = PlaceSignatures.from_sets(reference_sets, normalize_inputs=normalize_inputs)
     return signatures.signatures.copy()
@@ -181,6 +224,14 @@ def bind(a, b) -> np.ndarray:
     -------
     float32 array of the same shape. For random bipolar vectors the result is
     quasi-orthogonal to both inputs, and ``bind(bind(a, b), b) == a``.
+
+    Examples
+    --------
+    >>> a, b = [1.0, -1.0, 1.0], [-1.0, -1.0, 1.0]
+    >>> bind(a, b)
+    array([-1.,  1.,  1.], dtype=float32)
+    >>> bind(bind(a, b), b)  # bipolar binding is its own inverse
+    array([ 1., -1.,  1.], dtype=float32)
     """
     a = np.asarray(a, dtype=np.float32)
     b = np.asarray(b, dtype=np.float32)
@@ -201,6 +252,13 @@ def permute(x, shifts: int = 1) -> np.ndarray:
     Returns
     -------
     float32 array of the same shape, quasi-orthogonal to ``x`` for random ``x``.
+
+    Examples
+    --------
+    >>> permute([1, 2, 3, 4])
+    array([4., 1., 2., 3.], dtype=float32)
+    >>> permute(permute([1, 2, 3, 4], 3), -3)
+    array([1., 2., 3., 4.], dtype=float32)
     """
     return np.roll(np.asarray(x, dtype=np.float32), int(shifts), axis=-1)
 
@@ -223,6 +281,14 @@ def gaussian_projection(dim_in: int, dim_out: int, seed: int = 0) -> np.ndarray:
     (dim_out, dim_in) float32 array with entries drawn from N(0, 1/dim_in), as in
     the paper. (scikit-learn's ``GaussianRandomProjection`` draws N(0, 1/dim_out),
     which only rescales every projected vector and leaves cosines unchanged.)
+
+    Examples
+    --------
+    >>> g = gaussian_projection(4096, 512, seed=1)
+    >>> g.shape, g.dtype
+    ((512, 4096), dtype('float32'))
+    >>> round(float(g.var() * 4096), 1)  # entries ~ N(0, 1 / dim_in)
+    1.0
     """
     dim_in = check_positive_int(dim_in, "dim_in")
     dim_out = check_positive_int(dim_out, "dim_out")
@@ -243,6 +309,13 @@ def project(descriptors, matrix) -> np.ndarray:
     Returns
     -------
     (N, o) float32 array.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.random.default_rng(0).standard_normal((3, 64))
+    >>> project(x, gaussian_projection(64, 16)).shape
+    (3, 16)
     """
     g = check_matrix(matrix, "matrix")
     x = check_matrix(descriptors, "descriptors")

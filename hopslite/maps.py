@@ -36,7 +36,15 @@ def _check_nonzero(x: np.ndarray, name: str) -> None:
 
 
 class ReferenceMap:
-    """Common interface of the reference maps (see the module docstring)."""
+    """Common interface of the reference maps (see the module docstring).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> sets = np.random.default_rng(0).standard_normal((4, 100, 32))
+    >>> [(m.n_stored_vectors, m.memory_bytes) for m in (HOPS(sets), Pooling(sets))]
+    [(100, 12800), (400, 51200)]
+    """
 
     #: Whether the map keeps all K reference sets (K vectors per place) or one
     #: vector per place; :func:`vectors_per_place` reads it.
@@ -114,6 +122,13 @@ class SingleReference(ReferenceMap):
     ----------
     references : array-like (M, D)
         One descriptor per place; row i is place i. Need not be normalised.
+
+    Examples
+    --------
+    >>> refs = [[1.0, 0.0], [0.0, 1.0], [0.7, 0.7]]
+    >>> SingleReference(refs).rank([[0.1, 1.0], [1.0, 0.9]], k=2)
+    array([[1, 2],
+           [2, 0]])
     """
 
     def __init__(self, references):
@@ -140,6 +155,19 @@ class HOPS(SingleReference):
     normalize_inputs : bool
         L2-normalise each descriptor before summing (default False, as the authors'
         code does).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> places = rng.standard_normal((50, 64))  # M = 50 places
+    >>> summer, winter = (places + 0.8 * rng.standard_normal((50, 64)) for _ in range(2))
+    >>> hops = HOPS([summer, winter])
+    >>> hops.n_stored_vectors, hops.n_traverses
+    (50, 2)
+    >>> spring = places + 0.8 * rng.standard_normal((50, 64))
+    >>> hops.rank(spring, k=3).shape
+    (50, 3)
     """
 
     def __init__(self, reference_sets, *, normalize_inputs: bool = False):
@@ -190,6 +218,7 @@ class HOPS(SingleReference):
         Examples
         --------
         >>> import numpy as np
+        >>> from hopslite import cosine_similarity
         >>> rng = np.random.default_rng(0)
         >>> sets = rng.standard_normal((3, 5, 8)).astype(np.float32)
         >>> q = rng.standard_normal((2, 8)).astype(np.float32)
@@ -220,6 +249,13 @@ class Pooling(ReferenceMap):
     A place's score is its best cosine over the K sets
     (:meth:`scores_from_similarities`); ties go to the lower place index, as
     everywhere else.
+
+    Examples
+    --------
+    >>> day = [[1.0, 0.0], [0.0, 1.0]]
+    >>> night = [[0.0, 1.0], [1.0, 0.0]]  # each place looks like the other at night
+    >>> Pooling([day, night]).rank([[1.0, 0.1]], k=2)  # both places match a copy
+    array([[0, 1]])
     """
 
     keeps_every_set = True
@@ -324,6 +360,16 @@ class DistanceMatrixAggregation(ReferenceMap):
     reduce : {"mean", "min", "max", "median"}
     block_bytes : int
         Bytes of one block of K distance rows held at once while ranking.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> sets = np.random.default_rng(1).standard_normal((3, 20, 16))
+    >>> dma = DistanceMatrixAggregation(sets, reduce="mean")
+    >>> dma.distances(sets[0][:2]).shape  # (Q, M) reduced cosine distances
+    (2, 20)
+    >>> dma.rank(sets[0][:2], k=1).ravel()
+    array([0, 1])
     """
 
     keeps_every_set = True
@@ -372,9 +418,9 @@ class DistanceMatrixAggregation(ReferenceMap):
         Examples
         --------
         >>> import numpy as np
-        >>> sims = np.array([[[0.1, 0.9]], [[0.8, 0.2]]], dtype=np.float32)
-        >>> DistanceMatrixAggregation.scores_from_similarities(sims, "min")
-        array([[-0.19999999, -0.1       ]], dtype=float32)
+        >>> sims = np.array([[[0.5, 0.75]], [[1.0, 0.25]]], dtype=np.float32)
+        >>> DistanceMatrixAggregation.scores_from_similarities(sims, "min")  # -(1 - best cos)
+        array([[-0.  , -0.25]], dtype=float32)
         """
         return -reduce_distances(1.0 - similarities, reduce)
 

@@ -44,6 +44,14 @@ def recall_at_n(ranked_places, true_places, n=(1, 5, 10), tolerance: int = 0) ->
     Returns
     -------
     dict {N: recall}, recall a float fraction in [0, 1] (not a percentage).
+
+    Examples
+    --------
+    >>> ranked = [[3, 0], [1, 2], [7, 5]]  # two guesses per query, best first
+    >>> recall_at_n(ranked, [0, 1, 2], n=(1, 2))
+    {1: 0.3333333333333333, 2: 0.6666666666666666}
+    >>> recall_at_n(ranked, [0, 1, 2], n=1, tolerance=3)  # |3 - 0| <= 3 counts
+    {1: 0.6666666666666666}
     """
     ranked, true = _check_ranked(ranked_places, true_places)
     tolerance = check_tolerance(tolerance)
@@ -67,6 +75,11 @@ def match_errors(ranked_places, true_places) -> np.ndarray:
     Returns
     -------
     (Q,) int64 array; 0 is an exact match, negative means a place before the truth.
+
+    Examples
+    --------
+    >>> match_errors([[3, 0], [1, 2], [7, 5]], [0, 1, 9])
+    array([ 3,  0, -2])
     """
     ranked, true = _check_ranked(ranked_places, true_places)
     return ranked[:, 0] - true

@@ -16,7 +16,8 @@ import numpy as np
 
 from ._validation import check_matrix, check_positive_int, squared_norms
 
-__all__ = ["l2_normalize", "cosine_similarity", "paired_cosine", "top_k"]
+__all__ = ["l2_normalize", "cosine_similarity", "paired_cosine", "top_k", "select_top_k",
+           "blocked_top_k", "inverse_norms", "block_rows", "iter_blocks", "DEFAULT_BLOCK_BYTES"]
 
 #: Upper bound on the bytes of one block of scores held at once by ``top_k``.
 DEFAULT_BLOCK_BYTES = 128 * 2**20
@@ -33,13 +34,30 @@ def l2_normalize(x, *, name: str = "x", dtype=np.float32) -> np.ndarray:
     Returns
     -------
     (N, D) array of ``dtype`` whose rows have unit norm. Zero rows raise ValueError.
+
+    Examples
+    --------
+    >>> l2_normalize([[3.0, 4.0], [0.0, 2.0]])
+    array([[0.6, 0.8],
+           [0. , 1. ]], dtype=float32)
     """
     x = check_matrix(x, name, dtype=dtype, nonzero_rows=True)
     return x / np.linalg.norm(x, axis=1, keepdims=True)
 
 
 def inverse_norms(x: np.ndarray) -> np.ndarray:
-    """1 / ||row|| for every row of a 2-D float array, in its dtype."""
+    """1 / ||row|| for every row of a 2-D float array, in its dtype.
+
+    Shared by every cosine in the package (similarities are scaled by these rather
+    than computed on normalised copies). Rows must be nonzero (checked by the
+    callers, e.g. ``check_matrix(..., nonzero_rows=True)``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> inverse_norms(np.array([[3.0, 4.0], [0.0, 0.5]]))
+    array([0.2, 2. ])
+    """
     return (1.0 / np.sqrt(squared_norms(x))).astype(x.dtype, copy=False)
 
 
@@ -56,6 +74,11 @@ def cosine_similarity(queries, references, *, dtype=np.float32) -> np.ndarray:
     Returns
     -------
     (Q, M) array of ``dtype`` with values in [-1, 1].
+
+    Examples
+    --------
+    >>> cosine_similarity([[1.0, 0.0]], [[2.0, 0.0], [1.0, 1.0], [0.0, -3.0]])
+    array([[1.        , 0.70710677, 0.        ]], dtype=float32)
     """
     q = check_matrix(queries, "queries", dtype=dtype, nonzero_rows=True)
     r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True)
@@ -76,6 +99,11 @@ def paired_cosine(a, b, *, dtype=np.float32) -> np.ndarray:
     Returns
     -------
     (N,) array of ``dtype``.
+
+    Examples
+    --------
+    >>> paired_cosine([[1.0, 0.0], [3.0, 4.0]], [[5.0, 0.0], [0.0, -2.0]])
+    array([ 1. , -0.8], dtype=float32)
     """
     a = check_matrix(a, "a", dtype=dtype, nonzero_rows=True)
     b = check_matrix(b, "b", dtype=dtype, nonzero_rows=True)
@@ -93,11 +121,27 @@ def _check_same_dim(q: np.ndarray, r: np.ndarray, names=("queries", "references"
 
 
 def block_rows(n_cols: int, itemsize: int, block_bytes: int) -> int:
-    """Rows of an (rows, n_cols) score block that fit in ``block_bytes``."""
+    """Rows of an (rows, n_cols) score block that fit in ``block_bytes`` (at least 1).
+
+    The blocking rule of :func:`top_k`, the maps and the tables: memory stays about
+    ``block_bytes`` whatever the number of queries.
+
+    Examples
+    --------
+    >>> block_rows(n_cols=1000, itemsize=4, block_bytes=40_000)
+    10
+    """
     return max(1, block_bytes // max(1, n_cols * itemsize))
 
 
 def iter_blocks(n: int, rows: int) -> Iterator[slice]:
+    """Consecutive slices of at most ``rows`` rows that cover ``range(n)``.
+
+    Examples
+    --------
+    >>> list(iter_blocks(5, 2))
+    [slice(0, 2, None), slice(2, 4, None), slice(4, 5, None)]
+    """
     for start in range(0, n, rows):
         yield slice(start, min(n, start + rows))
 
@@ -116,6 +160,13 @@ def select_top_k(scores: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     -------
     indices : (B, k) int64
     values : (B, k), dtype of ``scores``
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> idx, vals = select_top_k(np.array([[0.2, 0.9, 0.9, 0.1]]), 3)
+    >>> idx, vals  # the tie at 0.9 goes to the lower index
+    (array([[1, 2, 0]]), array([[0.9, 0.9, 0.2]]))
     """
     b, m = scores.shape
     if k == 1:  # argmax returns the first (lowest-index) maximum
@@ -154,6 +205,14 @@ def blocked_top_k(
     ``score_block`` returns the (rows, n_candidates) scores (larger is better) of the
     queries in the slice; only one block is alive at a time, so memory stays at
     about ``block_bytes`` whatever the number of queries.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> scores = np.array([[0.1, 0.5], [0.7, 0.3], [0.2, 0.4]], dtype=np.float32)
+    >>> idx, _ = blocked_top_k(3, 2, lambda rows: scores[rows], 1, block_bytes=8)
+    >>> idx.ravel()  # one query per block of 8 bytes, same answer as in one block
+    array([1, 0, 1])
     """
     rows = block_rows(n_candidates, itemsize, block_bytes)
     indices = np.empty((n_queries, k), dtype=np.int64)
@@ -192,6 +251,14 @@ def top_k(
     -------
     indices : (Q, k) int64 array of reference rows, most similar first.
     similarities : (Q, k) array of ``dtype``: their cosine similarities.
+
+    Examples
+    --------
+    >>> refs = [[1.0, 0.0], [0.0, 1.0], [0.7, 0.7]]
+    >>> idx, sims = top_k([[1.0, 0.1], [0.0, 2.0]], refs, k=2)
+    >>> idx
+    array([[0, 2],
+           [1, 2]])
     """
     q = check_matrix(queries, "queries", dtype=dtype, nonzero_rows=True)
     r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True)

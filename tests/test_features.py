@@ -1,5 +1,4 @@
 import json
-import time
 from pathlib import Path
 
 import numpy as np
@@ -49,7 +48,7 @@ class Counting:
 
     def __call__(self, images):
         self.calls += 1
-        ims = features._as_image_list(images)
+        ims = features.as_image_list(images)
         return np.array(
             [[im.mean() * self.scale, im.std(), im.shape[0], im.shape[1]] for im in ims],
             dtype=np.float32,
@@ -243,13 +242,19 @@ def test_describe_cached_does_not_load_on_hit():
     assert loads == [1, 1]
 
 
-def test_cache_hit_is_fast_for_6700_images():
+def test_cache_hit_for_6700_images_does_not_run_the_extractor(monkeypatch):
+    # a behaviour check, not a wall-clock one: the second call reads the cache
     ims = _images(6700, 32, 64, seed=5)
     ex = PatchNormExtractor()
-    describe(ims, ex, cache=True)
-    t = time.perf_counter()
-    describe(ims, ex, cache=True)
-    assert time.perf_counter() - t < 1.0
+    first = describe(ims, ex, cache=True)
+    calls = []
+    original = PatchNormExtractor.__call__
+    monkeypatch.setattr(PatchNormExtractor, "__call__",
+                        lambda self, *a, **k: calls.append(1) or original(self, *a, **k))
+    again = describe(ims, ex, cache=True)
+    assert calls == [] and np.array_equal(first, again)
+    describe(ims[:10], ex, cache=True)  # new content: the extractor runs
+    assert calls
 
 
 def test_custom_extractor_without_config_cannot_cache():
@@ -280,3 +285,17 @@ def test_default_recall_on_nordland_mini():
     assert len(qry) == 3351
     assert recall >= 0.259, "below the data README's reference figure"
     assert recall >= 0.43, f"the default extractor regressed: {recall:.3f} (measured 0.449)"
+
+
+def test_as_image_list_accepts_batches_and_lists_and_names_bad_input():
+    from hopslite.data.features import as_image_list
+
+    batch = np.zeros((3, 4, 5, 3), dtype=np.uint8)
+    assert [im.shape for im in as_image_list(batch)] == [(4, 5, 3)] * 3
+    assert [im.shape for im in as_image_list([np.zeros((4, 5, 1), np.uint8)])] == [(4, 5)]
+    with pytest.raises(TypeError, match="frames must have dtype uint8"):
+        as_image_list(batch.astype(np.float32), "frames")
+    with pytest.raises(ValueError, match="looks like one colour image"):
+        as_image_list(batch[0])
+    with pytest.raises(ValueError, match="is empty"):
+        as_image_list([])

@@ -123,3 +123,16 @@ def test_random_hypervectors():
     assert set(np.unique(b)) == {-1.0, 1.0}
     with pytest.raises(ValueError, match="kind must be"):
         random_hypervectors(2, 3, kind="binary")
+
+
+def test_normalize_rows_keeps_shape_and_dtype_and_rejects_zero_vectors():
+    from hopslite.hdc import normalize_rows
+
+    sets = np.random.default_rng(3).standard_normal((2, 4, 5)).astype(np.float32)
+    unit = normalize_rows(sets, "sets")
+    assert unit.shape == sets.shape and unit.dtype == np.float32
+    np.testing.assert_allclose(np.linalg.norm(unit, axis=-1), 1.0, rtol=1e-6)
+    np.testing.assert_allclose(unit * np.linalg.norm(sets, axis=-1, keepdims=True), sets, rtol=1e-6)
+    sets[1, 2] = 0
+    with pytest.raises(ValueError, match="sets has all-zero rows"):
+        normalize_rows(sets, "sets")

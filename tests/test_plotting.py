@@ -12,7 +12,18 @@ def test_hops_is_the_papers_blue_and_first_in_the_cycle():
     assert METHOD_COLORS["HOPS"] == HOPS_COLOR
     use_book_style()
     assert mpl.rcParams["axes.prop_cycle"].by_key()["color"][0] == HOPS_COLOR
-    assert len(set(METHOD_COLORS.values())) == len(METHOD_COLORS)
+    # one colour per method: a key and its label (hops, HOPS) share it, no two methods do
+    from hopslite.maps import method_key
+
+    def method(name):
+        try:
+            return method_key(name)
+        except ValueError:
+            return name  # "best single", "theory"
+
+    by_method = {method(name): color for name, color in METHOD_COLORS.items()}
+    assert all(METHOD_COLORS[name] == by_method[method(name)] for name in METHOD_COLORS)
+    assert len(set(by_method.values())) == len(by_method)
 
 
 def test_heatmap_annotates_finite_cells_only():

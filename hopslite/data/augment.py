@@ -15,6 +15,8 @@ import numbers
 
 import numpy as np
 
+from .._optional import optional_import
+
 __all__ = ["darken", "poisson_noise", "down_up"]
 
 # Rec. 709 / sRGB luminance weights of linear RGB.
@@ -197,7 +199,7 @@ def down_up(image, factor: float = 4.0) -> np.ndarray:
     -------
     uint8 array of the same shape as ``image``.
     """
-    import cv2
+    cv2 = optional_import("cv2")
 
     image = _check_image(image)
     factor = _check_number(factor, "factor", low=1.0)

@@ -35,6 +35,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .._optional import optional_import
 from .cache import atomic_path, cache_dir, save_npy_atomic
 
 __all__ = ["Dataset", "load_dataset", "list_datasets", "data_roots", "DEFAULT_DATA_ROOT"]
@@ -132,7 +133,7 @@ def _read_json(path: Path) -> dict:
 
 def _decode(path: Path) -> np.ndarray:
     """Read one image as RGB uint8 (H, W, 3); greyscale becomes 3 equal channels."""
-    import cv2
+    cv2 = optional_import("cv2")
 
     try:
         buf = np.fromfile(path, dtype=np.uint8)
@@ -334,7 +335,7 @@ class Dataset:
             An image cannot be decoded (the message names the file), the sizes differ
             and ``size`` is None, or ``size`` is not two positive integers.
         """
-        import cv2
+        cv2 = optional_import("cv2")
 
         self._check_condition(condition)
         if size is not None:

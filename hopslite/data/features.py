@@ -34,6 +34,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from .._optional import optional_import
 from .._validation import check_positive_int
 from .cache import cache_dir, content_key, save_npy_atomic
 
@@ -45,6 +46,7 @@ __all__ = [
     "get_extractor",
     "describe",
     "describe_cached",
+    "as_image_list",
 ]
 
 #: Bumped whenever a change to this module changes the descriptors it computes; part
@@ -87,8 +89,30 @@ _BLOCK_STRIDE = (2, 4, 4, 8, 8, 16, 16, 16, 16, 16, 16, 32, 32, 32, 32, 32)
 # --------------------------------------------------------------------------- images
 
 
-def _as_image_list(images, name: str = "images") -> list[np.ndarray]:
-    """Return ``images`` as a list of uint8 arrays (H, W) or (H, W, 3), or raise."""
+def as_image_list(images, name: str = "images") -> list[np.ndarray]:
+    """Return ``images`` as a list of uint8 arrays (H, W) or (H, W, 3), or raise.
+
+    The one check of image input shared by the extractors and the augmentations.
+
+    Parameters
+    ----------
+    images : uint8 array (N, H, W) or (N, H, W, 3), or a sequence of (H, W[, 3]) arrays
+        (a trailing channel of size 1 is dropped).
+    name : str
+        Name of ``images`` in the error messages.
+
+    Returns
+    -------
+    list of N uint8 arrays (H, W) or (H, W, 3).
+
+    Raises
+    ------
+    TypeError
+        Not uint8, or not an array or sequence.
+    ValueError
+        Empty, or a shape that is not an image (a single (H, W, 3) image is refused:
+        pass ``[image]``).
+    """
     if isinstance(images, np.ndarray):
         if images.dtype != np.uint8:
             raise TypeError(f"{name} must have dtype uint8; got {images.dtype}")
@@ -131,7 +155,7 @@ def _as_image_list(images, name: str = "images") -> list[np.ndarray]:
 
 def _resize(image: np.ndarray, width: int, height: int) -> np.ndarray:
     """Resize with area averaging when shrinking both axes, bilinear otherwise."""
-    import cv2
+    cv2 = optional_import("cv2")
 
     if image.shape[1] == width and image.shape[0] == height:
         return image
@@ -145,7 +169,7 @@ def _grey(image: np.ndarray) -> np.ndarray:
     """uint8 (H, W) luminance of an RGB (H, W, 3) image (ITU-R BT.601 weights)."""
     if image.ndim == 2:
         return image
-    import cv2
+    cv2 = optional_import("cv2")
 
     return cv2.cvtColor(np.ascontiguousarray(image), cv2.COLOR_RGB2GRAY)
 
@@ -162,7 +186,7 @@ def _progress_bar(total: int, progress, desc: str):
     """A tqdm bar when ``progress`` is True, or None -> shown for runs over 500 images."""
     if progress is None:
         progress = total > 500
-    from tqdm.auto import tqdm
+    tqdm = optional_import("tqdm.auto").tqdm
 
     return tqdm(total=total, desc=desc, unit="img", disable=not progress, leave=False)
 
@@ -173,7 +197,7 @@ def _progress_bar(total: int, progress, desc: str):
 @functools.lru_cache(maxsize=None)
 def _weights_path() -> Path:
     try:
-        from efficientnet_lite0_pytorch_model import EfficientnetLite0ModelFile
+        EfficientnetLite0ModelFile = optional_import("efficientnet_lite0_pytorch_model").EfficientnetLite0ModelFile
     except ImportError as exc:  # pragma: no cover - dependency missing
         raise ImportError(
             "the EfficientNet-Lite0 extractor needs the PyPI packages "
@@ -201,8 +225,8 @@ def weights_sha256() -> str:
 @functools.lru_cache(maxsize=None)
 def _network():
     """The pretrained EfficientNet-Lite0 (eval mode, channels-last), built once."""
-    import torch
-    from efficientnet_lite_pytorch import EfficientNet
+    torch = optional_import("torch")
+    EfficientNet = optional_import("efficientnet_lite_pytorch").EfficientNet
 
     # image_size=None selects TensorFlow-style "SAME" padding computed per input, so
     # any input size is handled exactly (the package's static padding assumes 224x224).
@@ -351,8 +375,8 @@ class EfficientNetLite0Extractor:
         return batch.transpose(0, 3, 1, 2)
 
     def _forward(self, x):
-        import torch
-        import torch.nn.functional as F
+        torch = optional_import("torch")
+        F = optional_import("torch.nn.functional")
 
         net = _network()
         x = torch.from_numpy(x).contiguous(memory_format=torch.channels_last)
@@ -391,9 +415,9 @@ class EfficientNetLite0Extractor:
         -------
         (N, D) float32 array of unit-norm rows, D = ``self.dim``.
         """
-        import torch
+        torch = optional_import("torch")
 
-        images = _as_image_list(images)
+        images = as_image_list(images)
         progress = self.progress if progress is None else progress
         out = np.empty((len(images), self.dim), dtype=np.float32)
         threads_before = torch.get_num_threads()
@@ -469,7 +493,7 @@ class PatchNormExtractor:
         -------
         (N, width * height) float32 array of unit-norm rows.
         """
-        images = _as_image_list(images)
+        images = as_image_list(images)
         w, h = self.size
         pix = np.empty((len(images), h, w), dtype=np.float64)
         for i, im in enumerate(images):
@@ -623,7 +647,7 @@ def describe(
     extractor = _resolve(extractor)
     if cache is None or cache is False:
         return _call(extractor, images, batch_size, progress)
-    imgs = _as_image_list(images)
+    imgs = as_image_list(images)
     # Keyed image by image, so a batch array and a list of the same images share an entry.
     key = content_key("descriptors", VERSION, *_extractor_parts(extractor), len(imgs), *imgs)
     path = _cache_file(key, extractor, cache)

@@ -25,7 +25,7 @@ import numpy as np
 
 from . import augment
 from .cache import content_key
-from .features import _as_image_list, describe, describe_cached
+from .features import as_image_list, describe, describe_cached
 
 __all__ = ["AUGMENTATIONS", "augmentation_params", "augment_images", "augmented_sets",
            "describe_augmented"]
@@ -115,7 +115,7 @@ def augment_images(images, name: str, *, seed: int = 0, params: Mapping | None =
     """
     seed = _check_seed(seed)
     kwargs = augmentation_params(name, params)
-    imgs = _as_image_list(images)
+    imgs = as_image_list(images)
     fn = AUGMENTATIONS[name]
     takes_seed = "seed" in inspect.signature(fn).parameters
     out = [fn(im, seed=_image_seed(seed, name, i), **kwargs) if takes_seed else fn(im, **kwargs)
@@ -221,7 +221,7 @@ def describe_augmented(
     seed = _check_seed(seed)
     if original is not None and original in names:
         raise ValueError(f"original={original!r} clashes with an augmentation name")
-    imgs = _as_image_list(images)
+    imgs = as_image_list(images)
     source = content_key("synthetic-source", len(imgs), *imgs)
     out: dict[str, np.ndarray] = {}
     if original is not None:

@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._optional import optional_import
 from .._validation import check_positive_int
 from .cache import atomic_dir, cache_dir, content_key
 from .datasets import Dataset
@@ -244,7 +245,7 @@ class _Layer:
         self.paint(self._region(x0, y0, x1, y1), None, rgb, mat, oid)
 
     def _shape_mask(self, bbox, draw):
-        import cv2
+        cv2 = optional_import("cv2")
 
         x0, y0, x1, y1 = (int(math.floor(bbox[0])), int(math.floor(bbox[1])),
                           int(math.ceil(bbox[2])) + 1, int(math.ceil(bbox[3])) + 1)
@@ -274,7 +275,7 @@ class _Layer:
 
     def branches(self, cx, top, bottom, spread, rng, n):
         """Draw the bare branches of a deciduous crown into the branch mask."""
-        import cv2
+        cv2 = optional_import("cv2")
 
         oy = self.y0
         for _ in range(n):
@@ -287,7 +288,7 @@ class _Layer:
 
     def finish(self, rng, texture: bool = True) -> None:
         """Add texture: smooth plus fine noise, scaled per material."""
-        import cv2
+        cv2 = optional_import("cv2")
 
         if not texture:
             return
@@ -481,7 +482,7 @@ def _urban_scene(rng, lengths):
 
 
 def _railway_scene(rng, lengths):
-    import cv2
+    cv2 = optional_import("cv2")
 
     far, mid, near = (_Layer(lengths[0], 0.12, 6.0), _Layer(lengths[1], 1.0, 1.2),
                       _Layer(lengths[2], 1.5, 0.4))
@@ -555,7 +556,7 @@ def _railway_scene(rng, lengths):
 
 
 def _forest_scene(rng, lengths):
-    import cv2
+    cv2 = optional_import("cv2")
 
     far, mid, near = (_Layer(lengths[0], 0.2, 4.0), _Layer(lengths[1], 1.0, 1.0),
                       _Layer(lengths[2], 1.4, 0.35))
@@ -709,7 +710,7 @@ def _bake(layer: _Layer, cond: dict, salt: int):
     glow : (height, L) uint8 or None
         Additive halo around lamps, lit windows and car lights.
     """
-    import cv2
+    cv2 = optional_import("cv2")
 
     p = layer.prep()
     idx = p["idx"]
@@ -781,7 +782,7 @@ def _bake(layer: _Layer, cond: dict, salt: int):
 
 def _sky(length: int, cond: dict, rng) -> np.ndarray:
     """Sky strip (HS, L, 3) uint8: vertical gradient and clouds."""
-    import cv2
+    cv2 = optional_import("cv2")
 
     t = (np.arange(_HS, dtype=np.float32) / (_HS * 0.75)).clip(0, 1)[:, None, None]
     top, hor = (np.asarray(c, np.float32) for c in cond["sky"])
@@ -799,7 +800,7 @@ def _sky(length: int, cond: dict, rng) -> np.ndarray:
 
 def _warp(strip: np.ndarray, cx: float, cy: float, scale: float, roll: float, border, value=0):
     """Crop a (H, W) view centred at (cx, cy) of ``strip`` at ``scale`` and ``roll`` (rad)."""
-    import cv2
+    cv2 = optional_import("cv2")
 
     half = int((_W / scale) * 0.75 + 4)
     x0 = max(int(cx) - half, 0)
@@ -825,7 +826,7 @@ class _Renderer:
     """Renders views of one scene under one condition (one traverse)."""
 
     def __init__(self, scene: _Scene, cond_name: str, cond: dict, seed: int):
-        import cv2
+        cv2 = optional_import("cv2")
 
         self.cond = cond
         rng = _seed(seed, scene.preset, "traverse", cond_name)
@@ -858,7 +859,7 @@ class _Renderer:
         self._cv2 = cv2
 
     def _effect_banks(self, rng, n=12):
-        import cv2
+        cv2 = optional_import("cv2")
 
         cond = self.cond
         banks = {"noise": rng.standard_normal((n, _H, _W, 3), dtype=np.float32) * np.float32(cond["noise"])}
@@ -949,7 +950,7 @@ _JPEG_QUALITY = 92
 def _write_image(path: Path, rgb: np.ndarray) -> None:
     """Write an RGB uint8 image as JPEG (quality 92; lossless PNG would be 5x larger
     and 8x slower to encode, because of the sensor noise)."""
-    import cv2
+    cv2 = optional_import("cv2")
 
     ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(rgb[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, _JPEG_QUALITY])
     if not ok:  # pragma: no cover
@@ -973,7 +974,7 @@ def _run_parallel(fn, jobs) -> list:
     off meanwhile (its per-call overhead exceeds the gain on 160x120 images). Returns
     the results in the order of ``jobs``.
     """
-    import cv2
+    cv2 = optional_import("cv2")
     from concurrent.futures import ThreadPoolExecutor
 
     workers = max(1, min(len(jobs), os.cpu_count() or 1, 4))

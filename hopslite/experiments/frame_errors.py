@@ -24,6 +24,7 @@ from typing import Mapping
 
 import numpy as np
 
+from .._optional import optional_import
 from .._validation import check_labels, check_positive_int, check_tolerance
 
 __all__ = ["ERROR_CLASSES", "classify_errors", "error_transitions", "error_summary", "error_histogram"]
@@ -90,7 +91,7 @@ def error_transitions(before, after, near: int, *, percent: bool = True):
     class did not change. Row sums are the class shares of ``before``, column sums
     those of ``after``.
     """
-    import pandas as pd
+    pd = optional_import("pandas")
 
     before = _check_errors(before, "before")
     after = _check_errors(after, "after")
@@ -130,7 +131,7 @@ def error_summary(errors: Mapping[str, object], near: int, tolerance: int = 0):
     ``"near (%)"``, ``"far (%)"`` (summing to 100), ``"within tolerance (%)"`` and
     ``"median |error| (frames)"``.
     """
-    import pandas as pd
+    pd = optional_import("pandas")
 
     if not isinstance(errors, Mapping) or not errors:
         raise TypeError(

@@ -15,6 +15,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from .._optional import optional_import
 from .._validation import check_matrix, check_positive_int
 from ..similarity import cosine_similarity, top_k
 
@@ -237,7 +238,7 @@ def identification_accuracy(
     ``accuracy`` (fraction), ``n_queries`` and ``predicted`` (the (S,) counts of
     queries assigned to each dataset).
     """
-    import pandas as pd
+    pd = optional_import("pandas")
 
     datasets = _check_datasets(datasets)
     if queries is None:
@@ -296,7 +297,7 @@ def identification_table(results) -> "pandas.DataFrame":
     columns (method, "mean") and (method, "std"); the std of the deterministic HOPS
     signature is 0.
     """
-    import pandas as pd
+    pd = optional_import("pandas")
 
     need = {"dataset", "condition", "method", "accuracy"}
     if not isinstance(results, pd.DataFrame) or not need <= set(results.columns):

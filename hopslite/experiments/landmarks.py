@@ -19,6 +19,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .._optional import optional_import
 from .._validation import check_labels, check_matrix, check_positive_int
 from ..hdc import PlaceSignatures, gaussian_projection, project
 from ..maps import SingleReference
@@ -142,7 +143,7 @@ def compression_table(
     ``memory_mib`` (float32), ``recall@1`` and ``recall_std`` (percent; 0 for the
     deterministic rows).
     """
-    import pandas as pd
+    pd = optional_import("pandas")
 
     refs, r_lab = _check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
     queries, q_lab = _check_descriptors_labels(query_desc, query_labels, "query_desc")

@@ -17,14 +17,17 @@ from __future__ import annotations
 from typing import Mapping, Sequence
 
 import numpy as np
-import pandas as pd
 
+from .._optional import optional_import
 from .._validation import check_condition_sets, check_matrix, check_positive_int
 from ..hdc import gaussian_projection, project
-from ..maps import HOPS, SingleReference
+from ..maps import BEST_SINGLE, HOPS, METHOD_LABELS, SingleReference
 from ..metrics import recall_at_n
 
 __all__ = ["best_single_reference", "projection_sweep", "smallest_matching_dim"]
+
+
+_HOPS = METHOD_LABELS["hops"]  # the method column holds the printed labels
 
 
 def _check_queries(queries, known) -> list[str]:
@@ -74,7 +77,7 @@ def projection_sweep(
     *,
     tolerance: int = 0,
     n: int = 1,
-    methods: Sequence[str] = ("best single", "HOPS"),
+    methods: Sequence[str] = (BEST_SINGLE, METHOD_LABELS["hops"]),
     all_singles: bool = False,
     dataset: str = "",
 ) -> pd.DataFrame:
@@ -112,6 +115,7 @@ def projection_sweep(
     ``reference`` (the single reference condition, or "all others"), ``recall``
     (fraction), ``full_dim`` (D), ``n_references`` (K) and ``projected`` (bool).
     """
+    pd = optional_import("pandas")
     sets = check_condition_sets(descriptors)
     queries = _check_queries(queries, sets)
     n = check_positive_int(n, "n")
@@ -121,7 +125,7 @@ def projection_sweep(
     if not dims or not seeds:
         raise ValueError("dims and seeds must each hold at least one value")
     methods = [methods] if isinstance(methods, str) else list(methods)
-    if not set(methods) <= {"best single", "HOPS"} or len(set(methods)) != len(methods):
+    if not set(methods) <= {BEST_SINGLE, _HOPS} or len(set(methods)) != len(methods):
         raise ValueError(f"methods must be distinct names from ['best single', 'HOPS']; got {methods}")
     best = {q: best_single_reference(sets, q, tolerance=tolerance, n=n)[0] for q in queries}
 
@@ -139,10 +143,10 @@ def projection_sweep(
             for q in queries:
                 others = [c for c in sets if c != q]
                 maps = {}
-                if "best single" in methods:
-                    maps["best single"] = (best[q], SingleReference(projected[best[q]]))
-                if "HOPS" in methods:
-                    maps["HOPS"] = ("all others", HOPS([projected[c] for c in others]))
+                if BEST_SINGLE in methods:
+                    maps[BEST_SINGLE] = (best[q], SingleReference(projected[best[q]]))
+                if _HOPS in methods:
+                    maps[_HOPS] = ("all others", HOPS([projected[c] for c in others]))
                 if all_singles:
                     maps.update({f"single: {c}": (c, SingleReference(projected[c])) for c in others})
                 for method, (reference, ref_map) in maps.items():
@@ -155,7 +159,7 @@ def projection_sweep(
     return pd.DataFrame(rows)
 
 
-def smallest_matching_dim(sweep: pd.DataFrame, *, method: str = "HOPS", target: str = "best single",
+def smallest_matching_dim(sweep: pd.DataFrame, *, method: str = METHOD_LABELS["hops"], target: str = BEST_SINGLE,
                           atol: float = 1e-9) -> pd.DataFrame:
     """Smallest projected dimension at which ``method`` still matches full-size ``target``.
 
@@ -178,6 +182,7 @@ def smallest_matching_dim(sweep: pd.DataFrame, *, method: str = "HOPS", target: 
     (fraction), ``smallest_dim`` (NaN when ``method`` never matches, not even at full
     size), ``full_dim`` and ``reduction_percent`` = 100 (1 - smallest_dim / D).
     """
+    pd = optional_import("pandas")
     need = {"dataset", "query", "dim", "seed", "method", "recall", "full_dim"}
     if not isinstance(sweep, pd.DataFrame) or not need <= set(sweep.columns):
         raise ValueError(f"sweep must be a DataFrame from projection_sweep with columns {sorted(need)}")

@@ -19,8 +19,8 @@ import time
 from typing import Sequence
 
 import numpy as np
-import pandas as pd
 
+from .._optional import optional_import
 from .._validation import check_matrix, check_positive_int
 from ..maps import build_map, memory_bytes, method_key, vectors_per_place
 from ..metrics import recall_at_n
@@ -236,6 +236,7 @@ def time_maps(
     ``n_sets``, ``dim``, ``n_queries``, ``seconds`` (best total for the Q queries),
     ``ms_per_query``, ``memory_bytes``, ``dot_products_per_query``.
     """
+    pd = optional_import("pandas")
     methods = _check_methods(methods)
     ms = [check_positive_int(m, "n_places") for m in np.atleast_1d(n_places).tolist()]
     ks = [check_positive_int(k, "n_sets") for k in np.atleast_1d(n_sets).tolist()]
@@ -365,6 +366,7 @@ def extrapolate(
     (flops / flops_per_second; float32 only, NaN for other codes, whose distance is
     not a floating-point product), ``latency_seconds`` (memory / bytes_per_second).
     """
+    pd = optional_import("pandas")
     methods = _check_methods(methods)
     codes = {"float32": 4.0, "1-bit": 1 / 8} if bytes_per_value is None else dict(bytes_per_value)
     if flops_per_second <= 0 or bytes_per_second <= 0 or ram_bytes <= 0:

@@ -32,6 +32,7 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
+from .._optional import optional_import
 from .._validation import check_condition_sets, check_nonzero_norms, check_positive_int, check_tolerance
 from ..maps import HOPS, METHOD_LABELS, DistanceMatrixAggregation, Pooling, method_key, method_label
 from ..metrics import recall_at_n
@@ -202,7 +203,7 @@ def multi_reference_table(
     >>> bool(np.isnan(t.recall.loc["a", "a"]))
     True
     """
-    import pandas as pd
+    pd = optional_import("pandas")
 
     descs = check_condition_sets(descriptors)
     conds = list(descs)
@@ -325,7 +326,7 @@ class MultiReferenceTable:
     @property
     def best_single(self):
         """pandas.Series (query conditions,): the best single-reference recall per query."""
-        import pandas as pd
+        pd = optional_import("pandas")
 
         if not self.single_rows:
             return pd.Series(np.nan, index=self.recall.columns, name="best single")
@@ -334,7 +335,7 @@ class MultiReferenceTable:
     @property
     def best_multi(self):
         """pandas.Series (query conditions,): the best multi-reference recall per query."""
-        import pandas as pd
+        pd = optional_import("pandas")
 
         if not self.multi_rows:
             return pd.Series(np.nan, index=self.recall.columns, name="best multi")
@@ -411,7 +412,7 @@ class MultiReferenceTable:
     # -- data views (the formatted views are in hopslite.report.multi_reference) ------
     def frame(self, oracle: bool = False):
         """The recall DataFrame, with the oracle appended as a last row :data:`ORACLE_ROW` if asked."""
-        import pandas as pd
+        pd = optional_import("pandas")
 
         if not oracle:
             return self.recall
@@ -470,7 +471,7 @@ def fusion_progression(
     and ``hops`` (Recall@n of the HOPS signatures of the first ``n_fused`` sets), all
     in percent. Row 1 has ``hops == single``.
     """
-    import pandas as pd
+    pd = optional_import("pandas")
 
     descs = check_condition_sets(descriptors)
     conds = list(descs)

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import check_matrix, check_positive_int, check_reference_sets
-from ..hdc import PlaceSignatures, _normalize_rows, bind, bundle
+from ..hdc import PlaceSignatures, normalize_rows, bind, bundle
 from ..maps import ReferenceMap
 from .tables import multi_reference_table
 from ..similarity import DEFAULT_BLOCK_BYTES, blocked_top_k
@@ -78,7 +78,7 @@ def weighted_bundle(reference_sets, weights, *, normalize_inputs: bool = False) 
     sets = check_reference_sets(reference_sets)
     w = _check_weights(weights, sets.shape[0])
     if normalize_inputs:
-        sets = _normalize_rows(sets, "reference_sets")
+        sets = normalize_rows(sets, "reference_sets")
     return bundle(sets * w.astype(np.float32)[:, None, None])
 
 
@@ -123,7 +123,7 @@ def consensus_weights(reference_sets) -> np.ndarray:
     (K,) float64 array of weights, normalised to sum to K.
     """
     sets = check_reference_sets(reference_sets, min_sets=2)
-    unit = _normalize_rows(sets, "reference_sets")
+    unit = normalize_rows(sets, "reference_sets")
     var = ((unit - unit.mean(axis=0)) ** 2).sum(axis=2).mean(axis=1).astype(np.float64)
     if np.any(var == 0):
         return np.ones(sets.shape[0])
@@ -502,7 +502,7 @@ def superpose_maps(signatures, keys=None, *, normalize: bool = True) -> np.ndarr
     """
     sets = check_reference_sets(signatures, "signatures")
     if normalize:
-        sets = _normalize_rows(sets, "signatures")
+        sets = normalize_rows(sets, "signatures")
     if keys is not None:
         k = check_matrix(keys, "keys", n_cols=sets.shape[2])
         if k.shape[0] != sets.shape[0]:

@@ -22,6 +22,7 @@ import numbers
 import re
 from typing import Mapping
 
+from .._optional import optional_import
 from ..experiments.tables import MultiReferenceTable
 from . import multi_reference
 from .markdown import pipe_table
@@ -148,7 +149,7 @@ def table(data, caption: str, *, name: str, fmt: str | Mapping[str, str] = "{:.1
         return NumberedTable(header, rows, caption=caption, name=name,
                              html_body=multi_reference.styled(data, decimals, oracle=oracle).to_html())
 
-    import pandas as pd
+    pd = optional_import("pandas")
 
     if isinstance(data, pd.Series):
         data = data.to_frame()

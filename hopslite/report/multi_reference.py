@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from .._optional import optional_import
 from .markdown import pipe_table
 from .plotting import HOPS_COLOR
 
@@ -129,7 +130,7 @@ def styled(table, decimals: int = 1, *, oracle: bool = False):
     (#1f77b4, matplotlib ``tab:blue``). With ``oracle`` a last, italic row
     ``ORACLE_ROW`` gives ``table.oracle`` (never underlined or bold).
     """
-    import pandas as pd
+    pd = optional_import("pandas")
 
     underline, bold = table.marks()
     css = np.full(underline.shape, "", dtype=object)

@@ -6,21 +6,31 @@ keeps HOPS that colour and gives the other methods the colours below.
 
 from __future__ import annotations
 
+from .._optional import optional_import
+from ..maps import BEST_SINGLE, METHOD_LABELS
+
 __all__ = ["METHOD_COLORS", "HOPS_COLOR", "CORRECT_COLOR", "WRONG_COLOR", "use_book_style", "heatmap", "show_matches"]
 
 #: The paper's HOPS colour, RGB(31, 119, 180).
 HOPS_COLOR = "#1f77b4"
 
-#: Colour per method, shared by every figure of the book.
-METHOD_COLORS = {
-    "HOPS": HOPS_COLOR,
+_KEY_COLORS = {
+    "hops": HOPS_COLOR,
     "single": "#7f7f7f",  # tab:gray
-    "best single": "#2c2c2c",
     "pooling": "#ff7f0e",  # tab:orange
     "dmat mean": "#2ca02c",  # tab:green
     "dmat min": "#9467bd",  # tab:purple
     "dmat max": "#8c564b",  # tab:brown
     "dmat median": "#e377c2",  # tab:pink
+}
+
+#: Colour per method, shared by every figure of the book: by the method's key and by
+#: its label in :data:`hopslite.maps.METHOD_LABELS` (``"hops"`` and ``"HOPS"``), plus
+#: the best single reference and theory curves.
+METHOD_COLORS = {
+    **_KEY_COLORS,
+    **{METHOD_LABELS[k]: c for k, c in _KEY_COLORS.items()},
+    BEST_SINGLE: "#2c2c2c",
     "theory": "#d62728",  # tab:red
 }
 
@@ -42,7 +52,7 @@ _STYLE = {
 
 def use_book_style() -> None:
     """Apply the book's matplotlib style (call once in a chapter's setup cell)."""
-    import matplotlib as mpl
+    mpl = optional_import("matplotlib")
 
     mpl.rcParams.update(_STYLE)
     mpl.rcParams["axes.prop_cycle"] = mpl.cycler(
@@ -69,7 +79,7 @@ def heatmap(values, row_labels, col_labels, *, ax=None, fmt="{:.1f}", cmap="viri
     -------
     The matplotlib ``AxesImage``.
     """
-    import matplotlib.pyplot as plt
+    plt = optional_import("matplotlib.pyplot")
     import numpy as np
 
     values = np.asarray(values, dtype=float)
@@ -111,7 +121,7 @@ def show_matches(queries, matches, truths, correct, *, titles=("query", "best ma
     -------
     The matplotlib ``Figure``.
     """
-    import matplotlib.pyplot as plt
+    plt = optional_import("matplotlib.pyplot")
 
     n = len(queries)
     if not (len(matches) == len(truths) == len(correct) == n) or n == 0:
