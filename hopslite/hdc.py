@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_matrix, check_positive_int, check_reference_sets
+from ._validation import check_matrix, check_nonzero_norms, check_positive_int, check_reference_sets
 
 __all__ = [
     "random_hypervectors",
@@ -49,8 +49,7 @@ def normalize_rows(x: np.ndarray, name: str = "x") -> np.ndarray:
            [0. , 1. ]])
     """
     norms = np.linalg.norm(x, axis=-1, keepdims=True)
-    if np.any(norms == 0):
-        raise ValueError(f"{name} has all-zero rows; they cannot be L2-normalised")
+    check_nonzero_norms(norms[..., 0], name)
     return x / norms
 
 

@@ -134,5 +134,5 @@ def test_normalize_rows_keeps_shape_and_dtype_and_rejects_zero_vectors():
     np.testing.assert_allclose(np.linalg.norm(unit, axis=-1), 1.0, rtol=1e-6)
     np.testing.assert_allclose(unit * np.linalg.norm(sets, axis=-1, keepdims=True), sets, rtol=1e-6)
     sets[1, 2] = 0
-    with pytest.raises(ValueError, match="sets has all-zero rows"):
+    with pytest.raises(ValueError, match=r"sets has all-zero descriptors .* index \(1, 2\)"):
         normalize_rows(sets, "sets")
