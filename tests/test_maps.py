@@ -116,3 +116,56 @@ def test_bad_input():
         DistanceMatrixAggregation([np.ones((2, 3)), np.zeros((2, 3))])
     with pytest.raises(ValueError, match="queries has 1 all-zero rows"):
         SingleReference(np.ones((2, 3))).rank(np.zeros((1, 3)))
+
+
+def test_scores_from_similarities_rank_like_the_maps():
+    """The scoring the tables use is the scoring behind every map's rank()."""
+    import hopslite as hl
+    from hopslite.similarity import select_top_k
+
+    rng = np.random.default_rng(7)
+    places = rng.standard_normal((60, 24)).astype(np.float32)
+    sets = places + 0.9 * rng.standard_normal((3, 60, 24)).astype(np.float32)
+    queries = places + 0.9 * rng.standard_normal((60, 24)).astype(np.float32)
+    sims = np.stack([cosine_similarity(queries, s) for s in sets])  # (K, Q, M)
+    norms = np.linalg.norm(sets, axis=2)
+    cases = {
+        "hops": (HOPS(sets), HOPS.scores_from_similarities(sims, norms, np.linalg.norm(sets.sum(0), axis=1))),
+        "pooling": (Pooling(sets), Pooling.scores_from_similarities(sims)),
+    }
+    for r in hl.maps.REDUCTIONS:
+        cases[r] = (DistanceMatrixAggregation(sets, r), DistanceMatrixAggregation.scores_from_similarities(sims, r))
+    for name, (ref_map, scores) in cases.items():
+        assert scores.shape == (60, 60) and scores.dtype == np.float32, name
+        np.testing.assert_array_equal(select_top_k(scores, 5)[0], ref_map.rank(queries, k=5), err_msg=name)
+
+
+def test_the_table_path_calls_the_maps_scoring(monkeypatch):
+    import hopslite as hl
+
+    rng = np.random.default_rng(8)
+    d = {c: rng.standard_normal((30, 8)) for c in "abc"}
+    calls = []
+    for cls in (HOPS, Pooling, DistanceMatrixAggregation):
+        original = cls.scores_from_similarities
+        monkeypatch.setattr(cls, "scores_from_similarities",
+                            staticmethod(lambda *a, _o=original, _c=cls, **k: calls.append(_c.__name__) or _o(*a, **k)))
+    hl.multi_reference_table(d, methods=["single", "dmat median", "pooling", "hops"])
+    assert {"HOPS", "Pooling", "DistanceMatrixAggregation"} == set(calls)
+
+
+def test_the_method_registry_names_every_map_once():
+    from hopslite.maps import METHOD_LABELS, build_map, method_key, method_label, memory_bytes
+
+    assert method_key("dMat-Mean") == method_key("dmat") == "dmat mean"
+    assert method_label("HOPS") == method_label("hops") == "HOPS"
+    with pytest.raises(ValueError, match="unknown method 'hop'; choose from"):
+        method_key("hop")
+    with pytest.raises(TypeError, match="must be a string"):
+        method_key(3)
+    sets = np.random.default_rng(9).standard_normal((3, 10, 4)).astype(np.float32)
+    for key in METHOD_LABELS:
+        m = build_map(key, sets)
+        assert m.memory_bytes == memory_bytes(10, 3, 4, key), key
+    assert type(build_map("single", sets)) is SingleReference
+    np.testing.assert_array_equal(build_map("single", sets).references, sets[0])

@@ -10,8 +10,9 @@ measures Recall@N of
 
 The result, a :class:`MultiReferenceTable`, knows the best single reference per
 query, the oracle a perfect reference-set selector would reach, the win counts of the
-paper's captions, and prints itself as Markdown, LaTeX (booktabs), CSV or a pandas
-Styler. :func:`fusion_progression` follows HOPS as reference sets are fused one at a
+paper's captions, and which cells the paper marks; it writes CSV itself, and
+:mod:`hopslite.report.multi_reference` writes it as Markdown, LaTeX (booktabs) or a
+pandas Styler. :func:`fusion_progression` follows HOPS as reference sets are fused one at a
 time (paper Fig. 2); :func:`from_stored` reads a dataset's stored descriptors.
 
 Implementation note: every table cell derives from the cosine similarity matrices
@@ -19,10 +20,12 @@ between pairs of conditions. Each (M, M) matrix is computed once, shared by the
 single-reference rows and by every multi-reference method, and by both directions of
 the pair (``cos(a, b) = cos(b, a).T``), so a K-condition table costs K (K - 1) / 2
 matrix products of (M, D) by (D, M). HOPS scores follow from the same matrices,
-because ``cos(q, sum_k r_k) = sum_k |r_k| cos(q, r_k) / |sum_k r_k|``. The results equal
-those of :class:`~hopslite.maps.HOPS`, :class:`~hopslite.maps.Pooling` and
-:class:`~hopslite.maps.DistanceMatrixAggregation` (the tests check it), up to float32
-rounding in near-exact ties.
+because ``cos(q, sum_k r_k) = sum_k |r_k| cos(q, r_k) / |sum_k r_k|``. The scores are
+computed by the maps' own code, ``scores_from_similarities`` of
+:class:`~hopslite.maps.HOPS`, :class:`~hopslite.maps.Pooling` and
+:class:`~hopslite.maps.DistanceMatrixAggregation`, on these shared matrices; the
+rankings equal the maps' ``rank`` (the tests check it) up to float32 rounding in
+near-exact ties (the maps compute their similarities block by block).
 """
 
 from __future__ import annotations
@@ -44,8 +47,8 @@ __all__ = ["MultiReferenceTable", "multi_reference_table", "fusion_progression",
 #: The rows of a table when ``methods`` is not given: the paper's Tables 1-3.
 DEFAULT_METHODS = ("single", "dmat mean", "pooling", "hops")
 
-#: Label of the optional last row of :meth:`MultiReferenceTable.styled` and
-#: :meth:`MultiReferenceTable.to_markdown`: the oracle ceiling.
+#: Label of the optional last row of :meth:`MultiReferenceTable.frame` (and of
+#: ``hopslite.report.multi_reference.styled`` and ``to_markdown``): the oracle ceiling.
 ORACLE_ROW = "oracle (any single)"
 
 
