@@ -17,6 +17,9 @@ stops matching (or starts matching too much) is visible.
 
 - ``ADDRESS``, everywhere: object addresses in reprs (``at 0x7f...``), which change
   with every process.
+- ``STYLER_ID``, everywhere: the id pandas gives every Styler's HTML table
+  (``T_`` and five random hex digits, from ``uuid4``: ``id="T_3fa1c"``,
+  ``#T_3fa1c_row0_col1``); the cells, values and styles around it are compared.
 - ``TIMING_CELLS``: the cells that print wall-clock measurements (query times,
   GFLOP/s, seconds); in them every number is masked, and their words, captions,
   column and row labels are still compared. A cell is listed by notebook and cell id,
@@ -38,6 +41,9 @@ TEXT_MIMES = ("text/plain", "text/markdown", "text/html")
 
 #: Object addresses in reprs: ``<Figure ... at 0x7f3a...>``, ``<...Styler at 0x...>``.
 ADDRESS = re.compile(r"\bat 0x[0-9a-fA-F]+")
+
+#: pandas Styler's random table id (``Styler(uuid=None)`` draws ``uuid4().hex[:5]``).
+STYLER_ID = re.compile(r"\bT_[0-9a-f]{5}(?=[_\"\s])")
 
 #: A number as printed: digits with optional thousands separators, decimals, exponent.
 NUMBER = re.compile(r"[-+\u2212]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:[eE][-+]?\d+)?")
@@ -84,6 +90,9 @@ class Masker:
         text, n = ADDRESS.subn("at <masked>", text)
         if n:
             self.counts[("ADDRESS", notebook, cell_id)] += n
+        text, n = STYLER_ID.subn("T_<masked>", text)
+        if n:
+            self.counts[("STYLER_ID", notebook, cell_id)] += n
         if (notebook, cell_id) in self.timing_cells:
             text, n = NUMBER.subn("<masked>", text)
             if n:
