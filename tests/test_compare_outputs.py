@@ -71,14 +71,14 @@ def test_object_addresses_are_masked_and_counted(tmp_path):
     n, text = _run(tmp_path, [_cell("c1", _result(text_plain="<Styler at 0x7f00aa>"))],
                    [_cell("c1", _result(text_plain="<Styler at 0x7f11bb>"))])
     assert n == 0
-    assert "masked by ADDRESS: 2 in ch.ipynb cell c1" in text
+    assert "masked by ADDRESS: 2 in ch.ipynb" in text
 
 
 def test_styler_ids_are_masked_but_their_cells_compared(tmp_path):
     html = '<style>#T_{0}_row0_col0 {{color: red}}</style><table id="T_{0}"><td id="T_{0}_row0_col0">{1}</td>'
     n, text = _run(tmp_path, [_cell("c1", _result(text_html=html.format("3fa1c", "45.9")))],
                    [_cell("c1", _result(text_html=html.format("b0e27", "45.9")))])
-    assert n == 0 and "masked by STYLER_ID: 6 in ch.ipynb cell c1" in text
+    assert n == 0 and "masked by STYLER_ID: 6 in ch.ipynb" in text
     n, _ = _run(tmp_path, [_cell("c1", _result(text_html=html.format("3fa1c", "45.9")))],
                 [_cell("c1", _result(text_html=html.format("b0e27", "45.8")))])
     assert n == 1

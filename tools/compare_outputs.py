@@ -12,7 +12,8 @@ summary, and the exit status is 1 when anything differs, else 0.
 
 Outputs that legitimately change between two runs are masked by the explicit rules
 below, never by skipping a cell. Each rule names the text it replaces with
-``<masked>``; the summary counts every replacement, per rule and cell, so a mask that
+``<masked>``; the summary counts every replacement, per rule and notebook (per cell
+for the timing cells), so a mask that
 stops matching (or starts matching too much) is visible.
 
 - ``ADDRESS``, everywhere: object addresses in reprs (``at 0x7f...``), which change
@@ -175,8 +176,14 @@ def compare_folders(before_dir: Path, after_dir: Path, out=sys.stdout, context: 
     print("summary:", file=out)
     for line in lines:
         print(line, file=out)
+    per_notebook = Counter()  # ADDRESS and STYLER_ID: summed per notebook
     for (rule, name, cell_id), n in sorted(masker.counts.items()):
-        print(f"  masked by {rule}: {n} in {name} cell {cell_id}", file=out)
+        if rule == "TIMING_CELLS":
+            print(f"  masked by {rule}: {n} in {name} cell {cell_id}", file=out)
+        else:
+            per_notebook[(rule, name)] += n
+    for (rule, name), n in sorted(per_notebook.items()):
+        print(f"  masked by {rule}: {n} in {name}", file=out)
     listed = set(masker.timing_cells)
     unused = sorted(c for c in listed if ("TIMING_CELLS",) + c not in masker.counts)
     for name, cell_id in unused:
