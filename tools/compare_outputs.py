@@ -13,8 +13,8 @@ summary, and the exit status is 1 when anything differs, else 0.
 Outputs that legitimately change between two runs are masked by the explicit rules
 below, never by skipping a cell. Each rule names the text it replaces with
 ``<masked>``; the summary counts every replacement, per rule and notebook (per cell
-for the timing cells), so a mask that
-stops matching (or starts matching too much) is visible.
+for the timing cells), so a mask that stops matching (or starts matching too much)
+is visible.
 
 - ``ADDRESS``, everywhere: object addresses in reprs (``at 0x7f...``), which change
   with every process.
