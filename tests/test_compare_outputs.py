@@ -52,6 +52,15 @@ def test_a_changed_last_digit_is_printed_with_its_cell(tmp_path):
     assert "-Recall@1 = 45.9 %" in text and "+Recall@1 = 45.8 %" in text
 
 
+def test_a_stream_split_into_other_chunks_is_the_same_text(tmp_path):
+    n, _ = _run(tmp_path, [_cell("c1", _stream("a\nb\n"), _stream("c\n"))],
+                [_cell("c1", _stream("a\n"), _stream("b\nc\n"))])
+    assert n == 0
+    n, _ = _run(tmp_path, [_cell("c1", _stream("a\n"), _stream("b\n", "stderr"))],
+                [_cell("c1", _stream("b\n", "stderr"), _stream("a\n"))])
+    assert n == 1  # stdout and stderr are not merged with each other
+
+
 def test_each_mime_type_is_compared(tmp_path):
     for mime in ("text_plain", "text_markdown", "text_html"):
         n, text = _run(tmp_path, [_cell("c1", _result(**{mime: "a 1"}))], [_cell("c1", _result(**{mime: "a 2"}))])

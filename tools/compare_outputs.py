@@ -4,7 +4,8 @@ Usage: python tools/compare_outputs.py BEFORE_DIR AFTER_DIR [--context N]
 
 For every notebook (``*.ipynb``) in either folder, the code cells are paired by their
 ``id`` (by position when a notebook has no cell ids) and, in each pair, the outputs
-are compared in order: ``stream`` text (with its name, stdout or stderr), the
+are compared in order: ``stream`` text (with its name, stdout or stderr; consecutive
+chunks of one stream are joined, as their split depends on timing), the
 ``text/plain``, ``text/markdown`` and ``text/html`` of ``execute_result`` and
 ``display_data``, and ``error`` outputs (name, value). Images are not compared (they
 are counted). Every difference is printed as a unified diff; the last lines are a
@@ -76,6 +77,23 @@ def output_texts(output: dict) -> list[tuple[str, str]]:
     return []
 
 
+def cell_texts(outputs: list) -> list[tuple[str, str]]:
+    """The (kind, text) items of a cell's outputs, consecutive text of one stream joined.
+
+    How a kernel splits one stream into output chunks depends on timing (two prints
+    may arrive as one chunk or two), so consecutive ``stream`` outputs of the same
+    name are compared as one text.
+    """
+    items: list[tuple[str, str]] = []
+    for output in outputs:
+        for kind, text in output_texts(output):
+            if kind.startswith("stream") and items and items[-1][0] == kind:
+                items[-1] = (kind, items[-1][1] + text)
+            else:
+                items.append((kind, text))
+    return items
+
+
 def count_images(output: dict) -> int:
     return sum(1 for mime in output.get("data", {}) if mime.startswith("image/"))
 
@@ -127,8 +145,8 @@ def compare_notebook(before: Path, after: Path, masker: Masker, out, context: in
         stats["cells"] += 1
         stats["images before"] += sum(map(count_images, outs_b))
         stats["images after"] += sum(map(count_images, outs_a))
-        items_b = [(k, masker(name, cell_id, t)) for o in outs_b for k, t in output_texts(o)]
-        items_a = [(k, masker(name, cell_id, t)) for o in outs_a for k, t in output_texts(o)]
+        items_b = [(k, masker(name, cell_id, t)) for k, t in cell_texts(outs_b)]
+        items_a = [(k, masker(name, cell_id, t)) for k, t in cell_texts(outs_a)]
         stats["text outputs"] += len(items_b)
         if items_b == items_a:
             continue
