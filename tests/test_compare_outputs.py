@@ -69,8 +69,9 @@ def test_each_mime_type_is_compared(tmp_path):
 
 
 def test_stderr_and_errors_are_compared(tmp_path):
-    n, _ = _run(tmp_path, [_cell("c1", _stream("warn\n", "stderr"))], [_cell("c1")])
+    n, text = _run(tmp_path, [_cell("c1", _stream("warn\n", "stderr"), _stream("1\n"))], [_cell("c1", _stream("1\n"))])
     assert n == 1
+    assert "cell c1: only stderr differs" in text and "-warn" in text and "(1 of them in stderr only)" in text
     err = {"output_type": "error", "ename": "ValueError", "evalue": "bad", "traceback": []}
     n, text = _run(tmp_path, [_cell("c1")], [_cell("c1", err)])
     assert n == 1 and "ValueError: bad" in text

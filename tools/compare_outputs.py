@@ -8,8 +8,9 @@ are compared in order: ``stream`` text (with its name, stdout or stderr; consecu
 chunks of one stream are joined, as their split depends on timing), the
 ``text/plain``, ``text/markdown`` and ``text/html`` of ``execute_result`` and
 ``display_data``, and ``error`` outputs (name, value). Images are not compared (they
-are counted). Every difference is printed as a unified diff; the last lines are a
-summary, and the exit status is 1 when anything differs, else 0.
+are counted). Every difference is printed as a unified diff; a cell whose outputs are
+equal but for ``stderr`` (warnings, progress bars) is marked "only stderr differs".
+The last lines are a summary, and the exit status is 1 when anything differs, else 0.
 
 Outputs that legitimately change between two runs are masked by the explicit rules
 below, never by skipping a cell. Each rule names the text it replaces with
@@ -151,7 +152,15 @@ def compare_notebook(before: Path, after: Path, masker: Masker, out, context: in
         if items_b == items_a:
             continue
         stats["differing cells"] += 1
-        print(f"--- {name} cell {cell_id}: outputs differ", file=out)
+        rest_b = [item for item in items_b if item[0] != "stream stderr"]
+        rest_a = [item for item in items_a if item[0] != "stream stderr"]
+        if rest_b == rest_a:  # still a difference, reported as its own kind
+            stats["stderr only"] += 1
+            items_b = [item for item in items_b if item[0] == "stream stderr"]
+            items_a = [item for item in items_a if item[0] == "stream stderr"]
+            print(f"--- {name} cell {cell_id}: only stderr differs (every other output equal)", file=out)
+        else:
+            print(f"--- {name} cell {cell_id}: outputs differ", file=out)
         kinds_b, kinds_a = [k for k, _ in items_b], [k for k, _ in items_a]
         if kinds_b != kinds_a:
             print(f"    output kinds: before {kinds_b}, after {kinds_a}", file=out)
@@ -188,6 +197,7 @@ def compare_folders(before_dir: Path, after_dir: Path, out=sys.stdout, context: 
         problems += bad
         lines.append(f"  {name}: {stats['cells']} code cells, {stats['text outputs']} text outputs, "
                      f"{stats['differing cells']} differing cells"
+                     + (f" ({stats['stderr only']} of them in stderr only)" if stats["stderr only"] else "")
                      + (", cell lists differ" if stats["cell mismatches"] else "")
                      + (f", images {stats['images before']} before / {stats['images after']} after"
                         " (not compared)"))
