@@ -19,7 +19,8 @@ import numpy as np
 
 from ._validation import check_float_dtype, check_matrix, check_positive_int, squared_norms
 
-__all__ = ["l2_normalize", "cosine_similarity", "paired_cosine", "top_k"]
+__all__ = ["l2_normalize", "cosine_similarity", "paired_cosine", "top_k", "select_top_k",
+           "blocked_top_k", "inverse_norms", "block_rows", "iter_blocks", "DEFAULT_BLOCK_BYTES"]
 
 #: Upper bound on the bytes of one block of scores held at once by ``top_k``.
 DEFAULT_BLOCK_BYTES = 128 * 2**20
@@ -36,13 +37,30 @@ def l2_normalize(x, *, name: str = "x", dtype=np.float32) -> np.ndarray:
     Returns
     -------
     (N, D) array of ``dtype`` whose rows have unit norm. Zero rows raise ValueError.
+
+    Examples
+    --------
+    >>> l2_normalize([[3.0, 4.0], [0.0, 2.0]])
+    array([[0.6, 0.8],
+           [0. , 1. ]], dtype=float32)
     """
     x = check_matrix(x, name, dtype=dtype, nonzero_rows=True, scaled=True)
     return x / np.linalg.norm(x, axis=1, keepdims=True)
 
 
-def _inverse_norms(x: np.ndarray) -> np.ndarray:
-    """1 / ||row|| for every row of a 2-D float array, in its dtype."""
+def inverse_norms(x: np.ndarray) -> np.ndarray:
+    """1 / ||row|| for every row of a 2-D float array, in its dtype.
+
+    Shared by every cosine in the package (similarities are scaled by these rather
+    than computed on normalised copies). Rows must be nonzero (checked by the
+    callers, e.g. ``check_matrix(..., nonzero_rows=True)``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> inverse_norms(np.array([[3.0, 4.0], [0.0, 0.5]]))
+    array([0.2, 2. ])
+    """
     return (1.0 / np.sqrt(squared_norms(x))).astype(x.dtype, copy=False)
 
 
@@ -59,13 +77,18 @@ def cosine_similarity(queries, references, *, dtype=np.float32) -> np.ndarray:
     Returns
     -------
     (Q, M) array of ``dtype`` with values in [-1, 1].
+
+    Examples
+    --------
+    >>> cosine_similarity([[1.0, 0.0]], [[2.0, 0.0], [1.0, 1.0], [0.0, -3.0]])
+    array([[1.        , 0.70710677, 0.        ]], dtype=float32)
     """
     q = check_matrix(queries, "queries", dtype=dtype, nonzero_rows=True, scaled=True)
     r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True, scaled=True)
     _check_same_dim(q, r)
     sims = q @ r.T
-    sims *= _inverse_norms(q)[:, None]
-    sims *= _inverse_norms(r)[None, :]
+    sims *= inverse_norms(q)[:, None]
+    sims *= inverse_norms(r)[None, :]
     return np.clip(sims, -1.0, 1.0, out=sims)
 
 
@@ -79,13 +102,18 @@ def paired_cosine(a, b, *, dtype=np.float32) -> np.ndarray:
     Returns
     -------
     (N,) array of ``dtype``.
+
+    Examples
+    --------
+    >>> paired_cosine([[1.0, 0.0], [3.0, 4.0]], [[5.0, 0.0], [0.0, -2.0]])
+    array([ 1. , -0.8], dtype=float32)
     """
     a = check_matrix(a, "a", dtype=dtype, nonzero_rows=True, scaled=True)
     b = check_matrix(b, "b", dtype=dtype, nonzero_rows=True, scaled=True)
     if a.shape != b.shape:
         raise ValueError(f"a has shape {a.shape} but b has shape {b.shape}; expected equal shapes")
     dots = np.einsum("nd,nd->n", a, b)
-    return np.clip(dots * _inverse_norms(a) * _inverse_norms(b), -1.0, 1.0)
+    return np.clip(dots * inverse_norms(a) * inverse_norms(b), -1.0, 1.0)
 
 
 def _check_same_dim(q: np.ndarray, r: np.ndarray, names=("queries", "references")) -> None:
@@ -95,12 +123,28 @@ def _check_same_dim(q: np.ndarray, r: np.ndarray, names=("queries", "references"
         )
 
 
-def _block_rows(n_cols: int, itemsize: int, block_bytes: int) -> int:
-    """Rows of an (rows, n_cols) score block that fit in ``block_bytes``."""
+def block_rows(n_cols: int, itemsize: int, block_bytes: int) -> int:
+    """Rows of an (rows, n_cols) score block that fit in ``block_bytes`` (at least 1).
+
+    The blocking rule of :func:`top_k`, the maps and the tables: memory stays about
+    ``block_bytes`` whatever the number of queries.
+
+    Examples
+    --------
+    >>> block_rows(n_cols=1000, itemsize=4, block_bytes=40_000)
+    10
+    """
     return max(1, block_bytes // max(1, n_cols * itemsize))
 
 
-def _iter_blocks(n: int, rows: int) -> Iterator[slice]:
+def iter_blocks(n: int, rows: int) -> Iterator[slice]:
+    """Consecutive slices of at most ``rows`` rows that cover ``range(n)``.
+
+    Examples
+    --------
+    >>> list(iter_blocks(5, 2))
+    [slice(0, 2, None), slice(2, 4, None), slice(4, 5, None)]
+    """
     for start in range(0, n, rows):
         yield slice(start, min(n, start + rows))
 
@@ -119,6 +163,13 @@ def select_top_k(scores: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     -------
     indices : (B, k) int64
     values : (B, k), dtype of ``scores``
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> idx, vals = select_top_k(np.array([[0.2, 0.9, 0.9, 0.1]]), 3)
+    >>> idx, vals  # the tie at 0.9 goes to the lower index
+    (array([[1, 2, 0]]), array([[0.9, 0.9, 0.2]]))
     """
     b, m = scores.shape
     if k == 1:  # argmax returns the first (lowest-index) maximum
@@ -157,11 +208,19 @@ def blocked_top_k(
     ``score_block`` returns the (rows, n_candidates) scores (larger is better) of the
     queries in the slice; only one block is alive at a time, so memory stays at
     about ``block_bytes`` whatever the number of queries.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> scores = np.array([[0.1, 0.5], [0.7, 0.3], [0.2, 0.4]], dtype=np.float32)
+    >>> idx, _ = blocked_top_k(3, 2, lambda rows: scores[rows], 1, block_bytes=8)
+    >>> idx.ravel()  # one query per block of 8 bytes, same answer as in one block
+    array([1, 0, 1])
     """
-    rows = _block_rows(n_candidates, itemsize, block_bytes)
+    rows = block_rows(n_candidates, itemsize, block_bytes)
     indices = np.empty((n_queries, k), dtype=np.int64)
     values = np.empty((n_queries, k), dtype=dtype)
-    for block in _iter_blocks(n_queries, rows):
+    for block in iter_blocks(n_queries, rows):
         indices[block], values[block] = select_top_k(score_block(block), k)
     return indices, values
 
@@ -195,6 +254,14 @@ def top_k(
     -------
     indices : (Q, k) int64 array of reference rows, most similar first.
     similarities : (Q, k) array of ``dtype``: their cosine similarities.
+
+    Examples
+    --------
+    >>> refs = [[1.0, 0.0], [0.0, 1.0], [0.7, 0.7]]
+    >>> idx, sims = top_k([[1.0, 0.1], [0.0, 2.0]], refs, k=2)
+    >>> idx
+    array([[0, 2],
+           [1, 2]])
     """
     dtype = check_float_dtype(dtype)
     block_bytes = check_positive_int(block_bytes, "block_bytes")
@@ -202,7 +269,7 @@ def top_k(
     r = check_matrix(references, "references", dtype=dtype, nonzero_rows=True, scaled=True)
     _check_same_dim(q, r)
     k = check_positive_int(k, "k", maximum=r.shape[0])
-    inv_r = _inverse_norms(r)
+    inv_r = inverse_norms(r)
     r_t = r.T  # a view: no copy of the references
 
     def score(block: slice) -> np.ndarray:
@@ -214,5 +281,5 @@ def top_k(
         q.shape[0], r.shape[0], score, k,
         block_bytes=block_bytes, itemsize=np.dtype(dtype).itemsize, dtype=dtype,
     )
-    sims *= _inverse_norms(q)[:, None]  # query norms do not change the ranking
+    sims *= inverse_norms(q)[:, None]  # query norms do not change the ranking
     return indices, np.clip(sims, -1.0, 1.0, out=sims)

@@ -48,7 +48,7 @@ class Counting:
 
     def __call__(self, images):
         self.calls += 1
-        ims = features._as_image_list(images)
+        ims = features.as_image_list(images)
         return np.array(
             [[im.mean() * self.scale, im.std(), im.shape[0], im.shape[1]] for im in ims],
             dtype=np.float32,
@@ -134,7 +134,7 @@ def test_fused_network_matches_the_published_one(kwargs):
     odd input sizes exercise the asymmetric SAME padding of the stride-2 convolutions.
     """
     ex = get_extractor("default", **kwargs)
-    ims = features._as_image_list(_images(5, 40, 70, seed=3))
+    ims = features.as_image_list(_images(5, 40, 70, seed=3))
     x = ex._prepare(ims)
     reference = ex._forward(x, features._network())
     fused = ex._forward(x, features._fused_network())
@@ -298,14 +298,19 @@ def test_describe_cached_does_not_load_on_hit():
     assert loads == [1, 1]
 
 
-def test_cache_hit_does_not_describe_again(monkeypatch):
-    """A cache hit returns the stored descriptors without running the extractor
-    (its speed is measured in benchmarks/bench_cache.py)."""
-    ims = _images(300, 32, 64, seed=5)
+def test_cache_hit_for_6700_images_does_not_run_the_extractor(monkeypatch):
+    # a behaviour check, not a wall-clock one: the second call reads the cache
+    ims = _images(6700, 32, 64, seed=5)
     ex = PatchNormExtractor()
     first = describe(ims, ex, cache=True)
-    monkeypatch.setattr(features, "_call", lambda *a, **k: pytest.fail("the extractor ran"))
-    np.testing.assert_array_equal(describe(ims, ex, cache=True), first)
+    calls = []
+    original = PatchNormExtractor.__call__
+    monkeypatch.setattr(PatchNormExtractor, "__call__",
+                        lambda self, *a, **k: calls.append(1) or original(self, *a, **k))
+    again = describe(ims, ex, cache=True)
+    assert calls == [] and np.array_equal(first, again)
+    describe(ims[:10], ex, cache=True)  # new content: the extractor runs
+    assert calls
 
 
 def test_custom_extractor_without_config_cannot_cache():
@@ -336,3 +341,17 @@ def test_default_recall_on_nordland_mini():
     assert len(qry) == 3351
     assert recall >= 0.259, "below the data README's reference figure"
     assert recall >= 0.43, f"the default extractor regressed: {recall:.3f} (measured 0.449)"
+
+
+def test_as_image_list_accepts_batches_and_lists_and_names_bad_input():
+    from hopslite.data.features import as_image_list
+
+    batch = np.zeros((3, 4, 5, 3), dtype=np.uint8)
+    assert [im.shape for im in as_image_list(batch)] == [(4, 5, 3)] * 3
+    assert [im.shape for im in as_image_list([np.zeros((4, 5, 1), np.uint8)])] == [(4, 5)]
+    with pytest.raises(TypeError, match="frames must have dtype uint8"):
+        as_image_list(batch.astype(np.float32), "frames")
+    with pytest.raises(ValueError, match="looks like one colour image"):
+        as_image_list(batch[0])
+    with pytest.raises(ValueError, match="is empty"):
+        as_image_list([])

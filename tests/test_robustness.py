@@ -205,9 +205,9 @@ def test_table_decimals_are_checked():
     sets = {c: rng.standard_normal((10, 4)).astype(np.float32) for c in "abc"}
     table = hl.multi_reference_table(sets, 0)
     with pytest.raises(ValueError, match="decimals must be an integer >= 0; got -1"):
-        table.to_markdown(-1)
+        hl.report.to_markdown(table, -1)
     with pytest.raises(ValueError, match="decimals"):
-        table.to_latex(1.5)
+        hl.report.to_latex(table, 1.5)
 
 
 # -- caches ---------------------------------------------------------------------------

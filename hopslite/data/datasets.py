@@ -43,6 +43,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .._optional import optional_import
 from .cache import atomic_path, cache_dir, save_npy_atomic
 
 __all__ = ["Dataset", "load_dataset", "list_datasets", "data_roots", "DEFAULT_DATA_ROOT"]
@@ -223,7 +224,7 @@ def _decode(path: Path) -> np.ndarray:
     claims more than :data:`MAX_IMAGE_PIXELS` pixels, is refused before any large
     allocation. Every failure is a ValueError naming the file.
     """
-    import cv2
+    cv2 = optional_import("cv2")
 
     try:
         buf = np.fromfile(path, dtype=np.uint8)
@@ -459,7 +460,7 @@ class Dataset:
             An image cannot be decoded (the message names the file), the sizes differ
             and ``size`` is None, or ``size`` is not two positive integers.
         """
-        import cv2
+        cv2 = optional_import("cv2")
 
         self._check_condition(condition)
         if size is not None:

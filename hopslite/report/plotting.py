@@ -16,6 +16,9 @@ from __future__ import annotations
 
 import warnings
 
+from .._optional import optional_import
+from ..maps import BEST_SINGLE, METHOD_LABELS
+
 __all__ = ["METHOD_COLORS", "HOPS_COLOR", "CORRECT_COLOR", "WRONG_COLOR", "PALETTE", "COLUMN_PX",
            "COLUMN_IN", "MIN_TEXT_PX", "IllegibleFigureWarning", "use_book_style", "palette",
            "illegible_text", "heatmap", "show_matches"]
@@ -28,16 +31,23 @@ HOPS_COLOR = "#1f77b4"
 PALETTE = [HOPS_COLOR, "#e69f00", "#009e73", "#d55e00", "#cc79a7", "#56b4e9", "#a08000", "#000000",
            "#999999"]
 
-#: Colour per method, shared by every figure of the book.
-METHOD_COLORS = {
-    "HOPS": HOPS_COLOR,
+_KEY_COLORS = {
+    "hops": HOPS_COLOR,
     "single": "#999999",  # grey
-    "best single": "#000000",
     "pooling": "#e69f00",  # orange
     "dmat mean": "#009e73",  # bluish green
     "dmat min": "#cc79a7",  # reddish purple
     "dmat max": "#56b4e9",  # sky blue
     "dmat median": "#a08000",  # dark yellow
+}
+
+#: Colour per method, shared by every figure of the book: by the method's key and by
+#: its label in :data:`hopslite.maps.METHOD_LABELS` (``"hops"`` and ``"HOPS"``), plus
+#: the best single reference and theory curves.
+METHOD_COLORS = {
+    **_KEY_COLORS,
+    **{METHOD_LABELS[k]: c for k, c in _KEY_COLORS.items()},
+    BEST_SINGLE: "#000000",
     "theory": "#d55e00",  # vermillion
 }
 
@@ -78,7 +88,7 @@ def use_book_style() -> None:
 
     In IPython it also checks every figure it shows (see :func:`illegible_text`).
     """
-    import matplotlib as mpl
+    mpl = optional_import("matplotlib")
 
     mpl.rcParams.update(_STYLE)
     mpl.rcParams["axes.prop_cycle"] = mpl.cycler(color=PALETTE[:-1])
@@ -169,7 +179,7 @@ def heatmap(values, row_labels, col_labels, *, ax=None, fmt="{:.1f}", cmap="viri
     -------
     The matplotlib ``AxesImage``.
     """
-    import matplotlib.pyplot as plt
+    plt = optional_import("matplotlib.pyplot")
     import numpy as np
 
     values = np.asarray(values, dtype=float)
@@ -211,7 +221,7 @@ def show_matches(queries, matches, truths, correct, *, titles=("query", "best ma
     -------
     The matplotlib ``Figure``.
     """
-    import matplotlib.pyplot as plt
+    plt = optional_import("matplotlib.pyplot")
 
     n = len(queries)
     if not (len(matches) == len(truths) == len(correct) == n) or n == 0:
