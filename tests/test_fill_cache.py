@@ -11,7 +11,7 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO_ROOT / "tools"))
 
 import fill_cache  # noqa: E402
-from stage_book import chapter_notebooks  # noqa: E402
+from stage_book import chapter_code  # noqa: E402
 
 CACHED = {"render_world", "render_landmarks", "book_worlds", "describe", "describe_cached",
           "describe_augmented", "dataset_descriptors", "real_datasets"}
@@ -20,19 +20,13 @@ CACHED = {"render_world", "render_landmarks", "book_worlds", "describe", "descri
 def _calls() -> list[tuple[str, str, ast.Call, str]]:
     """(chapter, function name, call node, cell source) of every cache-filling call."""
     out = []
-    for path in chapter_notebooks(REPO_ROOT):
-        for cell in json.loads(path.read_text())["cells"]:
-            if cell["cell_type"] != "code":
-                continue
-            source = "\n".join(line[: len(line) - len(line.lstrip())] + "pass"
-                               if line.lstrip().startswith(("%", "!")) else line
-                               for line in "".join(cell["source"]).splitlines())
-            for node in ast.walk(ast.parse(source)):
-                if isinstance(node, ast.Call):
-                    f = node.func
-                    name = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", "")
-                    if name in CACHED:
-                        out.append((path.stem, name, node, source))
+    for path, source, tree in chapter_code(REPO_ROOT):
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Call):
+                f = node.func
+                name = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", "")
+                if name in CACHED:
+                    out.append((path.stem, name, node, source))
     return out
 
 

@@ -15,6 +15,7 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO_ROOT / "tools"))
 
 import setup_cell  # noqa: E402
+from stage_book import chapter_code  # noqa: E402
 
 try:
     import tomllib
@@ -104,18 +105,12 @@ def _chapter_imports() -> set[str]:
     import ast
 
     names = set()
-    for path in setup_cell.chapter_notebooks():
-        for cell in json.loads(path.read_text())["cells"]:
-            if cell["cell_type"] != "code":
-                continue
-            source = "\n".join(line[: len(line) - len(line.lstrip())] + "pass"
-                               if line.lstrip().startswith(("%", "!")) else line
-                               for line in "".join(cell["source"]).splitlines())
-            for node in ast.walk(ast.parse(source)):
-                if isinstance(node, ast.Import):
-                    names.update(a.name.split(".")[0] for a in node.names)
-                elif isinstance(node, ast.ImportFrom) and node.level == 0:
-                    names.add(node.module.split(".")[0])
+    for _, _, tree in chapter_code():
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names.update(a.name.split(".")[0] for a in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                names.add(node.module.split(".")[0])
     return names
 
 

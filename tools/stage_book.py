@@ -52,6 +52,25 @@ def chapter_notebooks(root: Path = ROOT) -> list[Path]:
     return notebooks
 
 
+def chapter_code(root: Path = ROOT):
+    """Yield (notebook path, cell source, parsed tree) for every code cell of the chapters.
+
+    IPython magics and shell lines (``%...``, ``!...``) become ``pass`` so that each
+    cell parses as Python; the tests read the chapters' imports and calls from the trees.
+    """
+    import ast
+    import json
+
+    for path in chapter_notebooks(root):
+        for cell in json.loads(path.read_text())["cells"]:
+            if cell["cell_type"] != "code":
+                continue
+            source = "\n".join(line[: len(line) - len(line.lstrip())] + "pass"
+                               if line.lstrip().startswith(("%", "!")) else line
+                               for line in "".join(cell["source"]).splitlines())
+            yield path, source, ast.parse(source)
+
+
 def main(dest: str) -> None:
     dest_path = Path(dest).resolve()
     if dest_path.exists():
