@@ -282,7 +282,8 @@ class Pooling(ReferenceMap):
         self._n_sets = n_sets
         self._vectors_per_place = n_sets
         # place-major: row i * K + k is place i under condition k
-        self._pooled = np.ascontiguousarray(sets.transpose(1, 0, 2)).reshape(-1, dim)
+        pooled = np.ascontiguousarray(sets.transpose(1, 0, 2)).reshape(-1, dim)
+        self._pooled = scale_rows(pooled)  # exact; only rows that would overflow or underflow
         self.inverse_norms = inverse_norms(self._pooled)
         self._block_bytes = block_bytes
         super().__init__(n_places, dim)

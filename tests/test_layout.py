@@ -126,10 +126,30 @@ def test_each_subpackage_says_its_role():
         assert module.__doc__ and len(module.__doc__.split()) > 20, folder
 
 
+def _code_lines(source: str) -> int:
+    """Lines of code: blank lines, comments and docstrings aside."""
+    tree = ast.parse(source)
+    docstrings = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            first = node.body[0] if node.body else None
+            if (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+                    and isinstance(first.value.value, str)):
+                docstrings.update(range(first.lineno, first.end_lineno + 1))
+    return sum(1 for i, line in enumerate(source.splitlines(), 1)
+               if line.strip() and not line.strip().startswith("#") and i not in docstrings)
+
+
+def test_code_lines_skip_docstrings_comments_and_blank_lines():
+    source = 'def f(x):\n    """Doc.\n\n    More.\n    """\n    # note\n\n    return x\n'
+    assert _code_lines(source) == 2
+
+
 def test_the_core_is_small():
-    lines = sum(len(modules.read_text().splitlines()) for name, modules in _modules().items()
-                if name in CORE)
-    assert lines < 1600, lines  # the method, readable in one sitting
+    # The method, readable in one sitting: about 1,100 lines of code or fewer (issue 10).
+    # Docstrings with shapes and examples come on top (about as many lines again).
+    code = sum(_code_lines(path.read_text()) for name, path in _modules().items() if name in CORE)
+    assert code < 1100, code
 
 
 _BLOCK = textwrap.dedent(f"""
