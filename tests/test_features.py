@@ -154,7 +154,8 @@ def test_thread_count_restored(default):
     assert torch.get_num_threads() == before
 
 
-def test_progress_bar_can_be_disabled(default, capsys):
+def test_progress_bar_can_be_disabled(default, capsys, monkeypatch):
+    monkeypatch.delenv("HOPSLITE_PROGRESS", raising=False)  # make test sets it to 0
     describe(_images(3), default, progress=False)
     assert "img" not in capsys.readouterr().err
     describe(_images(3), default, progress=True)
