@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-import hopslite as hl
+from hopslite.data.cache import cache_dir
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 WORKFLOWS = REPO_ROOT / ".github" / "workflows"
@@ -121,7 +121,7 @@ def test_caches_are_keyed_on_what_invalidates_them(ci, pages, monkeypatch, tmp_p
     monkeypatch.delenv("HOPSLITE_CACHE", raising=False)
     monkeypatch.setenv("HOME", str(tmp_path))
     assert restore["with"]["path"] == "~/.cache/hopslite"
-    assert hl.data.cache.cache_dir() == tmp_path / ".cache" / "hopslite"
+    assert cache_dir() == tmp_path / ".cache" / "hopslite"
     for doc in (ci, pages):
         saves = [s for s in _steps(doc) if s.get("uses", "").startswith("actions/cache/save")]
         assert [s["with"] for s in saves] == [{"path": "~/.cache/hopslite",
