@@ -200,3 +200,127 @@ def test_the_method_registry_names_every_map_once():
         assert m.memory_bytes == memory_bytes(10, 3, 4, key), key
     assert type(build_map("single", sets)) is SingleReference
     np.testing.assert_array_equal(build_map("single", sets).references, sets[0])
+
+
+# -- behaviours pinned down by the surviving mutants of docs/mutation.md -------------------
+
+def _three_sets_with_queries():
+    rng = np.random.default_rng(11)
+    places = rng.standard_normal((9, 6))
+    sets = places + 0.8 * rng.standard_normal((3, 9, 6))
+    queries = places[:7] + 0.8 * rng.standard_normal((7, 6))
+    return sets, queries
+
+
+def test_scores_from_similarities_values_against_numpy():
+    """The scores themselves (the tables print them), not only their ranking."""
+    rng = np.random.default_rng(12)
+    for k_sets in (3, 4):  # odd and even K: the median is a middle value, then a mean of two
+        sets = rng.standard_normal((k_sets, 6, 5))
+        q = rng.standard_normal((4, 5))
+        unit_sets = sets / np.linalg.norm(sets, axis=2, keepdims=True)
+        unit_q = q / np.linalg.norm(q, axis=1, keepdims=True)
+        sims = np.einsum("qd,kmd->kqm", unit_q, unit_sets)  # float64 cosines
+        dist = 1.0 - sims
+        reducers = {"mean": dist.mean(0), "min": dist.min(0), "max": dist.max(0),
+                    "median": np.sort(dist, axis=0)[(k_sets - 1) // 2: k_sets // 2 + 1].mean(0)}
+        for reduce, reduced in reducers.items():
+            scores = DistanceMatrixAggregation.scores_from_similarities(sims.astype(np.float32), reduce)
+            np.testing.assert_allclose(scores, -reduced, atol=1e-6, err_msg=reduce)
+            dma = DistanceMatrixAggregation(sets, reduce)
+            np.testing.assert_allclose(dma.distances(q), reduced, atol=1e-6, err_msg=reduce)
+        # reduce defaults to the paper's mean (eq. 6), in both functions
+        np.testing.assert_allclose(DistanceMatrixAggregation.scores_from_similarities(sims), -dist.mean(0))
+        np.testing.assert_allclose(hl_maps().reduce_distances(dist), dist.mean(0))
+        # HOPS: the cosine to the sum of the K descriptors, larger is better
+        signatures = sets.sum(0)
+        expected = unit_q @ (signatures / np.linalg.norm(signatures, axis=1, keepdims=True)).T
+        scores = HOPS.scores_from_similarities(sims.astype(np.float32), np.linalg.norm(sets, axis=2),
+                                               np.linalg.norm(signatures, axis=1))
+        np.testing.assert_allclose(scores, expected, atol=1e-6)
+        np.testing.assert_allclose(Pooling.scores_from_similarities(sims), sims.max(0))
+
+
+def hl_maps():
+    import hopslite.maps
+
+    return hopslite.maps
+
+
+def test_rank_is_invariant_to_the_scale_of_queries_and_references():
+    """Cosine ranking ignores a positive factor per row, even one near the float32 limits."""
+    sets, q = _three_sets_with_queries()
+    for scale in (1e-12, 1e-30, 1e30):
+        for method in hl_maps().METHOD_LABELS:
+            expected = hl_maps().build_map(method, sets).rank(q, k=4)
+            np.testing.assert_array_equal(hl_maps().build_map(method, sets).rank(q * scale, k=4), expected,
+                                          err_msg=f"{method}, queries x {scale}")
+            np.testing.assert_array_equal(hl_maps().build_map(method, sets * scale).rank(q, k=4), expected,
+                                          err_msg=f"{method}, references x {scale}")
+
+
+def test_stored_references_are_rescaled_copies_the_caller_cannot_change():
+    refs = np.array([[3e30, 4e30], [1.0, 0.0], [0.0, 2.0]], dtype=np.float32)
+    single = SingleReference(refs)
+    # the huge row is stored times a power of two: largest magnitude in [0.5, 1)
+    assert 0.5 <= np.abs(single.references[0]).max() < 1
+    np.testing.assert_allclose(single.references[0] / np.linalg.norm(single.references[0]), [0.6, 0.8], rtol=1e-6)
+    np.testing.assert_array_equal(single.references[1:], refs[1:])  # ordinary rows bit for bit
+    ordinary = np.array([[1.0, 0.0], [0.0, 1.0]], dtype=np.float32)
+    m = SingleReference(ordinary)
+    assert ordinary.flags.writeable  # the caller's array is left as it was
+    ordinary[:] = ordinary[::-1]
+    assert m.rank([[1.0, 0.1]]).tolist() == [[0]]
+    assert not m.references.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        m.references[0, 0] = 5.0
+
+
+def test_zero_queries_are_rejected_by_every_map():
+    sets, _ = _three_sets_with_queries()
+    for method in hl_maps().METHOD_LABELS:
+        with pytest.raises(ValueError, match="queries has 1 all-zero rows"):
+            hl_maps().build_map(method, sets).rank(np.zeros((1, 6)))
+
+
+def test_zero_reference_rows_name_the_argument():
+    sets = np.ones((2, 3, 2))
+    sets[1, 2] = 0
+    for cls in (Pooling, DistanceMatrixAggregation):
+        with pytest.raises(ValueError, match=r"^reference_sets has all-zero descriptors .*index \(1, 2\)"):
+            cls(sets)
+    with pytest.raises(ValueError, match=r"^the HOPS signatures \(the reference sets cancel out\) has all-zero"):
+        HOPS([np.ones((2, 3)), -np.ones((2, 3))])
+    with pytest.raises(ValueError, match="^block_bytes must be >= 1; got 0"):
+        DistanceMatrixAggregation(np.ones((2, 3, 2)), block_bytes=0)
+    with pytest.raises(ValueError, match=r"^reduce must be one of \['mean', 'min', 'max', 'median'\]; got 'sum'"):
+        hl_maps().reduce_distances(np.ones((2, 1, 1)), "sum")
+
+
+def test_build_map_keeps_the_reduction_and_method_key_reads_underscores():
+    sets, _ = _three_sets_with_queries()
+    for reduce in REDUCES:
+        for name in (f"dmat {reduce}", f"dMat_{reduce}", f"DMAT-{reduce.upper()}"):
+            assert hl_maps().method_key(name) == f"dmat {reduce}"
+            assert hl_maps().build_map(name, sets).reduce == reduce, name
+
+
+def test_vectors_per_place_and_memory_bytes_bounds_and_dtype():
+    maps = hl_maps()
+    for method, per_place in (("hops", [1.0, 1.0]), ("single", [1.0, 1.0]), ("pooling", [1.0, 5.0]),
+                              ("dmat max", [1.0, 5.0])):
+        out = maps.vectors_per_place(method, [1, 5])
+        assert out.dtype == np.float64 and out.tolist() == per_place, method
+        assert maps.vectors_per_place(method, 1).dtype == np.float64
+    with pytest.raises(ValueError, match=r"^n_sets must be >= 1; got \[1. 0.\]"):
+        maps.vectors_per_place("hops", [1, 0])
+    assert maps.memory_bytes(1, 1, 1, "hops") == 4.0  # the smallest valid map
+    assert maps.memory_bytes(1, 1, 1, "pooling", bytes_per_value=0.125) == 0.125  # 1-bit codes
+    # beyond int64 (NumPy would hold these lists as Python objects): float64, no overflow
+    huge = maps.memory_bytes([10**20, 1], 3, [10**20, 1], "pooling", bytes_per_value=[10**20, 4])
+    assert huge.dtype == np.float64
+    np.testing.assert_allclose(huge, [3e60, 12.0], rtol=1e-12)
+    message = r"^n_places and dim must be >= 1 and bytes_per_value > 0$"
+    for args in [(0, 1, 1, 4.0), (1, 1, 0, 4.0), (1, 1, 1, 0.0), (1, 1, 1, -1.0)]:
+        with pytest.raises(ValueError, match=message):
+            maps.memory_bytes(args[0], args[1], args[2], "hops", bytes_per_value=args[3])
