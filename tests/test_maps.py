@@ -3,6 +3,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from hopslite import maps
 from hopslite import HOPS, DistanceMatrixAggregation, Pooling, SingleReference, cosine_similarity, top_k
 
 REDUCES = ["mean", "min", "max", "median"]
@@ -231,7 +232,7 @@ def test_scores_from_similarities_values_against_numpy():
             np.testing.assert_allclose(dma.distances(q), reduced, atol=1e-6, err_msg=reduce)
         # reduce defaults to the paper's mean (eq. 6), in both functions
         np.testing.assert_allclose(DistanceMatrixAggregation.scores_from_similarities(sims), -dist.mean(0))
-        np.testing.assert_allclose(hl_maps().reduce_distances(dist), dist.mean(0))
+        np.testing.assert_allclose(maps.reduce_distances(dist), dist.mean(0))
         # HOPS: the cosine to the sum of the K descriptors, larger is better
         signatures = sets.sum(0)
         expected = unit_q @ (signatures / np.linalg.norm(signatures, axis=1, keepdims=True)).T
@@ -241,21 +242,15 @@ def test_scores_from_similarities_values_against_numpy():
         np.testing.assert_allclose(Pooling.scores_from_similarities(sims), sims.max(0))
 
 
-def hl_maps():
-    import hopslite.maps
-
-    return hopslite.maps
-
-
 def test_rank_is_invariant_to_the_scale_of_queries_and_references():
     """Cosine ranking ignores a positive factor per row, even one near the float32 limits."""
     sets, q = _three_sets_with_queries()
     for scale in (1e-12, 1e-30, 1e30):
-        for method in hl_maps().METHOD_LABELS:
-            expected = hl_maps().build_map(method, sets).rank(q, k=4)
-            np.testing.assert_array_equal(hl_maps().build_map(method, sets).rank(q * scale, k=4), expected,
+        for method in maps.METHOD_LABELS:
+            expected = maps.build_map(method, sets).rank(q, k=4)
+            np.testing.assert_array_equal(maps.build_map(method, sets).rank(q * scale, k=4), expected,
                                           err_msg=f"{method}, queries x {scale}")
-            np.testing.assert_array_equal(hl_maps().build_map(method, sets * scale).rank(q, k=4), expected,
+            np.testing.assert_array_equal(maps.build_map(method, sets * scale).rank(q, k=4), expected,
                                           err_msg=f"{method}, references x {scale}")
 
 
@@ -278,9 +273,9 @@ def test_stored_references_are_rescaled_copies_the_caller_cannot_change():
 
 def test_zero_queries_are_rejected_by_every_map():
     sets, _ = _three_sets_with_queries()
-    for method in hl_maps().METHOD_LABELS:
+    for method in maps.METHOD_LABELS:
         with pytest.raises(ValueError, match="queries has 1 all-zero rows"):
-            hl_maps().build_map(method, sets).rank(np.zeros((1, 6)))
+            maps.build_map(method, sets).rank(np.zeros((1, 6)))
 
 
 def test_zero_reference_rows_name_the_argument():
@@ -294,19 +289,18 @@ def test_zero_reference_rows_name_the_argument():
     with pytest.raises(ValueError, match="^block_bytes must be >= 1; got 0"):
         DistanceMatrixAggregation(np.ones((2, 3, 2)), block_bytes=0)
     with pytest.raises(ValueError, match=r"^reduce must be one of \['mean', 'min', 'max', 'median'\]; got 'sum'"):
-        hl_maps().reduce_distances(np.ones((2, 1, 1)), "sum")
+        maps.reduce_distances(np.ones((2, 1, 1)), "sum")
 
 
 def test_build_map_keeps_the_reduction_and_method_key_reads_underscores():
     sets, _ = _three_sets_with_queries()
     for reduce in REDUCES:
         for name in (f"dmat {reduce}", f"dMat_{reduce}", f"DMAT-{reduce.upper()}"):
-            assert hl_maps().method_key(name) == f"dmat {reduce}"
-            assert hl_maps().build_map(name, sets).reduce == reduce, name
+            assert maps.method_key(name) == f"dmat {reduce}"
+            assert maps.build_map(name, sets).reduce == reduce, name
 
 
 def test_vectors_per_place_and_memory_bytes_bounds_and_dtype():
-    maps = hl_maps()
     for method, per_place in (("hops", [1.0, 1.0]), ("single", [1.0, 1.0]), ("pooling", [1.0, 5.0]),
                               ("dmat max", [1.0, 5.0])):
         out = maps.vectors_per_place(method, [1, 5])

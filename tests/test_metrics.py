@@ -1,3 +1,5 @@
+import re
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -69,3 +71,33 @@ def test_error_messages_in_full():
     ranked = np.array([[3, 1]], dtype=np.int32)
     assert recall_at_n(ranked, [1], n=2) == {2: 1.0} and match_errors(ranked, [1]).dtype == np.int64
     assert recall_at_n(np.array([[3, 1]], dtype=np.uint8), [2], n=(2, 1), tolerance=1) == {2: 1.0, 1: 1.0}
+
+
+# -- behaviours pinned down by the surviving mutants of docs/mutation.md -------------------
+
+def test_recall_n_forms_and_their_errors():
+    ranked = [[0, 1], [2, 1], [1, 0]]
+    true = [0, 1, 2]
+    expected = {1: 1 / 3, 2: 2 / 3}
+    assert recall_at_n(ranked, true, n=np.array([[1, 2]])) == expected  # any array of N, flattened
+    assert recall_at_n(ranked, true, n=range(1, 3)) == expected
+    message = "^n must be an integer or a sequence of integers; got "
+    for bad in (None, 2.0, "12", b"1"):
+        with pytest.raises(TypeError, match=message + re.escape(repr(bad)) + "$"):
+            recall_at_n(ranked, true, n=bad)
+
+    class OneDimensionalNotIterable:  # has an array form, but list() cannot read it
+        def __array__(self, dtype=None, copy=None):
+            return np.array([1, 2])
+
+    with pytest.raises(TypeError, match=message + "<"):
+        recall_at_n(ranked, true, n=OneDimensionalNotIterable())
+    for bad, shown in (([[1, 2]], "[1, 2]"), ((1, True), "True")):  # nested N, a bool N
+        with pytest.raises(TypeError, match=f"^n must be an integer; got {re.escape(shown)}$"):
+            recall_at_n(ranked, true, n=bad)
+
+
+def test_recall_true_places_count_must_match():
+    with pytest.raises(ValueError, match=re.escape(
+            "true_places has 1 entries; expected 2 (one per row of ranked_places)")):
+        recall_at_n([[1], [2]], [1])

@@ -1,7 +1,13 @@
+import re
+import warnings
+
 import numpy as np
 import pytest
 
-from hopslite._validation import check_labels, check_matrix, check_positive_int, check_reference_sets
+from hopslite import cosine_similarity
+from hopslite._validation import (check_index_array, check_labels, check_matrix, check_positive_int,
+                                  check_reference_sets, check_seed, check_tolerance)
+from hopslite.metrics import recall_at_n
 
 
 def test_check_matrix_converts_to_contiguous_float32():
@@ -173,3 +179,134 @@ def test_check_tolerance():
         check_tolerance(True)
     with pytest.raises(ValueError, match=r"^tolerance must be >= 0; got -1$"):
         check_tolerance(-1)
+
+
+# -- behaviours pinned down by the surviving mutants of docs/mutation.md -------------------
+
+
+
+def _cos64(q, r):
+    q, r = np.asarray(q, dtype=np.float64), np.asarray(r, dtype=np.float64)
+    return (q @ r.T) / np.outer(np.linalg.norm(q, axis=1), np.linalg.norm(r, axis=1))
+
+
+def test_zero_dimensional_integer_arrays_count_as_integers():
+    for value in (np.array(3), np.array(3, dtype=np.uint8)):
+        assert check_positive_int(value, "k") == 3 and type(check_positive_int(value, "k")) is int
+        assert check_seed(value) == 3 and check_tolerance(value) == 3
+    for value in (np.array(3.0), np.array([3])):  # a float, a 1-D array: not integers
+        with pytest.raises(TypeError, match="^k must be an integer; got"):
+            check_positive_int(value, "k")
+
+
+def test_check_seed_rejects_non_integers_by_name():
+    for bad in (1.5, "3", None, True):
+        with pytest.raises(TypeError, match=f"^seed must be a non-negative integer; got {re.escape(repr(bad))}$"):
+            check_seed(bad)
+    with pytest.raises(ValueError, match="^seed must be a non-negative integer; got -1$"):
+        check_seed(-1)
+    with pytest.raises(TypeError, match="^s must be a non-negative integer"):
+        check_seed(2.0, "s")
+
+
+def test_dtype_errors_name_the_argument_and_what_came():
+    q = np.ones((1, 2))
+    with pytest.raises(TypeError, match="^dtype must be np.float32 or np.float64; got None$"):
+        cosine_similarity(q, q, dtype=None)
+    with pytest.raises(TypeError, match="^dtype must be np.float32 or np.float64; got int64$"):
+        cosine_similarity(q, q, dtype=np.int64)
+    with pytest.raises(TypeError, match="^dtype must be np.float32 or np.float64; got 'no such dtype'$"):
+        cosine_similarity(q, q, dtype="no such dtype")
+
+
+def test_describe_an_object_with_a_shape_but_no_dtype():
+    class Shaped:
+        shape = (2, 3)
+
+    with pytest.raises(TypeError, match=r"got an array of shape \(2, 3\) and dtype \?$"):
+        check_reference_sets(Shaped())
+
+
+def test_values_beyond_float32_are_rejected_or_rescaled_without_warnings():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning on the way to the ValueError
+        with pytest.raises(ValueError, match=re.escape(
+                "x holds values up to 1e+300, beyond the range of float32 "
+                "(the dtype of the computation, max 3.4e+38)")):
+            check_matrix(np.array([[1e300, 1.0], [1.0, 1.0]]), "x")
+        with pytest.raises(ValueError, match=r"^x contains 2 non-finite values \(NaN or inf\), the first at row 0, column 0$"):
+            check_matrix([[np.inf, -np.inf]], "x")
+        # float64 rows beyond float32 (or below its smallest number) are rescaled from
+        # the float64 values, so their cosines are the exact ones
+        q = np.array([[1e300, 2e300], [3e-300, 1e-300], [-3e300, -4e300]])
+        r = np.array([[1.0, 2.0], [1.0, 0.0], [3.0, 4.0]])
+        np.testing.assert_allclose(cosine_similarity(q, r), _cos64(q / [[1e300], [1e-300], [1e300]], r), atol=1e-6)
+
+
+def test_rows_underflowing_in_the_conversion_are_reported():
+    with pytest.raises(ValueError, match=re.escape(
+            "x has 2 rows that underflow to zero in float32 (the first is row 1); rescale them")):
+        check_matrix([[1.0, 1.0], [1e-50, 0.0], [2e-46, 1e-60]], "x")
+    assert check_matrix(np.zeros((0, 2)), "x", allow_empty=True).shape == (0, 2)
+
+
+def test_extreme_float32_rows_keep_exact_cosines_and_the_callers_array():
+    # rows whose squares overflow, or fall into float32's subnormals, of both signs and
+    # very different magnitudes in one matrix
+    x = np.array([[3e30, 4e30], [-3e30, -4e30], [3e-22, 4e-22], [-4e-25, 3e-25], [1e30, 1e-30]],
+                 dtype=np.float32)
+    before = x.copy()
+    r = np.array([[3.0, 4.0], [1.0, 0.0], [-4.0, 3.0]], dtype=np.float32)
+    with np.errstate(all="raise"):  # a caller's strict floating-point setting
+        sims = cosine_similarity(x, r)
+    np.testing.assert_allclose(sims, _cos64(x, r), atol=1e-6)
+    np.testing.assert_array_equal(x, before)  # rescaled in a copy, never in place
+    scaled = check_matrix(x, "x", scaled=True)
+    peaks = np.abs(scaled).max(axis=1)
+    assert np.all((peaks >= 0.5) & (peaks < 1)), peaks  # each row by its own power of two
+    ratio = scaled[:, 0] / x[:, 0]  # column 0 never underflows here
+    assert np.all(np.frexp(ratio)[0] == 0.5), ratio  # exact powers of two
+
+
+@pytest.mark.skipif(np.finfo(np.longdouble).max <= np.finfo(np.float64).max,
+                    reason="long double is float64 on this platform")
+def test_long_double_rows_beyond_float64_are_rescaled_from_their_own_values():
+    q = np.array([[1, 2]], dtype=np.longdouble) * np.longdouble(10) ** 400
+    np.testing.assert_allclose(cosine_similarity(q, [[1.0, 2.0], [2.0, -1.0]]), [[1.0, 0.0]], atol=1e-6)
+
+
+def test_check_reference_sets_keeps_float64_values():
+    third = np.full((2, 2), 1 / 3)  # not a float32 number
+    sets = check_reference_sets([third, 2 * third], dtype=np.float64)
+    np.testing.assert_array_equal(sets, [third, 2 * third])
+
+
+def test_index_arrays_through_recall():
+    # integral floats are accepted as true places
+    assert recall_at_n([[0], [2]], [0.0, 2.0], n=1) == {1: 1.0}
+    assert recall_at_n([[200], [1]], np.array([200.0, 3.0]), n=1) == {1: 0.5}
+    for big in (2.0**63, 1e19):
+        with pytest.raises(ValueError, match=r"^true_places holds values beyond the int64 range$"):
+            recall_at_n([[0]], [big], n=1)
+    # unsigned indices: int64's maximum is a place index, one more is not
+    top = np.iinfo(np.int64).max
+    assert recall_at_n(np.array([[top]], dtype=np.uint64), np.array([top], dtype=np.uint64), n=1) == {1: 1.0}
+    with pytest.raises(ValueError, match=r"^true_places holds 9223372036854775808, beyond the int64 range of place indices$"):
+        recall_at_n([[0]], np.array([2**63], dtype=np.uint64), n=1)
+    with pytest.raises(ValueError, match=re.escape(
+            "ranked_places holds negative place indices (the first, -2, at (1, 1)); indices must be >= 0")):
+        recall_at_n([[0, 1], [1, -2], [-3, 0]], [0, 1, 2], n=1)
+    with pytest.raises(ValueError, match=r"^ranked_places could not be read as an array \(ragged rows\?\)"):
+        recall_at_n([[1, 2], [3]], [0, 1], n=1)
+    with pytest.raises(ValueError, match=r"^ranked_places could not be read as an integer array \(ragged rows or mixed types\?\)$"):
+        recall_at_n([[1, None]], [0], n=1)
+    with pytest.raises(ValueError, match=r"^true_places must be 1-D; got 2-D shape \(1, 1\)$"):
+        recall_at_n([[1]], [[0]], n=1)
+    with pytest.raises(TypeError, match=r"^true_places must hold integer place indices; got dtype float64$"):
+        recall_at_n([[1]], [0.5], n=1)
+    assert check_index_array([3], "x", ndim=1).dtype == np.int64
+
+
+def test_check_labels_ragged_input_names_the_argument():
+    with pytest.raises(ValueError, match=r"^t could not be read as an array \(ragged\?\)"):
+        check_labels([[1], [1, 2]], "t")
