@@ -138,3 +138,52 @@ def test_paired_cosine():
     np.testing.assert_allclose(paired_cosine([[1, 0], [1, 1]], [[5, 0], [-1, -1]]), [1, -1], atol=1e-6)
     with pytest.raises(ValueError, match=r"a has shape \(1, 2\) but b has shape \(2, 2\)"):
         paired_cosine([[1, 0]], [[1, 0], [0, 1]])
+
+
+# -- behaviours pinned down by the surviving mutants of docs/mutation.md -------------------
+
+def test_every_cosine_function_is_exact_on_rows_near_the_float32_limits():
+    from hopslite.similarity import paired_cosine
+
+    rng = np.random.default_rng(21)
+    base = rng.standard_normal((5, 4))
+    scales = np.array([[1e30], [1e-25], [1.0], [-1e30], [3e-20]])
+    x = (base * scales).astype(np.float32)  # squares overflow, or fall into subnormals
+    y = rng.standard_normal((5, 4)).astype(np.float32)
+    x64, y64 = x.astype(np.float64), y.astype(np.float64)
+    unit_x = x64 / np.linalg.norm(x64, axis=1, keepdims=True)
+    unit_y = y64 / np.linalg.norm(y64, axis=1, keepdims=True)
+    for a, b, ua, ub in ((x, y, unit_x, unit_y), (y, x, unit_y, unit_x)):
+        with np.errstate(all="raise"):
+            np.testing.assert_allclose(cosine_similarity(a, b), ua @ ub.T, atol=1e-6)
+            np.testing.assert_allclose(paired_cosine(a, b), (ua * ub).sum(1), atol=1e-6)
+            np.testing.assert_allclose(l2_normalize(a), ua, atol=1e-6)
+            idx, vals = top_k(a, b, 3)
+        expected = np.argsort(-(ua @ ub.T), axis=1, kind="stable")[:, :3]
+        np.testing.assert_array_equal(idx, expected)
+        np.testing.assert_allclose(vals, np.take_along_axis(ua @ ub.T, expected, axis=1), atol=1e-6)
+
+
+def test_float64_computations_keep_float64_precision():
+    from hopslite.similarity import paired_cosine
+
+    a = np.array([[1.0, 1e-4], [1.0, 2.0]])
+    b = np.array([[1.0, 0.0], [2.0, 4.0 + 1e-7]])
+    exact = (a * b).sum(1) / np.linalg.norm(a, axis=1) / np.linalg.norm(b, axis=1)
+    for out in (paired_cosine(a, b, dtype=np.float64), paired_cosine(b, a, dtype=np.float64),
+                np.diag(cosine_similarity(a, b, dtype=np.float64)),
+                top_k(a, b, 2, dtype=np.float64)[1][[0, 1], [0, 0]]):
+        assert out.dtype == np.float64
+        np.testing.assert_allclose(out, exact, rtol=0, atol=1e-15)
+    assert 1.0 - exact[0] > 0  # float32 would round this cosine to exactly 1
+
+
+def test_top_k_defaults_and_errors():
+    q = np.array([[1.0, 0.1], [0.0, 1.0]])
+    r = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    idx, vals = top_k(q, r)  # k = 1 by default
+    assert idx.tolist() == [[0], [1]] and vals.shape == (2, 1)
+    with pytest.raises(ValueError, match="^queries has 1 all-zero rows"):
+        top_k(np.zeros((1, 2)), r)
+    with pytest.raises(ValueError, match="^block_bytes must be >= 1; got 0$"):
+        top_k(q, r, block_bytes=0)
