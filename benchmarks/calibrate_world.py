@@ -11,8 +11,13 @@ the paper reports, never so that HOPS looks good.
 
 Usage::
 
-    python benchmarks/calibrate_world.py [--places N] [--seed 0]
+    python benchmarks/calibrate_world.py [--places N] [--seeds 1 0]
         [--presets urban railway forest] [--descriptor auto|default|patchnorm-standin]
+
+The worlds of generator v11 were fitted on seed 1 (the calibration seed); the book
+uses seed 0, so the RMSE printed for seed 0 is the held-out check. What was predicted
+for the multi-reference methods before they were computed on the fitted worlds is in
+``benchmarks/predictions.md``.
 
 ``auto`` uses ``hopslite.data.features.describe`` (the bundled default descriptor) when it
 imports, else a stand-in: greyscale images resized to 32x24, normalised per 8x8 patch
@@ -86,7 +91,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--places", type=int, default=None,
                     help="places per route (default: urban 1000, railway 1000, forest 385)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 0],
+                    help="world seeds (default: 1, the calibration seed, then 0, the book's)")
     ap.add_argument("--presets", nargs="+", default=list(PRESETS))
     ap.add_argument("--conditions", nargs="+", default=None,
                     help="only these conditions (a quick look at a few pairs)")
@@ -94,37 +100,47 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     name, describe = get_describer(args.descriptor)
     print(f"descriptor: {name}")
-    for preset in args.presets:
-        t0 = time.time()
-        ds = render_world(preset, args.places or DEFAULT_PLACES[preset], seed=args.seed)
-        t1 = time.time()
-        conds = tuple(c for c in ds.conditions if args.conditions is None or c in args.conditions)
-        desc = {c: np.asarray(d, np.float32) for c, d in describe(ds, conds).items()}
-        t2 = time.time()
-        print(f"\n{preset}: {ds.n_places} places, tolerance {ds.tolerance}, "
-              f"render/load {t1 - t0:.1f} s, describe {t2 - t1:.1f} s ({desc[conds[0]].shape[1]} dims)")
-        print("Recall@1 (%)  rows: reference, columns: query")
-        width = max(len(c) for c in conds) + 1
-        print(" " * width + "".join(f"{c:>{width}}" for c in conds))
-        matrix = np.full((len(conds), len(conds)), np.nan)
-        for i, rc in enumerate(conds):
-            for j, qc in enumerate(conds):
-                if i != j:
-                    matrix[i, j] = 100 * recall_at_1(desc[rc], desc[qc], ds.tolerance)
-            print(f"{rc:<{width}}" + "".join(
-                f"{'-':>{width}}" if i == j else f"{matrix[i, j]:>{width}.1f}" for j in range(len(conds))))
-        best = np.nanmax(matrix, axis=0)
-        print(f"{'best ref':<{width}}" + "".join(f"{b:>{width}.1f}" for b in best))
-        print_paper(preset, {(rc, qc): matrix[i, j] for i, rc in enumerate(conds)
-                             for j, qc in enumerate(conds) if i != j})
+    summary = {}
+    for seed in args.seeds:
+        for preset in args.presets:
+            summary[preset, seed] = report(preset, seed, args, describe)
+    print("\nRMSE against the paper's NetVLAD (points of Recall@1; cells)")
+    for (preset, seed), (rmse, cells) in summary.items():
+        print(f"  {preset:<8} seed {seed}: {rmse:5.1f} ({cells} cells)")
     return 0
 
 
-def print_paper(preset: str, measured: dict) -> None:
+def report(preset: str, seed: int, args, describe) -> tuple[float, int]:
+    """Print one world's single-reference matrix and the paper's; return (RMSE, cells)."""
+    t0 = time.time()
+    ds = render_world(preset, args.places or DEFAULT_PLACES[preset], seed=seed)
+    t1 = time.time()
+    conds = tuple(c for c in ds.conditions if args.conditions is None or c in args.conditions)
+    desc = {c: np.asarray(d, np.float32) for c, d in describe(ds, conds).items()}
+    t2 = time.time()
+    print(f"\n{preset}, seed {seed}: {ds.n_places} places, tolerance {ds.tolerance}, "
+          f"render/load {t1 - t0:.1f} s, describe {t2 - t1:.1f} s ({desc[conds[0]].shape[1]} dims)")
+    print("Recall@1 (%)  rows: reference, columns: query")
+    width = max(len(c) for c in conds) + 1
+    print(" " * width + "".join(f"{c:>{width}}" for c in conds))
+    matrix = np.full((len(conds), len(conds)), np.nan)
+    for i, rc in enumerate(conds):
+        for j, qc in enumerate(conds):
+            if i != j:
+                matrix[i, j] = 100 * recall_at_1(desc[rc], desc[qc], ds.tolerance)
+        print(f"{rc:<{width}}" + "".join(
+            f"{'-':>{width}}" if i == j else f"{matrix[i, j]:>{width}.1f}" for j in range(len(conds))))
+    best = np.nanmax(matrix, axis=0)
+    print(f"{'best ref':<{width}}" + "".join(f"{b:>{width}.1f}" for b in best))
+    return print_paper(preset, {(rc, qc): matrix[i, j] for i, rc in enumerate(conds)
+                                for j, qc in enumerate(conds) if i != j})
+
+
+def print_paper(preset: str, measured: dict) -> tuple[float, int]:
     """The paper's single-reference matrix for ``preset`` and the RMSE against ``measured``."""
     dataset = PAPER_DATASET.get(preset)
     if dataset is None:
-        return
+        return float("nan"), 0
     refs, queries, table = paper.single_reference_matrix(dataset, PAPER_DESCRIPTOR)
     which = paper.MULTI_REFERENCE[dataset]["table"]
     width = max(len(c) for c in refs) + 1
@@ -135,6 +151,7 @@ def print_paper(preset: str, measured: dict) -> None:
             f"{'-':>{width}}" if np.isnan(v) else f"{v:>{width}.1f}" for v in table[i]))
     rmse, cells = paper.single_reference_rmse(measured, dataset, PAPER_DESCRIPTOR)
     print(f"RMSE against the paper's {PAPER_DESCRIPTOR}: {rmse:.1f} points over {cells} cells")
+    return rmse, cells
 
 
 if __name__ == "__main__":

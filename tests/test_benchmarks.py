@@ -61,11 +61,14 @@ def test_extractor_speed_runs_and_reports_the_ratio(capsys):
 def test_calibrate_world_prints_the_papers_matrix_and_the_rmse(capsys, monkeypatch, tmp_path):
     monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path))
     module = runpy.run_path(str(BENCH / "calibrate_world.py"), run_name="calibrate")
-    assert module["main"](["--presets", "railway", "--places", "24",
+    assert module["main"](["--presets", "railway", "--places", "24", "--seeds", "1", "0",
                            "--descriptor", "patchnorm-standin"]) == 0
     out = capsys.readouterr().out
     assert "paper, Table 2 NetVLAD" in out
-    rmse_line = [line for line in out.splitlines() if line.startswith("RMSE against")]
-    assert len(rmse_line) == 1 and rmse_line[0].endswith("over 12 cells")
+    rmse_line = [line for line in out.splitlines() if line.startswith("RMSE against the paper's NetVLAD:")]
+    assert len(rmse_line) == 2 and all(line.endswith("over 12 cells") for line in rmse_line)
+    summary = [line.split() for line in out.splitlines() if line.startswith("  railway")]
+    assert [s[2] for s in summary] == ["1:", "0:"]
+    assert [s[3] for s in summary] == [line.split()[5] for line in rmse_line]  # same RMSE
     # The paper's summer -> winter cell (15.5) is printed in its row.
     assert any(line.split()[:1] == ["summer"] and "15.5" in line for line in out.splitlines())

@@ -170,3 +170,54 @@ def test_landmarks_render_the_same_in_parallel_and_in_order(monkeypatch, tmp_pat
     assert _files(serial) == _files(threaded)
     counts = threaded.meta["images"]
     assert counts == {"references": len(threaded.labels("references")), "queries": len(threaded.labels("queries"))}
+
+
+def _tiny_scene(preset="forest", n=6, seed=3):
+    return world._Scene(preset, n, seed)
+
+
+def test_change_hides_objects_but_never_the_terrain():
+    scene = _tiny_scene()
+    mid = scene.layers[1]
+    cond = world.PRESETS["forest"]["params"]["dry"]
+    alpha = {c: world._bake(mid, dict(cond, change=c), salt=11)[0][..., 3] for c in (0.0, 0.5, 1.0)}
+    opaque = {c: 255 - a for c, a in alpha.items()}  # channel 3 stores 255 - alpha
+    movable = np.zeros(mid.mat.shape, bool).ravel()
+    movable[mid.prep()["movable"]] = True
+    movable = movable.reshape(mid.mat.shape)
+    assert movable.any() and (~movable & (mid.alpha > 0)).any()
+    # change 0 hides nothing; change 1 hides every object and keeps all the terrain
+    assert np.array_equal(opaque[0.0] > 0, mid.alpha > 0)
+    assert not (opaque[1.0][movable] > 0).any()
+    assert np.array_equal(opaque[1.0][~movable] > 0, mid.alpha[~movable] > 0)
+    # change 0.5 hides whole objects, about half of them
+    oids = np.unique(mid.oid[movable])
+    gone = np.array([not (opaque[0.5][mid.oid == o] > 0).any() for o in oids])
+    kept = np.array([(opaque[0.5][(mid.oid == o) & (mid.alpha > 0)] > 0).all() for o in oids])
+    assert np.all(gone | kept), "an object is either missing whole or seen whole"
+    assert 0.3 < gone.mean() < 0.7, gone.mean()
+
+
+def test_change_draws_other_objects_for_another_traverse():
+    mid = _tiny_scene().layers[1]
+    cond = dict(world.PRESETS["forest"]["params"]["dry"], change=0.5)
+    a, b, again = (world._bake(mid, cond, salt=s)[0][..., 3] for s in (11, 12, 11))
+    assert np.array_equal(a, again)
+    assert not np.array_equal(a, b)
+
+
+def test_pose_moves_the_camera():
+    scene = _tiny_scene("urban", 3, 0)
+    cond = world.PRESETS["urban"]["params"]["overcast"]
+    base = np.stack(list(world._traverse_views(scene, "overcast", dict(cond, noise=0.0), 0)))
+    down = np.stack(list(world._traverse_views(scene, "overcast", dict(cond, noise=0.0, pose_dy=6.0), 0)))
+    g, d = base.astype(np.float32).mean(axis=(0, 3)), down.astype(np.float32).mean(axis=(0, 3))
+    err = {s: np.abs(g[max(s, 0):H + min(s, 0)] - d[max(-s, 0):H - max(s, 0)]).mean() for s in range(-10, 11)}
+    assert min(err, key=err.get) != 0, "a camera raised by 6 px sees the scene shifted"
+
+
+def test_cache_key_covers_the_preset_settings(monkeypatch, tmp_path):
+    a = render_world("railway", 2, root=tmp_path)
+    monkeypatch.setitem(world.PRESETS, "railway", dict(world.PRESETS["railway"], jitter=0.3))
+    b = render_world("railway", 2, root=tmp_path)
+    assert a.path != b.path

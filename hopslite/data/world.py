@@ -20,6 +20,17 @@ neighbouring frames look alike and the frame tolerance matters. Each condition i
 *traverse*, with its own lateral offset, scale, roll and small per-frame jitter, and its
 own transient objects (cars, pedestrians, walkers) drawn into the street layer.
 
+Two per-condition settings make traverses differ beyond their light and season, as
+real revisits do: ``change``, the fraction of the scene's objects (trees, buildings,
+signs, rocks; never the terrain) that this traverse does not see, drawn independently
+per traverse (vegetation cut or grown, things moved, built or torn down; the same
+object is missing from two traverses only by chance), and a deterministic camera pose
+(``pose_scale``, ``pose_dy``, ``pose_roll``, ``pose_shift``: another lane, a re-mounted
+camera). Their values, with each preset's lighting, were fitted so that the default
+extractor's single-reference Recall@1 matrix matches the paper's NetVLAD matrix of the
+data set the preset stands for (``benchmarks/calibrate_world.py``); multi-reference
+results played no part in the fit.
+
 Rendering 1,000 places x 6 conditions of the urban preset takes about 27 s on one
 free core (two threads, one per condition at a time); a render is about 55 MB of
 160x120 JPEGs.
@@ -47,7 +58,7 @@ from .datasets import Dataset
 __all__ = ["PRESETS", "GENERATOR_VERSION", "IMAGE_SIZE", "render_world", "render_landmarks"]
 
 #: Bump whenever a change alters rendered pixels: it is part of every cache key.
-GENERATOR_VERSION = 10
+GENERATOR_VERSION = 11
 
 #: (width, height) of every rendered image.
 IMAGE_SIZE = (160, 120)
@@ -64,13 +75,15 @@ _TEX_AMP = np.array([0.10, 0.45, 0.40, 0.10, 0.22, 0.35, 0.12, 0.0, 0.18,
                      0.25, 0.30, 0.08, 0.10, 0.05, 0.04, 0.0], np.float32)
 _SNOW_CATCH = (M_GROUND, M_GRASS, M_ROOF, M_HILL, M_SNOWCAP, M_ROCK)
 _NO_SNOW_EDGE = (M_WINDOW, M_LAMP, M_LIGHT, M_WATER)
+# materials of the terrain itself: never part of the objects a traverse may miss
+_FIXED = (M_GROUND, M_GRASS, M_HILL, M_SNOWCAP, M_WATER)
 
 # Seasonal palettes: material -> list of RGB variants (picked per object by its id) ----
 _SEASONS = {
-    "spring": {M_FOLIAGE: [(140, 190, 80), (160, 200, 95), (230, 200, 215), (125, 175, 70)],
+    "spring": {M_FOLIAGE: [(150, 175, 95), (170, 185, 110), (125, 150, 85), (140, 160, 90)],
                M_CONIFER: [(50, 95, 55), (60, 105, 60)],
-               M_GRASS: [(120, 175, 70), (135, 180, 80)],
-               M_HILL: [(95, 125, 95)], M_SNOWCAP: [(225, 230, 235)]},
+               M_GRASS: [(150, 145, 85), (140, 130, 80)],
+               M_HILL: [(120, 120, 105)], M_SNOWCAP: [(225, 230, 235)]},
     "summer": {M_FOLIAGE: [(60, 115, 40), (75, 130, 45), (50, 100, 35), (85, 135, 55)],
                M_CONIFER: [(35, 80, 45), (45, 90, 50)],
                M_GRASS: [(85, 140, 50), (95, 150, 55)],
@@ -92,7 +105,7 @@ _SEASONS = {
                M_SNOWCAP: [(240, 243, 248)]},
 }
 # fraction of deciduous trees that are bare, per season
-_BARE = {"spring": 0.25, "summer": 0.0, "early_fall": 0.0, "fall": 0.1,
+_BARE = {"spring": 0.6, "summer": 0.0, "early_fall": 0.0, "fall": 0.1,
          "late_fall": 0.5, "winter": 1.0}
 _SNOW = {"winter"}
 
@@ -103,7 +116,8 @@ def _cond(**kw) -> dict:
                 lights=0.0, lamps=0.0, fog=0.0, fog_col=(190, 192, 198), rain=0.0,
                 wet=False, drops=0, noise=2.0, blur=0.0, contrast=1.0, saturation=1.0,
                 headlight=False, glare=None, snowfall=0.0, shading=0.08,
-                car_lights=0.0, gamma=1.0, motion=0)
+                car_lights=0.0, gamma=1.0, motion=0,
+                pose_scale=0.0, pose_dy=0.0, pose_roll=0.0, pose_shift=0.0, change=0.0)
     unknown = set(kw) - set(base)
     if unknown:  # pragma: no cover - programming error
         raise KeyError(f"unknown condition keys {unknown}")
@@ -113,56 +127,60 @@ def _cond(**kw) -> dict:
 
 _URBAN = {
     "sunny": _cond(gain=1.12, tint=(1.06, 1.0, 0.9), clouds=0.15, contrast=1.15, shading=0.22,
-                   saturation=1.1),
+                   saturation=1.1, change=0.2),
     "overcast": _cond(gain=0.85, tint=(0.97, 0.99, 1.03), sky=((165, 170, 180), (205, 208, 212)),
                       clouds=0.9, cloud_col=(188, 190, 195), contrast=0.9, saturation=0.85,
-                      shading=0.06),
+                      shading=0.06, change=0.1),
     "overcast2": _cond(gain=0.8, sky=((150, 156, 166), (196, 199, 205)), clouds=0.8,
                        cloud_col=(175, 178, 184), contrast=0.88, saturation=0.8, fog=0.12,
-                       shading=0.05),
-    "dusk": _cond(gain=0.14, tint=(1.22, 0.84, 0.6), sky=((45, 45, 100), (245, 140, 70)),
-                  clouds=0.35, cloud_col=(205, 120, 110), lights=0.3, lamps=0.8,
-                  glare=(0.82, 0.28), noise=6.0, car_lights=1.0, shading=0.1, motion=4),
+                       shading=0.05, change=0.15),
+    "dusk": _cond(gain=0.035, tint=(1.05, 0.9, 0.85), sky=((8, 10, 25), (40, 30, 30)),
+                  clouds=0.35, cloud_col=(205, 120, 110), lights=0.3, lamps=1.3,
+                  noise=8.0, car_lights=2.0, shading=0.1, saturation=0.75, blur=0.6, motion=6,
+                  change=0.25),
     "night": _cond(gain=0.03, tint=(0.9, 0.9, 1.15), sky=((4, 6, 16), (14, 12, 16)), clouds=0.0,
                    lights=0.2, lamps=1.3, noise=9.0, contrast=1.1, saturation=0.7,
-                   car_lights=2.5, shading=0.0, blur=0.6, motion=7),
+                   car_lights=2.5, shading=0.0, blur=0.6, motion=7, change=0.15),
     "rain": _cond(gain=0.6, tint=(0.92, 0.96, 1.02), sky=((105, 110, 120), (140, 144, 150)),
                   clouds=0.9, cloud_col=(120, 124, 130), rain=1.0, wet=True, drops=6, blur=1.0,
-                  contrast=0.7, saturation=0.7, noise=3.0, fog=0.18, car_lights=0.4,
-                  lamps=0.3, shading=0.03),
+                  contrast=0.7, saturation=0.7, noise=3.0, fog=0.18, car_lights=0.2,
+                  lamps=0.0, shading=0.03, change=0.12),
 }
 _RAILWAY = {
-    "spring": _cond(season="spring", gain=1.0, sky=((120, 165, 220), (200, 215, 235)),
-                    clouds=0.45, contrast=1.0, shading=0.1),
+    "spring": _cond(season="spring", gain=1.0, tint=(1.0, 1.0, 1.06),
+                    sky=((120, 165, 220), (200, 215, 235)), clouds=0.45, contrast=1.0,
+                    saturation=0.75, fog=0.2, shading=0.1, pose_scale=0.05, change=0.52),
     "summer": _cond(season="summer", gain=1.1, tint=(1.05, 1.0, 0.92), clouds=0.2,
-                    contrast=1.1, saturation=1.1, shading=0.18),
-    "fall": _cond(season="fall", gain=0.82, tint=(1.02, 0.98, 0.95),
-                  sky=((150, 155, 165), (195, 198, 202)), clouds=0.8, cloud_col=(180, 182, 186),
-                  fog=0.15, contrast=0.92, shading=0.05),
+                    contrast=1.1, saturation=1.1, shading=0.18, change=0.3),
+    "fall": _cond(season="early_fall", gain=0.95, tint=(1.02, 0.98, 0.95),
+                  sky=((110, 155, 215), (190, 210, 232)), clouds=0.45, cloud_col=(235, 235, 240),
+                  contrast=1.0, shading=0.1, change=0.38),
     "winter": _cond(season="winter", gain=0.95, tint=(0.96, 0.99, 1.05),
                     sky=((185, 190, 200), (220, 223, 228)), clouds=0.6, cloud_col=(210, 212, 216),
-                    contrast=0.72, saturation=0.6, snowfall=0.8, fog=0.2, shading=0.04),
+                    contrast=0.6, saturation=0.6, snowfall=1.2, fog=0.3, shading=0.04,
+                    pose_dy=4.0, change=0.08),
 }
 _FOREST = {
     "dry": _cond(season="summer", gain=1.1, tint=(1.05, 1.0, 0.9), clouds=0.2, contrast=1.12,
-                 shading=0.2),
-    "dusk": _cond(season="summer", gain=0.38, tint=(1.2, 0.85, 0.62),
+                 shading=0.2, change=0.6),
+    "dusk": _cond(season="summer", gain=0.5, tint=(1.1, 0.92, 0.8),
                   sky=((45, 45, 100), (240, 140, 75)), clouds=0.3, cloud_col=(200, 125, 110),
-                  glare=(0.2, 0.3), noise=3.5, shading=0.08),
+                  glare=(0.2, 0.3), noise=3.5, shading=0.08, change=0.075),
     "jan": _cond(season="winter", gain=0.9, sky=((180, 186, 196), (215, 218, 224)), clouds=0.7,
                  cloud_col=(205, 207, 212), contrast=0.85, saturation=0.6, snowfall=0.25,
-                 shading=0.04),
+                 shading=0.04, change=0.38),
     "nov": _cond(season="late_fall", gain=0.66, tint=(0.96, 0.98, 1.02),
                  sky=((135, 140, 150), (175, 178, 184)), clouds=0.9, cloud_col=(150, 153, 160),
-                 wet=True, fog=0.12, contrast=0.88, saturation=0.75, shading=0.03),
+                 wet=True, fog=0.12, contrast=0.88, saturation=0.75, shading=0.03, change=0.53),
     "sept": _cond(season="early_fall", gain=0.95, tint=(1.03, 1.0, 0.95), clouds=0.4,
-                  contrast=1.0, shading=0.12),
-    "wet": _cond(season="summer", gain=0.68, tint=(0.94, 0.97, 1.02),
+                  contrast=1.0, shading=0.12, change=0.66),
+    "wet": _cond(season="summer", gain=0.55, tint=(0.94, 0.97, 1.02),
                  sky=((120, 125, 135), (160, 164, 170)), clouds=0.9, cloud_col=(140, 143, 150),
-                 rain=0.3, wet=True, drops=3, blur=0.5, contrast=0.82, saturation=0.8,
-                 noise=2.5, fog=0.1, shading=0.03),
+                 rain=0.15, wet=True, drops=1, blur=0.3, contrast=0.82, saturation=0.8,
+                 noise=2.5, fog=0.1, shading=0.03, change=0.085),
     "night": _cond(season="summer", gain=1.0, sky=((2, 3, 8), (6, 7, 12)), clouds=0.0,
-                   headlight=True, noise=10.0, contrast=1.0, saturation=0.7, shading=0.0, motion=6),
+                   headlight=True, noise=10.0, contrast=1.0, saturation=0.7, shading=0.0, motion=6,
+                   change=0.3),
 }
 
 #: Presets after the paper's data sets: conditions, frame tolerance and camera step.
@@ -328,6 +346,9 @@ class _Layer:
         p["snow_f"] = (1 + 0.03 * tex[p["snow"]].astype(np.float32) / 50)[:, None]
         p["wet"] = np.flatnonzero(np.isin(mat, (M_GROUND, M_ROOF, M_ROCK, M_TRUNK)))
         p["win_oid"] = oid[idx[M_WINDOW]]
+        movable = (oid > 0) & ~np.isin(mat, _FIXED)
+        p["movable"] = np.flatnonzero(movable)
+        p["movable_oid"] = oid[p["movable"]]
         self._prep = p
         return p
 
@@ -732,6 +753,8 @@ def _bake(layer: _Layer, cond: dict, salt: int):
         alpha[fol[bare & ~p["fol_branch"]]] = 0
         branch_px = fol[bare & p["fol_branch"]]
         rgb[branch_px] = (70, 58, 48)
+    if cond["change"] > 0:  # objects this traverse does not see (moved, felled, built)
+        alpha[p["movable"][_hash01(p["movable_oid"], salt ^ 0x5BD1E995) < cond["change"]]] = 0
     water = idx[M_WATER]
     if cond["season"] in _SNOW:
         rgb[p["snow"]] = np.float32(236), np.float32(239), np.float32(246)
@@ -991,24 +1014,36 @@ def _run_parallel(fn, jobs) -> list:
         cv2.setNumThreads(previous)
 
 
-def _render_traverse(scene: _Scene, cond_name: str, cond: dict, seed: int, folder: Path) -> None:
-    """Render one condition (one traverse) of a route into ``folder``."""
-    folder.mkdir()
+def _traverse_views(scene: _Scene, cond_name: str, cond: dict, seed: int):
+    """Yield the (H, W, 3) uint8 view of every place of one traverse, in place order.
+
+    The traverse's camera pose is the preset's random part (along-route offset up to
+    ``offset`` steps, lateral offset up to ``zoom``, height and roll) plus the
+    condition's own deterministic pose (``pose_scale``, ``pose_dy`` in pixels,
+    ``pose_roll`` in degrees, ``pose_shift`` in steps): traverses driven on another
+    lane or with the camera re-mounted.
+    """
     renderer = _Renderer(scene, cond_name, cond, seed)
     rng = _seed(seed, scene.preset, "camera", cond_name)
     spec = PRESETS[scene.preset]
-    ox = rng.uniform(-1, 1) * spec["offset"] * scene.step  # along-route offset of this traverse
-    s0 = 1.0 + rng.uniform(-1, 1) * spec["zoom"]  # lateral offset: closer / farther
-    dy0, roll0 = rng.uniform(-3, 3), rng.uniform(-1.0, 1.0)
+    ox = (rng.uniform(-1, 1) * spec["offset"] + cond["pose_shift"]) * scene.step  # along-route offset
+    s0 = 1.0 + rng.uniform(-1, 1) * spec["zoom"] + cond["pose_scale"]  # lateral offset: closer / farther
+    dy0, roll0 = rng.uniform(-3, 3) + cond["pose_dy"], rng.uniform(-1.0, 1.0) + cond["pose_roll"]
     ph = rng.uniform(0, 2 * np.pi, 3)
-    width = max(5, len(str(scene.n_places - 1)))
     for i in range(scene.n_places):
         jitter = scene.step * (0.5 * spec["offset"] * math.sin(2 * math.pi * i / 37 + ph[0])
                                + rng.normal(0, spec["jitter"]))
         cx = _W / 2 + i * scene.step + ox + jitter
         scale = s0 + 0.015 * math.sin(2 * math.pi * i / 53 + ph[1])
         dy = dy0 + 1.5 * math.sin(2 * math.pi * i / 29 + ph[2])
-        img = renderer.view(cx, dy, scale, math.radians(roll0 + rng.normal(0, 0.3)))
+        yield renderer.view(cx, dy, scale, math.radians(roll0 + rng.normal(0, 0.3)))
+
+
+def _render_traverse(scene: _Scene, cond_name: str, cond: dict, seed: int, folder: Path) -> None:
+    """Render one condition (one traverse) of a route into ``folder``."""
+    folder.mkdir()
+    width = max(5, len(str(scene.n_places - 1)))
+    for i, img in enumerate(_traverse_views(scene, cond_name, cond, seed)):
         _write_image(folder / f"{i:0{width}d}.jpg", img)
 
 
@@ -1044,6 +1079,7 @@ def render_world(preset: str, n_places: int, seed: int = 0, root=None) -> Datase
     spec = PRESETS[preset]
     name = f"{preset}-{n_places}-s{seed}"
     key = content_key("world", GENERATOR_VERSION, preset, n_places, seed, IMAGE_SIZE,
+                      {k: v for k, v in spec.items() if k != "params"},
                       {c: spec["params"][c] for c in spec["conditions"]})
     target = _target(root, name, key)
     if (target / "dataset.json").is_file():
