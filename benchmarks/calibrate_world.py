@@ -100,18 +100,39 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     name, describe = get_describer(args.descriptor)
     print(f"descriptor: {name}")
-    summary = {}
+    summary, measured = {}, {}
     for seed in args.seeds:
         for preset in args.presets:
-            summary[preset, seed] = report(preset, seed, args, describe)
+            summary[preset, seed], measured[preset, seed] = report(preset, seed, args, describe)
     print("\nRMSE against the paper's NetVLAD (points of Recall@1; cells)")
     for (preset, seed), (rmse, cells) in summary.items():
         print(f"  {preset:<8} seed {seed}: {rmse:5.1f} ({cells} cells)")
+    if len(args.seeds) > 1:  # what the same settings give on another seed: the floor of a held-out fit
+        print(f"RMSE between seeds {args.seeds[0]} and {args.seeds[1]}, same cells (seed-to-seed spread)")
+        for preset in args.presets:
+            a, b = measured[preset, args.seeds[0]], measured[preset, args.seeds[1]]
+            cells = paper_cells(preset, a)
+            if cells:
+                diff = np.array([a[k] - b[k] for k in cells])
+                print(f"  {preset:<8} {np.sqrt(np.mean(diff ** 2)):5.1f} ({len(cells)} cells)")
     return 0
 
 
-def report(preset: str, seed: int, args, describe) -> tuple[float, int]:
-    """Print one world's single-reference matrix and the paper's; return (RMSE, cells)."""
+def paper_cells(preset: str, measured: dict) -> list:
+    """The (reference, query) cells of ``measured`` that the paper's matrix reports."""
+    dataset = PAPER_DATASET.get(preset)
+    if dataset is None:
+        return []
+    refs, queries, table = paper.single_reference_matrix(dataset, PAPER_DESCRIPTOR)
+    return [(r, q) for r, q in measured if r in refs and q in queries
+            and not np.isnan(table[refs.index(r), queries.index(q)])]
+
+
+def report(preset: str, seed: int, args, describe) -> tuple[tuple[float, int], dict]:
+    """Print one world's single-reference matrix and the paper's.
+
+    Returns ((RMSE, cells), {(reference, query): Recall@1 %}).
+    """
     t0 = time.time()
     ds = render_world(preset, args.places or DEFAULT_PLACES[preset], seed=seed)
     t1 = time.time()
@@ -132,8 +153,9 @@ def report(preset: str, seed: int, args, describe) -> tuple[float, int]:
             f"{'-':>{width}}" if i == j else f"{matrix[i, j]:>{width}.1f}" for j in range(len(conds))))
     best = np.nanmax(matrix, axis=0)
     print(f"{'best ref':<{width}}" + "".join(f"{b:>{width}.1f}" for b in best))
-    return print_paper(preset, {(rc, qc): matrix[i, j] for i, rc in enumerate(conds)
-                                for j, qc in enumerate(conds) if i != j})
+    measured = {(rc, qc): matrix[i, j] for i, rc in enumerate(conds)
+                for j, qc in enumerate(conds) if i != j}
+    return print_paper(preset, measured), measured
 
 
 def print_paper(preset: str, measured: dict) -> tuple[float, int]:

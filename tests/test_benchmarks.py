@@ -67,8 +67,10 @@ def test_calibrate_world_prints_the_papers_matrix_and_the_rmse(capsys, monkeypat
     assert "paper, Table 2 NetVLAD" in out
     rmse_line = [line for line in out.splitlines() if line.startswith("RMSE against the paper's NetVLAD:")]
     assert len(rmse_line) == 2 and all(line.endswith("over 12 cells") for line in rmse_line)
-    summary = [line.split() for line in out.splitlines() if line.startswith("  railway")]
+    summary = [line.split() for line in out.splitlines() if line.startswith("  railway  ") and " seed " in line]
     assert [s[2] for s in summary] == ["1:", "0:"]
     assert [s[3] for s in summary] == [line.split()[5] for line in rmse_line]  # same RMSE
+    spread = out.split("seed-to-seed spread)")[1].split()
+    assert spread[0] == "railway" and float(spread[1]) > 0 and spread[2] == "(12"
     # The paper's summer -> winter cell (15.5) is printed in its row.
     assert any(line.split()[:1] == ["summer"] and "15.5" in line for line in out.splitlines())
