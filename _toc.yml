@@ -23,6 +23,7 @@ parts:
     numbered: true
     chapters:
       - file: book/beyond
+      - file: book/findings
   - caption: Back matter
     chapters:
       - file: book/references

@@ -13,6 +13,8 @@ draws or formats (that is :mod:`hopslite.report`).
 - :mod:`~hopslite.experiments.landmarks`: compressing an unstructured reference set;
 - :mod:`~hopslite.experiments.scaling` and :mod:`~hopslite.experiments.theory`: costs,
   signal-to-noise and capacity, measured and derived;
+- :mod:`~hopslite.experiments.comparison`: the book's multi-reference results beside
+  the paper's, query by query, with both sides' win counts;
 - :mod:`~hopslite.experiments.variants`: extensions beyond the paper (normalisation,
   binary codes, weighted and decayed bundles, superposed maps).
 
