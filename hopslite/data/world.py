@@ -31,8 +31,8 @@ extractor's single-reference Recall@1 matrix matches the paper's NetVLAD matrix 
 data set the preset stands for (``benchmarks/calibrate_world.py``); multi-reference
 results played no part in the fit.
 
-Rendering 1,000 places x 6 conditions of the urban preset takes about 27 s on one
-free core (two threads, one per condition at a time); a render is about 55 MB of
+Rendering 1,000 places x 6 conditions of the urban preset took 36-39 s here (2 cores,
+shared with other work; two threads, one per condition at a time); a render is about 55 MB of
 160x120 JPEGs.
 
 Everything is a pure function of the arguments (seeds are arguments, never global
@@ -1095,11 +1095,11 @@ def render_world(preset: str, n_places: int, seed: int = 0, root=None) -> Datase
             "tolerance": spec["tolerance"],
             "image_size": list(IMAGE_SIZE),
             "places": n_places,
-            "source": f"hopslite.world procedural generator v{GENERATOR_VERSION}: "
+            "source": f"hopslite.data.world procedural generator v{GENERATOR_VERSION}: "
                       f"preset {preset!r} ({spec['description']}), seed {seed}, "
                       f"camera step {spec['step']} of the view width per place",
             "license": "CC0-1.0 (generated)",
-            "generator": {"module": "hopslite.world", "version": GENERATOR_VERSION,
+            "generator": {"module": "hopslite.data.world", "version": GENERATOR_VERSION,
                           "preset": preset, "n_places": n_places, "seed": seed,
                           "step": spec["step"], "key": key},
         })
