@@ -20,7 +20,8 @@ import sys
 import warnings
 from pathlib import Path
 
-SURVIVED = {0, 33}
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from mutation_score import SURVIVED  # noqa: E402  exit codes of a surviving mutant
 
 
 def survivors(module: str | None) -> list[str]:
