@@ -187,3 +187,23 @@ def test_top_k_defaults_and_errors():
         top_k(np.zeros((1, 2)), r)
     with pytest.raises(ValueError, match="^block_bytes must be >= 1; got 0$"):
         top_k(q, r, block_bytes=0)
+
+
+def test_top_k_cosines_stay_in_the_unit_interval_and_indices_are_int64():
+    rng = np.random.default_rng(5)
+    x = rng.standard_normal((300, 37)).astype(np.float32)
+    best = top_k(x, x, 1)[1]  # each row against itself: cos 1 up to float32 rounding
+    worst = top_k(x, -x, 300)[1][:, -1]  # each row against its opposite: cos -1
+    assert best.max() <= 1.0 and worst.min() >= -1.0
+    idx, _ = select_top_k(rng.standard_normal((4, 6)), 3)
+    assert idx.dtype == np.int64
+
+
+def test_select_top_k_on_long_rows_against_a_full_sort():
+    rng = np.random.default_rng(6)
+    scores = rng.standard_normal((3, 20_000))
+    for k in (2, 7, 50):
+        idx, vals = select_top_k(scores, k)
+        expected = np.argsort(-scores, axis=1, kind="stable")[:, :k]
+        np.testing.assert_array_equal(idx, expected)
+        np.testing.assert_array_equal(vals, np.take_along_axis(scores, expected, axis=1))
