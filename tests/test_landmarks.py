@@ -2,7 +2,9 @@ import numpy as np
 import pytest
 
 import hopslite as hl
+from hopslite.experiments import landmarks
 from hopslite.experiments.landmarks import compression_table, landmark_recall, landmark_signatures
+from hopslite.experiments.reduction import fit_pca, pca_project
 
 
 def test_signatures_by_hand():
@@ -58,11 +60,15 @@ def _landmark_data(rng, n_labels=40, dim=64, noise=2.5):
 def test_compression_table_columns_and_memory(rng):
     refs, rl, q, ql = _landmark_data(rng)
     t = compression_table(refs, rl, q, ql, seeds=(0, 1))
-    assert list(t.columns) == ["n_vectors", "dim", "memory_mib", "recall@1", "recall_std"]
-    assert t["n_vectors"].tolist() == [len(refs), 40, 40, len(refs)]
-    proj = t.iloc[3]
-    assert proj["dim"] == 64 * 40 // len(refs)
-    assert proj["memory_mib"] <= t.loc["HOPS, one per landmark", "memory_mib"]
+    assert list(t.columns) == ["n_vectors", "dim", "memory_mib", "basis_mib", "recall@1", "recall_std"]
+    assert t["n_vectors"].tolist() == [len(refs), 40, 40, len(refs), len(refs)]
+    o = 64 * 40 // len(refs)
+    assert list(t.index[3:]) == [f"all references, Gaussian projection to {o} D", f"all references, PCA to {o} D"]
+    for proj in (t.iloc[3], t.iloc[4]):  # the two reductions keep every reference in the HOPS memory
+        assert proj["dim"] == o
+        assert proj["memory_mib"] <= t.loc["HOPS, one per landmark", "memory_mib"]
+    assert t["basis_mib"].tolist() == [0, 0, 0, 0, pytest.approx((o + 1) * 64 * 4 / 2**20)]
+    assert t.iloc[4]["recall_std"] == 0
     assert t.loc["all references", "memory_mib"] == pytest.approx(len(refs) * 64 * 4 / 2**20)
     assert t["recall@1"].between(0, 100).all()
     # noisy views of one centre: their sum is closer to the centre than any one view
@@ -71,9 +77,48 @@ def test_compression_table_columns_and_memory(rng):
 
 def test_compression_table_options(rng):
     refs, rl, q, ql = _landmark_data(rng, n_labels=10)
-    t = compression_table(refs, rl, q, ql, seeds=[3], projected_dim=16, one_per_landmark=False)
+    t = compression_table(refs, rl, q, ql, seeds=[3], projected_dim=16, one_per_landmark=False, pca=False)
     assert list(t.index) == ["all references", "HOPS, one per landmark",
-                             "all references, projected to 16 D"]
+                             "all references, Gaussian projection to 16 D"]
     assert (t["recall_std"] == 0).all()
     with pytest.raises(ValueError, match="seeds"):
         compression_table(refs, rl, q, ql, seeds=[])
+
+
+def test_pca_row_is_fitted_on_the_references_only(rng, monkeypatch):
+    refs, rl, q, ql = _landmark_data(rng, n_labels=30)
+    fitted = []
+    real_fit = landmarks.fit_pca
+    monkeypatch.setattr(landmarks, "fit_pca", lambda x, dim: fitted.append(np.array(x)) or real_fit(x, dim))
+    t = compression_table(refs, rl, q, ql, seeds=[0], projected_dim=12, one_per_landmark=False)
+    assert len(fitted) == 1
+    np.testing.assert_array_equal(fitted[0], refs.astype(np.float32))
+    mean, comps = fit_pca(refs, 12)
+    expected = landmark_recall(pca_project(refs, mean, comps), rl, pca_project(q, mean, comps), ql)
+    assert t.loc["all references, PCA to 12 D", "recall@1"] == pytest.approx(100 * expected)
+    # shifting the queries (which would move a basis fitted on them) leaves the basis as it was
+    compression_table(refs, rl, q + 5 * rng.standard_normal(q.shape[1]).astype(np.float32), ql,
+                                seeds=[0], projected_dim=12, one_per_landmark=False)
+    assert len(fitted) == 2
+    np.testing.assert_array_equal(fitted[1], fitted[0])
+
+
+def test_pca_row_keeps_the_dominant_directions(rng):
+    """Landmark signal in a few high-variance directions: PCA keeps it, a random projection blurs it."""
+    n_labels, dim, keep = 60, 256, 8
+    centres = np.zeros((n_labels, dim), dtype=np.float32)
+    centres[:, :keep] = 4 * rng.standard_normal((n_labels, keep))
+    ref_labels = np.repeat(np.arange(n_labels), 8)
+    refs = centres[ref_labels] + rng.standard_normal((len(ref_labels), dim)).astype(np.float32)
+    queries = centres + rng.standard_normal((n_labels, dim)).astype(np.float32)
+    t = compression_table(refs, ref_labels, queries, np.arange(n_labels), seeds=[0, 1], projected_dim=keep,
+                          one_per_landmark=False)
+    assert t.loc[f"all references, PCA to {keep} D", "recall@1"] > \
+        t.loc[f"all references, Gaussian projection to {keep} D", "recall@1"] + 20
+
+
+def test_pca_row_validation(rng):
+    refs, rl, q, ql = _landmark_data(rng, n_labels=3, dim=64)  # 21 to 27 references
+    with pytest.raises(ValueError, match="dim must be <="):
+        compression_table(refs, rl, q, ql, seeds=[0], projected_dim=40)
+    assert len(compression_table(refs, rl, q, ql, seeds=[0], projected_dim=40, pca=False)) == 4

@@ -3,7 +3,8 @@ import pandas as pd
 import pytest
 
 import hopslite as hl
-from hopslite.experiments.reduction import best_single_reference, projection_sweep, smallest_matching_dim
+from hopslite.experiments.reduction import (best_single_reference, fit_pca, pca_project, projection_sweep,
+                                            smallest_matching_dim)
 
 
 def _world(rng, m=60, d=128, conditions=("a", "b", "c", "d"), noise=(0.6, 0.9, 1.2, 1.5)):
@@ -93,3 +94,36 @@ def test_sweep_validation(rng):
         projection_sweep(two, methods=["pooling"])
     with pytest.raises(ValueError, match="dims must be >= 1"):
         projection_sweep({"a": rng.random((3, 2)), "b": rng.random((3, 2))}, dims=[0])
+
+
+@pytest.mark.parametrize("n, d", [(50, 12), (8, 30)])  # the scatter and the Gram route
+def test_fit_pca_matches_sklearn(rng, n, d):
+    from sklearn.decomposition import PCA
+
+    x = rng.standard_normal((n, d)) * np.linspace(3, 0.5, d) + 2.0
+    mean, comps = fit_pca(x, 5)
+    assert mean.shape == (d,) and comps.shape == (5, d) and comps.dtype == np.float32
+    np.testing.assert_allclose(mean, x.mean(axis=0), rtol=1e-5)
+    np.testing.assert_allclose(comps @ comps.T, np.eye(5), atol=1e-5)
+    ref = PCA(n_components=5).fit(x).components_
+    np.testing.assert_allclose(np.abs(np.sum(comps * ref, axis=1)), 1, atol=1e-4)  # same axes up to sign
+    assert (comps[np.arange(5), np.abs(comps).argmax(axis=1)] > 0).all()
+    z = pca_project(x, mean, comps)
+    np.testing.assert_allclose(z, PCA(n_components=5).fit_transform(x) * np.sign(np.sum(comps * ref, axis=1)),
+                               rtol=1e-3, atol=1e-4)
+    assert np.all(np.diff(z.var(axis=0)) <= 1e-6)  # decreasing variance
+
+
+def test_fit_pca_validation(rng):
+    x = rng.standard_normal((6, 4))
+    with pytest.raises(ValueError, match="dim must be <= 4"):
+        fit_pca(x, 5)
+    with pytest.raises(ValueError, match="dim must be <= 2"):
+        fit_pca(x[:3], 3)
+    with pytest.raises(ValueError, match="at least 2 rows"):
+        fit_pca(x[:1], 1)
+    mean, comps = fit_pca(x, 2)
+    with pytest.raises(ValueError, match="expected 4"):
+        pca_project(np.ones((2, 3)), mean, comps)
+    with pytest.raises(ValueError, match=r"mean must have shape \(4,\)"):
+        pca_project(x, mean[:3], comps)

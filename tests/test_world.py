@@ -157,7 +157,7 @@ def test_landmarks(tmp_path):
     assert set(refs) == set(qrys) == {0, 1}
     counts_r, counts_q = np.bincount(refs), np.bincount(qrys)
     assert counts_r.min() >= 7 and counts_r.max() <= 9
-    assert counts_q.min() >= 1 and counts_q.max() <= 2
+    assert (counts_q == 1).all()  # GLDv2 micro: one query per landmark
     assert ds.images("queries").shape == (len(qrys), H, W, 3)
     again = render_landmarks(2, seed=1, root=tmp_path / "again")
     assert _files(again) == _files(ds)
@@ -170,3 +170,28 @@ def test_landmarks_render_the_same_in_parallel_and_in_order(monkeypatch, tmp_pat
     assert _files(serial) == _files(threaded)
     counts = threaded.meta["images"]
     assert counts == {"references": len(threaded.labels("references")), "queries": len(threaded.labels("queries"))}
+
+
+def test_landmark_query_is_a_held_out_view_drawn_like_the_references():
+    """The query of a landmark comes from its references' distribution (GLDv2 micro)."""
+    plans = [world._landmark_plan(3, lab) for lab in range(600)]
+    refs = [v for p in plans for v in p["references"]]
+    queries = [p["queries"][0] for p in plans]
+    assert all(len(p["queries"]) == 1 and 7 <= len(p["references"]) <= 9 for p in plans)
+    for p in plans:  # every condition drawn is one of the preset's reference conditions (no night)
+        assert {v["condition"] for v in p["references"] + p["queries"]} <= set(world._LANDMARK_REF_CONDITIONS[p["preset"]])
+        assert set(p["renderer_seeds"]) == {v["condition"] for v in p["references"] + p["queries"]}
+    for key, (low, high) in {"dx": (-0.25 * W, 0.25 * W), "dy": (-5, 5), "scale": (0.9, 1.15), "roll": (-3, 3)}.items():
+        q = np.array([v[key] for v in queries])
+        r = np.array([v[key] for v in refs])
+        assert low <= q.min() and q.max() <= high
+        # same distribution: two-sample Kolmogorov-Smirnov distance, far below the 1 % critical value
+        grid = np.sort(np.concatenate([q, r]))
+        ks = np.abs(np.searchsorted(np.sort(q), grid, side="right") / q.size
+                    - np.searchsorted(np.sort(r), grid, side="right") / r.size).max()
+        assert ks < 1.63 * np.sqrt(1 / q.size + 1 / r.size), key
+    # the held-out view is any of the landmark's views, not always the same one
+    relative = np.array([p["held_out"] / len(p["references"]) for p in plans])  # in [0, 1]
+    assert relative.min() == 0 and relative.max() == 1 and abs(relative.mean() - 0.5) < 0.05
+    assert world._landmark_plan(3, 7) == world._landmark_plan(3, 7)
+    assert world._landmark_plan(3, 7) != world._landmark_plan(4, 7)

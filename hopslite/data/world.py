@@ -1076,53 +1076,82 @@ _LANDMARK_REF_CONDITIONS = {
     "forest": ("dry", "sept", "wet", "nov", "dusk"),
 }
 
+#: Version of the landmark generator (``render_landmarks``), part of its cache key:
+#: 2 draws the one query of a landmark like its references (GLDv2 micro's protocol).
+LANDMARK_VERSION = 2
+
+
+def _landmark_view(rng: np.random.Generator, preset: str) -> dict:
+    """Draw the photograph conditions of one view of a landmark of ``preset``.
+
+    Every view, reference or query, is drawn from this one distribution: a condition
+    of ``_LANDMARK_REF_CONDITIONS[preset]`` (never night), a horizontal offset within
+    a quarter of the view width (``dx``, pixels), a vertical offset within 5 pixels
+    (``dy``), a zoom in [0.9, 1.15] and a roll within 3 degrees.
+    """
+    return {"condition": str(rng.choice(_LANDMARK_REF_CONDITIONS[preset])),
+            "dx": float(rng.uniform(-0.25, 0.25) * _W), "dy": float(rng.uniform(-5, 5)),
+            "scale": float(rng.uniform(0.9, 1.15)), "roll": float(rng.uniform(-3, 3))}
+
+
+def _landmark_plan(seed: int, lab: int) -> dict:
+    """What landmark ``lab`` of ``render_landmarks(..., seed)`` shows, before rendering.
+
+    A landmark is photographed 8 to 10 times from one distribution
+    (:func:`_landmark_view`); one photograph, chosen at random, is held out as the
+    query and the other 7 to 9 are the references (GLDv2 micro: one query per
+    landmark, from the same collection as its references).
+
+    Returns
+    -------
+    dict with ``preset``, ``scene_seed``, ``references`` and ``queries`` (lists of
+    view dicts, one query), ``held_out`` (the query's index among the drawn views)
+    and ``renderer_seeds`` {condition: seed}.
+    """
+    rng = _seed(seed, "landmark", lab)
+    preset = str(rng.choice(["urban", "urban", "urban", "forest", "railway"]))
+    scene_seed = int(rng.integers(1 << 31))
+    views = [_landmark_view(rng, preset) for _ in range(int(rng.integers(8, 11)))]
+    held_out = int(rng.integers(len(views)))
+    conditions = sorted({v["condition"] for v in views})
+    return {"preset": preset, "scene_seed": scene_seed,
+            "references": views[:held_out] + views[held_out + 1:], "queries": [views[held_out]],
+            "held_out": held_out,
+            "renderer_seeds": {c: int(rng.integers(1 << 31)) for c in conditions}}
+
 
 def _render_landmark(seed: int, lab: int, root: Path) -> tuple[int, int]:
     """Render landmark ``lab`` into ``root/references/<lab>`` and ``root/queries/<lab>``.
 
-    Every landmark draws from its own stream (``seed``, ``lab``), so landmarks can be
-    rendered in any order or in parallel with the same bytes. Returns the numbers of
-    reference and query views written.
+    Every landmark draws from its own stream (``seed``, ``lab``; see
+    :func:`_landmark_plan`), so landmarks can be rendered in any order or in parallel
+    with the same bytes. Returns the numbers of reference and query views written.
     """
-    rng = _seed(seed, "landmark", lab)
-    preset = str(rng.choice(["urban", "urban", "urban", "forest", "railway"]))
-    scene = _Scene(preset, 6, int(rng.integers(1 << 31)), step=0.25)
+    plan = _landmark_plan(seed, lab)
+    preset = plan["preset"]
+    scene = _Scene(preset, 6, plan["scene_seed"], step=0.25)
     centre = _W / 2 + 2.5 * 0.25 * _W
-    conds = PRESETS[preset]["conditions"]
-    renderers: dict[str, _Renderer] = {}
-    n_ref, n_q = int(rng.integers(7, 10)), int(rng.integers(1, 3))
-    for split, n_views in (("references", n_ref), ("queries", n_q)):
+    renderers = {c: _Renderer(scene, c, PRESETS[preset]["params"][c], s)
+                 for c, s in plan["renderer_seeds"].items()}
+    for split in ("references", "queries"):
         folder = root / split / f"{lab:05d}"
         folder.mkdir(parents=True)
-        for j in range(n_views):
-            if split == "references":
-                cname = str(rng.choice(_LANDMARK_REF_CONDITIONS[preset]))
-                dx = rng.uniform(-0.25, 0.25) * _W
-                scale = rng.uniform(0.9, 1.15)
-                roll = rng.uniform(-3, 3)
-            else:
-                cname = str(rng.choice(conds))
-                dx = rng.choice([-1, 1]) * rng.uniform(0.25, 0.45) * _W
-                scale = rng.uniform(0.78, 0.9) if rng.random() < 0.5 else rng.uniform(1.2, 1.35)
-                roll = rng.uniform(-6, 6)
-            if cname not in renderers:
-                renderers[cname] = _Renderer(scene, cname, PRESETS[preset]["params"][cname],
-                                             int(rng.integers(1 << 31)))
-            img = renderers[cname].view(centre + dx, rng.uniform(-5, 5), scale, math.radians(roll))
+        for j, v in enumerate(plan[split]):
+            img = renderers[v["condition"]].view(centre + v["dx"], v["dy"], v["scale"], math.radians(v["roll"]))
             _write_image(folder / f"{j:02d}.jpg", img)
-    return n_ref, n_q
+    return len(plan["references"]), len(plan["queries"])
 
 
 def render_landmarks(n_landmarks: int, seed: int = 0, root=None) -> Dataset:
     """Render (or reuse) a Google-Landmarks-v2-micro-like unstructured set.
 
     Every landmark is its own small scene (urban 60 %, forest 20 %, railway 20 %),
-    photographed 7 to 9 times for ``references`` (day conditions, dusk and the
-    railway's snowy winter included, never night; near-frontal
-    viewpoints: offsets within a quarter view, zoom 0.9-1.15, roll up to 3 degrees) and
-    1 or 2 times for ``queries`` from other viewpoints (offsets of 0.25-0.45 view, zoom
-    0.78-0.9 or 1.2-1.35, roll up to 6 degrees) under any condition of its preset,
-    night and snow included.
+    photographed 8 to 10 times from one distribution (a day condition of its preset,
+    dusk and the railway's snowy winter included, never night; near-frontal
+    viewpoints: offsets within a quarter view, zoom 0.9-1.15, roll up to 3 degrees).
+    One photograph per landmark, chosen at random, is held out as its query
+    (``queries``); the other 7 to 9 are its ``references``, as in GLDv2 micro (one
+    query per landmark, drawn from the same collection).
 
     Parameters
     ----------
@@ -1143,7 +1172,7 @@ def render_landmarks(n_landmarks: int, seed: int = 0, root=None) -> Dataset:
     n_landmarks = check_positive_int(n_landmarks, "n_landmarks")
     seed = _check_seed(seed)
     name = f"landmarks-{n_landmarks}-s{seed}"
-    key = content_key("landmarks", GENERATOR_VERSION, n_landmarks, seed, IMAGE_SIZE,
+    key = content_key("landmarks", GENERATOR_VERSION, LANDMARK_VERSION, n_landmarks, seed, IMAGE_SIZE,
                       {p: PRESETS[p]["params"] for p in PRESETS})
     target = _target(root, name, key)
     if (target / "dataset.json").is_file():
@@ -1159,9 +1188,10 @@ def render_landmarks(n_landmarks: int, seed: int = 0, root=None) -> Dataset:
             "image_size": list(IMAGE_SIZE),
             "places": n_landmarks,
             "images": counts,
-            "source": f"hopslite.world procedural landmarks v{GENERATOR_VERSION}, seed {seed}",
+            "source": f"hopslite.world procedural landmarks v{GENERATOR_VERSION} "
+                      f"(landmark generator v{LANDMARK_VERSION}), seed {seed}",
             "license": "CC0-1.0 (generated)",
             "generator": {"module": "hopslite.world", "version": GENERATOR_VERSION,
-                          "n_landmarks": n_landmarks, "seed": seed, "key": key},
+                          "landmark_version": LANDMARK_VERSION, "n_landmarks": n_landmarks, "seed": seed, "key": key},
         })
     return Dataset(target)

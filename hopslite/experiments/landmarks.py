@@ -5,7 +5,8 @@ aligned traverses: each landmark has a varying number of reference photographs. 
 still applies: bundle (sum, paper eq. 2) the descriptors of every landmark's
 references into one signature, and match queries against the signatures. The
 paper's supplementary material compares this with keeping every reference, and with
-keeping every reference but projecting it to fewer dimensions at the same memory.
+keeping every reference but projecting it to fewer dimensions at the same memory
+(a Gaussian random projection, as the paper, and PCA fitted on the references).
 
 - :func:`landmark_signatures` bundles the references of each label;
 - :func:`landmark_recall` is Recall@1 by label (correct when the retrieved
@@ -25,6 +26,7 @@ from ..hdc import PlaceSignatures, gaussian_projection, project
 from ..maps import SingleReference
 from ..metrics import recall_at_n
 from ..similarity import l2_normalize
+from .reduction import fit_pca, pca_project
 
 __all__ = ["landmark_signatures", "landmark_recall", "compression_table"]
 
@@ -115,6 +117,7 @@ def compression_table(
     seeds: Sequence[int] = (0, 1, 2),
     projected_dim: int | None = None,
     one_per_landmark: bool = True,
+    pca: bool = True,
 ):
     """The paper's GLDv2 table: all references, HOPS per landmark, dimension-reduced.
 
@@ -136,12 +139,22 @@ def compression_table(
     one_per_landmark : bool
         Add a row that keeps one randomly chosen reference per landmark (the same
         memory as HOPS, without fusing).
+    pca : bool
+        Add a row that keeps every reference reduced to ``projected_dim`` principal
+        components, fitted on the reference descriptors only (:func:`fit_pca`; the
+        queries are mapped with the same mean and components). Needs
+        ``projected_dim <= min(N - 1, D)``.
 
     Returns
     -------
     pandas.DataFrame indexed by reference set, columns ``n_vectors``, ``dim``,
-    ``memory_mib`` (float32), ``recall@1`` and ``recall_std`` (percent; 0 for the
-    deterministic rows).
+    ``memory_mib`` (of the float32 vectors), ``basis_mib`` (float32 memory of what a
+    reduction must keep besides the vectors to map a query: the PCA mean and
+    components; 0 for the Gaussian projection, which its seed regenerates),
+    ``recall@1`` and ``recall_std`` (percent; 0 for the deterministic rows).
+    Rows: ``"all references"``, ``"HOPS, one per landmark"``, optionally
+    ``"one random reference per landmark"``, ``"all references, Gaussian projection
+    to <o> D"`` and optionally ``"all references, PCA to <o> D"``.
     """
     pd = optional_import("pandas")
 
@@ -160,10 +173,10 @@ def compression_table(
         projected_dim = max(1, d * len(labels) // n)
     projected_dim = check_positive_int(projected_dim, "projected_dim")
 
-    def row(name, n_vec, dim, recalls):
+    def row(name, n_vec, dim, recalls, basis=0):
         recalls = 100.0 * np.asarray(recalls, dtype=float)
         return {"reference set": name, "n_vectors": n_vec, "dim": dim,
-                "memory_mib": n_vec * dim * 4 / _MIB, "recall@1": recalls.mean(),
+                "memory_mib": n_vec * dim * 4 / _MIB, "basis_mib": basis * 4 / _MIB, "recall@1": recalls.mean(),
                 "recall_std": recalls.std() if recalls.size > 1 else 0.0}
 
     rows = [row("all references", n, d, [landmark_recall(refs, r_lab, queries, q_lab)]),
@@ -180,5 +193,11 @@ def compression_table(
     for s in seeds:
         g = gaussian_projection(d, projected_dim, seed=s)
         reduced.append(landmark_recall(project(refs, g), r_lab, project(queries, g), q_lab))
-    rows.append(row(f"all references, projected to {projected_dim} D", n, projected_dim, reduced))
+    rows.append(row(f"all references, Gaussian projection to {projected_dim} D", n, projected_dim, reduced))
+    if pca:
+        mean, comps = fit_pca(refs, projected_dim)  # the references only: queries are unseen
+        rows.append(row(f"all references, PCA to {projected_dim} D", n, projected_dim,
+                        [landmark_recall(pca_project(refs, mean, comps), r_lab,
+                                         pca_project(queries, mean, comps), q_lab)],
+                        basis=(projected_dim + 1) * d))
     return pd.DataFrame(rows).set_index("reference set")

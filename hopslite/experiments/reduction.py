@@ -24,10 +24,69 @@ from ..hdc import gaussian_projection, project
 from ..maps import BEST_SINGLE, HOPS, METHOD_LABELS, SingleReference
 from ..metrics import recall_at_n
 
-__all__ = ["best_single_reference", "projection_sweep", "smallest_matching_dim"]
+__all__ = ["best_single_reference", "fit_pca", "pca_project", "projection_sweep", "smallest_matching_dim"]
 
 
 _HOPS = METHOD_LABELS["hops"]  # the method column holds the printed labels
+
+
+def fit_pca(references, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """Principal components of ``references``: the data-driven alternative to a random projection.
+
+    Fit it on the reference descriptors only, never on queries (a deployed system has
+    not seen its queries), then map every vector with :func:`pca_project`.
+
+    Parameters
+    ----------
+    references : array-like (N, D), N >= 2
+        The reference descriptors the basis is fitted on.
+    dim : int
+        Number of components o, 1 <= o <= min(N - 1, D) (centred, N rows span at
+        most N - 1 directions).
+
+    Returns
+    -------
+    mean : (D,) float32 array, the references' mean
+    components : (o, D) float32 array of orthonormal rows, the directions of the
+        largest variance of the references, in decreasing order; each row's
+        largest-magnitude entry is positive (a deterministic sign).
+    """
+    x = check_matrix(references, "references", dtype=np.float64)
+    n, d = x.shape
+    if n < 2:
+        raise ValueError(f"references must have at least 2 rows to fit a PCA; got {n}")
+    dim = check_positive_int(dim, "dim", maximum=min(n - 1, d))
+    mean = x.mean(axis=0)
+    xc = x - mean
+    if d <= n:  # eigenvectors of the D x D scatter matrix
+        values, vectors = np.linalg.eigh(xc.T @ xc)
+        comps = vectors[:, ::-1][:, :dim].T
+    else:  # through the N x N Gram matrix: u_k = X^T v_k / |X^T v_k|
+        values, vectors = np.linalg.eigh(xc @ xc.T)
+        comps = (xc.T @ vectors[:, ::-1][:, :dim]).T
+        comps /= np.linalg.norm(comps, axis=1, keepdims=True)
+    sign = np.sign(comps[np.arange(dim), np.abs(comps).argmax(axis=1)])
+    return mean.astype(np.float32), (comps * sign[:, None]).astype(np.float32)
+
+
+def pca_project(descriptors, mean, components) -> np.ndarray:
+    """Map descriptors to principal-component coordinates: (x - mean) C^T for every row x.
+
+    Parameters
+    ----------
+    descriptors : array-like (M, D)
+    mean : (D,) array; components : (o, D) array (from :func:`fit_pca`)
+
+    Returns
+    -------
+    (M, o) float32 array.
+    """
+    components = check_matrix(components, "components")
+    x = check_matrix(descriptors, "descriptors", n_cols=components.shape[1])
+    mean = np.asarray(mean, dtype=np.float32)
+    if mean.shape != (components.shape[1],):
+        raise ValueError(f"mean must have shape ({components.shape[1]},); got {mean.shape}")
+    return (x - mean) @ components.T
 
 
 def _check_queries(queries, known) -> list[str]:
