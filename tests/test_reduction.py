@@ -3,7 +3,8 @@ import pandas as pd
 import pytest
 
 import hopslite as hl
-from hopslite.experiments.reduction import (best_single_reference, fit_pca, pca_project, projection_sweep,
+from hopslite.experiments.reduction import (best_single_reference, dims_between, fit_pca, pca_project,
+                                            pool_grid_cells, projection_sweep, refined_sweep,
                                             smallest_matching_dim)
 
 
@@ -127,3 +128,72 @@ def test_fit_pca_validation(rng):
         pca_project(np.ones((2, 3)), mean, comps)
     with pytest.raises(ValueError, match=r"mean must have shape \(4,\)"):
         pca_project(x, mean[:3], comps)
+
+
+def test_sweep_equals_one_projection_per_dimension(rng):
+    """The sweep slices one projection per seed; it must equal projecting with each (o, seed) matrix."""
+    g_big, g_small = hl.gaussian_projection(64, 40, seed=5), hl.gaussian_projection(64, 9, seed=5)
+    np.testing.assert_array_equal(g_big[:9], g_small)  # the property the sweep relies on
+    desc = _world(rng, m=50, d=64)
+    sweep = projection_sweep(desc, queries=["c"], dims=[9, 40, 64], seeds=[5, 6])
+    for o in (9, 40):
+        for seed in (5, 6):
+            g = hl.gaussian_projection(64, o, seed=seed)
+            p = {c: hl.project(x, g) for c, x in desc.items()}
+            truth = np.arange(50)
+            hops = hl.recall_at_n(hl.HOPS([p[c] for c in "abd"]).rank(p["c"]), truth, n=1)[1]
+            got = sweep.query("dim == @o and seed == @seed and method == 'HOPS'")["recall"].item()
+            assert got == pytest.approx(hops)
+    assert sweep["dim"].tolist() == sorted(sweep["dim"].tolist())  # rows by dimension
+
+
+def test_dims_between():
+    assert dims_between(64, 128, 4) == [76, 91, 108]
+    assert dims_between(1024, 2560, 1) == [2048]
+    assert dims_between(10, 11, 2) == []
+    fine = dims_between(100, 400, 16)
+    assert len(fine) == 31 and fine[0] == 104 and fine[-1] == 383
+    ratios = np.diff(np.log2(fine))
+    assert np.allclose(ratios, 1 / 16, atol=0.02)
+    with pytest.raises(ValueError, match="0 < low < high"):
+        dims_between(8, 8, 4)
+    with pytest.raises(ValueError, match="per_octave must be >= 1"):
+        dims_between(8, 16, 0)
+
+
+def test_refined_sweep_finds_the_crossing_between_coarse_dims(rng):
+    # places in a 16-D subspace of 256 D, noisy references, cleaner queries: HOPS averages the
+    # references' noise and matches the full-size best single set well below 256 dimensions
+    m, d, k = 200, 256, 16
+    places = rng.standard_normal((m, k)) @ np.linalg.qr(rng.standard_normal((d, k)))[0].T
+    desc = {c: (places + s * np.sqrt(k / d) * rng.standard_normal((m, d))).astype(np.float32)
+            for c, s in zip("abcd", (1.8, 1.8, 1.8, 0.6))}
+    coarse_dims = [16, 64, 256]
+    sweep = refined_sweep(desc, queries=["d"], dims=coarse_dims, seeds=[0, 1], per_octave=4)
+    coarse = smallest_matching_dim(sweep[~sweep["refined"]]).iloc[0]
+    fine = smallest_matching_dim(sweep).iloc[0]
+    assert coarse["smallest_dim"] in coarse_dims and coarse["smallest_dim"] > 16
+    refined = sweep[sweep["refined"]]
+    assert set(refined["method"]) == {"HOPS"} and not refined.empty
+    lo = max([o for o in coarse_dims if o < coarse["smallest_dim"]], default=coarse["smallest_dim"] / 2)
+    assert refined["dim"].between(lo, coarse["smallest_dim"]).all()
+    # the fine answer is within the coarse bracket, and brackets it to a quarter octave
+    assert lo < fine["smallest_dim"] <= coarse["smallest_dim"]
+    assert fine["dim_below"] < fine["smallest_dim"] <= fine["dim_below"] * 2 ** 0.25 + 1
+    mean = sweep[sweep["method"] == "HOPS"].groupby("dim")["recall"].mean()
+    assert mean[fine["dim_below"]] < fine["target_recall"] <= mean[fine["smallest_dim"]]
+
+
+def test_pool_grid_cells_by_hand():
+    # 2 channels x 2 x 4 cells, channel by channel, row by row
+    x = np.arange(16, dtype=np.float32)[None] + 1
+    out = pool_grid_cells(x, (2, 4), (1, 2))
+    manual = np.array([(1 + 2 + 5 + 6) / 4, (3 + 4 + 7 + 8) / 4, (9 + 10 + 13 + 14) / 4, (11 + 12 + 15 + 16) / 4])
+    np.testing.assert_allclose(out[0], manual / np.linalg.norm(manual), rtol=1e-6)
+    np.testing.assert_allclose(pool_grid_cells(x, (2, 4), (2, 4))[0], x[0] / np.linalg.norm(x), rtol=1e-6)
+    with pytest.raises(ValueError, match="must divide"):
+        pool_grid_cells(x, (2, 4), (1, 3))
+    with pytest.raises(ValueError, match="not a multiple"):
+        pool_grid_cells(np.ones((1, 10)), (2, 4), (1, 2))
+    with pytest.raises(ValueError, match="all zero"):
+        pool_grid_cells(np.array([[1, -1, 1, -1.0]]), (1, 4), (1, 1))

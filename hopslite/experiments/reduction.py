@@ -3,7 +3,12 @@
 :func:`projection_sweep` measures Recall@N of the best single reference set and of
 HOPS as the descriptors are projected to fewer dimensions (paper Fig. 4);
 :func:`smallest_matching_dim` reads off the smallest dimension at which HOPS still
-matches the best single reference set at full size, and the percentage reduction.
+matches the best single reference set at full size, and the percentage reduction;
+:func:`refined_sweep` measures a coarse grid and then a fine one (``per_octave``
+dimensions per factor of 2) where each curve crosses its target, so that the reduction
+read off is not an artefact of factor-2 steps. :func:`fit_pca` is the data-driven
+alternative to the random projection, and :func:`pool_grid_cells` derives descriptors of
+smaller native dimension from a grid descriptor.
 
 The best single reference set of a query condition is chosen once, at full dimension,
 and kept fixed for every projected dimension, as in the paper. Every condition (the
@@ -24,7 +29,8 @@ from ..hdc import gaussian_projection, project
 from ..maps import BEST_SINGLE, HOPS, METHOD_LABELS, SingleReference
 from ..metrics import recall_at_n
 
-__all__ = ["best_single_reference", "fit_pca", "pca_project", "projection_sweep", "smallest_matching_dim"]
+__all__ = ["best_single_reference", "fit_pca", "pca_project", "projection_sweep", "smallest_matching_dim",
+           "dims_between", "refined_sweep", "pool_grid_cells"]
 
 
 _HOPS = METHOD_LABELS["hops"]  # the method column holds the printed labels
@@ -186,36 +192,43 @@ def projection_sweep(
     methods = [methods] if isinstance(methods, str) else list(methods)
     if not set(methods) <= {BEST_SINGLE, _HOPS} or len(set(methods)) != len(methods):
         raise ValueError(f"methods must be distinct names from ['best single', 'HOPS']; got {methods}")
-    best = {q: best_single_reference(sets, q, tolerance=tolerance, n=n)[0] for q in queries}
+    need_best = BEST_SINGLE in methods
+    best = {q: best_single_reference(sets, q, tolerance=tolerance, n=n)[0] for q in queries} if need_best else {}
 
+    # gaussian_projection(D, o, seed) is the first o rows of gaussian_projection(D, O, seed)
+    # for O >= o (the generator fills the matrix row by row), so one projection per seed to
+    # the largest dimension gives every smaller one by slicing its columns.
+    largest = max([o for o in dims if o != full], default=0)
     rows = []
-    for o in dims:
-        for j, seed in enumerate(seeds):
-            if o == full:
-                if j > 0:  # no projection: every seed gives the same rows
-                    rows.extend([{**r, "seed": seed} for r in rows[-n_rows:]])
-                    continue
-                projected = sets
-            else:
-                g = gaussian_projection(full, o, seed=seed)
-                projected = {c: project(x, g) for c, x in sets.items()}
+    for seed in seeds:
+        if largest:
+            g = gaussian_projection(full, largest, seed=seed)
+            widest = {c: project(x, g) for c, x in sets.items()}
+        for o in dims:
+            projected = sets if o == full else {c: np.ascontiguousarray(x[:, :o]) for c, x in widest.items()}
             for q in queries:
                 others = [c for c in sets if c != q]
                 maps = {}
-                if BEST_SINGLE in methods:
+                if need_best:
                     maps[BEST_SINGLE] = (best[q], SingleReference(projected[best[q]]))
                 if _HOPS in methods:
                     maps[_HOPS] = ("all others", HOPS([projected[c] for c in others]))
                 if all_singles:
                     maps.update({f"single: {c}": (c, SingleReference(projected[c])) for c in others})
                 for method, (reference, ref_map) in maps.items():
+                    if o == full and seed != seeds[0]:  # no projection: every seed gives the same recall
+                        recall = next(r["recall"] for r in rows if r["dim"] == o and r["query"] == q
+                                      and r["method"] == method)
+                    else:
+                        recall = _recall(ref_map, projected[q], n, tolerance)
                     rows.append({
                         "dataset": dataset, "query": q, "dim": o, "seed": seed, "method": method,
-                        "reference": reference, "recall": _recall(ref_map, projected[q], n, tolerance),
+                        "reference": reference, "recall": recall,
                         "full_dim": full, "n_references": len(others), "projected": o != full,
                     })
-            n_rows = len(queries) * len(maps)
-    return pd.DataFrame(rows)
+    out = pd.DataFrame(rows)
+    order = {o: i for i, o in enumerate(dims)}  # rows by dimension (as given), then seed, query, method
+    return out.sort_values("dim", key=lambda d: d.map(order), kind="stable").reset_index(drop=True)
 
 
 def smallest_matching_dim(sweep: pd.DataFrame, *, method: str = METHOD_LABELS["hops"], target: str = BEST_SINGLE,
@@ -239,7 +252,10 @@ def smallest_matching_dim(sweep: pd.DataFrame, *, method: str = METHOD_LABELS["h
     -------
     pandas.DataFrame indexed by (dataset, query) with columns ``target_recall``
     (fraction), ``smallest_dim`` (NaN when ``method`` never matches, not even at full
-    size), ``full_dim`` and ``reduction_percent`` = 100 (1 - smallest_dim / D).
+    size), ``dim_below`` (the largest dimension of ``method``'s curve below
+    ``smallest_dim``, where it failed: the answer lies in (dim_below, smallest_dim];
+    NaN when no smaller dimension was measured), ``full_dim`` and
+    ``reduction_percent`` = 100 (1 - smallest_dim / D).
     """
     pd = optional_import("pandas")
     need = {"dataset", "query", "dim", "seed", "method", "recall", "full_dim"}
@@ -259,6 +275,116 @@ def smallest_matching_dim(sweep: pd.DataFrame, *, method: str = METHOD_LABELS["h
         ok = (curve.to_numpy() >= goal - atol)[::-1]
         ok_from_top = np.logical_and.accumulate(ok)[::-1]  # True where this and all larger dims match
         smallest = curve.index[ok_from_top].min() if ok_from_top.any() else np.nan
+        below = curve.index[curve.index < smallest]
         out.append({"dataset": ds, "query": q, "target_recall": goal, "smallest_dim": smallest,
-                    "full_dim": full, "reduction_percent": 100.0 * (1 - smallest / full)})
+                    "dim_below": below.max() if below.size else np.nan, "full_dim": full, "reduction_percent": 100.0 * (1 - smallest / full)})
     return pd.DataFrame(out).set_index(["dataset", "query"])
+
+
+def dims_between(low, high, per_octave: int) -> list[int]:
+    """Integer dimensions strictly between ``low`` and ``high``, ``per_octave`` per factor of 2.
+
+    Parameters
+    ----------
+    low, high : positive numbers, low < high
+    per_octave : int
+        Geometric steps of 2 ** (1 / per_octave): ``round(low * 2 ** (k / per_octave))``
+        for k = 1, 2, ... below ``high``.
+
+    Returns
+    -------
+    sorted list of distinct ints o with low < o < high (empty when none fits).
+    """
+    per_octave = check_positive_int(per_octave, "per_octave")
+    low, high = float(low), float(high)
+    if not (0 < low < high and np.isfinite(high)):
+        raise ValueError(f"need 0 < low < high; got low={low}, high={high}")
+    k = np.arange(1, int(np.ceil(per_octave * np.log2(high / low))) + 1)
+    dims = np.unique(np.round(low * 2.0 ** (k / per_octave)).astype(int))
+    return [int(o) for o in dims if low < o < high]
+
+
+def refined_sweep(
+    descriptors,
+    queries=None,
+    dims: Sequence[int] = (32, 64, 128, 256, 512, 1024),
+    seeds: Sequence[int] = (0, 1, 2),
+    *,
+    per_octave: int = 16,
+    tolerance: int = 0,
+    n: int = 1,
+    dataset: str = "",
+) -> pd.DataFrame:
+    """A :func:`projection_sweep` on ``dims``, refined where HOPS crosses its target.
+
+    First the coarse sweep (best single and HOPS at ``dims``); then, for every query
+    whose HOPS curve matches the full-size best single reference
+    (:func:`smallest_matching_dim`) from a coarse dimension ``hi`` upwards, HOPS is
+    measured at :func:`dims_between` ``(lo, hi, per_octave)``, ``lo`` the next coarse
+    dimension below ``hi`` (when ``hi`` is the smallest coarse dimension, ``lo = hi / 2``
+    is measured as well). ``smallest_matching_dim`` of the result then reads the
+    crossing off the fine grid, with the rule "this dimension and every larger one".
+
+    Parameters
+    ----------
+    descriptors, queries, dims, seeds, tolerance, n, dataset
+        As for :func:`projection_sweep` (``dims`` should include the full dimension D).
+    per_octave : int
+        Fine dimensions per factor of 2 near the crossing.
+
+    Returns
+    -------
+    pandas.DataFrame like :func:`projection_sweep`'s, with an extra bool column
+    ``refined`` (True for the fine rows, HOPS only).
+    """
+    pd = optional_import("pandas")
+    per_octave = check_positive_int(per_octave, "per_octave")
+    coarse = projection_sweep(descriptors, queries, dims, seeds, tolerance=tolerance, n=n, dataset=dataset)
+    parts = [coarse.assign(refined=False)]
+    found = smallest_matching_dim(coarse)
+    for (_, q), r in found.iterrows():
+        hi = r["smallest_dim"]
+        if np.isnan(hi):
+            continue  # HOPS never reaches the target, not even at full size: nothing to refine
+        below = [o for o in coarse["dim"].unique() if o < hi]
+        lo = max(below) if below else hi / 2
+        fine = dims_between(lo, hi, per_octave) + ([] if below or hi < 2 else [int(round(lo))])
+        fine = sorted(set(fine))
+        if fine:
+            part = projection_sweep(descriptors, [q], fine, seeds, tolerance=tolerance, n=n,
+                                    methods=[_HOPS], dataset=dataset)
+            parts.append(part.assign(refined=True))
+    return pd.concat(parts, ignore_index=True)
+
+
+def pool_grid_cells(descriptors, grid: tuple[int, int], into: tuple[int, int]) -> np.ndarray:
+    """Average a grid descriptor's cells into a coarser grid: the same feature at a smaller D.
+
+    A grid descriptor (the default extractor's: C channels x rows x columns, flattened
+    channel by channel, row by row) is reshaped to (N, C, rows, columns), every block of
+    (rows / into[0]) x (columns / into[1]) cells is averaged, and the result is
+    flattened the same way and L2-normalised.
+
+    Parameters
+    ----------
+    descriptors : array-like (N, C * grid[0] * grid[1])
+    grid : (rows, columns) of the input grid, e.g. ``(4, 8)`` for the default extractor
+    into : (rows, columns) of the output grid; each must divide the input's
+
+    Returns
+    -------
+    (N, C * into[0] * into[1]) float32 array of unit rows.
+    """
+    x = check_matrix(descriptors, "descriptors")
+    (gr, gc), (ir, ic) = ([check_positive_int(v, f"{name}[{i}]") for i, v in enumerate(pair)]
+                          for name, pair in (("grid", grid), ("into", into)))
+    if gr % ir or gc % ic:
+        raise ValueError(f"into {(ir, ic)} must divide grid {(gr, gc)} cell-wise")
+    if x.shape[1] % (gr * gc):
+        raise ValueError(f"descriptors have {x.shape[1]} dimensions, not a multiple of the {gr * gc} grid cells")
+    c = x.shape[1] // (gr * gc)
+    pooled = x.reshape(len(x), c, ir, gr // ir, ic, gc // ic).mean(axis=(3, 5)).reshape(len(x), -1)
+    norms = np.linalg.norm(pooled, axis=1, keepdims=True)
+    if np.any(norms == 0):
+        raise ValueError("a pooled descriptor is all zero; it has no direction to normalise")
+    return (pooled / norms).astype(np.float32)
