@@ -7,19 +7,11 @@ from hopslite.data.world import render_world
 from conftest import SHARED_DATA
 
 
-def test_dataset_descriptors_prefers_stored_then_caches(tmp_path, monkeypatch):
-    ds = render_world("urban", 6, seed=1, root=tmp_path / "worlds")
-    calls = []
+def _spy_extraction(monkeypatch):
+    """Record the number of images the extractor itself runs on (cache misses)."""
     import hopslite.data.features as features
 
-    original = features.describe
-
-    def spy(images, extractor="default", **kw):
-        calls.append(len(images))
-        return original(images, extractor, **kw)
-
-    monkeypatch.setattr(features, "describe", spy)
-    computed = []  # images the extractor itself ran on (a cache miss)
+    computed = []
     original_call = features._call
 
     def call_spy(extractor, images, *args, **kw):
@@ -27,17 +19,78 @@ def test_dataset_descriptors_prefers_stored_then_caches(tmp_path, monkeypatch):
         return original_call(extractor, images, *args, **kw)
 
     monkeypatch.setattr(features, "_call", call_spy)
+    return computed
+
+
+def test_dataset_descriptors_prefers_stored_then_caches(tmp_path, monkeypatch):
+    monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "cache"))
+    ds = render_world("urban", 6, seed=1, root=tmp_path / "worlds")
+    expected = features_of(ds, "sunny")
+    computed = _spy_extraction(monkeypatch)
     first = dataset_descriptors(ds, "patchnorm", conditions=["sunny", "night"])
     assert list(first) == ["sunny", "night"] and first["sunny"].shape[0] == 6
     assert first["sunny"].dtype == np.float32
     assert computed == [6, 6]
-    again = dataset_descriptors(ds, "patchnorm", conditions=["sunny"])
+    np.testing.assert_array_equal(first["sunny"], expected)
+
+    def no_images(*args, **kwargs):
+        raise AssertionError("a cache hit of a generated dataset read its images")
+
+    with monkeypatch.context() as m:
+        m.setattr(type(ds), "images", no_images)
+        again = dataset_descriptors(ds, "patchnorm", conditions=["sunny"])
     np.testing.assert_array_equal(again["sunny"], first["sunny"])
     assert computed == [6, 6]  # the second call was answered by the disk cache
     stored = np.ones((6, 3), np.float32)
     ds.save_descriptors("mine", "sunny", stored)
     np.testing.assert_array_equal(dataset_descriptors(ds, "mine", ["sunny"])["sunny"], stored)
-    assert calls == [6, 6, 6] and computed == [6, 6]  # stored descriptors: no extraction
+    assert computed == [6, 6]  # stored descriptors: no extraction
+
+
+def features_of(ds, condition):
+    from hopslite.data.features import describe
+
+    return describe(ds.images(condition), "patchnorm")
+
+
+def test_a_changed_image_of_a_generated_dataset_is_described_again(tmp_path, monkeypatch):
+    monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "cache"))
+    ds = render_world("railway", 4, seed=2, root=tmp_path / "worlds")
+    computed = _spy_extraction(monkeypatch)
+    before = dataset_descriptors(ds, "patchnorm", ["summer"])["summer"]
+    path = ds.image_paths("winter")[0]
+    path.write_bytes(ds.image_paths("summer")[0].read_bytes())  # replace a winter frame
+    dataset_descriptors(ds, "patchnorm", ["summer"])
+    assert computed == [4]  # summer untouched: a hit
+    after = dataset_descriptors(ds, "patchnorm", ["winter"])["winter"]
+    assert computed == [4, 4]
+    np.testing.assert_allclose(after[0], before[0], atol=1e-6)  # the copied frame's descriptor
+
+
+def test_a_dataset_without_a_generator_key_is_keyed_by_its_pixels(tmp_path, monkeypatch):
+    import json
+    import shutil
+
+    from hopslite.data.datasets import Dataset
+
+    monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "cache"))
+    ds = render_world("forest", 3, seed=4, root=tmp_path / "worlds")
+    copy = tmp_path / "plain"
+    shutil.copytree(ds.path, copy)
+    meta = json.loads((copy / "dataset.json").read_text())
+    del meta["generator"]
+    (copy / "dataset.json").write_text(json.dumps(meta))
+    plain = Dataset(copy)
+    computed = _spy_extraction(monkeypatch)
+    a = dataset_descriptors(plain, "patchnorm", ["dry"])["dry"]
+    b = dataset_descriptors(plain, "patchnorm", ["dry"])["dry"]
+    assert computed == [3]
+    np.testing.assert_array_equal(a, b)
+    with pytest.raises(AssertionError):
+        from unittest import mock
+
+        with mock.patch.object(Dataset, "images", side_effect=AssertionError("read")):
+            dataset_descriptors(plain, "patchnorm", ["dry"])  # keyed by pixels: it must read them
 
 
 def test_real_datasets_lists_only_real_sequence_sets(monkeypatch):

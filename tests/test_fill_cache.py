@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+import hopslite as hl
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO_ROOT / "tools"))
 
@@ -44,12 +46,18 @@ def test_chapters_describe_only_through_the_planned_helpers(calls):
 
 def test_worlds_and_landmarks_are_the_planned_ones(calls):
     for chapter, name, node, _ in calls:
-        if name == "book_worlds":
-            assert not node.args and not node.keywords, f"{chapter}: book_worlds with arguments (seed 0 planned)"
+        if name == "book_worlds":  # seed 0, or a planned seed (a literal, or a loop over the plan's)
+            seeds = [*node.args, *(k.value for k in node.keywords)]
+            assert len(seeds) <= 1, f"{chapter}: {ast.unparse(node)}"
+            if seeds and isinstance(seeds[0], ast.Constant):
+                assert seeds[0].value in fill_cache.WORLD_SEEDS, f"{chapter}: seed {seeds[0].value} not planned"
         if name == "render_landmarks":
             assert [ast.literal_eval(a) for a in node.args] == [fill_cache.LANDMARKS] and not node.keywords, chapter
-        if name == "dataset_descriptors":  # the default extractor, every condition
-            assert len(node.args) == 1 and not node.keywords, f"{chapter}: {ast.unparse(node)}"
+        if name == "dataset_descriptors":  # the default extractor (entries are per condition)
+            extractor = node.args[1] if len(node.args) > 1 else next(
+                (k.value for k in node.keywords if k.arg == "extractor"), ast.Constant("default"))
+            assert isinstance(extractor, ast.Constant) and extractor.value == "default", \
+                f"{chapter}: {ast.unparse(node)}"
 
 
 def test_augmentations_are_the_planned_ones(calls):
@@ -84,3 +92,7 @@ def test_plan_lists_every_step_once_in_order():
     assert labels[:4] == ["render urban world (1000 places)", "render railway world (1000 places)",
                           "render forest world (385 places)", f"render {fill_cache.LANDMARKS} landmarks"]
     assert labels.index("describe landmarks") < labels.index("augment urban sunny")
+    for seed in fill_cache.WORLD_SEEDS[1:]:
+        for preset in ("urban", "railway", "forest"):
+            assert labels.index(f"describe {preset} seed {seed}") == labels.index(
+                f"render {preset} world ({hl.BOOK_WORLDS[preset]} places), seed {seed}") + 1

@@ -5,8 +5,9 @@ first use; on a machine with an empty cache (a fresh Colab runtime, a student's
 laptop) that is most of a chapter's time. This script does all of it once, in the
 order the chapters need it, with a progress bar per step:
 
-* the three worlds of ``hl.book_worlds()`` and the 500 procedural landmarks of the
-  landmarks chapter (rendered in parallel processes);
+* the three worlds of ``hl.book_worlds()`` (seed 0), the same worlds on the seeds of
+  the hops chapter's spread over seeds (``hl.book_worlds(seed)``, :data:`WORLD_SEEDS`),
+  and the 500 procedural landmarks of the landmarks chapter;
 * the default descriptors of every condition of each of them, and of the real
   datasets found in ``$HOPSLITE_DATA`` (nordland-mini here);
 * the synthetic reference sets of the synthetic chapter (the urban world's sunny
@@ -35,6 +36,8 @@ import hopslite as hl  # noqa: E402
 from hopslite.data import synthetic  # noqa: E402
 from hopslite.data.world import render_landmarks, render_world  # noqa: E402
 
+#: World seeds of the book: 0 everywhere, 1 and 2 for the hops chapter's spread over seeds.
+WORLD_SEEDS = (0, 1, 2)
 #: The landmark set of the landmarks chapter (``hl.render_landmarks(500)``).
 LANDMARKS = 500
 #: The synthetic chapter: (dataset, reference condition) pairs given to
@@ -49,13 +52,13 @@ def plan() -> list[tuple[str, object]]:
     steps: list[tuple[str, object]] = []
     worlds: dict = {}
 
-    def render(preset, n):
+    def render(preset, n, seed):
         def step():
-            worlds[preset] = render_world(preset, n, seed=0)
+            worlds[preset if seed == 0 else f"{preset} seed {seed}"] = render_world(preset, n, seed=seed)
         return step
 
     for preset, n in hl.BOOK_WORLDS.items():
-        steps.append((f"render {preset} world ({n} places)", render(preset, n)))
+        steps.append((f"render {preset} world ({n} places)", render(preset, n, 0)))
     steps.append((f"render {LANDMARKS} landmarks", lambda: worlds.__setitem__(
         "landmarks", render_landmarks(LANDMARKS))))
 
@@ -76,6 +79,10 @@ def plan() -> list[tuple[str, object]]:
         steps.append((f"exercise: darken sunny, exposure {exposure}", lambda e=exposure: synthetic.describe_augmented(
             worlds["urban"].images("sunny")[EXERCISE_SUBSET], ("darken",), original="sunny",
             params={"darken": {"exposure": e}}, progress=True)))
+    for seed in WORLD_SEEDS[1:]:  # only the hops chapter's spread over seeds reads these: last
+        for preset, n in hl.BOOK_WORLDS.items():
+            steps.append((f"render {preset} world ({n} places), seed {seed}", render(preset, n, seed)))
+            steps.append((f"describe {preset} seed {seed}", describe(f"{preset} seed {seed}")))
     return steps
 
 

@@ -67,7 +67,10 @@ def dataset_descriptors(
 
     Stored descriptors (``<dataset>/descriptors/<extractor>/<condition>.npy``) are used
     when present; otherwise the images are described with ``extractor`` through the
-    content-keyed disk cache, so the second call returns in a fraction of a second.
+    disk cache, so the second call returns in a fraction of a second. A procedural
+    dataset (one whose ``dataset.json`` carries the generator's content key) is keyed
+    by that key, the condition and the names and sizes of its image files, so a cache
+    hit reads no image; any other dataset is keyed by the pixels of its images.
 
     Parameters
     ----------
@@ -82,13 +85,31 @@ def dataset_descriptors(
     -------
     dict condition -> (N, D) float32 array, row i = image i of that condition.
     """
-    from .features import describe
+    from .features import describe, describe_cached
 
     conditions = list(dataset.conditions if conditions is None else conditions)
     out = {}
     for condition in conditions:
         stored = dataset.descriptors(extractor, condition)
         if stored is None:
-            stored = describe(dataset.images(condition), extractor, cache=True, progress=progress)
+            identity = _generated_identity(dataset, condition)
+            if identity is None:
+                stored = describe(dataset.images(condition), extractor, cache=True, progress=progress)
+            else:
+                stored = describe_cached(lambda c=condition: dataset.images(c), extractor,
+                                         key_parts=identity, progress=progress)
         out[condition] = np.asarray(stored, dtype=np.float32)
     return out
+
+
+def _generated_identity(dataset: Dataset, condition: str):
+    """Cache key parts of a procedural dataset's condition, or None for other datasets.
+
+    The generator's content key fixes every pixel; the file names and sizes guard
+    against a folder edited by hand (a changed file changes the key).
+    """
+    generator = dataset.meta.get("generator")
+    if not isinstance(generator, dict) or not isinstance(generator.get("key"), str):
+        return None
+    files = [(p.name, p.stat().st_size) for p in dataset.image_paths(condition)]
+    return ("generated", generator["key"], condition, files)
