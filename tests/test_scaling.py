@@ -130,3 +130,20 @@ def test_empirical_snr_hand_case_and_theory():
     assert measured == pytest.approx(float(theory.signature_snr(4, 512, 1.0, 2.0)), rel=0.05)
     with pytest.raises(ValueError, match="same number"):
         scaling.empirical_snr(q, r[:2])
+
+
+def test_paper_hops_gains_hand_computed_cell():
+    from hopslite.experiments import paper
+
+    gains = scaling.paper_hops_gains()
+    assert len(gains) == sum(len(t["descriptors"]) for t in paper.MULTI_REFERENCE.values())
+    # Nordland, NetVLAD, by hand from Table 2: per query, HOPS minus the best single row
+    t = paper.MULTI_REFERENCE["nordland"]["recall"]["NetVLAD"]
+    queries = paper.MULTI_REFERENCE["nordland"]["queries"]
+    singles = [r for r in t if r not in paper.MULTI_ROWS]
+    best = [max(t[r][q] for r in singles if t[r][q] is not None) for q in queries]
+    row = gains.loc[("nordland", "NetVLAD")]
+    assert row.best_single == pytest.approx(np.mean(best))
+    assert row.gain == pytest.approx(np.mean([t["hops"][q] - b for q, b in zip(queries, best)]))
+    assert row.dim == 4096
+    assert gains.loc[("robotcar", "CosPlace"), "dim"] == 512

@@ -135,3 +135,64 @@ def test_bundle_member_recall_and_capacity(rng):
     assert _th.bundle_capacity(4096, 100) > 3.5 * cap  # capacity ~ n
     with pytest.raises(ValueError, match="recall"):
         _th.bundle_capacity(1024, 100, recall=1.0)
+
+
+def test_dim_for_snr_inverts_signature_snr_and_validates():
+    from hopslite.experiments.theory import dim_for_snr, signature_snr
+
+    for k, se, sd in [(1, 2.0, 5 ** 0.5), (4, 0.5, 1.0), (8, 3.0, 3.0)]:
+        snr = signature_snr(k, 700, 1.0, se, sd)
+        assert float(dim_for_snr(snr, k, 1.0, se, sd)) == pytest.approx(700, rel=1e-12)
+    # the same single-reference SNR at two noise levels needs two dimensions, and the
+    # noisier descriptor then gains more from bundling (SNR(4) / SNR(1) grows with se)
+    snr1 = signature_snr(1, 512, 1.0, 2.0, 2.0)
+    n_quiet, n_noisy = dim_for_snr(snr1, 1, 1.0, 0.5, 2.0), dim_for_snr(snr1, 1, 1.0, 4.0, 2.0)
+    assert n_quiet < 512 < n_noisy
+    assert signature_snr(1, n_quiet, 1.0, 0.5, 2.0) == pytest.approx(signature_snr(1, n_noisy, 1.0, 4.0, 2.0))
+    assert signature_snr(4, n_noisy, 1.0, 4.0, 2.0) > signature_snr(4, n_quiet, 1.0, 0.5, 2.0)
+    with pytest.raises(ValueError, match="snr must be > 0"):
+        dim_for_snr(0.0)
+
+
+@pytest.mark.parametrize("rho, c, n_bundled", [(0.0, 1.0, 50), (0.16, 1.0, 50), (0.16, 1.0, 2000),
+                                               (0.3, 0.5, 400)])
+def test_nonmember_cosine_matches_simulation(rng, rho, c, n_bundled):
+    from hopslite.experiments.theory import signature_nonmember_cosine
+
+    dim, n_queries = 256, 3000
+    mu = rng.standard_normal(dim)
+    mu *= np.sqrt(rho) / np.linalg.norm(mu) if rho > 0 else 0.0
+    other = rng.standard_normal(dim)  # a direction orthogonal to mu, for the query's mean
+    other -= (other @ mu) / max(mu @ mu, 1e-12) * mu
+    other *= np.sqrt(rho) / np.linalg.norm(other)
+    mu_q = c * mu + np.sqrt(1 - c**2) * other
+    spread = np.sqrt((1 - rho) / dim)
+    cos = []
+    for _ in range(20):  # a fresh bundle each time: the spread is over bundles and queries
+        signature = (mu + spread * rng.standard_normal((n_bundled, dim))).sum(axis=0)
+        queries = mu_q + spread * rng.standard_normal((n_queries // 20, dim))
+        cos.append(cosine_similarity(queries, signature[None])[:, 0])
+    cos = np.concatenate(cos)
+    theory_ = signature_nonmember_cosine(n_bundled, dim, rho, c)
+    assert cos.mean() == pytest.approx(float(theory_.mean), abs=0.01)
+    assert cos.std() == pytest.approx(float(theory_.std), rel=0.1)
+
+
+def test_nonmember_cosine_limits_and_validation():
+    from hopslite.experiments.theory import signature_nonmember_cosine
+
+    unrelated = signature_nonmember_cosine([1, 100, 10**6], 512, 0.0)
+    assert np.allclose(unrelated.mean, 0) and np.allclose(unrelated.std, 1 / np.sqrt(512))
+    far = signature_nonmember_cosine(10**9, 512, 0.25, 0.6)
+    assert float(far.mean) == pytest.approx(0.5 * 0.6, rel=1e-6)
+    # large N: n Var = (1 - rho)(1 - 2 rho c^2 + rho^2 c^2) + rho c^2 (1 - rho)^2 / 2
+    rho, c = 0.25, 0.6
+    limit = (1 - rho) * (1 - 2 * rho * c**2 + rho**2 * c**2) + rho * c**2 * (1 - rho) ** 2 / 2
+    assert float(far.std) == pytest.approx(np.sqrt(limit / 512), rel=1e-6)
+    # the mean rises with N (no capacity limit), unlike a member's 1/sqrt(N)
+    assert np.all(np.diff(signature_nonmember_cosine([1, 10, 100, 1000], 512, 0.1).mean) > 0)
+    for bad in [dict(mean_share=1.5), dict(mean_share=-0.1), dict(mean_alignment=2.0)]:
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            signature_nonmember_cosine(10, 64, **{"mean_share": 0.1, **bad})
+    with pytest.raises(ValueError, match="n_bundled"):
+        signature_nonmember_cosine(0, 64, 0.1)

@@ -9,7 +9,9 @@
 - :func:`measure_matmul_rate` measures the float32 matrix-multiply (batched queries)
   and matrix-vector (one query) rates of this machine;
 - :func:`memory_bytes`, :func:`query_flops` and :func:`extrapolate` put the cost of
-  each method at city and planet scale on paper.
+  each method at city and planet scale on paper;
+- :func:`paper_hops_gains` reads, from the paper's Tables 1-3, HOPS's mean gain over
+  the best single reference per descriptor and dataset, beside that baseline.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ __all__ = [
     "memory_bytes",
     "query_flops",
     "extrapolate",
+    "paper_hops_gains",
 ]
 
 #: The maps compared, by their keys in :data:`hopslite.maps.METHOD_LABELS`: a function
@@ -389,3 +392,33 @@ def extrapolate(
                             "latency_seconds": mem / bytes_per_second,
                         })
     return pd.DataFrame(rows)
+
+
+def paper_hops_gains():
+    """HOPS's gain over the best single reference in the paper's Tables 1-3.
+
+    For every dataset and descriptor of :data:`hopslite.experiments.paper.MULTI_REFERENCE`,
+    per query condition: the best single reference's Recall@1 (the maximum over the
+    reference conditions, as the paper's tables mark it) and HOPS's Recall@1 minus it;
+    both averaged over the query conditions. Numbers are the paper's, not this book's.
+
+    Returns
+    -------
+    pandas.DataFrame, one row per (dataset, descriptor), columns ``dim`` (the
+    descriptor's dimension), ``best_single`` (mean Recall@1 %, the baseline) and
+    ``gain`` (mean points of Recall@1), in the paper's order of datasets and descriptors.
+    """
+    pd = optional_import("pandas")
+    from . import paper
+
+    rows = {}
+    for dataset, table in paper.MULTI_REFERENCE.items():
+        for descriptor, dim in table["descriptors"].items():
+            _, queries, single = paper.single_reference_matrix(dataset, descriptor)
+            best = np.nanmax(single, axis=0)
+            hops = np.array([table["recall"][descriptor]["hops"][q] for q in queries], dtype=np.float64)
+            rows[(dataset, descriptor)] = {"dim": int(dim), "best_single": float(best.mean()),
+                                           "gain": float((hops - best).mean())}
+    frame = pd.DataFrame.from_dict(rows, orient="index")
+    frame.index.names = ["dataset", "descriptor"]
+    return frame

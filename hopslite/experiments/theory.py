@@ -26,6 +26,9 @@ __all__ = [
     "predicted_recall_at_1",
     "bundle_member_recall",
     "bundle_capacity",
+    "dim_for_snr",
+    "NonmemberCosine",
+    "signature_nonmember_cosine",
 ]
 
 
@@ -313,3 +316,105 @@ def bundle_capacity(dim: int, n_places: int, recall: float = 0.5) -> float:
     while gap(hi) > 0:
         hi += 2.0
     return float(np.exp(optimize.brentq(gap, 0.0, hi, xtol=1e-6)))
+
+
+def dim_for_snr(snr, n_sets=1, sigma_place=1.0, sigma_noise=1.0, sigma_query=None) -> np.ndarray:
+    """The dimension n at which a K-view signature has a given SNR (inverse of
+    :func:`signature_snr` in n):
+
+        n = SNR^2 (sp^2 + sd^2) (sp^2 + se^2 / K) / sp^4.
+
+    Two descriptors of different noise levels reach the same single-reference SNR
+    (hence about the same single-reference Recall@1) at different dimensions; their
+    gains from bundling still differ, since SNR(K) / SNR(1) depends on se / sp only.
+
+    Parameters
+    ----------
+    snr : float or array > 0
+    n_sets, sigma_place, sigma_noise, sigma_query : as for :func:`signature_score_moments`
+
+    Returns
+    -------
+    float64 array (n treated as continuous), broadcast from the arguments.
+
+    Examples
+    --------
+    >>> round(float(dim_for_snr(signature_snr(1, 512, 1.0, 2.0, 5 ** 0.5), 1, 1.0, 2.0, 5 ** 0.5)), 6)
+    512.0
+    """
+    snr = _nonnegative(snr, "snr")
+    if np.any(snr == 0):
+        raise ValueError("snr must be > 0")
+    m = signature_score_moments(n_sets, 1, sigma_place, sigma_noise, sigma_query)
+    return (snr * m.impostor_std / m.own_mean) ** 2
+
+
+class NonmemberCosine(NamedTuple):
+    """Mean and standard deviation of cos(q, S) for a query q that is not in the bundle S."""
+
+    mean: np.ndarray
+    std: np.ndarray
+
+
+def signature_nonmember_cosine(n_bundled, dim, mean_share, mean_alignment=1.0) -> NonmemberCosine:
+    """Cosine between a bundle of N descriptors of one dataset and a query not among them.
+
+    Model: every descriptor of a dataset is ``x = mu + z`` with a dataset mean ``mu``
+    of squared norm ``rho`` (``mean_share``: the share of a descriptor's energy along
+    the mean) and an isotropic deviation ``z ~ N(0, (1 - rho)/n I)`` (so E||x||^2 = 1).
+    The signature is S = sum_j x_j = N mu + Z over N members; the query is
+    ``q = mu_q + z_q`` with its own independent deviation, where ``mu_q`` has the same
+    norm and cosine ``c`` (``mean_alignment``) with ``mu`` (c = 1: the query comes
+    from the bundled dataset). Then
+
+        <q, S> = N rho c + N <z_q, mu> + <mu_q, Z> + <z_q, Z>,   ||S||^2 ~ N^2 rho + N (1 - rho),
+
+    and, to first order in the fluctuations (of the numerator and of both norms,
+    ||q||^2 = 1 + 2 <mu_q, z_q> + (||z_q||^2 - (1 - rho)) included; L^2 = N^2 rho +
+    N (1 - rho), A = N^2 rho / L^2, the share of ||S||^2 that the mean carries),
+
+        E[cos] = N rho c / L,
+        n Var[cos] = [N^2 rho (1 - rho)(1 - 2 rho c^2 + rho^2 c^2)
+                      + N rho (1 - rho)(1 - 2 c^2 A + c^2 A^2) + N (1 - rho)^2] / L^2
+                     + c^2 N^2 rho^2 (1 - rho)^2 (1 + N^2 / L^4) / (2 L^2).
+
+    Unlike a member's cosine (about 1/sqrt(N), :func:`bundle_member_cosine`), nothing
+    here is a cross-talk limit: as N grows the mean tends to sqrt(rho) c and the spread
+    settles at a value set by the query's own deviation (for c = 1,
+    (1 - rho) sqrt((1 - rho/2) / n)). With rho = 0 (unrelated vectors) the mean is 0
+    and the spread 1/sqrt(n) at every N.
+
+    Parameters
+    ----------
+    n_bundled : int or array, N >= 1
+    dim : int or array, n >= 1
+    mean_share : float or array in [0, 1], rho
+    mean_alignment : float or array in [-1, 1], c
+
+    Returns
+    -------
+    NonmemberCosine of float64 arrays broadcast from the arguments.
+
+    Examples
+    --------
+    >>> m = signature_nonmember_cosine(10**6, 2560, 0.16)
+    >>> round(float(m.mean), 3), round(float(m.std), 4)
+    (0.4, 0.0159)
+    """
+    big_n = np.asarray(n_bundled, dtype=np.float64)
+    if np.any(big_n < 1):
+        raise ValueError(f"n_bundled must be >= 1; got {big_n}")
+    n = 1.0 / random_cosine_std(dim) ** 2
+    rho = np.asarray(mean_share, dtype=np.float64)
+    if np.any(~np.isfinite(rho)) or np.any((rho < 0) | (rho > 1)):
+        raise ValueError(f"mean_share must lie in [0, 1]; got {rho}")
+    c = np.asarray(mean_alignment, dtype=np.float64)
+    if np.any(~np.isfinite(c)) or np.any(np.abs(c) > 1):
+        raise ValueError(f"mean_alignment must lie in [-1, 1]; got {c}")
+    norm2 = big_n**2 * rho + big_n * (1 - rho)
+    share = big_n**2 * rho / norm2
+    var = ((big_n**2 * rho * (1 - rho) * (1 - 2 * rho * c**2 + rho**2 * c**2)
+            + big_n * rho * (1 - rho) * (1 - 2 * c**2 * share + c**2 * share**2)
+            + big_n * (1 - rho) ** 2
+            + c**2 * big_n**2 * rho**2 * (1 - rho) ** 2 * (1 + big_n**2 / norm2**2) / 2) / (n * norm2))
+    return NonmemberCosine(big_n * rho * c / np.sqrt(norm2), np.sqrt(var))
