@@ -58,9 +58,16 @@ def test_allow_list_explains_a_number_only_with_its_words():
 
 def test_allow_list_entries_name_converted_chapters_and_give_a_reason():
     for (chapter, pattern), reason in prose_numbers.EXPLAINED.items():
-        assert chapter in prose_numbers.CONVERTED, chapter
+        assert chapter == "*" or chapter in prose_numbers.CONVERTED, chapter
         assert len(reason.split()) >= 3, (chapter, pattern)
     assert set(prose_numbers.CONVERTED) >= {"scaling", "beyond"}
+
+
+def test_section_and_exercise_numbers_are_explained_in_every_chapter():
+    text = ("As the paper says (sections 4.2 and 4.4; its section 4.7), see **Exercise 4.1**. "
+            "The section reached 81.3 %.")
+    found = prose_numbers.unmatched_numbers(_notebook(text, ""), explained=prose_numbers.explained_for("any"))
+    assert _numbers(found) == ["81.3"]
 
 
 def test_paper_numbers_read_the_package_tables_and_the_tex(tmp_path):

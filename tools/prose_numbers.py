@@ -45,11 +45,14 @@ DEFAULT_TEX = ROOT.parent / "shared" / "paper" / "hops-iccv2025.tex"  # as tools
 CONVERTED = ("scaling", "beyond")
 
 # Numbers that are neither outputs nor the paper's, and are explained: section numbers,
-# parameters fixed before anything is run, constants. Each entry is (chapter stem, a
-# regular expression that matches the number *with the words that say what it is*) ->
-# reason; a number is explained when it lies inside a match. Keep it small: a measured
-# value never belongs here.
+# parameters fixed before anything is run, constants. Each entry is (chapter stem, or
+# "*" for every chapter; a regular expression that matches the number *with the words
+# that say what it is*) -> reason; a number is explained when it lies inside a match.
+# Keep it small: a measured value never belongs here.
 EXPLAINED = {
+    ("*", r"\bsections? \d+\.\d+(?:(?:,| and| to| or)\s+\d+\.\d+)*"):
+        "the paper's section numbers (section 4.7, sections 4.2 and 4.4)",
+    ("*", r"\bExercise \d+\.\d+"): "exercise numbers, chapter.k (the Jupyter-only exercise headings)",
 }
 
 # A paragraph that says its numbers are the paper's.
@@ -146,7 +149,7 @@ def unmatched_numbers(notebook: dict, paper: set[float] = frozenset(),
 
 def explained_for(chapter: str) -> dict[str, str]:
     """The allow-list entries of one chapter (notebook stem): pattern -> reason."""
-    return {pattern: reason for (stem, pattern), reason in EXPLAINED.items() if stem == chapter}
+    return {pattern: reason for (stem, pattern), reason in EXPLAINED.items() if stem in (chapter, "*")}
 
 
 def check_notebook(path: str | Path, paper: set[float]) -> list[tuple[int, str, str]]:
