@@ -1,12 +1,16 @@
-"""Evaluation metrics: Recall@N with a frame tolerance, and top-match frame errors."""
+"""Evaluation metrics: Recall@N with a frame tolerance, top-match frame errors, and the
+paired McNemar test between two methods answering the same queries."""
 
 from __future__ import annotations
+
+import math
+from typing import NamedTuple
 
 import numpy as np
 
 from ._validation import check_index_array, check_positive_int, check_tolerance
 
-__all__ = ["recall_at_n", "match_errors"]
+__all__ = ["recall_at_n", "match_errors", "mcnemar", "McNemarResult"]
 
 
 def _check_ranked(ranked_places, true_places) -> tuple[np.ndarray, np.ndarray]:
@@ -98,3 +102,76 @@ def match_errors(ranked_places, true_places) -> np.ndarray:
     """
     ranked, true = _check_ranked(ranked_places, true_places)
     return ranked[:, 0] - true
+
+
+# -- paired significance --------------------------------------------------------------
+class McNemarResult(NamedTuple):
+    """The exact McNemar test of :func:`mcnemar`; unpacks as ``(discordant, pvalue)``."""
+
+    #: (only_a, only_b): queries that only ``hits_a`` gets right, and only ``hits_b``.
+    discordant: tuple[int, int]
+    #: Two-sided exact p-value in (0, 1].
+    pvalue: float
+
+
+def _check_hits(x, name: str) -> np.ndarray:
+    arr = np.asarray(x)
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be a 1-D (Q,) vector of per-query hits; got shape {arr.shape}")
+    if arr.shape[0] == 0:
+        raise ValueError(f"{name} is empty; give one hit (True/False) per query")
+    if arr.dtype == bool:
+        return arr
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"{name} must be bool or 0/1 numbers; got dtype {arr.dtype}")
+    bad = ~np.isin(arr, (0, 1))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"{name} must hold only 0/1 (or True/False); got {arr[i].item()!r} at index {i}")
+    return arr.astype(bool)
+
+
+def mcnemar(hits_a, hits_b) -> McNemarResult:
+    """Exact (binomial) McNemar test: do two methods differ on the same queries?
+
+    Only the discordant queries count: ``b`` answered correctly by ``a`` alone and
+    ``c`` by ``b`` alone. Under the null hypothesis (both methods equally good) each
+    discordant query is a fair coin, ``b ~ Binomial(b + c, 1/2)``, and the two-sided
+    p-value is ``min(1, 2 P[X <= min(b, c)])``, computed exactly with integer
+    binomial coefficients (equal to ``scipy.stats.binomtest(b, b + c).pvalue``, which
+    the tests check). With no discordant query the methods agree on every query and
+    the p-value is 1.
+
+    Parameters
+    ----------
+    hits_a, hits_b : array-like (Q,) of bool or 0/1
+        Per-query correctness of the two methods on the same Q queries, in the same
+        order (e.g. ``MultiReferenceTable.hits[row][query]``).
+
+    Returns
+    -------
+    McNemarResult
+        ``discordant = (b, c)`` and ``pvalue``; unpacks as ``(discordant, pvalue)``.
+
+    Examples
+    --------
+    >>> a = [True] * 8 + [False] * 2
+    >>> b = [True] * 2 + [False] * 8
+    >>> mcnemar(a, b)  # 6 queries only a gets right, none only b: p = 2 / 2**6
+    McNemarResult(discordant=(6, 0), pvalue=0.03125)
+    """
+    a = _check_hits(hits_a, "hits_a")
+    b = _check_hits(hits_b, "hits_b")
+    if a.shape != b.shape:
+        raise ValueError(
+            f"hits_b has {b.shape[0]} queries; expected {a.shape[0]} like hits_a "
+            "(the two methods must answer the same queries)"
+        )
+    only_a = int(np.count_nonzero(a & ~b))
+    only_b = int(np.count_nonzero(b & ~a))
+    total = only_a + only_b
+    low = min(only_a, only_b)
+    if 2 * low == total:  # includes total == 0: the tail holds at least half the mass
+        return McNemarResult((only_a, only_b), 1.0)
+    tail = sum(math.comb(total, k) for k in range(low + 1))  # exact integers
+    return McNemarResult((only_a, only_b), min(1.0, 2 * tail / 2**total))

@@ -69,3 +69,64 @@ def test_error_messages_in_full():
     ranked = np.array([[3, 1]], dtype=np.int32)
     assert recall_at_n(ranked, [1], n=2) == {2: 1.0} and match_errors(ranked, [1]).dtype == np.int64
     assert recall_at_n(np.array([[3, 1]], dtype=np.uint8), [2], n=(2, 1), tolerance=1) == {2: 1.0, 1: 1.0}
+
+
+# -- McNemar ----------------------------------------------------------------------------
+def test_mcnemar_hand_computed():
+    from hopslite import mcnemar
+
+    # 6 queries only a gets, 0 only b: p = 2 * C(6, 0) / 2**6
+    a = [1, 1, 1, 1, 1, 1, 1, 0, 0, 1]
+    b = [0, 0, 0, 0, 0, 0, 1, 0, 0, 1]
+    assert mcnemar(a, b) == ((6, 0), 2 / 64)
+    assert mcnemar(b, a) == ((0, 6), 2 / 64)  # symmetric p, swapped counts
+    # b = 1, c = 4: p = 2 * (C(5,0) + C(5,1)) / 32 = 12 / 32
+    a = np.array([True, False, False, False, False, True])
+    b = np.array([False, True, True, True, True, True])
+    discordant, p = mcnemar(a, b)
+    assert discordant == (1, 4) and p == 12 / 32
+    # no discordant query, or as many each way: p = 1
+    assert mcnemar([True, False], [True, False]) == ((0, 0), 1.0)
+    assert mcnemar([True, False], [False, True]) == ((1, 1), 1.0)
+
+
+def test_mcnemar_matches_scipy():
+    from scipy.stats import binomtest
+
+    from hopslite import mcnemar
+
+    rng = np.random.default_rng(3)
+    for q, pa, pb in [(40, 0.5, 0.6), (300, 0.7, 0.72), (1000, 0.3, 0.38), (7, 0.5, 0.5)]:
+        a = rng.random(q) < pa
+        b = rng.random(q) < pb
+        (only_a, only_b), p = mcnemar(a, b)
+        assert (only_a, only_b) == (int((a & ~b).sum()), int((b & ~a).sum()))
+        if only_a + only_b:
+            assert p == pytest.approx(binomtest(only_a, only_a + only_b, 0.5).pvalue, rel=1e-9)
+        assert 0 < p <= 1
+
+
+def test_mcnemar_detects_a_real_difference_and_not_a_null_one():
+    from hopslite import mcnemar
+
+    rng = np.random.default_rng(0)
+    a = rng.random(2000) < 0.6
+    assert mcnemar(a, a | (rng.random(2000) < 0.2)).pvalue < 1e-6  # b fixes many, breaks none
+    assert mcnemar(a, rng.permutation(a)).pvalue > 0.05  # same recall, reshuffled
+
+
+def test_mcnemar_errors():
+    from hopslite import mcnemar
+
+    with pytest.raises(ValueError, match=r"hits_b has 2 queries; expected 3 like hits_a"):
+        mcnemar([1, 0, 1], [1, 0])
+    with pytest.raises(ValueError, match=r"hits_a is empty"):
+        mcnemar([], [])
+    with pytest.raises(ValueError, match=r"hits_a must be a 1-D \(Q,\) vector .* shape \(2, 2\)"):
+        mcnemar([[1, 0], [0, 1]], [1, 0])
+    with pytest.raises(ValueError, match=r"hits_b must hold only 0/1 .* got 2 at index 1"):
+        mcnemar([1, 0], [1, 2])
+    with pytest.raises(TypeError, match=r"hits_a must be bool or 0/1 numbers; got dtype <U1"):
+        mcnemar(["a", "b"], [1, 0])
+    with pytest.raises(ValueError, match=r"hits_a must hold only 0/1"):
+        mcnemar([0.5, 1.0], [1, 0])

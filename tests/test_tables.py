@@ -350,3 +350,80 @@ def test_from_stored_names_what_is_missing(tmp_path):
     # Leaving b out of both queries and references needs no b file.
     t = from_stored(folder, "toy", queries=["a", "c"], references=["a", "c"])
     assert list(t.recall.columns) == ["a", "c"]
+
+
+# -- per-query hits and paired tests --------------------------------------------------
+def test_hits_behind_every_cell(rng):
+    base = rng.standard_normal((50, 8))
+    descs = {f"c{k}": base + rng.standard_normal((50, 8)) for k in range(4)}
+    for n, tol in [(1, 0), (3, 1)]:
+        t = multi_reference_table(descs, tol, n=n, methods=ALL_METHODS)
+        for row in t.recall.index:
+            for q in t.recall.columns:
+                if np.isnan(t.recall.loc[row, q]):
+                    assert q not in t.hits[row]
+                    continue
+                h = t.hits[row][q]
+                assert h.shape == (50,) and h.dtype == bool
+                assert 100 * h.mean() == t.recall.loc[row, q]
+        # the hits are those of the maps' own rankings
+        refs = [descs[c] for c in descs if c != "c1"]
+        ranked = HOPS(refs).rank(descs["c1"], n)
+        want = (np.abs(ranked - np.arange(50)[:, None]) <= tol).any(axis=1)
+        np.testing.assert_array_equal(t.hits["HOPS"]["c1"], want)
+
+
+def test_hits_survive_subset_and_from_stored(tmp_path):
+    full = hand_table(methods=ALL_METHODS)
+    part = full.subset(["pooling", "hops"], queries=["c", "a"])
+    assert set(part.hits) == set(part.recall.index)
+    assert all(set(v) <= {"a", "c"} for v in part.hits.values())
+    np.testing.assert_array_equal(part.hits["HOPS"]["a"], full.hits["HOPS"]["a"])
+    pytest.importorskip("hopslite.data.datasets")
+    make_stored_dataset(tmp_path, {c: unit(v) for c, v in ANGLES.items()})
+    stored = from_stored("toy-set", "toy", root=tmp_path)
+    np.testing.assert_array_equal(stored.hits["b"]["a"], [True, False, True, True])
+
+
+def test_paired_tests_on_the_hand_example():
+    t = hand_table()
+    tests = t.paired_tests()
+    assert list(tests.index) == ["a", "b", "c"]
+    # Query a: HOPS 4/4, best single b 3/4 (misses place 1): one discordant query, p = 1.
+    assert tests.loc["a", "best single"] == "b"
+    assert tests.loc["a", "best single: points"] == 25.0
+    assert (tests.loc["a", "best single: only HOPS"], tests.loc["a", "best single: only other"]) == (1, 0)
+    assert tests.loc["a", "best single: p"] == 1.0
+    # Query c: dMat mean and HOPS tie at 50, Pooling 25: the best other is dMat mean.
+    assert tests.loc["c", "best other multi"] == "dMat mean"
+    assert tests.loc["c", "best other multi: points"] == 0.0
+    assert t.significant_wins() == {"hops_vs_best_single": {"wins": 0, "losses": 0, "cases": 3},
+                                    "hops_vs_other_multi": {"wins": 0, "losses": 0, "cases": 3}}
+
+
+def test_paired_tests_find_a_real_gap_and_match_mcnemar(rng):
+    # 4 noisy views of 400 places: fusing 3 beats any single one by a wide margin.
+    base = rng.standard_normal((400, 16))
+    descs = {f"c{k}": base + 1.0 * rng.standard_normal((400, 16)) for k in range(4)}
+    t = multi_reference_table(descs)
+    tests = t.paired_tests()
+    for q in descs:
+        best = tests.loc[q, "best single"]
+        assert t.recall.loc[best, q] == t.best_single[q]
+        assert tests.loc[q, "best single: points"] == t.recall.loc["HOPS", q] - t.best_single[q]
+        discordant, p = hl.mcnemar(t.hits["HOPS"][q], t.hits[best][q])
+        assert tests.loc[q, "best single: p"] == p
+        assert p < 1e-3 and tests.loc[q, "best single: points"] > 0
+    assert t.significant_wins()["hops_vs_best_single"] == {"wins": 4, "losses": 0, "cases": 4}
+    assert t.significant_wins(alpha=1e-300)["hops_vs_best_single"]["wins"] == 0
+
+
+def test_paired_tests_errors(paper_like):
+    with pytest.raises(ValueError, match="no per-query hits"):
+        paper_like.paired_tests()
+    with pytest.raises(ValueError, match="no HOPS row"):
+        hand_table(methods=["single", "pooling"]).paired_tests()
+    with pytest.raises(ValueError, match=r"alpha must be a number in \(0, 1\); got 5"):
+        hand_table().significant_wins(alpha=5)
+    only_multi = hand_table(methods=["pooling", "hops"]).paired_tests()
+    assert "best single" not in only_multi and "best other multi: p" in only_multi

@@ -238,20 +238,21 @@ def multi_reference_table(
     oracle = pd.Series(np.nan, index=recall.columns, name="oracle", dtype=float)
 
     sims = _Similarities(descs)
+    hits: dict[str, dict[str, np.ndarray]] = {row: {} for row in row_labels}
     for i, q in enumerate(query_conds):
         any_hit = np.zeros(n_places, dtype=bool)
         for r in single_rows:
             if r == q:
                 continue
             ranked = select_top_k(sims.cos(q, r), n)[0]
-            recall.loc[r, q], hits = _recall(ranked, tolerance, n)
-            any_hit |= hits
+            recall.loc[r, q], hits[r][q] = _recall(ranked, tolerance, n)
+            any_hit |= hits[r][q]
         if single_rows and [r for r in single_rows if r != q]:
             oracle[q] = 100.0 * any_hit.mean()
         if multi:
             refs = [r for r in ref_conds if r != q]
             for meth, ranked in _multi_scores(sims, q, refs, multi, n).items():
-                recall.loc[labels[meth], q] = _recall(ranked, tolerance, n)[0]
+                recall.loc[labels[meth], q], hits[labels[meth]][q] = _recall(ranked, tolerance, n)
         sims.release(query_conds[i + 1:])
     return MultiReferenceTable(
         recall,
@@ -260,6 +261,7 @@ def multi_reference_table(
         oracle=oracle,
         n=n,
         tolerance=tolerance,
+        hits=hits,
     )
 
 
@@ -282,15 +284,22 @@ class MultiReferenceTable:
         reach (an upper bound for choosing, not for fusing).
     n, tolerance : int
         Recall@n and the tolerance in frames.
+    hits : dict {row: {query condition: (M,) bool array}}
+        Per-query correctness behind every cell: ``hits[row][query][i]`` is True when
+        the row's map answers query i of that condition correctly at n (a cell's
+        recall is ``100 * hits[row][query].mean()``). Cells shown as "-" have no
+        entry. Used by :meth:`paired_tests` (McNemar); empty for a table built by
+        hand without it.
     """
 
-    def __init__(self, recall, *, single_rows, multi_rows, oracle, n, tolerance):
+    def __init__(self, recall, *, single_rows, multi_rows, oracle, n, tolerance, hits=None):
         self.recall = recall
         self.single_rows = list(single_rows)
         self.multi_rows = list(multi_rows)
         self.oracle = oracle
         self.n = n
         self.tolerance = tolerance
+        self.hits = {} if hits is None else hits
 
     def subset(self, methods: Sequence[str] | None = None, *, queries: Sequence[str] | None = None
                ) -> "MultiReferenceTable":
@@ -321,9 +330,10 @@ class MultiReferenceTable:
         if queries is not None:
             columns = _check_conditions(queries, columns, "queries")
         rows = self.single_rows + wanted
+        hits = {r: {q: v for q, v in self.hits[r].items() if q in columns} for r in rows if r in self.hits}
         return MultiReferenceTable(self.recall.loc[rows, columns].copy(), single_rows=self.single_rows,
                                    multi_rows=wanted, oracle=self.oracle[columns].copy(), n=self.n,
-                                   tolerance=self.tolerance)
+                                   tolerance=self.tolerance, hits=hits)
 
     # -- summaries ----------------------------------------------------------------
     @property
@@ -367,6 +377,90 @@ class MultiReferenceTable:
             best = self.recall.loc[others].max(axis=0, skipna=True)
             ok = hops.notna() & best.notna()
             out["hops_vs_other_multi"] = (int((hops[ok] > best[ok]).sum()), int(ok.sum()))
+        return out
+
+    #: The two comparisons behind the win counts: key -> the column prefix of :meth:`paired_tests`.
+    COMPARISONS = {"hops_vs_best_single": "best single", "hops_vs_other_multi": "best other multi"}
+
+    def paired_tests(self):
+        """HOPS against the rows that decide its wins, per query, with McNemar p-values.
+
+        For every query condition, HOPS is paired with the best single reference set
+        (the row that decides ``"hops_vs_best_single"``) and with the best other
+        multi-reference method (``"hops_vs_other_multi"``); a tie in recall picks the
+        first such row. The test is :func:`hopslite.metrics.mcnemar` (exact binomial)
+        on the two rows' per-query hits (:attr:`hits`), which answer the same queries.
+
+        Returns
+        -------
+        pandas.DataFrame (query conditions, 8 columns)
+            For ``side`` in ``"best single"`` and ``"best other multi"``: ``side`` (the
+            row's name), ``f"{side}: points"`` (HOPS minus that row, Recall@n
+            points), ``f"{side}: only HOPS"`` and ``f"{side}: only other"`` (the
+            discordant query counts) and ``f"{side}: p"`` (two-sided). A side's
+            columns are absent when the table lacks it (no single rows, no other
+            multi-reference method); NaN/None where a query has no such row.
+
+        Raises
+        ------
+        ValueError
+            The table has no HOPS row, or no per-query hits (built by hand).
+        """
+        pd = optional_import("pandas")
+        from ..metrics import mcnemar
+
+        if "HOPS" not in self.multi_rows:
+            raise ValueError(f"the table has no HOPS row; its multi-reference rows are {self.multi_rows}")
+        if "HOPS" not in self.hits:
+            raise ValueError("the table has no per-query hits (hits is empty); make it with multi_reference_table")
+        sides = {}
+        if self.single_rows:
+            sides["best single"] = self.single_rows
+        others = [r for r in self.multi_rows if r != "HOPS"]
+        if others:
+            sides["best other multi"] = others
+        records = {}
+        for q in self.recall.columns:
+            rec: dict[str, object] = {}
+            hops = self.hits["HOPS"].get(q)
+            for side, rows in sides.items():
+                values = self.recall.loc[rows, q]
+                rec.update({side: None, f"{side}: points": np.nan, f"{side}: only HOPS": np.nan,
+                            f"{side}: only other": np.nan, f"{side}: p": np.nan})
+                if hops is None or values.isna().all():
+                    continue
+                best = values.idxmax()
+                (only_hops, only_other), p = mcnemar(hops, self.hits[best][q])
+                rec.update({side: best, f"{side}: points": self.recall.loc["HOPS", q] - values[best],
+                            f"{side}: only HOPS": only_hops, f"{side}: only other": only_other,
+                            f"{side}: p": p})
+            records[q] = rec
+        frame = pd.DataFrame.from_dict(records, orient="index")
+        frame.index.name = "query"
+        return frame
+
+    def significant_wins(self, alpha: float = 0.05) -> dict[str, dict[str, int]]:
+        """How many of the win-deciding differences are significant at ``alpha``.
+
+        Returns
+        -------
+        dict ``{name: {"wins": w, "losses": l, "cases": c}}`` for the keys of
+        :meth:`win_counts`: ``w`` query conditions where HOPS is better than the
+        deciding row (:meth:`paired_tests`) with McNemar p < ``alpha``, ``l`` where it
+        is worse with p < ``alpha``; the rest are not significant either way. A tie is
+        never significant, so ``w`` is the same under both tie conventions.
+        """
+        if not (isinstance(alpha, (int, float)) and 0 < alpha < 1):
+            raise ValueError(f"alpha must be a number in (0, 1); got {alpha!r}")
+        tests = self.paired_tests()
+        out = {}
+        for key, side in self.COMPARISONS.items():
+            if side not in tests:
+                continue
+            ok = tests[f"{side}: p"].notna()
+            diff, p = tests.loc[ok, f"{side}: points"], tests.loc[ok, f"{side}: p"]
+            out[key] = {"wins": int(((diff > 0) & (p < alpha)).sum()),
+                        "losses": int(((diff < 0) & (p < alpha)).sum()), "cases": int(ok.sum())}
         return out
 
     def caption(self) -> str:
