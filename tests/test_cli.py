@@ -19,7 +19,8 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 ANGLES = {"a": [0, 120, 180, 270], "b": [0, 45, 180, 270], "c": [30, 90, 240, 210]}
 CAPTION = (
     "Recall@1 (%), tolerance 0 frames. HOPS beats the best single reference in 1/3 "
-    "cases and the other multi-reference methods in 0/3 cases."
+    "cases and the other multi-reference methods in 0/3 cases (strictly); counting "
+    "ties as wins, as the paper does: 3/3 and 3/3."
 )
 
 

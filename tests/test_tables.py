@@ -60,9 +60,14 @@ def test_hand_checked_recall_values():
     assert t.oracle.tolist() == [100.0, 75.0, 50.0]
     # Ties are not wins: only query a has HOPS strictly above the best single set.
     assert t.wins == {"hops_vs_best_single": (1, 3), "hops_vs_other_multi": (0, 3)}
+    # ... and ties are wins in the paper's convention: b and c tie the best single set,
+    # and HOPS ties the best other method in every column.
+    assert t.win_counts(ties="win") == {"hops_vs_best_single": (3, 3), "hops_vs_other_multi": (3, 3)}
+    assert t.win_counts(ties="loss") == t.wins
     assert t.caption() == (
         "Recall@1 (%), tolerance 0 frames. HOPS beats the best single reference in 1/3 "
-        "cases and the other multi-reference methods in 0/3 cases."
+        "cases and the other multi-reference methods in 0/3 cases (strictly); counting "
+        "ties as wins, as the paper does: 3/3 and 3/3."
     )
 
 
@@ -171,12 +176,50 @@ def paper_like():
     )
 
 
-def test_wins_are_strict(paper_like):
+def test_wins_are_strict_and_win_counts_name_the_convention(paper_like):
     assert paper_like.wins == {"hops_vs_best_single": (2, 3), "hops_vs_other_multi": (1, 3)}
+    # column y: HOPS 75 ties Pooling 75, a win only when ties count as wins
+    assert paper_like.win_counts("win") == {"hops_vs_best_single": (2, 3), "hops_vs_other_multi": (2, 3)}
     assert paper_like.caption() == (
         "Recall@1 (%), tolerance 2 frames. HOPS beats the best single reference in 2/3 "
-        "cases and the other multi-reference methods in 1/3 cases."
+        "cases and the other multi-reference methods in 1/3 cases (strictly); counting "
+        "ties as wins, as the paper does: 2/3 and 2/3."
     )
+    with pytest.raises(ValueError, match=r"ties must be one of \['loss', 'win'\]; got 'draw'"):
+        paper_like.win_counts("draw")
+
+
+def test_caption_without_ties():
+    t = table_with({"x": [np.nan, 60.0, 50.0, 70.0], "y": [70.0, np.nan, 75.0, 65.0]},
+                   ["r0", "r1"], ["Pooling", "HOPS"])
+    assert t.win_counts("win") == t.wins == {"hops_vs_best_single": (1, 2), "hops_vs_other_multi": (1, 2)}
+    assert t.caption().endswith("in 1/2 cases and the other multi-reference methods in 1/2 cases "
+                                "(strictly; no ties).")
+    assert table_with({"x": [np.nan, 60.0]}, ["r0", "r1"], []).caption() == "Recall@1 (%), tolerance 2 frames."
+
+
+def test_paper_convention_on_the_papers_own_numbers():
+    # Rebuilt from the paper's Tables 1-3, win_counts gives the captions' counts (ties as
+    # wins) and 61 of 90 strictly against the other multi-reference methods.
+    from hopslite.experiments import paper
+
+    totals = {"loss": 0, "win": 0}
+    for dataset, spec in paper.MULTI_REFERENCE.items():
+        counts = {"loss": [0, 0], "win": [0, 0]}
+        for rows in spec["recall"].values():
+            frame = pd.DataFrame(rows, dtype=float).T[spec["queries"]]
+            singles = [r for r in frame.index if r not in paper.MULTI_ROWS]
+            frame = frame.rename(index={"dmat mean": "dMat mean", "pooling": "Pooling", "hops": "HOPS"})
+            t = MultiReferenceTable(frame, single_rows=singles, multi_rows=["dMat mean", "Pooling", "HOPS"],
+                                    oracle=frame.max(), n=1, tolerance=spec["tolerance"])
+            for ties in counts:
+                w = t.win_counts(ties)
+                counts[ties][0] += w["hops_vs_best_single"][0]
+                counts[ties][1] += w["hops_vs_other_multi"][0]
+        n = len(spec["recall"]) * len(spec["queries"])
+        assert tuple(f"{c}/{n}" for c in counts["win"]) == paper.WIN_COUNTS[dataset]
+        totals = {k: totals[k] + counts[k][1] for k in totals}
+    assert totals == {"loss": 61, "win": 69}
 
 
 def test_latex_marks_the_right_cells(paper_like):

@@ -354,30 +354,76 @@ class MultiReferenceTable:
             return pd.Series(np.nan, index=self.recall.columns, name="best multi")
         return self.recall.loc[self.multi_rows].max(axis=0, skipna=True).rename("best multi")
 
-    @property
-    def wins(self) -> dict[str, tuple[int, int]]:
-        """Win counts of the paper's captions, ``{name: (wins, cases)}``.
+    #: The tie conventions of :meth:`win_counts`: "loss" (strictly better, the
+    #: :attr:`wins` of this package) and "win" (the paper's captions, Tables 1-3).
+    TIE_CONVENTIONS = ("loss", "win")
 
-        ``"hops_vs_best_single"``: query conditions where HOPS is *strictly* greater
-        than the best single reference set. ``"hops_vs_other_multi"``: query conditions
-        where HOPS is strictly greater than every other multi-reference method in the
-        table. A tie is not a win. Cases are the query conditions where both sides
-        have a value; a key is absent when the table lacks HOPS or the other side.
+    def win_counts(self, ties: str) -> dict[str, tuple[int, int]]:
+        """Win counts of the paper's captions under an explicit tie convention.
+
+        Parameters
+        ----------
+        ties : "loss" or "win"
+            ``"loss"``: HOPS wins a query condition only when *strictly* greater.
+            ``"win"``: greater or equal, as the paper's captions count (its Tables
+            1-3: 69/90 against the other multi-reference methods, 61/90 strictly).
+
+        Returns
+        -------
+        dict ``{name: (wins, cases)}``. ``"hops_vs_best_single"``: HOPS against the
+        best single reference set; ``"hops_vs_other_multi"``: HOPS against every
+        other multi-reference method of the table (their maximum). Cases are the
+        query conditions where both sides have a value; a key is absent when the
+        table lacks HOPS or the other side.
         """
+        if ties not in self.TIE_CONVENTIONS:
+            raise ValueError(f"ties must be one of {list(self.TIE_CONVENTIONS)}; got {ties!r}")
         out: dict[str, tuple[int, int]] = {}
         if "HOPS" not in self.multi_rows:
             return out
         hops = self.recall.loc["HOPS"]
+        sides = {}
         if self.single_rows:
-            best = self.best_single
-            ok = hops.notna() & best.notna()
-            out["hops_vs_best_single"] = (int((hops[ok] > best[ok]).sum()), int(ok.sum()))
+            sides["hops_vs_best_single"] = self.best_single
         others = [r for r in self.multi_rows if r != "HOPS"]
         if others:
-            best = self.recall.loc[others].max(axis=0, skipna=True)
+            sides["hops_vs_other_multi"] = self.recall.loc[others].max(axis=0, skipna=True)
+        for key, best in sides.items():
             ok = hops.notna() & best.notna()
-            out["hops_vs_other_multi"] = (int((hops[ok] > best[ok]).sum()), int(ok.sum()))
+            better = hops[ok] >= best[ok] if ties == "win" else hops[ok] > best[ok]
+            out[key] = (int(better.sum()), int(ok.sum()))
         return out
+
+    @property
+    def wins(self) -> dict[str, tuple[int, int]]:
+        """Strict win counts, ``win_counts(ties="loss")``: a tie is not a win.
+
+        ``{name: (wins, cases)}`` with the keys of :meth:`win_counts`; for the
+        paper's convention (ties count as wins) use ``win_counts(ties="win")``.
+        """
+        return self.win_counts(ties="loss")
+
+    def caption(self) -> str:
+        """One sentence on the metric and the win counts, like the paper's captions.
+
+        The counts are strict (a tie is a loss); where counting ties as wins, as the
+        paper's captions do, gives other counts, the caption gives those too.
+        Example: ``"Recall@1 (%), tolerance 0 frames. HOPS beats the best single
+        reference in 3/4 cases and the other multi-reference methods in 2/4 cases
+        (strictly; no ties)."``
+        """
+        text = f"Recall@{self.n} (%), tolerance {self.tolerance} frame{'' if self.tolerance == 1 else 's'}."
+        strict, paper = self.win_counts("loss"), self.win_counts("win")
+        what = {"hops_vs_best_single": "the best single reference",
+                "hops_vs_other_multi": "the other multi-reference methods"}
+        parts = [f"{what[k]} in {w}/{c} cases" for k, (w, c) in strict.items()]
+        if not parts:
+            return text
+        text += " HOPS beats " + " and ".join(parts)
+        if strict == paper:
+            return text + " (strictly; no ties)."
+        counts = " and ".join(f"{w}/{c}" for w, c in paper.values())
+        return text + f" (strictly); counting ties as wins, as the paper does: {counts}."
 
     #: The two comparisons behind the win counts: key -> the column prefix of :meth:`paired_tests`.
     COMPARISONS = {"hops_vs_best_single": "best single", "hops_vs_other_multi": "best other multi"}
@@ -462,25 +508,6 @@ class MultiReferenceTable:
             out[key] = {"wins": int(((diff > 0) & (p < alpha)).sum()),
                         "losses": int(((diff < 0) & (p < alpha)).sum()), "cases": int(ok.sum())}
         return out
-
-    def caption(self) -> str:
-        """One sentence on the metric and the win counts, like the paper's captions.
-
-        Example: ``"Recall@1 (%), tolerance 0 frames. HOPS beats the best single
-        reference in 3/4 cases and the other multi-reference methods in 2/4 cases."``
-        """
-        text = f"Recall@{self.n} (%), tolerance {self.tolerance} frame{'' if self.tolerance == 1 else 's'}."
-        wins = self.wins
-        parts = []
-        if "hops_vs_best_single" in wins:
-            w, c = wins["hops_vs_best_single"]
-            parts.append(f"the best single reference in {w}/{c} cases")
-        if "hops_vs_other_multi" in wins:
-            w, c = wins["hops_vs_other_multi"]
-            parts.append(f"the other multi-reference methods in {w}/{c} cases")
-        if parts:
-            text += " HOPS beats " + " and ".join(parts) + "."
-        return text
 
     def marks(self, oracle: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Where the best values are, as the paper marks them; ties are all marked.
