@@ -69,6 +69,7 @@ _LAZY = {
     "multi_reference_table": "hopslite.experiments.tables",
     "fusion_progression": "hopslite.experiments.tables",
     "from_stored": "hopslite.experiments.tables",
+    "multi_seed_wins": "hopslite.experiments.tables",
     "dataset_signature": "hopslite.experiments.identification",
     "identify_dataset": "hopslite.experiments.identification",
     # data: datasets, worlds, descriptors

@@ -106,7 +106,14 @@ def match_errors(ranked_places, true_places) -> np.ndarray:
 
 # -- paired significance --------------------------------------------------------------
 class McNemarResult(NamedTuple):
-    """The exact McNemar test of :func:`mcnemar`; unpacks as ``(discordant, pvalue)``."""
+    """The exact McNemar test of :func:`mcnemar`; unpacks as ``(discordant, pvalue)``.
+
+    Examples
+    --------
+    >>> (only_a, only_b), p = mcnemar([1, 1, 0], [0, 1, 0])
+    >>> only_a, only_b, p
+    (1, 0, 1.0)
+    """
 
     #: (only_a, only_b): queries that only ``hits_a`` gets right, and only ``hits_b``.
     discordant: tuple[int, int]

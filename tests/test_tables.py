@@ -470,3 +470,71 @@ def test_paired_tests_errors(paper_like):
         hand_table().significant_wins(alpha=5)
     only_multi = hand_table(methods=["pooling", "hops"]).paired_tests()
     assert "best single" not in only_multi and "best other multi: p" in only_multi
+
+
+# -- win counts over seeds ------------------------------------------------------------
+def _views(seed, noise=1.0, m=120, dim=8):
+    rng = np.random.default_rng(seed)
+    places = rng.standard_normal((m, dim))
+    return {c: places + noise * rng.standard_normal((m, dim)) for c in "abcd"}
+
+
+def test_multi_seed_wins_match_the_tables_of_each_seed():
+    from hopslite.experiments.tables import SEED_MEASURES, multi_seed_wins
+
+    result = multi_seed_wins(_views, seeds=[3, 5, 8], tolerance=1)
+    assert list(result.per_seed.index) == [3, 5, 8] and result.per_seed.index.name == "seed"
+    assert list(result.per_seed.columns.get_level_values("measure").unique()) == list(SEED_MEASURES)
+    for seed in (3, 5, 8):
+        direct = multi_reference_table(_views(seed), 1)
+        pd.testing.assert_frame_equal(result.tables[seed].recall, direct.recall)
+        row = result.per_seed.loc[seed]
+        for key in ("hops_vs_best_single", "hops_vs_other_multi"):
+            assert row[(key, "wins (ties win)")] == direct.win_counts("win")[key][0]
+            assert row[(key, "wins (strict)")] == direct.wins[key][0]
+            assert row[(key, "significant wins")] == direct.significant_wins()[key]["wins"]
+            assert row[(key, "significant losses")] == direct.significant_wins()[key]["losses"]
+            assert row[(key, "cases")] == 4
+            assert row[(key, "significant wins")] <= row[(key, "wins (strict)")] <= row[(key, "wins (ties win)")]
+    spread = result.spread
+    assert list(spread.index) == ["min", "max", "mean"]
+    column = result.per_seed[("hops_vs_best_single", "wins (strict)")]
+    assert spread.loc["min", ("hops_vs_best_single", "wins (strict)")] == column.min()
+    assert spread.loc["mean", ("hops_vs_best_single", "wins (strict)")] == pytest.approx(column.mean())
+
+
+def test_multi_seed_wins_accepts_lists_and_mappings_and_kwargs():
+    from hopslite.experiments.tables import multi_seed_wins
+
+    by_call = multi_seed_wins(_views, seeds=[0, 1], queries=["a", "b"], alpha=0.01)
+    by_list = multi_seed_wins([_views(0), _views(1)], queries=["a", "b"], alpha=0.01)
+    by_map = multi_seed_wins({1: _views(1), 0: _views(0), 7: None}, seeds=[0, 1], queries=["a", "b"], alpha=0.01)
+    pd.testing.assert_frame_equal(by_call.per_seed, by_list.per_seed)
+    pd.testing.assert_frame_equal(by_call.per_seed, by_map.per_seed)
+    assert (by_call.per_seed.xs("cases", axis=1, level="measure") == 2).all().all()
+    assert by_call.alpha == 0.01
+    # a table that significantly separates the methods on every seed, and one that cannot:
+    # with 4 places per seed no difference reaches p < 0.05
+    clear = multi_seed_wins(lambda s: _views(s, m=400, dim=16), seeds=[0, 1])
+    assert (clear.per_seed[("hops_vs_best_single", "significant wins")] == 4).all()
+    tiny = multi_seed_wins(lambda s: _views(s, noise=1.0, m=4), seeds=[0, 1, 2])
+    assert (tiny.per_seed.xs("significant wins", axis=1, level="measure") == 0).all().all()
+
+
+def test_multi_seed_wins_errors():
+    from hopslite.experiments.tables import multi_seed_wins
+
+    with pytest.raises(ValueError, match="seeds is required"):
+        multi_seed_wins(_views)
+    with pytest.raises(ValueError, match=r"seeds has 1 entries; expected 2"):
+        multi_seed_wins([_views(0), _views(1)], seeds=[4])
+    with pytest.raises(ValueError, match=r"seeds \[2\] are not keys of descriptors"):
+        multi_seed_wins({0: _views(0)}, seeds=[0, 2])
+    with pytest.raises(ValueError, match="lists a seed twice"):
+        multi_seed_wins(_views, seeds=[1, 1])
+    with pytest.raises(ValueError, match="seeds is empty"):
+        multi_seed_wins(_views, seeds=[])
+    with pytest.raises(TypeError, match="descriptors must be a callable"):
+        multi_seed_wins(3)
+    with pytest.raises(ValueError, match="no win counts"):
+        multi_seed_wins(_views, seeds=[0], methods=["single", "pooling"])
