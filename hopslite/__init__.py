@@ -70,6 +70,7 @@ _LAZY = {
     "fusion_progression": "hopslite.experiments.tables",
     "from_stored": "hopslite.experiments.tables",
     "multi_seed_wins": "hopslite.experiments.tables",
+    "paper_table": "hopslite.experiments.tables",
     "dataset_signature": "hopslite.experiments.identification",
     "identify_dataset": "hopslite.experiments.identification",
     # data: datasets, worlds, descriptors

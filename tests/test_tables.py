@@ -202,16 +202,15 @@ def test_paper_convention_on_the_papers_own_numbers():
     # Rebuilt from the paper's Tables 1-3, win_counts gives the captions' counts (ties as
     # wins) and 61 of 90 strictly against the other multi-reference methods.
     from hopslite.experiments import paper
+    from hopslite.experiments.tables import paper_table
 
     totals = {"loss": 0, "win": 0}
     for dataset, spec in paper.MULTI_REFERENCE.items():
         counts = {"loss": [0, 0], "win": [0, 0]}
-        for rows in spec["recall"].values():
-            frame = pd.DataFrame(rows, dtype=float).T[spec["queries"]]
-            singles = [r for r in frame.index if r not in paper.MULTI_ROWS]
-            frame = frame.rename(index={"dmat mean": "dMat mean", "pooling": "Pooling", "hops": "HOPS"})
-            t = MultiReferenceTable(frame, single_rows=singles, multi_rows=["dMat mean", "Pooling", "HOPS"],
-                                    oracle=frame.max(), n=1, tolerance=spec["tolerance"])
+        for descriptor in spec["recall"]:
+            t = paper_table(dataset, descriptor)
+            assert list(t.recall.columns) == spec["queries"] and t.multi_rows == ["dMat mean", "Pooling", "HOPS"]
+            assert t.recall.loc["HOPS", spec["queries"][0]] == spec["recall"][descriptor]["hops"][spec["queries"][0]]
             for ties in counts:
                 w = t.win_counts(ties)
                 counts[ties][0] += w["hops_vs_best_single"][0]
@@ -220,6 +219,10 @@ def test_paper_convention_on_the_papers_own_numbers():
         assert tuple(f"{c}/{n}" for c in counts["win"]) == paper.WIN_COUNTS[dataset]
         totals = {k: totals[k] + counts[k][1] for k in totals}
     assert totals == {"loss": 61, "win": 69}
+    with pytest.raises(ValueError, match="dataset must be one of"):
+        paper_table("oxford", "NetVLAD")
+    with pytest.raises(ValueError, match="descriptor must be one of"):
+        paper_table("sfu", "ResNet")
 
 
 def test_latex_marks_the_right_cells(paper_like):

@@ -43,7 +43,7 @@ from ..maps import HOPS, METHOD_LABELS, DistanceMatrixAggregation, Pooling, meth
 from ..metrics import recall_at_n
 from ..similarity import DEFAULT_BLOCK_BYTES, block_rows, iter_blocks, select_top_k
 
-__all__ = ["MultiReferenceTable", "multi_reference_table", "multi_seed_wins", "MultiSeedWins",
+__all__ = ["MultiReferenceTable", "multi_reference_table", "multi_seed_wins", "MultiSeedWins", "paper_table",
            "fusion_progression", "from_stored", "ORACLE_ROW"]
 
 
@@ -564,6 +564,43 @@ class MultiReferenceTable:
     def __repr__(self) -> str:
         frame = self.recall.to_string(float_format=lambda v: f"{v:.1f}", na_rep="-")
         return f"{type(self).__name__}(n={self.n}, tolerance={self.tolerance})\n{frame}\n{self.caption()}"
+
+
+# -- the paper's own tables ----------------------------------------------------------
+def paper_table(dataset: str, descriptor: str) -> MultiReferenceTable:
+    """The paper's published table of one dataset and descriptor, as a MultiReferenceTable.
+
+    Lets the paper's numbers go through the same win counts as the book's
+    (``paper_table("robotcar", "NetVLAD").win_counts("win")``). The rows are the single
+    reference conditions, then ``"dMat mean"``, ``"Pooling"`` and ``"HOPS"``; the
+    columns the paper's query conditions. No per-query hits (the paper gives none),
+    so :meth:`MultiReferenceTable.paired_tests` does not apply; the oracle is NaN.
+
+    Parameters
+    ----------
+    dataset : str
+        A key of :data:`hopslite.experiments.paper.MULTI_REFERENCE` (``"robotcar"``,
+        ``"nordland"``, ``"sfu"``).
+    descriptor : str
+        One of that table's descriptors (``"NetVLAD"``, ``"SALAD"``, ...).
+    """
+    pd = optional_import("pandas")
+    from . import paper
+
+    if dataset not in paper.MULTI_REFERENCE:
+        raise ValueError(f"dataset must be one of {list(paper.MULTI_REFERENCE)}; got {dataset!r}")
+    spec = paper.MULTI_REFERENCE[dataset]
+    if descriptor not in spec["recall"]:
+        raise ValueError(f"descriptor must be one of {list(spec['recall'])} for {dataset!r}; got {descriptor!r}")
+    rows = spec["recall"][descriptor]
+    singles = [r for r in rows if r not in paper.MULTI_ROWS]
+    multi = [method_label(m) for m in paper.MULTI_ROWS]
+    recall = pd.DataFrame({label: rows[r] for label, r in zip(singles + multi, singles + list(paper.MULTI_ROWS))},
+                          dtype=float).T[spec["queries"]]
+    recall.index.name, recall.columns.name = "reference", "query"
+    oracle = pd.Series(np.nan, index=recall.columns, name="oracle", dtype=float)
+    return MultiReferenceTable(recall, single_rows=singles, multi_rows=multi, oracle=oracle, n=1,
+                               tolerance=spec["tolerance"])
 
 
 # -- win counts over seeds -------------------------------------------------------------
