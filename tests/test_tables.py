@@ -516,6 +516,11 @@ def test_multi_seed_wins_accepts_lists_and_mappings_and_kwargs():
     pd.testing.assert_frame_equal(by_call.per_seed, by_map.per_seed)
     assert (by_call.per_seed.xs("cases", axis=1, level="measure") == 2).all().all()
     assert by_call.alpha == 0.01
+    # a table already computed for a seed is used as it is
+    ready = multi_reference_table(_views(0), queries=["a", "b"])
+    reused = multi_seed_wins({0: ready, 1: _views(1)}, queries=["a", "b"], alpha=0.01)
+    assert reused.tables[0] is ready
+    pd.testing.assert_frame_equal(reused.per_seed, by_call.per_seed)
     # a table that significantly separates the methods on every seed, and one that cannot:
     # with 4 places per seed no difference reaches p < 0.05
     clear = multi_seed_wins(lambda s: _views(s, m=400, dim=16), seeds=[0, 1])

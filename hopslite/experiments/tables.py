@@ -645,7 +645,9 @@ def multi_seed_wins(descriptors, seeds: Sequence[int] | None = None, *, alpha: f
     descriptors : callable, mapping or sequence
         ``descriptors(seed)`` returning a mapping {condition: (M, D)} (then ``seeds``
         is required); or a mapping {seed: such a mapping}; or a sequence of such
-        mappings (seeds 0, 1, ... unless ``seeds`` names them).
+        mappings (seeds 0, 1, ... unless ``seeds`` names them). A seed's entry may
+        also be a :class:`MultiReferenceTable` already computed (e.g. the seed a
+        chapter has just tabled): it is used as it is, ``table_kwargs`` aside.
     seeds : sequence of int, optional
         The seeds, in order; with a mapping, a subset of its keys.
     alpha : float
@@ -698,7 +700,8 @@ def multi_seed_wins(descriptors, seeds: Sequence[int] | None = None, *, alpha: f
         raise ValueError(f"seeds lists a seed twice: {seeds}")
     tables, records = {}, {}
     for seed in seeds:
-        t = multi_reference_table(get(seed), **table_kwargs)
+        entry = get(seed)
+        t = entry if isinstance(entry, MultiReferenceTable) else multi_reference_table(entry, **table_kwargs)
         ties, strict = t.win_counts("win"), t.win_counts("loss")
         if not ties:
             raise ValueError("the tables have no win counts: methods must include 'hops' and "
