@@ -60,9 +60,14 @@ def test_hand_checked_recall_values():
     assert t.oracle.tolist() == [100.0, 75.0, 50.0]
     # Ties are not wins: only query a has HOPS strictly above the best single set.
     assert t.wins == {"hops_vs_best_single": (1, 3), "hops_vs_other_multi": (0, 3)}
+    # ... and ties are wins in the paper's convention: b and c tie the best single set,
+    # and HOPS ties the best other method in every column.
+    assert t.win_counts(ties="win") == {"hops_vs_best_single": (3, 3), "hops_vs_other_multi": (3, 3)}
+    assert t.win_counts(ties="loss") == t.wins
     assert t.caption() == (
         "Recall@1 (%), tolerance 0 frames. HOPS beats the best single reference in 1/3 "
-        "cases and the other multi-reference methods in 0/3 cases."
+        "cases and the other multi-reference methods in 0/3 cases (strictly); counting "
+        "ties as wins, as the paper does: 3/3 and 3/3."
     )
 
 
@@ -171,12 +176,53 @@ def paper_like():
     )
 
 
-def test_wins_are_strict(paper_like):
+def test_wins_are_strict_and_win_counts_name_the_convention(paper_like):
     assert paper_like.wins == {"hops_vs_best_single": (2, 3), "hops_vs_other_multi": (1, 3)}
+    # column y: HOPS 75 ties Pooling 75, a win only when ties count as wins
+    assert paper_like.win_counts("win") == {"hops_vs_best_single": (2, 3), "hops_vs_other_multi": (2, 3)}
     assert paper_like.caption() == (
         "Recall@1 (%), tolerance 2 frames. HOPS beats the best single reference in 2/3 "
-        "cases and the other multi-reference methods in 1/3 cases."
+        "cases and the other multi-reference methods in 1/3 cases (strictly); counting "
+        "ties as wins, as the paper does: 2/3 and 2/3."
     )
+    with pytest.raises(ValueError, match=r"ties must be one of \['loss', 'win'\]; got 'draw'"):
+        paper_like.win_counts("draw")
+
+
+def test_caption_without_ties():
+    t = table_with({"x": [np.nan, 60.0, 50.0, 70.0], "y": [70.0, np.nan, 75.0, 65.0]},
+                   ["r0", "r1"], ["Pooling", "HOPS"])
+    assert t.win_counts("win") == t.wins == {"hops_vs_best_single": (1, 2), "hops_vs_other_multi": (1, 2)}
+    assert t.caption().endswith("in 1/2 cases and the other multi-reference methods in 1/2 cases "
+                                "(strictly; no ties).")
+    assert table_with({"x": [np.nan, 60.0]}, ["r0", "r1"], []).caption() == "Recall@1 (%), tolerance 2 frames."
+
+
+def test_paper_convention_on_the_papers_own_numbers():
+    # Rebuilt from the paper's Tables 1-3, win_counts gives the captions' counts (ties as
+    # wins) and 61 of 90 strictly against the other multi-reference methods.
+    from hopslite.experiments import paper
+    from hopslite.experiments.tables import paper_table
+
+    totals = {"loss": 0, "win": 0}
+    for dataset, spec in paper.MULTI_REFERENCE.items():
+        counts = {"loss": [0, 0], "win": [0, 0]}
+        for descriptor in spec["recall"]:
+            t = paper_table(dataset, descriptor)
+            assert list(t.recall.columns) == spec["queries"] and t.multi_rows == ["dMat mean", "Pooling", "HOPS"]
+            assert t.recall.loc["HOPS", spec["queries"][0]] == spec["recall"][descriptor]["hops"][spec["queries"][0]]
+            for ties in counts:
+                w = t.win_counts(ties)
+                counts[ties][0] += w["hops_vs_best_single"][0]
+                counts[ties][1] += w["hops_vs_other_multi"][0]
+        n = len(spec["recall"]) * len(spec["queries"])
+        assert tuple(f"{c}/{n}" for c in counts["win"]) == paper.WIN_COUNTS[dataset]
+        totals = {k: totals[k] + counts[k][1] for k in totals}
+    assert totals == {"loss": 61, "win": 69}
+    with pytest.raises(ValueError, match="dataset must be one of"):
+        paper_table("oxford", "NetVLAD")
+    with pytest.raises(ValueError, match="descriptor must be one of"):
+        paper_table("sfu", "ResNet")
 
 
 def test_latex_marks_the_right_cells(paper_like):
@@ -350,3 +396,153 @@ def test_from_stored_names_what_is_missing(tmp_path):
     # Leaving b out of both queries and references needs no b file.
     t = from_stored(folder, "toy", queries=["a", "c"], references=["a", "c"])
     assert list(t.recall.columns) == ["a", "c"]
+
+
+# -- per-query hits and paired tests --------------------------------------------------
+def test_hits_behind_every_cell(rng):
+    base = rng.standard_normal((50, 8))
+    descs = {f"c{k}": base + rng.standard_normal((50, 8)) for k in range(4)}
+    for n, tol in [(1, 0), (3, 1)]:
+        t = multi_reference_table(descs, tol, n=n, methods=ALL_METHODS)
+        for row in t.recall.index:
+            for q in t.recall.columns:
+                if np.isnan(t.recall.loc[row, q]):
+                    assert q not in t.hits[row]
+                    continue
+                h = t.hits[row][q]
+                assert h.shape == (50,) and h.dtype == bool
+                assert 100 * h.mean() == t.recall.loc[row, q]
+        # the hits are those of the maps' own rankings
+        refs = [descs[c] for c in descs if c != "c1"]
+        ranked = HOPS(refs).rank(descs["c1"], n)
+        want = (np.abs(ranked - np.arange(50)[:, None]) <= tol).any(axis=1)
+        np.testing.assert_array_equal(t.hits["HOPS"]["c1"], want)
+
+
+def test_hits_survive_subset_and_from_stored(tmp_path):
+    full = hand_table(methods=ALL_METHODS)
+    part = full.subset(["pooling", "hops"], queries=["c", "a"])
+    assert set(part.hits) == set(part.recall.index)
+    assert all(set(v) <= {"a", "c"} for v in part.hits.values())
+    np.testing.assert_array_equal(part.hits["HOPS"]["a"], full.hits["HOPS"]["a"])
+    pytest.importorskip("hopslite.data.datasets")
+    make_stored_dataset(tmp_path, {c: unit(v) for c, v in ANGLES.items()})
+    stored = from_stored("toy-set", "toy", root=tmp_path)
+    np.testing.assert_array_equal(stored.hits["b"]["a"], [True, False, True, True])
+
+
+def test_paired_tests_on_the_hand_example():
+    t = hand_table()
+    tests = t.paired_tests()
+    assert list(tests.index) == ["a", "b", "c"]
+    # Query a: HOPS 4/4, best single b 3/4 (misses place 1): one discordant query, p = 1.
+    assert tests.loc["a", "best single"] == "b"
+    assert tests.loc["a", "best single: points"] == 25.0
+    assert (tests.loc["a", "best single: only HOPS"], tests.loc["a", "best single: only other"]) == (1, 0)
+    assert tests.loc["a", "best single: p"] == 1.0
+    # Query c: dMat mean and HOPS tie at 50, Pooling 25: the best other is dMat mean.
+    assert tests.loc["c", "best other multi"] == "dMat mean"
+    assert tests.loc["c", "best other multi: points"] == 0.0
+    assert t.significant_wins() == {"hops_vs_best_single": {"wins": 0, "losses": 0, "cases": 3},
+                                    "hops_vs_other_multi": {"wins": 0, "losses": 0, "cases": 3}}
+
+
+def test_paired_tests_find_a_real_gap_and_match_mcnemar(rng):
+    # 4 noisy views of 400 places: fusing 3 beats any single one by a wide margin.
+    base = rng.standard_normal((400, 16))
+    descs = {f"c{k}": base + 1.0 * rng.standard_normal((400, 16)) for k in range(4)}
+    t = multi_reference_table(descs)
+    tests = t.paired_tests()
+    for q in descs:
+        best = tests.loc[q, "best single"]
+        assert t.recall.loc[best, q] == t.best_single[q]
+        assert tests.loc[q, "best single: points"] == t.recall.loc["HOPS", q] - t.best_single[q]
+        discordant, p = hl.mcnemar(t.hits["HOPS"][q], t.hits[best][q])
+        assert tests.loc[q, "best single: p"] == p
+        assert p < 1e-3 and tests.loc[q, "best single: points"] > 0
+    assert t.significant_wins()["hops_vs_best_single"] == {"wins": 4, "losses": 0, "cases": 4}
+    assert t.significant_wins(alpha=1e-300)["hops_vs_best_single"]["wins"] == 0
+
+
+def test_paired_tests_errors(paper_like):
+    with pytest.raises(ValueError, match="no per-query hits"):
+        paper_like.paired_tests()
+    with pytest.raises(ValueError, match="no HOPS row"):
+        hand_table(methods=["single", "pooling"]).paired_tests()
+    with pytest.raises(ValueError, match=r"alpha must be a number in \(0, 1\); got 5"):
+        hand_table().significant_wins(alpha=5)
+    only_multi = hand_table(methods=["pooling", "hops"]).paired_tests()
+    assert "best single" not in only_multi and "best other multi: p" in only_multi
+
+
+# -- win counts over seeds ------------------------------------------------------------
+def _views(seed, noise=1.0, m=120, dim=8):
+    rng = np.random.default_rng(seed)
+    places = rng.standard_normal((m, dim))
+    return {c: places + noise * rng.standard_normal((m, dim)) for c in "abcd"}
+
+
+def test_multi_seed_wins_match_the_tables_of_each_seed():
+    from hopslite.experiments.tables import SEED_MEASURES, multi_seed_wins
+
+    result = multi_seed_wins(_views, seeds=[3, 5, 8], tolerance=1)
+    assert list(result.per_seed.index) == [3, 5, 8] and result.per_seed.index.name == "seed"
+    assert list(result.per_seed.columns.get_level_values("measure").unique()) == list(SEED_MEASURES)
+    for seed in (3, 5, 8):
+        direct = multi_reference_table(_views(seed), 1)
+        pd.testing.assert_frame_equal(result.tables[seed].recall, direct.recall)
+        row = result.per_seed.loc[seed]
+        for key in ("hops_vs_best_single", "hops_vs_other_multi"):
+            assert row[(key, "wins (ties win)")] == direct.win_counts("win")[key][0]
+            assert row[(key, "wins (strict)")] == direct.wins[key][0]
+            assert row[(key, "significant wins")] == direct.significant_wins()[key]["wins"]
+            assert row[(key, "significant losses")] == direct.significant_wins()[key]["losses"]
+            assert row[(key, "cases")] == 4
+            assert row[(key, "significant wins")] <= row[(key, "wins (strict)")] <= row[(key, "wins (ties win)")]
+    spread = result.spread
+    assert list(spread.index) == ["min", "max", "mean"]
+    column = result.per_seed[("hops_vs_best_single", "wins (strict)")]
+    assert spread.loc["min", ("hops_vs_best_single", "wins (strict)")] == column.min()
+    assert spread.loc["mean", ("hops_vs_best_single", "wins (strict)")] == pytest.approx(column.mean())
+
+
+def test_multi_seed_wins_accepts_lists_and_mappings_and_kwargs():
+    from hopslite.experiments.tables import multi_seed_wins
+
+    by_call = multi_seed_wins(_views, seeds=[0, 1], queries=["a", "b"], alpha=0.01)
+    by_list = multi_seed_wins([_views(0), _views(1)], queries=["a", "b"], alpha=0.01)
+    by_map = multi_seed_wins({1: _views(1), 0: _views(0), 7: None}, seeds=[0, 1], queries=["a", "b"], alpha=0.01)
+    pd.testing.assert_frame_equal(by_call.per_seed, by_list.per_seed)
+    pd.testing.assert_frame_equal(by_call.per_seed, by_map.per_seed)
+    assert (by_call.per_seed.xs("cases", axis=1, level="measure") == 2).all().all()
+    assert by_call.alpha == 0.01
+    # a table already computed for a seed is used as it is
+    ready = multi_reference_table(_views(0), queries=["a", "b"])
+    reused = multi_seed_wins({0: ready, 1: _views(1)}, queries=["a", "b"], alpha=0.01)
+    assert reused.tables[0] is ready
+    pd.testing.assert_frame_equal(reused.per_seed, by_call.per_seed)
+    # a table that significantly separates the methods on every seed, and one that cannot:
+    # with 4 places per seed no difference reaches p < 0.05
+    clear = multi_seed_wins(lambda s: _views(s, m=400, dim=16), seeds=[0, 1])
+    assert (clear.per_seed[("hops_vs_best_single", "significant wins")] == 4).all()
+    tiny = multi_seed_wins(lambda s: _views(s, noise=1.0, m=4), seeds=[0, 1, 2])
+    assert (tiny.per_seed.xs("significant wins", axis=1, level="measure") == 0).all().all()
+
+
+def test_multi_seed_wins_errors():
+    from hopslite.experiments.tables import multi_seed_wins
+
+    with pytest.raises(ValueError, match="seeds is required"):
+        multi_seed_wins(_views)
+    with pytest.raises(ValueError, match=r"seeds has 1 entries; expected 2"):
+        multi_seed_wins([_views(0), _views(1)], seeds=[4])
+    with pytest.raises(ValueError, match=r"seeds \[2\] are not keys of descriptors"):
+        multi_seed_wins({0: _views(0)}, seeds=[0, 2])
+    with pytest.raises(ValueError, match="lists a seed twice"):
+        multi_seed_wins(_views, seeds=[1, 1])
+    with pytest.raises(ValueError, match="seeds is empty"):
+        multi_seed_wins(_views, seeds=[])
+    with pytest.raises(TypeError, match="descriptors must be a callable"):
+        multi_seed_wins(3)
+    with pytest.raises(ValueError, match="no win counts"):
+        multi_seed_wins(_views, seeds=[0], methods=["single", "pooling"])
