@@ -14,7 +14,9 @@ draws or formats (that is :mod:`hopslite.report`).
 - :mod:`~hopslite.experiments.scaling` and :mod:`~hopslite.experiments.theory`: costs,
   signal-to-noise and capacity, measured and derived;
 - :mod:`~hopslite.experiments.variants`: extensions beyond the paper (normalisation,
-  binary codes, weighted and decayed bundles, superposed maps).
+  binary codes, weighted and decayed bundles, superposed maps);
+- :mod:`~hopslite.experiments.regimes`: when HOPS beats pooling, one factor at a time
+  (an extended descriptor model and the worlds' measured diagnostics; beyond the paper).
 
 Table-building functions return pandas objects and need the ``chapters`` extra.
 """

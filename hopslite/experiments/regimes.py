@@ -1,0 +1,562 @@
+"""When does HOPS beat pooling? Controlled experiments, one factor at a time.
+
+This is the book's own analysis, beyond the paper. Two kinds of evidence:
+
+- :func:`sample_regime_model` extends the descriptor model of the scaling chapter
+  (:func:`hopslite.experiments.scaling.sample_descriptor_model`,
+  ``x_ik = p_i + s_k + e_ik``) with one parameter per factor that could decide between
+  fusing (HOPS) and pooling: near-duplicate references, place difficulty shared across
+  conditions, error correlation between references, effective dimension of the place
+  signal, heterogeneous condition noise, and query-reference noise correlation.
+  :func:`sweep_factor` varies one of them from a base point and returns Recall@1 of the
+  best single reference, pooling, HOPS and distance-matrix averaging, over several
+  model seeds, with the measured diagnostics of each point;
+- :func:`evaluate_conditions` does the same on real or procedural descriptors (one
+  query condition against the others), so that the worlds' points can be drawn on the
+  axes they share with the model: the correlation of the references' per-query margins
+  (:func:`margin_correlation`), how alike the references are (:func:`duplicate_level`),
+  the participation ratio (:func:`participation_ratio`) and the spread of the single
+  references' recall. :func:`fit_whitening` / :func:`whiten` and
+  :func:`center_conditions` are the transforms the chapter applies to the worlds.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .._optional import optional_import
+from .._validation import check_condition_sets, check_matrix, check_positive_int, check_seed, check_tolerance
+from ..maps import HOPS, DistanceMatrixAggregation, Pooling
+from ..metrics import recall_at_n
+from ..similarity import cosine_similarity, paired_cosine
+
+__all__ = [
+    "FACTORS",
+    "BASE_MODEL",
+    "sample_regime_model",
+    "margins",
+    "margin_correlation",
+    "duplicate_level",
+    "participation_ratio",
+    "evaluate_references",
+    "sweep_factor",
+    "evaluate_conditions",
+    "center_conditions",
+    "fit_whitening",
+    "whiten",
+]
+
+#: The factors of :func:`sample_regime_model`, with their neutral value (the base
+#: model of the scaling chapter) and a one-line meaning.
+FACTORS = {
+    "duplicate": (0.0, "share of noise variance common to the first n_duplicates reference sets"),
+    "difficulty": (0.0, "log-sd of a per-place signal scale common to all conditions"),
+    "rho": (0.0, "correlation of the noise e_ik across all K reference sets"),
+    "d_eff": (None, "dimensions that carry the place signal (None: all n)"),
+    "noise_spread": (0.0, "log-range of the reference sets' noise sigma_k around sigma_noise"),
+    "query_rho": (0.0, "correlation of the query's noise with reference set 0's"),
+}
+
+#: The base point of the chapter's sweeps: the scaling chapter's sigmas, K = 4, n = 128, M = 300.
+BASE_MODEL = dict(n_places=300, n_sets=4, dim=128, sigma_place=1.0, sigma_shift=1.0, sigma_noise=2.0,
+                  n_duplicates=2)
+
+#: The quantities of :func:`evaluate_references`, in order.
+QUANTITIES = ("best single", "pooling", "hops", "dmat mean", "hops - pooling", "margin correlation",
+              "duplicate level", "participation ratio", "single spread")
+
+
+def _check_fraction(value, name: str) -> float:
+    if isinstance(value, bool) or not np.isscalar(value) or not np.isfinite(value) or not 0 <= value <= 1:
+        raise ValueError(f"{name} must be a number in [0, 1]; got {value!r}")
+    return float(value)
+
+
+def _check_nonnegative(value, name: str) -> float:
+    if isinstance(value, bool) or not np.isscalar(value) or not np.isfinite(value) or value < 0:
+        raise ValueError(f"{name} must be a finite number >= 0; got {value!r}")
+    return float(value)
+
+
+def noise_scales(n_sets: int, noise_spread: float) -> np.ndarray:
+    """Relative noise scales w_k of K reference sets (sigma_k = sigma_noise * w_k).
+
+    ``log w_k`` is evenly spaced over ``[-noise_spread, +noise_spread]`` (set 0 the
+    least noisy), then w is rescaled so that ``mean(w_k^2) = 1``: the total noise
+    energy of the K sets stays that of the base model.
+
+    Returns
+    -------
+    (K,) float64 array; all ones when ``noise_spread = 0`` or K = 1.
+    """
+    k = check_positive_int(n_sets, "n_sets")
+    spread = _check_nonnegative(noise_spread, "noise_spread")
+    w = np.exp(np.linspace(-spread, spread, k)) if k > 1 else np.ones(1)
+    return w / np.sqrt(np.mean(w**2))
+
+
+def sample_regime_model(
+    n_places: int,
+    n_sets: int,
+    dim: int,
+    *,
+    sigma_place: float = 1.0,
+    sigma_shift: float = 0.0,
+    sigma_noise: float = 1.0,
+    query_shift: bool = True,
+    duplicate: float = 0.0,
+    n_duplicates: int = 2,
+    difficulty: float = 0.0,
+    rho: float = 0.0,
+    d_eff: int | None = None,
+    noise_spread: float = 0.0,
+    query_rho: float = 0.0,
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Draw K reference sets and one query set from the extended descriptor model.
+
+    Place i under reference condition k is
+
+    ``x_ik = a_i p_i + s_k + sigma_k e_ik``,
+
+    with the conventions of :func:`hopslite.experiments.scaling.sample_descriptor_model`
+    (every part has per-coordinate variance sigma^2 / n, float32, the same random draws
+    first, so that with every factor at its neutral value the two functions return the
+    same arrays). The factors:
+
+    - ``d_eff``: ``p_i`` lives in the first d_eff coordinates, with variance
+      ``sigma_place^2 / d_eff`` there (same energy, fewer dimensions);
+    - ``difficulty`` h: ``a_i = exp(h z_i - h^2)``, z_i ~ N(0, 1), so E[a_i^2] = 1;
+      a hard place is hard under every condition and for the query too;
+    - ``rho``: ``e_ik = sqrt(rho) c_i + sqrt(1 - rho) u_ik`` with c_i common to all K
+      reference sets (the query's noise stays independent);
+    - ``duplicate`` delta: the first ``n_duplicates`` sets also share
+      ``sqrt(delta) g_i`` of their ``u_ik`` (``sqrt(1 - delta)`` stays their own):
+      near-duplicate traverses;
+    - ``noise_spread``: ``sigma_k = sigma_noise w_k`` with w from :func:`noise_scales`
+      (set 0 the cleanest, mean w^2 = 1);
+    - ``query_rho``: the query's noise is ``sqrt(query_rho) e_i0 + sqrt(1 - query_rho)
+      u_iq``: the query condition resembles reference condition 0.
+
+    Parameters
+    ----------
+    n_places, n_sets, dim : int
+        M, K and n.
+    sigma_place, sigma_shift, sigma_noise : float >= 0
+    query_shift : bool
+        Give the query condition its own shift s_q (True), or none (False).
+    duplicate, rho, query_rho : float in [0, 1]
+    n_duplicates : int in [2, K] when ``duplicate > 0``
+    difficulty, noise_spread : float >= 0
+    d_eff : int in [1, n], optional
+    seed : int
+
+    Returns
+    -------
+    references : (K, M, n) float32 array; ``references[k, i]`` is place i under k.
+    queries : (M, n) float32 array; row i is place i.
+    """
+    m = check_positive_int(n_places, "n_places")
+    k = check_positive_int(n_sets, "n_sets")
+    n = check_positive_int(dim, "dim")
+    delta = _check_fraction(duplicate, "duplicate")
+    rho = _check_fraction(rho, "rho")
+    query_rho = _check_fraction(query_rho, "query_rho")
+    h = _check_nonnegative(difficulty, "difficulty")
+    w = noise_scales(k, noise_spread)
+    if delta > 0:
+        n_dup = check_positive_int(n_duplicates, "n_duplicates", maximum=k)
+        if n_dup < 2:
+            raise ValueError(f"n_duplicates must be >= 2 when duplicate > 0; got {n_dup}")
+    d_eff = n if d_eff is None else check_positive_int(d_eff, "d_eff", maximum=n)
+    sp = _check_nonnegative(sigma_place, "sigma_place")
+    ss = _check_nonnegative(sigma_shift, "sigma_shift")
+    se = _check_nonnegative(sigma_noise, "sigma_noise")
+    rng = np.random.default_rng(check_seed(seed))
+    scale = np.float32(1 / np.sqrt(n))
+
+    def gauss(shape, sigma):  # sample_descriptor_model's draws, in its order (tests compare)
+        return rng.standard_normal(shape, dtype=np.float32) * np.float32(sigma) * scale
+
+    places = gauss((m, n), sp)
+    shifts = gauss((k + 1, 1, n), ss)
+    noise = gauss((k, m, n), se)
+    query_noise = gauss((m, n), se)
+    # the factors' own draws come after, so that neutral factors leave the base arrays
+    common = gauss((m, n), se)
+    group = gauss((m, n), se)
+    z = rng.standard_normal(m)
+    if d_eff < n:
+        places[:, d_eff:] = 0
+        places *= np.float32(np.sqrt(n / d_eff))
+    if h > 0:
+        places *= np.exp(h * z - h * h).astype(np.float32)[:, None]
+    if delta > 0:
+        noise[:n_dup] = np.float32(np.sqrt(delta)) * group + np.float32(np.sqrt(1 - delta)) * noise[:n_dup]
+    if rho > 0:
+        noise = np.float32(np.sqrt(rho)) * common + np.float32(np.sqrt(1 - rho)) * noise
+    if np.any(w != 1):
+        noise *= w.astype(np.float32)[:, None, None]
+    if query_rho > 0:
+        query_noise = (np.float32(np.sqrt(query_rho)) * noise[0] / np.float32(w[0])
+                       + np.float32(np.sqrt(1 - query_rho)) * query_noise)
+    references = places[None] + shifts[:k] + noise
+    queries = places + query_noise
+    if query_shift:
+        queries += shifts[k]
+    return references, queries
+
+
+# -- diagnostics ---------------------------------------------------------------------
+def _true_window(n_queries: int, n_places: int, tolerance: int) -> np.ndarray:
+    rows, cols = np.arange(n_queries)[:, None], np.arange(n_places)[None, :]
+    return np.abs(rows - cols) <= tolerance
+
+
+def margins(similarities, tolerance: int = 0) -> np.ndarray:
+    """Per-query margin of the true place over the best wrong place.
+
+    Parameters
+    ----------
+    similarities : array (Q, M)
+        Scores of query i (place i) against the M places, larger is better.
+    tolerance : int
+        Places ``|j - i| <= tolerance`` count as the true place.
+
+    Returns
+    -------
+    (Q,) float64 array: best true score minus best wrong score; > 0 where the query is
+    answered correctly at Recall@1 (up to ties).
+    """
+    s = check_matrix(similarities, "similarities")
+    tol = check_tolerance(tolerance)
+    q, m = s.shape
+    if q > m:
+        raise ValueError(f"similarities has {q} queries for {m} places; query i must be place i")
+    window = _true_window(q, m, tol)
+    if window.all(axis=1).any():
+        raise ValueError(f"tolerance {tol} leaves no wrong place among the {m} places")
+    true = np.where(window, s, -np.inf).max(axis=1)
+    wrong = np.where(window, -np.inf, s).max(axis=1)
+    return (true - wrong).astype(np.float64)
+
+
+def margin_correlation(margin_sets) -> float:
+    """Mean Pearson correlation of per-query margins between pairs of reference sets.
+
+    Parameters
+    ----------
+    margin_sets : array (K, Q), K >= 2
+        :func:`margins` of the same Q queries against each of K reference sets.
+
+    Returns
+    -------
+    float in [-1, 1]: the mean over the K(K-1)/2 pairs. High means the sets fail on
+    the same queries (little for pooling's max to exploit).
+    """
+    x = np.asarray(margin_sets, dtype=np.float64)
+    if x.ndim != 2 or x.shape[0] < 2 or x.shape[1] < 2:
+        raise ValueError(f"margin_sets must have shape (K >= 2, Q >= 2); got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("margin_sets contains NaN or inf")
+    if np.any(x.std(axis=1) == 0):
+        raise ValueError("margin_sets has a constant row; its correlation is undefined")
+    c = np.corrcoef(x)
+    return float(c[np.triu_indices(x.shape[0], k=1)].mean())
+
+
+def duplicate_level(reference_sets) -> float:
+    """How alike the references of one place are: the largest mean same-place cosine.
+
+    Parameters
+    ----------
+    reference_sets : sequence of K >= 2 arrays (M, D)
+
+    Returns
+    -------
+    float: ``max over pairs (k, l) of mean_i cos(x_ik, x_il)``; 1 for two identical sets.
+    """
+    sets = [check_matrix(x, f"reference_sets[{i}]", nonzero_rows=True) for i, x in enumerate(reference_sets)]
+    if len(sets) < 2:
+        raise ValueError(f"reference_sets must hold >= 2 sets; got {len(sets)}")
+    for i, x in enumerate(sets[1:], 1):
+        if x.shape != sets[0].shape:
+            raise ValueError(f"reference_sets[{i}] has shape {x.shape}; expected {sets[0].shape} "
+                             "like reference_sets[0]")
+    return float(max(paired_cosine(a, b).mean() for a, b in itertools.combinations(sets, 2)))
+
+
+def participation_ratio(x) -> float:
+    """Effective dimension of a set of descriptors: ``(sum lambda)^2 / sum lambda^2``.
+
+    Parameters
+    ----------
+    x : array (N, D), N >= 2
+        The eigenvalues lambda are those of the covariance of the rows (centred).
+
+    Returns
+    -------
+    float in [1, min(N - 1, D)]: D for isotropic data, 1 for data on one line.
+    """
+    x = check_matrix(x, "x")
+    if x.shape[0] < 2:
+        raise ValueError(f"x must have >= 2 rows; got {x.shape[0]}")
+    c = x - x.mean(axis=0, dtype=np.float64).astype(np.float32)
+    gram = c @ c.T if c.shape[0] <= c.shape[1] else c.T @ c  # same non-zero eigenvalues
+    total = np.trace(gram, dtype=np.float64)
+    if total == 0:
+        raise ValueError("x has identical rows; its participation ratio is undefined")
+    return float(total**2 / np.sum(np.square(gram, dtype=np.float64)))
+
+
+# -- one query set against K references -------------------------------------------------
+def evaluate_references(references, queries, tolerance: int = 0) -> dict[str, float]:
+    """Recall@1 of the best single set, pooling, HOPS and dMat mean, and diagnostics.
+
+    Every score is the maps' own (``Pooling``, ``HOPS`` and
+    ``DistanceMatrixAggregation.scores_from_similarities``) on the K cosine matrices,
+    each computed once.
+
+    Parameters
+    ----------
+    references : sequence of K >= 2 arrays (M, D), or an array (K, M, D)
+        Row i of every set is place i.
+    queries : array (Q, D), Q <= M
+        Row i is place i.
+    tolerance : int
+        A match within ``tolerance`` places of the truth counts (the paper's frames).
+
+    Returns
+    -------
+    dict with the keys of :data:`QUANTITIES`: recalls and ``"hops - pooling"`` in
+    percent (points), ``"margin correlation"`` (:func:`margin_correlation`),
+    ``"duplicate level"`` (:func:`duplicate_level`), ``"participation ratio"`` (mean
+    over the reference sets) and ``"single spread"`` (best minus mean single Recall@1,
+    points: how unequal the references are for this query).
+    """
+    sets = [check_matrix(x, f"references[{i}]", nonzero_rows=True) for i, x in enumerate(references)]
+    if len(sets) < 2:
+        raise ValueError(f"references must hold >= 2 sets; got {len(sets)}")
+    for i, x in enumerate(sets[1:], 1):
+        if x.shape != sets[0].shape:
+            raise ValueError(f"references[{i}] has shape {x.shape}; expected {sets[0].shape} like references[0]")
+    m, d = sets[0].shape
+    q = check_matrix(queries, "queries", n_cols=d, nonzero_rows=True)
+    if q.shape[0] > m:
+        raise ValueError(f"queries has {q.shape[0]} rows for {m} places; row i must be place i")
+    tol = check_tolerance(tolerance)
+    stack = np.stack([cosine_similarity(q, x) for x in sets])  # (K, Q, M)
+    return _evaluate(stack, sets, tol, [participation_ratio(x) for x in sets])
+
+
+def _evaluate(stack: np.ndarray, sets: list, tol: int, ratios: list) -> dict[str, float]:
+    """:func:`evaluate_references` from the (K, Q, M) cosines and the sets' ratios."""
+    truth = np.arange(stack.shape[1])
+
+    def recall(scores):
+        ranked = np.argmax(scores, axis=1)[:, None]  # ties to the lower index, as the maps
+        return 100.0 * recall_at_n(ranked, truth, n=(1,), tolerance=tol)[1]
+
+    singles = np.array([recall(s) for s in stack])
+    ref_norms = np.stack([np.linalg.norm(x, axis=1) for x in sets])
+    signature_norms = np.linalg.norm(np.sum(sets, axis=0, dtype=np.float32), axis=1)
+    out = {
+        "best single": float(singles.max()),
+        "pooling": recall(Pooling.scores_from_similarities(stack)),
+        "hops": recall(HOPS.scores_from_similarities(stack, ref_norms, signature_norms)),
+        "dmat mean": recall(DistanceMatrixAggregation.scores_from_similarities(stack, "mean")),
+    }
+    out["hops - pooling"] = out["hops"] - out["pooling"]
+    out["margin correlation"] = margin_correlation(np.stack([margins(s, tol) for s in stack]))
+    out["duplicate level"] = duplicate_level(sets)
+    out["participation ratio"] = float(np.mean(ratios))
+    out["single spread"] = float(singles.max() - singles.mean())
+    return {key: float(out[key]) for key in QUANTITIES}
+
+
+# -- the model sweep ------------------------------------------------------------------
+def sweep_factor(
+    factor: str,
+    values: Sequence,
+    *,
+    base: Mapping | None = None,
+    seeds: Sequence[int] = (0, 1, 2),
+):
+    """Vary one factor of :func:`sample_regime_model` from a base point.
+
+    Parameters
+    ----------
+    factor : str
+        A key of :data:`FACTORS`.
+    values : sequence
+        The factor's values (each checked by :func:`sample_regime_model`).
+    base : mapping, optional
+        Arguments of :func:`sample_regime_model` (``n_places``, ``n_sets``, ``dim``,
+        sigmas, other factors) held fixed; default :data:`BASE_MODEL`. It must not set
+        ``factor`` or ``seed``.
+    seeds : sequence of int
+        Model seeds; every value is drawn with every seed (the same seeds for every
+        value, so differences between values are paired).
+
+    Returns
+    -------
+    pandas.DataFrame, one row per (value, quantity), columns ``factor``, ``value``,
+    ``quantity`` (:data:`QUANTITIES`), ``mean`` and ``sd`` (over the seeds; 0 for
+    one seed) and ``n_seeds``. Recalls and ``"hops - pooling"`` are in percent.
+    """
+    pd = optional_import("pandas")
+    if factor not in FACTORS:
+        raise ValueError(f"unknown factor {factor!r}; choose from {list(FACTORS)}")
+    values = list(values)
+    if not values:
+        raise ValueError("values is empty; give at least one value of the factor")
+    base = dict(BASE_MODEL if base is None else base)
+    for key in (factor, "seed"):
+        if key in base:
+            raise ValueError(f"base must not set {key!r}: it is what sweep_factor varies")
+    seeds = [check_seed(s, "seeds") for s in seeds]
+    if not seeds:
+        raise ValueError("seeds is empty; give at least one seed")
+    n_places, n_sets, dim = base.pop("n_places"), base.pop("n_sets"), base.pop("dim")
+    rows = []
+    for value in values:
+        runs = []
+        for s in seeds:
+            refs, queries = sample_regime_model(n_places, n_sets, dim, seed=s, **{factor: value}, **base)
+            runs.append(evaluate_references(refs, queries))
+        for quantity in QUANTITIES:
+            x = np.array([r[quantity] for r in runs])
+            rows.append({"factor": factor, "value": value, "quantity": quantity, "mean": float(x.mean()),
+                         "sd": float(x.std(ddof=1)) if len(x) > 1 else 0.0, "n_seeds": len(x)})
+    return pd.DataFrame(rows)
+
+
+# -- descriptors of a world -----------------------------------------------------------
+def evaluate_conditions(
+    descriptors: Mapping[str, np.ndarray],
+    tolerance: int = 0,
+    *,
+    queries: Sequence[str] | None = None,
+    references: Sequence[str] | None = None,
+):
+    """:func:`evaluate_references` for each query condition against all the others.
+
+    Parameters
+    ----------
+    descriptors : mapping {condition: array (M, D)}
+        At least 3 conditions of the same M places (row i = place i).
+    tolerance : int
+        Frames of slack (the dataset's).
+    queries : sequence of str, optional
+        Query conditions (default all).
+    references : sequence of str, optional
+        Conditions available as references (default all); each query is matched
+        against all of them but itself, as in :func:`hopslite.multi_reference_table`.
+
+    Returns
+    -------
+    pandas.DataFrame indexed by query condition, one column per quantity of
+    :data:`QUANTITIES`, plus ``n_references``.
+    """
+    pd = optional_import("pandas")
+    descs = check_condition_sets(descriptors)
+    conds = list(descs)
+    for name, chosen in (("queries", queries), ("references", references)):
+        unknown = [] if chosen is None else [c for c in chosen if c not in descs]
+        if unknown:
+            raise ValueError(f"{name} has unknown condition(s) {unknown}; known: {conds}")
+    query_conds = conds if queries is None else list(queries)
+    ref_conds = conds if references is None else list(references)
+    tol = check_tolerance(tolerance)
+    for q in query_conds:
+        refs = [r for r in ref_conds if r != q]
+        if len(refs) < 2:
+            raise ValueError(f"query condition {q!r} has {len(refs)} reference condition(s) {refs}; "
+                             "pooling against HOPS needs >= 2")
+    cos, ratios, rows = {}, {}, {}
+    for q in query_conds:
+        refs = [r for r in ref_conds if r != q]
+        for r in refs:  # every pair's (M, M) cosines once
+            if (q, r) not in cos:
+                cos[(q, r)] = cosine_similarity(descs[q], descs[r])
+                cos[(r, q)] = cos[(q, r)].T
+            if r not in ratios:
+                ratios[r] = participation_ratio(descs[r])
+        stack = np.stack([cos[(q, r)] for r in refs])
+        rows[q] = _evaluate(stack, [descs[r] for r in refs], tol, [ratios[r] for r in refs])
+        rows[q]["n_references"] = len(refs)
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("query")
+
+
+def center_conditions(descriptors: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Subtract from every condition its own mean descriptor.
+
+    Parameters
+    ----------
+    descriptors : mapping {condition: array (M, D)}
+
+    Returns
+    -------
+    dict condition -> (M, D) float32 array with zero column means.
+    """
+    descs = check_condition_sets(descriptors)
+    return {c: (x - x.mean(axis=0, keepdims=True)).astype(np.float32) for c, x in descs.items()}
+
+
+def fit_whitening(x, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """PCA whitening fitted on ``x``: its mean and the top ``dim`` components, scaled.
+
+    Parameters
+    ----------
+    x : array (N, D), N > dim
+        The descriptors to fit on (the chapter uses another seed of the world, so that
+        the evaluated descriptors are never seen by the fit).
+    dim : int, 1 <= dim < N and dim <= D
+
+    Returns
+    -------
+    mean : (D,) float32 array
+    projection : (D, dim) float32 array: principal axes divided by their standard
+        deviations, so that ``(x - mean) @ projection`` has unit variance per column.
+    """
+    x = check_matrix(x, "x", dtype=np.float64)
+    n_rows, d = x.shape
+    dim = check_positive_int(dim, "dim", maximum=min(d, n_rows - 1))
+    mean = x.mean(axis=0)
+    c = x - mean
+    cov = (c.T @ c) / (n_rows - 1) if d <= n_rows else None
+    if cov is not None:
+        evals, evecs = np.linalg.eigh(cov)
+        order = np.argsort(evals)[::-1][:dim]
+        evals, axes = evals[order], evecs[:, order]
+    else:
+        _, s, vt = np.linalg.svd(c, full_matrices=False)
+        evals, axes = s[:dim] ** 2 / (n_rows - 1), vt[:dim].T
+    if np.any(evals <= 1e-12 * max(evals[0], 1e-300)):
+        raise ValueError(f"x spans fewer than dim = {dim} directions; choose a smaller dim")
+    return mean.astype(np.float32), (axes / np.sqrt(evals)).astype(np.float32)
+
+
+def whiten(descriptors: Mapping[str, np.ndarray], mean, projection) -> dict[str, np.ndarray]:
+    """Apply a whitening of :func:`fit_whitening` to every condition.
+
+    Parameters
+    ----------
+    descriptors : mapping {condition: array (M, D)}
+    mean : array (D,)
+    projection : array (D, d)
+
+    Returns
+    -------
+    dict condition -> (M, d) float32 array ``(x - mean) @ projection``.
+    """
+    proj = check_matrix(projection, "projection")
+    d = proj.shape[0]
+    descs = {c: check_matrix(x, f"descriptors[{c!r}]", n_cols=d) for c, x in dict(descriptors).items()}
+    mu = np.asarray(mean, dtype=np.float32)
+    if mu.shape != (d,):
+        raise ValueError(f"mean has shape {mu.shape}; expected ({d},) like projection's rows {proj.shape}")
+    return {c: ((x - mu) @ proj).astype(np.float32) for c, x in descs.items()}

@@ -1,0 +1,245 @@
+"""Tests of hopslite.experiments.regimes: the extended descriptor model and its sweeps."""
+
+import numpy as np
+import pytest
+
+import hopslite as hl
+from hopslite.experiments import regimes as R
+from hopslite.experiments.scaling import sample_descriptor_model
+
+SIG = dict(sigma_place=1.0, sigma_shift=1.0, sigma_noise=2.0)
+
+
+def _corr(a, b):
+    return float(np.corrcoef(a.ravel(), b.ravel())[0, 1])
+
+
+# -- the model ------------------------------------------------------------------------
+def test_neutral_factors_reproduce_the_base_model_exactly():
+    ours = R.sample_regime_model(40, 3, 16, seed=7, **SIG)
+    base = sample_descriptor_model(40, 3, 16, seed=7, **SIG)
+    for a, b in zip(ours, base):
+        assert a.dtype == np.float32 and np.array_equal(a, b)
+    ours = R.sample_regime_model(40, 3, 16, seed=7, query_shift=False, rho=0.0, duplicate=0.0, **SIG)
+    assert np.array_equal(ours[1], sample_descriptor_model(40, 3, 16, seed=7, query_shift=False, **SIG)[1])
+
+
+def test_shapes():
+    refs, queries = R.sample_regime_model(30, 5, 12, duplicate=0.5, n_duplicates=3, difficulty=0.5, rho=0.3,
+                                          d_eff=4, noise_spread=0.5, query_rho=0.2)
+    assert refs.shape == (5, 30, 12) and queries.shape == (30, 12)
+    assert refs.dtype == queries.dtype == np.float32
+
+
+def _noise(**factors):
+    """Reference and query noise of the model: the draws minus place and shift."""
+    kw = dict(sigma_place=0.0, sigma_shift=0.0, sigma_noise=1.0, query_shift=False)
+    refs, queries = R.sample_regime_model(400, 4, 64, seed=3, **kw, **factors)
+    return refs, queries
+
+
+def test_rho_sets_the_noise_correlation_between_references():
+    refs, _ = _noise(rho=0.0)
+    assert abs(_corr(refs[0], refs[1])) < 0.03
+    refs, queries = _noise(rho=0.6)
+    for k, l in [(0, 1), (1, 3), (2, 3)]:
+        assert _corr(refs[k], refs[l]) == pytest.approx(0.6, abs=0.03)
+    assert abs(_corr(refs[0], queries)) < 0.03  # the query stays independent
+    assert refs.var() == pytest.approx(1 / 64, rel=0.05)  # same noise energy
+
+
+def test_rho_one_makes_references_identical_up_to_the_shift():
+    refs, queries = R.sample_regime_model(200, 3, 32, rho=1.0, seed=1, **SIG)
+    diff = refs[1] - refs[0]
+    assert np.allclose(diff, diff[0], atol=1e-5)  # the same vector for every place: s_1 - s_0
+    refs0, queries0 = R.sample_regime_model(200, 3, 32, rho=1.0, seed=1, sigma_place=1.0, sigma_shift=0.0,
+                                            sigma_noise=2.0)
+    assert np.allclose(refs0[0], refs0[2], atol=1e-6)
+    truth = np.arange(200)
+    single = hl.recall_at_n(hl.SingleReference(refs0[0]).rank(queries0), truth, n=(1,))[1]
+    hops = hl.recall_at_n(hl.HOPS(refs0).rank(queries0), truth, n=(1,))[1]
+    pooling = hl.recall_at_n(hl.Pooling(refs0).rank(queries0), truth, n=(1,))[1]
+    assert hops == single == pooling
+
+
+def test_duplicate_couples_only_the_group():
+    refs, _ = _noise(duplicate=0.8, n_duplicates=3)
+    assert _corr(refs[0], refs[1]) == pytest.approx(0.8, abs=0.03)
+    assert _corr(refs[1], refs[2]) == pytest.approx(0.8, abs=0.03)
+    assert abs(_corr(refs[0], refs[3])) < 0.03
+
+
+def test_query_rho_couples_the_query_to_set_zero_only():
+    refs, queries = _noise(query_rho=0.5)
+    assert _corr(refs[0], queries) == pytest.approx(np.sqrt(0.5), abs=0.03)
+    assert abs(_corr(refs[1], queries)) < 0.03
+    assert queries.var() == pytest.approx(1 / 64, rel=0.05)
+
+
+def test_noise_spread_orders_the_sets_and_keeps_the_energy():
+    w = R.noise_scales(4, 0.5)
+    assert np.all(np.diff(w) > 0) and np.mean(w**2) == pytest.approx(1.0)
+    assert np.array_equal(R.noise_scales(4, 0.0), np.ones(4)) and np.array_equal(R.noise_scales(1, 2.0), [1.0])
+    refs, _ = _noise(noise_spread=0.5)
+    assert np.sqrt(refs.var(axis=(1, 2)) * 64) == pytest.approx(w, rel=0.05)
+
+
+def test_d_eff_confines_the_place_signal_with_the_same_energy():
+    refs, queries = R.sample_regime_model(300, 2, 64, d_eff=8, sigma_noise=0.0, sigma_shift=0.0, seed=2)
+    assert np.all(queries[:, 8:] == 0)
+    assert np.mean(np.sum(queries**2, axis=1)) == pytest.approx(1.0, rel=0.1)
+    assert R.participation_ratio(queries) <= 8
+
+
+def test_difficulty_scales_each_place_in_every_condition():
+    refs, queries = R.sample_regime_model(500, 3, 64, difficulty=0.8, sigma_noise=0.0, sigma_shift=0.0, seed=4)
+    norms = np.linalg.norm(refs, axis=2)  # (K, M): the same scale a_i in every condition
+    assert np.allclose(norms[0], norms[1]) and np.allclose(norms[0], np.linalg.norm(queries, axis=1))
+    assert np.std(np.log(norms[0])) > 0.6
+    assert np.mean(norms[0] ** 2) == pytest.approx(1.0, rel=0.25)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(rho=1.5), "rho must be a number in \\[0, 1\\]"),
+    (dict(query_rho=-0.1), "query_rho"),
+    (dict(duplicate=0.5, n_duplicates=1), "n_duplicates must be >= 2"),
+    (dict(duplicate=0.5, n_duplicates=9), "n_duplicates must be <= 3"),
+    (dict(d_eff=100), "d_eff must be <= 16"),
+    (dict(noise_spread=-1), "noise_spread must be a finite number >= 0"),
+    (dict(difficulty=np.nan), "difficulty"),
+    (dict(sigma_noise=-2), "sigma_noise"),
+])
+def test_model_errors(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        R.sample_regime_model(10, 3, 16, **kwargs)
+
+
+# -- diagnostics ----------------------------------------------------------------------
+def test_margins_sign_is_recall_at_1_with_tolerance():
+    rng = np.random.default_rng(0)
+    s = rng.standard_normal((30, 40)).astype(np.float32)
+    for tol in (0, 2):
+        m = R.margins(s, tol)
+        hits = np.abs(np.argmax(s, axis=1) - np.arange(30)) <= tol
+        assert np.array_equal(m > 0, hits)
+    with pytest.raises(ValueError, match="leaves no wrong place"):
+        R.margins(s[:3, :3], 5)
+    with pytest.raises(ValueError, match="queries for"):
+        R.margins(s.T, 0)
+
+
+def test_margin_correlation_and_its_errors():
+    x = np.random.default_rng(1).standard_normal((2, 500))
+    assert R.margin_correlation(np.stack([x[0], x[0] * 2 + 1])) == pytest.approx(1.0)
+    assert abs(R.margin_correlation(x)) < 0.15
+    with pytest.raises(ValueError, match="shape"):
+        R.margin_correlation(x[:1])
+    with pytest.raises(ValueError, match="constant row"):
+        R.margin_correlation(np.stack([x[0], np.ones(500)]))
+
+
+def test_duplicate_level_and_participation_ratio():
+    rng = np.random.default_rng(2)
+    a, b = rng.standard_normal((2, 50, 20)).astype(np.float32)
+    assert R.duplicate_level([a, a, b]) == pytest.approx(1.0)
+    assert R.duplicate_level([a, b]) < 0.3
+    with pytest.raises(ValueError, match=">= 2 sets"):
+        R.duplicate_level([a])
+    with pytest.raises(ValueError, match="reference_sets\\[1\\] has shape"):
+        R.duplicate_level([a, b[:10]])
+    iso = rng.standard_normal((4000, 10))
+    assert R.participation_ratio(iso) == pytest.approx(10, rel=0.05)
+    assert R.participation_ratio(np.outer(rng.standard_normal(30), np.ones(5))) == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="identical rows"):
+        R.participation_ratio(np.ones((5, 3)))
+
+
+def test_evaluate_references_agrees_with_the_maps():
+    refs, queries = R.sample_regime_model(120, 3, 32, seed=5, **SIG)
+    out = R.evaluate_references(refs, queries)
+    assert list(out) == list(R.QUANTITIES)
+    truth = np.arange(120)
+    for key, cls in [("hops", hl.HOPS), ("pooling", hl.Pooling)]:
+        assert out[key] == pytest.approx(100 * hl.recall_at_n(cls(refs).rank(queries), truth, n=(1,))[1])
+    dmat = hl.DistanceMatrixAggregation(refs, "mean").rank(queries)
+    assert out["dmat mean"] == pytest.approx(100 * hl.recall_at_n(dmat, truth, n=(1,))[1])
+    best = max(hl.recall_at_n(hl.SingleReference(r).rank(queries), truth, n=(1,))[1] for r in refs)
+    assert out["best single"] == pytest.approx(100 * best)
+    assert out["hops - pooling"] == pytest.approx(out["hops"] - out["pooling"])
+    with pytest.raises(ValueError, match=">= 2 sets"):
+        R.evaluate_references(refs[:1], queries)
+    with pytest.raises(ValueError, match="queries"):
+        R.evaluate_references(refs, queries[:, :5])
+
+
+def test_evaluate_conditions_agrees_with_the_multi_reference_table():
+    refs, queries = R.sample_regime_model(150, 3, 32, seed=6, **SIG)
+    descs = {"a": refs[0], "b": refs[1], "c": refs[2], "q": queries}
+    frame = R.evaluate_conditions(descs, tolerance=1)
+    table = hl.multi_reference_table(descs, 1)
+    for q in descs:
+        assert frame.loc[q, "hops"] == pytest.approx(table.recall.loc["HOPS", q])
+        assert frame.loc[q, "pooling"] == pytest.approx(table.recall.loc["Pooling", q])
+        assert frame.loc[q, "dmat mean"] == pytest.approx(table.recall.loc["dMat mean", q])
+        assert frame.loc[q, "best single"] == pytest.approx(table.best_single[q])
+    assert set(frame.n_references) == {3}
+    sub = R.evaluate_conditions(descs, 1, queries=["q"], references=["a", "b", "q"])
+    assert list(sub.index) == ["q"] and sub.loc["q", "n_references"] == 2
+    with pytest.raises(ValueError, match="unknown condition"):
+        R.evaluate_conditions(descs, queries=["zz"])
+    with pytest.raises(ValueError, match="needs >= 2"):
+        R.evaluate_conditions(descs, references=["a", "q"])
+
+
+# -- the sweep ------------------------------------------------------------------------
+def test_sweep_factor_shape_and_what_rho_does():
+    base = dict(n_places=120, n_sets=3, dim=32, **SIG)
+    df = R.sweep_factor("rho", [0.0, 0.95], base=base, seeds=(0, 1))
+    assert list(df.columns) == ["factor", "value", "quantity", "mean", "sd", "n_seeds"]
+    assert len(df) == 2 * len(R.QUANTITIES) and set(df.n_seeds) == {2}
+    gap = df[df.quantity == "hops - pooling"].set_index("value")["mean"]
+    corr = df[df.quantity == "margin correlation"].set_index("value")["mean"]
+    assert corr[0.95] > corr[0.0] + 0.5  # the measured error correlation follows rho
+    assert abs(gap[0.95]) < abs(gap[0.0])  # correlated errors close the gap between the two
+    one = R.sweep_factor("d_eff", [8], base=base, seeds=(3,))
+    assert set(one.sd) == {0.0}
+    # the same seeds for every value: a sweep is a function of its arguments
+    again = R.sweep_factor("rho", [0.95], base=base, seeds=(0, 1))
+    assert np.allclose(again["mean"].to_numpy(), df[df.value == 0.95]["mean"].to_numpy())
+
+
+@pytest.mark.parametrize("args, match", [
+    (("nope", [0.1]), "unknown factor"),
+    (("rho", []), "values is empty"),
+    (("rho", [0.1], dict(base=dict(R.BASE_MODEL, rho=0.2))), "base must not set 'rho'"),
+    (("rho", [0.1], dict(seeds=())), "seeds is empty"),
+    (("rho", [2.0]), "rho must be"),
+])
+def test_sweep_errors(args, match):
+    factor, values, *kw = args
+    with pytest.raises(ValueError, match=match):
+        R.sweep_factor(factor, values, **(kw[0] if kw else {}))
+
+
+# -- transforms -----------------------------------------------------------------------
+def test_center_and_whiten():
+    rng = np.random.default_rng(8)
+    descs = {c: (rng.standard_normal((60, 10)) * np.arange(1, 11) + 3).astype(np.float32) for c in "abc"}
+    centred = R.center_conditions(descs)
+    assert all(np.allclose(x.mean(axis=0), 0, atol=1e-5) for x in centred.values())
+    fit_on = (rng.standard_normal((5000, 10)) * np.arange(1, 11) + 3).astype(np.float32)
+    mean, proj = R.fit_whitening(fit_on, 4)
+    assert mean.shape == (10,) and proj.shape == (10, 4)
+    white = R.whiten({"x": fit_on}, mean, proj)["x"]
+    assert np.allclose(np.cov(white.T), np.eye(4), atol=0.02)
+    assert np.allclose(np.abs(proj[[9, 8, 7, 6], [0, 1, 2, 3]]), 1 / np.arange(10, 6, -1), atol=0.01)  # largest axes
+    wide = rng.standard_normal((5, 10)).astype(np.float32)  # fewer rows than dimensions: SVD path
+    assert R.fit_whitening(wide, 4)[1].shape == (10, 4)
+    with pytest.raises(ValueError, match="dim must be <= 4"):
+        R.fit_whitening(wide, 5)
+    with pytest.raises(ValueError, match="fewer than dim"):
+        R.fit_whitening(np.outer(rng.standard_normal(50), np.ones(10)), 3)
+    with pytest.raises(ValueError, match="mean has shape"):
+        R.whiten(descs, mean[:3], proj)
+    with pytest.raises(ValueError, match="descriptors\\['a'\\]"):
+        R.whiten({"a": wide[:, :7]}, mean, proj)
