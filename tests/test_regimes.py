@@ -243,3 +243,20 @@ def test_center_and_whiten():
         R.whiten(descs, mean[:3], proj)
     with pytest.raises(ValueError, match="descriptors\\['a'\\]"):
         R.whiten({"a": wide[:, :7]}, mean, proj)
+
+
+def test_evaluate_without_removes_conditions_as_queries_and_references():
+    refs, queries = R.sample_regime_model(100, 4, 32, seed=9, duplicate=0.9, n_duplicates=2, **SIG)
+    descs = {"a": refs[0], "b": refs[1], "c": refs[2], "d": refs[3], "q": queries}
+    frame = R.evaluate_without(descs, 0, {"all": [], "no b": ["b"], "no a, b": ["a", "b"]})
+    assert list(frame.index.get_level_values("variant").unique()) == ["all", "no b", "no a, b"]
+    assert "b" not in frame.loc["no b"].index and list(frame.loc["no a, b"].index) == ["c", "d", "q"]
+    alone = R.evaluate_conditions({c: x for c, x in descs.items() if c != "b"})
+    assert np.allclose(frame.loc["no b"].to_numpy(), alone.to_numpy())
+    assert frame.loc[("all", "q"), "duplicate level"] > frame.loc[("no b", "q"), "duplicate level"]
+    with pytest.raises(ValueError, match="without\\['x'\\] has unknown"):
+        R.evaluate_without(descs, 0, {"x": ["zz"]})
+    with pytest.raises(ValueError, match="without is empty"):
+        R.evaluate_without(descs, 0, {})
+    with pytest.raises(ValueError, match="in variant 'few'"):
+        R.evaluate_without(descs, 0, {"few": ["a", "b", "c"]})

@@ -44,6 +44,7 @@ __all__ = [
     "evaluate_references",
     "sweep_factor",
     "evaluate_conditions",
+    "evaluate_without",
     "center_conditions",
     "fit_whitening",
     "whiten",
@@ -461,34 +462,71 @@ def evaluate_conditions(
     pandas.DataFrame indexed by query condition, one column per quantity of
     :data:`QUANTITIES`, plus ``n_references``.
     """
+    return evaluate_without(descriptors, tolerance, {"all": []}, queries=queries,
+                            references=references).droplevel("variant")
+
+
+def evaluate_without(
+    descriptors: Mapping[str, np.ndarray],
+    tolerance: int,
+    without: Mapping[str, Sequence[str]],
+    *,
+    queries: Sequence[str] | None = None,
+    references: Sequence[str] | None = None,
+):
+    """:func:`evaluate_conditions` with some conditions removed, each pair computed once.
+
+    Parameters
+    ----------
+    descriptors, tolerance, queries, references
+        As for :func:`evaluate_conditions`.
+    without : mapping {variant name: sequence of conditions}
+        For each variant, the conditions removed from the dataset (as queries and as
+        references); ``[]`` keeps all. The (M, M) cosines of a pair of conditions are
+        computed once for all variants.
+
+    Returns
+    -------
+    pandas.DataFrame indexed by (variant, query), columns as :func:`evaluate_conditions`.
+    """
     pd = optional_import("pandas")
     descs = check_condition_sets(descriptors)
     conds = list(descs)
-    for name, chosen in (("queries", queries), ("references", references)):
-        unknown = [] if chosen is None else [c for c in chosen if c not in descs]
-        if unknown:
-            raise ValueError(f"{name} has unknown condition(s) {unknown}; known: {conds}")
-    query_conds = conds if queries is None else list(queries)
-    ref_conds = conds if references is None else list(references)
     tol = check_tolerance(tolerance)
-    for q in query_conds:
-        refs = [r for r in ref_conds if r != q]
-        if len(refs) < 2:
-            raise ValueError(f"query condition {q!r} has {len(refs)} reference condition(s) {refs}; "
-                             "pooling against HOPS needs >= 2")
+    if not without:
+        raise ValueError("without is empty; give at least one variant ({name: []} keeps every condition)")
+    for name, chosen in [("queries", queries), ("references", references)] + [
+            (f"without[{v!r}]", drop) for v, drop in without.items()]:
+        unknown = [] if chosen is None else [c for c in chosen if c not in descs]
+        if isinstance(chosen, str) or unknown:
+            raise ValueError(f"{name} has unknown condition(s) {unknown or chosen!r}; known: {conds}")
+    plans = {}
+    for variant, drop in without.items():
+        keep = [c for c in conds if c not in set(drop)]
+        qs = [c for c in (conds if queries is None else queries) if c in keep]
+        rs = [c for c in (conds if references is None else references) if c in keep]
+        for q in qs:
+            refs = [r for r in rs if r != q]
+            if len(refs) < 2:
+                raise ValueError(f"query condition {q!r} has {len(refs)} reference condition(s) {refs}"
+                                 f" in variant {variant!r}; "
+                                 "pooling against HOPS needs >= 2")
+        plans[variant] = (qs, rs)
     cos, ratios, rows = {}, {}, {}
-    for q in query_conds:
-        refs = [r for r in ref_conds if r != q]
-        for r in refs:  # every pair's (M, M) cosines once
-            if (q, r) not in cos:
-                cos[(q, r)] = cosine_similarity(descs[q], descs[r])
-                cos[(r, q)] = cos[(q, r)].T
-            if r not in ratios:
-                ratios[r] = participation_ratio(descs[r])
-        stack = np.stack([cos[(q, r)] for r in refs])
-        rows[q] = _evaluate(stack, [descs[r] for r in refs], tol, [ratios[r] for r in refs])
-        rows[q]["n_references"] = len(refs)
-    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("query")
+    for variant, (qs, rs) in plans.items():
+        for q in qs:
+            refs = [r for r in rs if r != q]
+            for r in refs:  # every pair's (M, M) cosines once
+                if (q, r) not in cos:
+                    cos[(q, r)] = cosine_similarity(descs[q], descs[r])
+                    cos[(r, q)] = cos[(q, r)].T
+                if r not in ratios:
+                    ratios[r] = participation_ratio(descs[r])
+            stack = np.stack([cos[(q, r)] for r in refs])
+            row = _evaluate(stack, [descs[r] for r in refs], tol, [ratios[r] for r in refs])
+            rows[(variant, q)] = dict(row, n_references=len(refs))
+    index = pd.MultiIndex.from_tuples(list(rows), names=["variant", "query"])
+    return pd.DataFrame(list(rows.values()), index=index)
 
 
 def center_conditions(descriptors: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
