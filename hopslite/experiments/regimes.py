@@ -560,18 +560,18 @@ def fit_whitening(x, dim: int) -> tuple[np.ndarray, np.ndarray]:
     projection : (D, dim) float32 array: principal axes divided by their standard
         deviations, so that ``(x - mean) @ projection`` has unit variance per column.
     """
-    x = check_matrix(x, "x", dtype=np.float64)
+    x = check_matrix(x, "x")
     n_rows, d = x.shape
     dim = check_positive_int(dim, "dim", maximum=min(d, n_rows - 1))
-    mean = x.mean(axis=0)
-    c = x - mean
-    cov = (c.T @ c) / (n_rows - 1) if d <= n_rows else None
-    if cov is not None:
-        evals, evecs = np.linalg.eigh(cov)
-        order = np.argsort(evals)[::-1][:dim]
-        evals, axes = evals[order], evecs[:, order]
+    mean = x.mean(axis=0, dtype=np.float64)
+    c = x - mean.astype(np.float32)
+    if d <= n_rows:  # the top dim eigenpairs of the (D, D) covariance only, in float32
+        from scipy.linalg import eigh
+
+        evals, evecs = eigh((c.T @ c) / np.float32(n_rows - 1), subset_by_index=[d - dim, d - 1], driver="evr")
+        evals, axes = evals[::-1].astype(np.float64), evecs[:, ::-1]
     else:
-        _, s, vt = np.linalg.svd(c, full_matrices=False)
+        _, s, vt = np.linalg.svd(c.astype(np.float64), full_matrices=False)
         evals, axes = s[:dim] ** 2 / (n_rows - 1), vt[:dim].T
     if np.any(evals <= 1e-12 * max(evals[0], 1e-300)):
         raise ValueError(f"x spans fewer than dim = {dim} directions; choose a smaller dim")
