@@ -13,7 +13,9 @@ query, the oracle a perfect reference-set selector would reach, the win counts o
 paper's captions, and which cells the paper marks; it writes CSV itself, and
 :mod:`hopslite.report.multi_reference` writes it as Markdown, LaTeX (booktabs) or a
 pandas Styler. :func:`fusion_progression` follows HOPS as reference sets are fused one at a
-time (paper Fig. 2); :func:`from_stored` reads a dataset's stored descriptors.
+time (paper Fig. 2); :func:`from_stored` reads a dataset's stored descriptors;
+:func:`multi_seed_wins` repeats a table over world seeds and gives the spread of the
+win counts and how many of the deciding differences are significant (McNemar).
 
 Implementation note: every table cell derives from the cosine similarity matrices
 between pairs of conditions. Each (M, M) matrix is computed once, shared by the
@@ -41,7 +43,8 @@ from ..maps import HOPS, METHOD_LABELS, DistanceMatrixAggregation, Pooling, meth
 from ..metrics import recall_at_n
 from ..similarity import DEFAULT_BLOCK_BYTES, block_rows, iter_blocks, select_top_k
 
-__all__ = ["MultiReferenceTable", "multi_reference_table", "fusion_progression", "from_stored", "ORACLE_ROW"]
+__all__ = ["MultiReferenceTable", "multi_reference_table", "multi_seed_wins", "MultiSeedWins", "paper_table",
+           "fusion_progression", "from_stored", "ORACLE_ROW"]
 
 
 #: The rows of a table when ``methods`` is not given: the paper's Tables 1-3.
@@ -238,20 +241,21 @@ def multi_reference_table(
     oracle = pd.Series(np.nan, index=recall.columns, name="oracle", dtype=float)
 
     sims = _Similarities(descs)
+    hits: dict[str, dict[str, np.ndarray]] = {row: {} for row in row_labels}
     for i, q in enumerate(query_conds):
         any_hit = np.zeros(n_places, dtype=bool)
         for r in single_rows:
             if r == q:
                 continue
             ranked = select_top_k(sims.cos(q, r), n)[0]
-            recall.loc[r, q], hits = _recall(ranked, tolerance, n)
-            any_hit |= hits
+            recall.loc[r, q], hits[r][q] = _recall(ranked, tolerance, n)
+            any_hit |= hits[r][q]
         if single_rows and [r for r in single_rows if r != q]:
             oracle[q] = 100.0 * any_hit.mean()
         if multi:
             refs = [r for r in ref_conds if r != q]
             for meth, ranked in _multi_scores(sims, q, refs, multi, n).items():
-                recall.loc[labels[meth], q] = _recall(ranked, tolerance, n)[0]
+                recall.loc[labels[meth], q], hits[labels[meth]][q] = _recall(ranked, tolerance, n)
         sims.release(query_conds[i + 1:])
     return MultiReferenceTable(
         recall,
@@ -260,6 +264,7 @@ def multi_reference_table(
         oracle=oracle,
         n=n,
         tolerance=tolerance,
+        hits=hits,
     )
 
 
@@ -282,15 +287,22 @@ class MultiReferenceTable:
         reach (an upper bound for choosing, not for fusing).
     n, tolerance : int
         Recall@n and the tolerance in frames.
+    hits : dict {row: {query condition: (M,) bool array}}
+        Per-query correctness behind every cell: ``hits[row][query][i]`` is True when
+        the row's map answers query i of that condition correctly at n (a cell's
+        recall is ``100 * hits[row][query].mean()``). Cells shown as "-" have no
+        entry. Used by :meth:`paired_tests` (McNemar); empty for a table built by
+        hand without it.
     """
 
-    def __init__(self, recall, *, single_rows, multi_rows, oracle, n, tolerance):
+    def __init__(self, recall, *, single_rows, multi_rows, oracle, n, tolerance, hits=None):
         self.recall = recall
         self.single_rows = list(single_rows)
         self.multi_rows = list(multi_rows)
         self.oracle = oracle
         self.n = n
         self.tolerance = tolerance
+        self.hits = {} if hits is None else hits
 
     def subset(self, methods: Sequence[str] | None = None, *, queries: Sequence[str] | None = None
                ) -> "MultiReferenceTable":
@@ -321,9 +333,10 @@ class MultiReferenceTable:
         if queries is not None:
             columns = _check_conditions(queries, columns, "queries")
         rows = self.single_rows + wanted
+        hits = {r: {q: v for q, v in self.hits[r].items() if q in columns} for r in rows if r in self.hits}
         return MultiReferenceTable(self.recall.loc[rows, columns].copy(), single_rows=self.single_rows,
                                    multi_rows=wanted, oracle=self.oracle[columns].copy(), n=self.n,
-                                   tolerance=self.tolerance)
+                                   tolerance=self.tolerance, hits=hits)
 
     # -- summaries ----------------------------------------------------------------
     @property
@@ -344,49 +357,160 @@ class MultiReferenceTable:
             return pd.Series(np.nan, index=self.recall.columns, name="best multi")
         return self.recall.loc[self.multi_rows].max(axis=0, skipna=True).rename("best multi")
 
-    @property
-    def wins(self) -> dict[str, tuple[int, int]]:
-        """Win counts of the paper's captions, ``{name: (wins, cases)}``.
+    #: The tie conventions of :meth:`win_counts`: "loss" (strictly better, the
+    #: :attr:`wins` of this package) and "win" (the paper's captions, Tables 1-3).
+    TIE_CONVENTIONS = ("loss", "win")
 
-        ``"hops_vs_best_single"``: query conditions where HOPS is *strictly* greater
-        than the best single reference set. ``"hops_vs_other_multi"``: query conditions
-        where HOPS is strictly greater than every other multi-reference method in the
-        table. A tie is not a win. Cases are the query conditions where both sides
-        have a value; a key is absent when the table lacks HOPS or the other side.
+    def win_counts(self, ties: str) -> dict[str, tuple[int, int]]:
+        """Win counts of the paper's captions under an explicit tie convention.
+
+        Parameters
+        ----------
+        ties : "loss" or "win"
+            ``"loss"``: HOPS wins a query condition only when *strictly* greater.
+            ``"win"``: greater or equal, as the paper's captions count (its Tables
+            1-3: 69/90 against the other multi-reference methods, 61/90 strictly).
+
+        Returns
+        -------
+        dict ``{name: (wins, cases)}``. ``"hops_vs_best_single"``: HOPS against the
+        best single reference set; ``"hops_vs_other_multi"``: HOPS against every
+        other multi-reference method of the table (their maximum). Cases are the
+        query conditions where both sides have a value; a key is absent when the
+        table lacks HOPS or the other side.
         """
+        if ties not in self.TIE_CONVENTIONS:
+            raise ValueError(f"ties must be one of {list(self.TIE_CONVENTIONS)}; got {ties!r}")
         out: dict[str, tuple[int, int]] = {}
         if "HOPS" not in self.multi_rows:
             return out
         hops = self.recall.loc["HOPS"]
+        sides = {}
         if self.single_rows:
-            best = self.best_single
-            ok = hops.notna() & best.notna()
-            out["hops_vs_best_single"] = (int((hops[ok] > best[ok]).sum()), int(ok.sum()))
+            sides["hops_vs_best_single"] = self.best_single
         others = [r for r in self.multi_rows if r != "HOPS"]
         if others:
-            best = self.recall.loc[others].max(axis=0, skipna=True)
+            sides["hops_vs_other_multi"] = self.recall.loc[others].max(axis=0, skipna=True)
+        for key, best in sides.items():
             ok = hops.notna() & best.notna()
-            out["hops_vs_other_multi"] = (int((hops[ok] > best[ok]).sum()), int(ok.sum()))
+            better = hops[ok] >= best[ok] if ties == "win" else hops[ok] > best[ok]
+            out[key] = (int(better.sum()), int(ok.sum()))
         return out
+
+    @property
+    def wins(self) -> dict[str, tuple[int, int]]:
+        """Strict win counts, ``win_counts(ties="loss")``: a tie is not a win.
+
+        ``{name: (wins, cases)}`` with the keys of :meth:`win_counts`; for the
+        paper's convention (ties count as wins) use ``win_counts(ties="win")``.
+        """
+        return self.win_counts(ties="loss")
 
     def caption(self) -> str:
         """One sentence on the metric and the win counts, like the paper's captions.
 
+        The counts are strict (a tie is a loss); where counting ties as wins, as the
+        paper's captions do, gives other counts, the caption gives those too.
         Example: ``"Recall@1 (%), tolerance 0 frames. HOPS beats the best single
-        reference in 3/4 cases and the other multi-reference methods in 2/4 cases."``
+        reference in 3/4 cases and the other multi-reference methods in 2/4 cases
+        (strictly; no ties)."``
         """
         text = f"Recall@{self.n} (%), tolerance {self.tolerance} frame{'' if self.tolerance == 1 else 's'}."
-        wins = self.wins
-        parts = []
-        if "hops_vs_best_single" in wins:
-            w, c = wins["hops_vs_best_single"]
-            parts.append(f"the best single reference in {w}/{c} cases")
-        if "hops_vs_other_multi" in wins:
-            w, c = wins["hops_vs_other_multi"]
-            parts.append(f"the other multi-reference methods in {w}/{c} cases")
-        if parts:
-            text += " HOPS beats " + " and ".join(parts) + "."
-        return text
+        strict, paper = self.win_counts("loss"), self.win_counts("win")
+        what = {"hops_vs_best_single": "the best single reference",
+                "hops_vs_other_multi": "the other multi-reference methods"}
+        parts = [f"{what[k]} in {w}/{c} cases" for k, (w, c) in strict.items()]
+        if not parts:
+            return text
+        text += " HOPS beats " + " and ".join(parts)
+        if strict == paper:
+            return text + " (strictly; no ties)."
+        counts = " and ".join(f"{w}/{c}" for w, c in paper.values())
+        return text + f" (strictly); counting ties as wins, as the paper does: {counts}."
+
+    #: The two comparisons behind the win counts: key -> the column prefix of :meth:`paired_tests`.
+    COMPARISONS = {"hops_vs_best_single": "best single", "hops_vs_other_multi": "best other multi"}
+
+    def paired_tests(self):
+        """HOPS against the rows that decide its wins, per query, with McNemar p-values.
+
+        For every query condition, HOPS is paired with the best single reference set
+        (the row that decides ``"hops_vs_best_single"``) and with the best other
+        multi-reference method (``"hops_vs_other_multi"``); a tie in recall picks the
+        first such row. The test is :func:`hopslite.metrics.mcnemar` (exact binomial)
+        on the two rows' per-query hits (:attr:`hits`), which answer the same queries.
+
+        Returns
+        -------
+        pandas.DataFrame (query conditions, 8 columns)
+            For ``side`` in ``"best single"`` and ``"best other multi"``: ``side`` (the
+            row's name), ``f"{side}: points"`` (HOPS minus that row, Recall@n
+            points), ``f"{side}: only HOPS"`` and ``f"{side}: only other"`` (the
+            discordant query counts) and ``f"{side}: p"`` (two-sided). A side's
+            columns are absent when the table lacks it (no single rows, no other
+            multi-reference method); NaN/None where a query has no such row.
+
+        Raises
+        ------
+        ValueError
+            The table has no HOPS row, or no per-query hits (built by hand).
+        """
+        pd = optional_import("pandas")
+        from ..metrics import mcnemar
+
+        if "HOPS" not in self.multi_rows:
+            raise ValueError(f"the table has no HOPS row; its multi-reference rows are {self.multi_rows}")
+        if "HOPS" not in self.hits:
+            raise ValueError("the table has no per-query hits (hits is empty); make it with multi_reference_table")
+        sides = {}
+        if self.single_rows:
+            sides["best single"] = self.single_rows
+        others = [r for r in self.multi_rows if r != "HOPS"]
+        if others:
+            sides["best other multi"] = others
+        records = {}
+        for q in self.recall.columns:
+            rec: dict[str, object] = {}
+            hops = self.hits["HOPS"].get(q)
+            for side, rows in sides.items():
+                values = self.recall.loc[rows, q]
+                rec.update({side: None, f"{side}: points": np.nan, f"{side}: only HOPS": np.nan,
+                            f"{side}: only other": np.nan, f"{side}: p": np.nan})
+                if hops is None or values.isna().all():
+                    continue
+                best = values.idxmax()
+                (only_hops, only_other), p = mcnemar(hops, self.hits[best][q])
+                rec.update({side: best, f"{side}: points": self.recall.loc["HOPS", q] - values[best],
+                            f"{side}: only HOPS": only_hops, f"{side}: only other": only_other,
+                            f"{side}: p": p})
+            records[q] = rec
+        frame = pd.DataFrame.from_dict(records, orient="index")
+        frame.index.name = "query"
+        return frame
+
+    def significant_wins(self, alpha: float = 0.05) -> dict[str, dict[str, int]]:
+        """How many of the win-deciding differences are significant at ``alpha``.
+
+        Returns
+        -------
+        dict ``{name: {"wins": w, "losses": l, "cases": c}}`` for the keys of
+        :meth:`win_counts`: ``w`` query conditions where HOPS is better than the
+        deciding row (:meth:`paired_tests`) with McNemar p < ``alpha``, ``l`` where it
+        is worse with p < ``alpha``; the rest are not significant either way. A tie is
+        never significant, so ``w`` is the same under both tie conventions.
+        """
+        if not (isinstance(alpha, (int, float)) and 0 < alpha < 1):
+            raise ValueError(f"alpha must be a number in (0, 1); got {alpha!r}")
+        tests = self.paired_tests()
+        out = {}
+        for key, side in self.COMPARISONS.items():
+            if side not in tests:
+                continue
+            ok = tests[f"{side}: p"].notna()
+            diff, p = tests.loc[ok, f"{side}: points"], tests.loc[ok, f"{side}: p"]
+            out[key] = {"wins": int(((diff > 0) & (p < alpha)).sum()),
+                        "losses": int(((diff < 0) & (p < alpha)).sum()), "cases": int(ok.sum())}
+        return out
 
     def marks(self, oracle: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Where the best values are, as the paper marks them; ties are all marked.
@@ -440,6 +564,159 @@ class MultiReferenceTable:
     def __repr__(self) -> str:
         frame = self.recall.to_string(float_format=lambda v: f"{v:.1f}", na_rep="-")
         return f"{type(self).__name__}(n={self.n}, tolerance={self.tolerance})\n{frame}\n{self.caption()}"
+
+
+# -- the paper's own tables ----------------------------------------------------------
+def paper_table(dataset: str, descriptor: str) -> MultiReferenceTable:
+    """The paper's published table of one dataset and descriptor, as a MultiReferenceTable.
+
+    Lets the paper's numbers go through the same win counts as the book's
+    (``paper_table("robotcar", "NetVLAD").win_counts("win")``). The rows are the single
+    reference conditions, then ``"dMat mean"``, ``"Pooling"`` and ``"HOPS"``; the
+    columns the paper's query conditions. No per-query hits (the paper gives none),
+    so :meth:`MultiReferenceTable.paired_tests` does not apply; the oracle is NaN.
+
+    Parameters
+    ----------
+    dataset : str
+        A key of :data:`hopslite.experiments.paper.MULTI_REFERENCE` (``"robotcar"``,
+        ``"nordland"``, ``"sfu"``).
+    descriptor : str
+        One of that table's descriptors (``"NetVLAD"``, ``"SALAD"``, ...).
+    """
+    pd = optional_import("pandas")
+    from . import paper
+
+    if dataset not in paper.MULTI_REFERENCE:
+        raise ValueError(f"dataset must be one of {list(paper.MULTI_REFERENCE)}; got {dataset!r}")
+    spec = paper.MULTI_REFERENCE[dataset]
+    if descriptor not in spec["recall"]:
+        raise ValueError(f"descriptor must be one of {list(spec['recall'])} for {dataset!r}; got {descriptor!r}")
+    rows = spec["recall"][descriptor]
+    singles = [r for r in rows if r not in paper.MULTI_ROWS]
+    multi = [method_label(m) for m in paper.MULTI_ROWS]
+    recall = pd.DataFrame({label: rows[r] for label, r in zip(singles + multi, singles + list(paper.MULTI_ROWS))},
+                          dtype=float).T[spec["queries"]]
+    recall.index.name, recall.columns.name = "reference", "query"
+    oracle = pd.Series(np.nan, index=recall.columns, name="oracle", dtype=float)
+    return MultiReferenceTable(recall, single_rows=singles, multi_rows=multi, oracle=oracle, n=1,
+                               tolerance=spec["tolerance"])
+
+
+# -- win counts over seeds -------------------------------------------------------------
+#: Columns of :attr:`MultiSeedWins.per_seed` for each comparison (the first level).
+SEED_MEASURES = ("wins (ties win)", "wins (strict)", "significant wins", "significant losses", "cases")
+
+
+class MultiSeedWins:
+    """Win counts of one table protocol on several seeds; made by :func:`multi_seed_wins`.
+
+    Attributes
+    ----------
+    per_seed : pandas.DataFrame (seeds, (comparison, measure))
+        Index: the seeds. Columns: a MultiIndex, the comparison
+        (``"hops_vs_best_single"``, ``"hops_vs_other_multi"``) then the measure of
+        :data:`SEED_MEASURES`: wins counting ties as wins (the paper's captions),
+        strict wins, wins with McNemar p < alpha, losses with p < alpha, and cases.
+    tables : dict {seed: MultiReferenceTable}
+    alpha : float
+    """
+
+    def __init__(self, per_seed, tables, alpha):
+        self.per_seed = per_seed
+        self.tables = tables
+        self.alpha = alpha
+
+    @property
+    def spread(self):
+        """pandas.DataFrame (["min", "max", "mean"], columns of :attr:`per_seed`)."""
+        return self.per_seed.agg(["min", "max", "mean"])
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(alpha={self.alpha}, seeds={list(self.tables)})\n{self.per_seed}"
+
+
+def multi_seed_wins(descriptors, seeds: Sequence[int] | None = None, *, alpha: float = 0.05,
+                    **table_kwargs) -> MultiSeedWins:
+    """HOPS win counts per seed, under both tie conventions, with their significance.
+
+    Parameters
+    ----------
+    descriptors : callable, mapping or sequence
+        ``descriptors(seed)`` returning a mapping {condition: (M, D)} (then ``seeds``
+        is required); or a mapping {seed: such a mapping}; or a sequence of such
+        mappings (seeds 0, 1, ... unless ``seeds`` names them). A seed's entry may
+        also be a :class:`MultiReferenceTable` already computed (e.g. the seed a
+        chapter has just tabled): it is used as it is, ``table_kwargs`` aside.
+    seeds : sequence of int, optional
+        The seeds, in order; with a mapping, a subset of its keys.
+    alpha : float
+        Significance level of the McNemar tests, in (0, 1).
+    **table_kwargs
+        Passed to :func:`multi_reference_table` for every seed (``tolerance``,
+        ``n``, ``methods``, ``queries``, ``references``).
+
+    Returns
+    -------
+    MultiSeedWins
+        ``per_seed`` (one row per seed), ``spread`` (min/max/mean) and the tables.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> def views(seed):
+    ...     rng = np.random.default_rng(seed)
+    ...     places = rng.standard_normal((60, 8))
+    ...     return {c: places + rng.standard_normal((60, 8)) for c in "abc"}
+    >>> result = multi_seed_wins(views, seeds=[0, 1])
+    >>> list(result.per_seed.index), list(result.spread.index)
+    ([0, 1], ['min', 'max', 'mean'])
+    """
+    pd = optional_import("pandas")
+
+    if callable(descriptors):
+        if seeds is None:
+            raise ValueError("seeds is required when descriptors is a callable seed -> descriptors")
+        seeds = list(seeds)
+        get = descriptors
+    elif isinstance(descriptors, Mapping):
+        seeds = list(descriptors) if seeds is None else list(seeds)
+        missing = [sd for sd in seeds if sd not in descriptors]
+        if missing:
+            raise ValueError(f"seeds {missing} are not keys of descriptors (keys: {list(descriptors)})")
+        get = descriptors.__getitem__
+    elif isinstance(descriptors, Sequence) and not isinstance(descriptors, str):
+        given = list(descriptors)
+        seeds = list(range(len(given))) if seeds is None else list(seeds)
+        if len(seeds) != len(given):
+            raise ValueError(f"seeds has {len(seeds)} entries; expected {len(given)}, one per descriptor dict")
+        get = dict(zip(seeds, given)).__getitem__
+    else:
+        raise TypeError("descriptors must be a callable seed -> {condition: array}, a mapping "
+                        f"{{seed: {{condition: array}}}} or a sequence of such mappings; got {type(descriptors).__name__}")
+    if not seeds:
+        raise ValueError("seeds is empty; give at least one seed")
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"seeds lists a seed twice: {seeds}")
+    tables, records = {}, {}
+    for seed in seeds:
+        entry = get(seed)
+        t = entry if isinstance(entry, MultiReferenceTable) else multi_reference_table(entry, **table_kwargs)
+        ties, strict = t.win_counts("win"), t.win_counts("loss")
+        if not ties:
+            raise ValueError("the tables have no win counts: methods must include 'hops' and "
+                             "'single' or another multi-reference method")
+        significant = t.significant_wins(alpha)
+        rec = {}
+        for key in ties:
+            rec.update({(key, "wins (ties win)"): ties[key][0], (key, "wins (strict)"): strict[key][0],
+                        (key, "significant wins"): significant[key]["wins"],
+                        (key, "significant losses"): significant[key]["losses"], (key, "cases"): ties[key][1]})
+        tables[seed], records[seed] = t, rec
+    per_seed = pd.DataFrame.from_dict(records, orient="index")
+    per_seed.columns = pd.MultiIndex.from_tuples(per_seed.columns, names=["comparison", "measure"])
+    per_seed.index.name = "seed"
+    return MultiSeedWins(per_seed, tables, alpha)
 
 
 # -- Fig. 2: fusing the reference sets one at a time ---------------------------------
