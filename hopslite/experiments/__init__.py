@@ -16,7 +16,9 @@ draws or formats (that is :mod:`hopslite.report`).
 - :mod:`~hopslite.experiments.comparison`: the book's multi-reference results beside
   the paper's, query by query, with both sides' win counts;
 - :mod:`~hopslite.experiments.variants`: extensions beyond the paper (normalisation,
-  binary codes, weighted and decayed bundles, superposed maps).
+  binary codes, weighted and decayed bundles, superposed maps);
+- :mod:`~hopslite.experiments.regimes`: when HOPS beats pooling, one factor at a time
+  (an extended descriptor model and the worlds' measured diagnostics; beyond the paper).
 
 Table-building functions return pandas objects and need the ``chapters`` extra.
 """
