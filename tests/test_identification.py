@@ -33,6 +33,7 @@ from hopslite.experiments.identification import (
     identification_accuracy,
     identification_table,
     leave_one_out_signatures,
+    paper_query_sets,
     random_exemplars,
 )
 
@@ -106,3 +107,21 @@ def test_bundled_random_baseline(rng):
     assert mean["50 random, bundled"] > mean["1 random"]
     with pytest.raises(ValueError, match="random_rule must be"):
         identification_accuracy(data, random_rule=("mean",))
+
+
+def test_paper_query_sets_are_table_9s():
+    worlds = {"urban": ["sunny", "overcast", "overcast2", "dusk", "night", "rain"],
+              "railway": ["spring", "summer", "fall", "winter"],
+              "forest": ["dry", "dusk", "jan", "nov", "sept", "wet", "night"],
+              "corridor": ["traverse-a", "traverse-b"]}
+    sets = paper_query_sets(worlds)
+    # Table 9: RobotCar without sunny (a reference only), SFU-Mountain without night
+    assert ("urban", "sunny") not in sets and ("forest", "night") not in sets
+    assert [d for d, _ in sets] == ["urban"] * 5 + ["railway"] * 4 + ["forest"] * 6
+    assert sets[:2] == [("urban", "overcast"), ("urban", "overcast2")]  # the order of datasets
+    assert paper_query_sets(worlds, {"corridor": "nordland"}) == []
+    assert paper_query_sets({"a": {"winter": None, "x": None}}, {"a": "nordland"}) == [("a", "winter")]
+    with pytest.raises(ValueError, match=r"\['kitti'\], which Table 9 does not have"):
+        paper_query_sets(worlds, {"urban": "kitti"})
+    with pytest.raises(TypeError, match="datasets must be a mapping"):
+        paper_query_sets(["urban"])

@@ -18,6 +18,7 @@ import numpy as np
 from .._optional import optional_import
 from .._validation import check_matrix, check_positive_int, check_seed
 from ..similarity import cosine_similarity, top_k
+from .paper import IDENTIFICATION
 
 __all__ = [
     "dataset_signature",
@@ -26,7 +27,12 @@ __all__ = [
     "random_exemplars",
     "identification_accuracy",
     "identification_table",
+    "PAPER_DATASETS",
+    "paper_query_sets",
 ]
+
+#: The paper's dataset that each of the book's procedural worlds is built after.
+PAPER_DATASETS = {"urban": "robotcar", "railway": "nordland", "forest": "sfu"}
 
 
 def dataset_signature(*descriptor_sets, normalize_inputs: bool = False) -> np.ndarray:
@@ -150,6 +156,45 @@ def leave_one_out_signatures(datasets, query=None, *, normalize_inputs: bool = F
     if query is not None:
         query = _check_query(datasets, query)
     return _signatures(_condition_sums(datasets, normalize_inputs), query)
+
+
+def paper_query_sets(datasets, paper_datasets: Mapping[str, str] | None = None) -> list[tuple[str, str]]:
+    """The query sets of ``datasets`` that the paper's Table 9 (supplementary) evaluates.
+
+    Table 9 queries RobotCar with dusk, night, overcast, overcast2 and rain (sunny is a
+    reference only), Nordland with its four seasons and SFU-Mountain with its six
+    daytime traverses (no night). A dataset without a counterpart in the paper (a real
+    dataset of the book, say) contributes no query set.
+
+    Parameters
+    ----------
+    datasets : mapping {dataset: {condition: ...}}, or {dataset: sequence of conditions}
+    paper_datasets : mapping {dataset: paper dataset}, optional
+        Which paper dataset each entry of ``datasets`` stands for; default
+        :data:`PAPER_DATASETS` (the book's worlds).
+
+    Returns
+    -------
+    list of (dataset, condition), in the order of ``datasets`` and of its conditions.
+
+    Examples
+    --------
+    >>> paper_query_sets({"urban": ["sunny", "dusk", "night"], "corridor": ["a", "b"]})
+    [('urban', 'dusk'), ('urban', 'night')]
+    """
+    paper_datasets = PAPER_DATASETS if paper_datasets is None else paper_datasets
+    if not isinstance(datasets, Mapping):
+        raise TypeError(f"datasets must be a mapping {{dataset: conditions}}; got a {type(datasets).__name__}")
+    if not isinstance(paper_datasets, Mapping):
+        raise TypeError(f"paper_datasets must be a mapping {{dataset: paper dataset}}; "
+                        f"got a {type(paper_datasets).__name__}")
+    table = set(next(iter(IDENTIFICATION.values())))  # (paper dataset, query condition)
+    known = sorted({d for d, _ in table})
+    unknown = sorted({v for v in paper_datasets.values() if v not in known})
+    if unknown:
+        raise ValueError(f"paper_datasets names {unknown}, which Table 9 does not have; expected among {known}")
+    return [(name, c) for name, conds in datasets.items() if name in paper_datasets
+            for c in conds if (paper_datasets[name], c) in table]
 
 
 def _exemplars(datasets, n: int, rng: np.random.Generator, query) -> tuple[np.ndarray, np.ndarray]:
