@@ -33,7 +33,7 @@ from .maps import (
     SingleReference,
     build_map,
 )
-from .metrics import match_errors, recall_at_n
+from .metrics import match_errors, mcnemar, recall_at_n
 from .similarity import cosine_similarity, l2_normalize, paired_cosine, top_k
 
 __version__ = "0.1.0"
@@ -59,6 +59,7 @@ _CORE = [
     "build_map",
     "recall_at_n",
     "match_errors",
+    "mcnemar",
 ]
 
 # -- chapter conveniences, imported on first use: name -> module ----------------------
@@ -68,6 +69,8 @@ _LAZY = {
     "multi_reference_table": "hopslite.experiments.tables",
     "fusion_progression": "hopslite.experiments.tables",
     "from_stored": "hopslite.experiments.tables",
+    "multi_seed_wins": "hopslite.experiments.tables",
+    "paper_table": "hopslite.experiments.tables",
     "dataset_signature": "hopslite.experiments.identification",
     "identify_dataset": "hopslite.experiments.identification",
     # data: datasets, worlds, descriptors
