@@ -42,7 +42,7 @@ DEFAULT_TEX = ROOT.parent / "shared" / "paper" / "hops-iccv2025.tex"  # as tools
 
 # Chapters (notebook stems) whose prose quotes no measured number by hand: --strict and
 # tests/outputs fail on them. Extend the tuple as chapters are converted.
-CONVERTED = ("scaling", "beyond")
+CONVERTED = ("scaling", "beyond", "hdc_basics", "vpr_retrieval", "synthetic", "identification")
 
 # Numbers that are neither outputs nor the paper's, and are explained: section numbers,
 # parameters fixed before anything is run, constants. Each entry is (chapter stem, or
@@ -53,6 +53,9 @@ EXPLAINED = {
     ("*", r"\bsections? \d+\.\d+(?:(?:,| and| to| or)\s+\d+\.\d+)*"):
         "the paper's section numbers (section 4.7, sections 4.2 and 4.4)",
     ("*", r"\bExercise \d+\.\d+"): "exercise numbers, chapter.k (the Jupyter-only exercise headings)",
+    ("synthetic", r"about\s+\d+\.\d+\s+stops|\*gamma\*\s+of\s+\d+\.\d+|\\sqrt\{30\}\s+\\approx\s+\d+\.\d+"):
+        "the darkening's exposure in stops, its tone gamma and the Poisson SNR at white: the "
+        "augmentation parameters, fixed before any result was computed",
 }
 
 # A paragraph that says its numbers are the paper's.
