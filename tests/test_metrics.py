@@ -150,7 +150,8 @@ def test_mcnemar_detects_a_real_difference_and_not_a_null_one():
 def test_mcnemar_errors():
     from hopslite import mcnemar
 
-    with pytest.raises(ValueError, match=r"hits_b has 2 queries; expected 3 like hits_a"):
+    with pytest.raises(ValueError, match=r"hits_b has 2 queries; expected 3 like hits_a "
+                                         r"\(the two methods must answer the same queries\)$"):
         mcnemar([1, 0, 1], [1, 0])
     with pytest.raises(ValueError, match=r"hits_a is empty"):
         mcnemar([], [])
