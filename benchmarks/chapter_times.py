@@ -13,7 +13,9 @@ filled (every later run). ``--warm-only`` skips the cold run and uses the cache 
 environment names (``$HOPSLITE_CACHE`` or ``~/.cache/hopslite``), e.g. after
 ``make cache``. The real datasets of ``$HOPSLITE_DATA`` are used when it is set, as in
 the book. Each chapter gets its own cold cache, so the times do not depend on the
-order. The printed load average says how busy the machine was; chapters are timed
+order. ``--keep-cache`` then merges what each cold run filled into the environment's
+cache (entries it lacks, each copied to a temporary name and renamed), so that the
+timing run also warms the cache for later work. The printed load average says how busy the machine was; chapters are timed
 one after the other, never in parallel.
 """
 
@@ -56,11 +58,33 @@ def run_chapter(path: Path, cache: Path | None, timeout: int = 1800) -> float:
             os.environ["HOPSLITE_CACHE"] = env_before
 
 
+def user_cache() -> Path:
+    """The cache folder the environment names (``$HOPSLITE_CACHE`` or ``~/.cache/hopslite``)."""
+    return Path(os.environ.get("HOPSLITE_CACHE") or Path.home() / ".cache" / "hopslite")
+
+
+def merge_cache(source: Path, target: Path) -> int:
+    """Copy every file of ``source`` that ``target`` lacks, atomically; return the count."""
+    copied = 0
+    for path in sorted(p for p in source.rglob("*") if p.is_file()):
+        dest = target / path.relative_to(source)
+        if dest.exists():
+            continue
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        partial = dest.with_name(f".{dest.name}.{os.getpid()}.partial")
+        shutil.copy2(path, partial)
+        os.replace(partial, dest)
+        copied += 1
+    return copied
+
+
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", help="chapter names (default: every chapter)")
     parser.add_argument("--book", type=Path, default=REPO / "book", help="folder of the chapters")
     parser.add_argument("--warm-only", action="store_true", help="time against the current cache only")
+    parser.add_argument("--keep-cache", action="store_true",
+                        help="merge what the cold runs filled into the environment's cache")
     args = parser.parse_args(argv)
     found = {p.stem: p for p in chapters(args.book)}
     unknown = sorted(set(args.names) - set(found))
@@ -80,6 +104,8 @@ def main(argv=None) -> dict:
             try:
                 row["cold"] = run_chapter(path, cold)
                 row["warm"] = run_chapter(path, cold)
+                if args.keep_cache:
+                    merge_cache(cold, user_cache())
             finally:
                 shutil.rmtree(cold, ignore_errors=True)
         times[path.stem] = row

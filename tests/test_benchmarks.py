@@ -74,3 +74,24 @@ def test_calibrate_world_prints_the_papers_matrix_and_the_rmse(capsys, monkeypat
     assert spread[0] == "railway" and float(spread[1]) > 0 and spread[2] == "(12"
     # The paper's summer -> winter cell (15.5) is printed in its row.
     assert any(line.split()[:1] == ["summer"] and "15.5" in line for line in out.splitlines())
+
+
+def test_chapter_times_keep_cache_merges_what_the_cold_run_filled(tmp_path, monkeypatch):
+    """``--keep-cache``: entries the user's cache lacks are added; existing ones are kept."""
+    import nbformat
+
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(
+        "import os, pathlib\ncache = pathlib.Path(os.environ['HOPSLITE_CACHE'])\n"
+        "(cache / 'worlds').mkdir(exist_ok=True)\n"
+        "(cache / 'worlds' / 'new.npz').write_text('filled')\n"
+        "(cache / 'old.npz').write_text('from the cold run')")])
+    nbformat.write(nb, tmp_path / "tiny.ipynb")
+    user = tmp_path / "user-cache"
+    user.mkdir()
+    (user / "old.npz").write_text("the user's")
+    monkeypatch.setenv("HOPSLITE_CACHE", str(user))
+    module = runpy.run_path(str(BENCH / "chapter_times.py"), run_name="bench")
+    module["main"](["--book", str(tmp_path), "--keep-cache", "tiny"])
+    assert (user / "worlds" / "new.npz").read_text() == "filled"
+    assert (user / "old.npz").read_text() == "the user's"
+    assert sorted(p.name for p in user.rglob("*")) == ["new.npz", "old.npz", "worlds"]  # no partial files
