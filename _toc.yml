@@ -13,6 +13,7 @@ parts:
       - file: book/hops
       - file: book/hops_regimes
       - file: book/scaling
+      - file: book/scaling_cost
   - caption: Applications
     numbered: true
     chapters:

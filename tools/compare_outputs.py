@@ -55,10 +55,13 @@ NUMBER = re.compile(r"[-+\u2212]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:[eE][-+]
 TIMING_CELLS: dict[tuple[str, str], str] = {
     ("hops.ipynb", "75e84fcc"): "prints the seconds the four tables took",
     ("hops.ipynb", "99adc1a4"): "says how many seconds the world seeds 1 and 2 took",
-    ("scaling.ipynb", "9b2e4f17"): "slopes fitted to measured query times",
-    ("scaling.ipynb", "5f29b208"): "measured ms per query, time ratios and GFLOP/s, GB/s",
-    ("scaling.ipynb", "a2c83e1e"): "extrapolated from the measured rates",
-    ("scaling.ipynb", "2a98d6e2"): "one query's time from the measured streaming rate",
+    ("scaling_cost.ipynb", "9b2e4f17"): "slopes fitted to measured query times",
+    ("scaling_cost.ipynb", "a8d57cf5"): "says the slopes fitted to measured query times",
+    ("scaling_cost.ipynb", "5f29b208"): "measured ms per query, time ratios and GFLOP/s, GB/s",
+    ("scaling_cost.ipynb", "676528d6"): "says the measured time ratios at K = 8",
+    ("scaling_cost.ipynb", "a2c83e1e"): "extrapolated from the measured rates",
+    ("scaling_cost.ipynb", "f2c4d8b6"): "the answer: measured slopes and time ratios",
+    ("scaling_cost.ipynb", "2a98d6e2"): "one query's time from the measured streaming rate",
 }
 
 
