@@ -11,6 +11,7 @@ parts:
     numbered: true
     chapters:
       - file: book/hops
+      - file: book/hops_fusion
       - file: book/hops_regimes
       - file: book/scaling
   - caption: Applications

@@ -6,7 +6,7 @@ laptop) that is most of a chapter's time. This script does all of it once, in th
 order the chapters need it, with a progress bar per step:
 
 * the three worlds of ``hl.book_worlds()`` (seed 0), the same worlds on the seeds of
-  the hops chapter's spread over seeds (``hl.book_worlds(seed)``, :data:`WORLD_SEEDS`),
+  the hops_fusion chapter's spread over seeds (``hl.book_worlds(seed)``, :data:`WORLD_SEEDS`),
   and the 500 procedural landmarks of the landmarks chapter;
 * the default descriptors of every condition of each of them, and of the real
   datasets found in ``$HOPSLITE_DATA`` (nordland-mini here);
@@ -36,7 +36,7 @@ import hopslite as hl  # noqa: E402
 from hopslite.data import synthetic  # noqa: E402
 from hopslite.data.world import render_landmarks, render_world  # noqa: E402
 
-#: World seeds of the book: 0 everywhere, 1 and 2 for the hops chapter's spread over seeds.
+#: World seeds of the book: 0 everywhere, 1 and 2 for the hops_fusion chapter's spread over seeds.
 WORLD_SEEDS = (0, 1, 2)
 #: The landmark set of the landmarks chapter (``hl.render_landmarks(500)``).
 LANDMARKS = 500
@@ -79,7 +79,7 @@ def plan() -> list[tuple[str, object]]:
         steps.append((f"exercise: darken sunny, exposure {exposure}", lambda e=exposure: synthetic.describe_augmented(
             worlds["urban"].images("sunny")[EXERCISE_SUBSET], ("darken",), original="sunny",
             params={"darken": {"exposure": e}}, progress=True)))
-    for seed in WORLD_SEEDS[1:]:  # only the hops chapter's spread over seeds reads these: last
+    for seed in WORLD_SEEDS[1:]:  # only the hops_fusion chapter's spread over seeds reads these: last
         for preset, n in hl.BOOK_WORLDS.items():
             steps.append((f"render {preset} world ({n} places), seed {seed}", render(preset, n, seed)))
             steps.append((f"describe {preset} seed {seed}", describe(f"{preset} seed {seed}")))

@@ -43,7 +43,7 @@ DEFAULT_TEX = ROOT.parent / "shared" / "paper" / "hops-iccv2025.tex"  # as tools
 # Chapters (notebook stems) whose prose quotes no measured number by hand: --strict and
 # tests/outputs fail on them. Extend the tuple as chapters are converted.
 CONVERTED = ("scaling", "beyond", "hdc_basics", "vpr_retrieval", "synthetic", "identification",
-             "hops", "hops_regimes", "findings")
+             "hops", "hops_fusion", "hops_regimes", "findings")
 
 # Numbers that are neither outputs nor the paper's, and are explained: section numbers,
 # parameters fixed before anything is run, constants. Each entry is (chapter stem, or
