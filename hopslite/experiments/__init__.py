@@ -18,7 +18,10 @@ draws or formats (that is :mod:`hopslite.report`).
 - :mod:`~hopslite.experiments.variants`: extensions beyond the paper (normalisation,
   binary codes, weighted and decayed bundles, superposed maps);
 - :mod:`~hopslite.experiments.regimes`: when HOPS beats pooling, one factor at a time
-  (an extended descriptor model and the worlds' measured diagnostics; beyond the paper).
+  (an extended descriptor model and the worlds' measured diagnostics; beyond the paper);
+- :mod:`~hopslite.experiments.copies`: augmented copies of one traverse as references
+  (section 4.6): subsets of copies, their error correlation, the factor behind each
+  disagreement with the paper's Table 4.
 
 Table-building functions return pandas objects and need the ``chapters`` extra.
 """
