@@ -121,3 +121,9 @@ def test_disagreement_factors_bad_input():
         copies.disagreement_factors(table, {"a": 1.0}, original="orig", resolution=0)
     with pytest.raises(TypeError, match="paper_gain"):
         copies.disagreement_factors(table, [1.0], original="orig")
+
+
+def test_paper_gain_is_table_4():
+    gain = copies.paper_gain()
+    assert list(gain.index) == ["dusk", "night", "overcast", "overcast2", "rain"]
+    assert gain.round(1).to_dict() == {"dusk": 2.5, "night": 2.2, "overcast": -0.6, "overcast2": 0.2, "rain": 0.4}

@@ -28,7 +28,7 @@ from ..maps import HOPS
 from ..similarity import cosine_similarity
 from .regimes import margins
 
-__all__ = ["FACTORS", "fusion_subsets", "margin_correlations", "disagreement_factors"]
+__all__ = ["FACTORS", "paper_gain", "fusion_subsets", "margin_correlations", "disagreement_factors"]
 
 #: The factors :func:`disagreement_factors` can name, with their rule (checked in order).
 FACTORS = {
@@ -37,6 +37,23 @@ FACTORS = {
     "a copy is the better reference": "the best single set is a copy, and HOPS beats the original",
     "dilution": "otherwise: HOPS is not above the original, the copies dilute its signature",
 }
+
+
+def paper_gain():
+    """The paper's Table 4: HOPS minus its best single reference set, per query condition.
+
+    Returns
+    -------
+    pandas.Series (query conditions,), Recall@1 points, from
+    :data:`hopslite.experiments.paper.SYNTHETIC` (SALAD on RobotCar; the single sets are
+    sunny and its three augmented copies).
+    """
+    pd = optional_import("pandas")
+    from .paper import SYNTHETIC
+
+    published = pd.DataFrame(SYNTHETIC).T
+    singles = published.loc[["sunny", "synthetic dark", "poisson noise", "downsample-upsample"]]
+    return (published.loc["hops"] - singles.max()).rename("paper gain")
 
 
 def _split(references, queries, original, *, shared: bool):
