@@ -228,6 +228,34 @@ def _cache_files(folder):
     return sorted(p.name for p in Path(folder).rglob("*") if p.is_file())
 
 
+def test_two_describers_of_the_same_images_compute_once(tmp_path):
+    """Two threads (or processes) missing the same entry at once: one computes, one reads."""
+    import threading
+    import time
+
+    class Slow(Counting):
+        def __call__(self, images):
+            time.sleep(0.3)
+            return super().__call__(images)
+
+    ims, ex, results = _images(4), Slow(), []
+    threads = [threading.Thread(target=lambda: results.append(describe(ims, ex, cache=True))) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert ex.calls == 1 and len(results) == 2
+    np.testing.assert_array_equal(results[0], results[1])
+    keyed = Slow()
+    threads = [threading.Thread(target=lambda: results.append(features.describe_cached(
+        lambda: ims, keyed, key_parts=("same", 4)))) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert keyed.calls == 1 and len(results) == 4
+
+
 def test_cache_hit_and_invalidation(tmp_path):
     ims = _images(4)
     ex = Counting()

@@ -246,3 +246,41 @@ def test_cache_key_covers_the_preset_settings(monkeypatch, tmp_path):
     monkeypatch.setitem(world.PRESETS, "railway", dict(world.PRESETS["railway"], jitter=0.3))
     b = render_world("railway", 2, root=tmp_path)
     assert a.path != b.path
+
+
+def test_a_world_rendered_by_two_threads_at_once_is_rendered_once(tmp_path, monkeypatch):
+    import threading
+    import time
+
+    calls, real = [], world._render_world_into
+
+    def counted(*args):
+        calls.append(args[0])
+        time.sleep(0.3)  # the other thread arrives meanwhile
+        real(*args)
+
+    monkeypatch.setattr(world, "_render_world_into", counted)
+    found = []
+    threads = [threading.Thread(target=lambda: found.append(render_world("forest", 3, seed=0, root=tmp_path)))
+               for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(calls) == 1 and len(found) == 2 and found[0].path == found[1].path
+    assert _files(found[0]) == _files(render_world("forest", 3, seed=0, root=tmp_path / "alone"))
+
+
+def test_landmarks_rendered_by_two_threads_at_once_are_rendered_once(tmp_path, monkeypatch):
+    import threading
+    import time
+
+    calls, real = [], world._render_landmarks_into
+    monkeypatch.setattr(world, "_render_landmarks_into",
+                        lambda *a: calls.append(1) or time.sleep(0.3) or real(*a))
+    threads = [threading.Thread(target=lambda: render_landmarks(2, seed=0, root=tmp_path)) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(calls) == 1 and render_landmarks(2, seed=0, root=tmp_path).meta["places"] == 2

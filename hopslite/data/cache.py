@@ -4,7 +4,9 @@ Everything cached is keyed by content (a SHA-256 over every input that changes t
 result) and written under a temporary name, then renamed, so an interrupted run never
 leaves a half-written entry behind. The temporary name records the writer's process id
 and host; a temporary whose writer is gone (a run killed mid-write) is removed by the
-next write into the same folder. An entry that cannot be read back as what was stored
+next write into the same folder. Two processes that miss the same entry at once (two
+notebooks, two test workers) compute it once: the second waits under
+:func:`entry_lock` and then reads what the first wrote. An entry that cannot be read back as what was stored
 (empty, truncated, a folder, the wrong shape or dtype, NaN) is a miss: it is removed with
 a :class:`CacheWarning`, recomputed and replaced atomically (:func:`load_npy_entry`).
 
@@ -34,6 +36,7 @@ __all__ = [
     "content_key",
     "atomic_path",
     "atomic_dir",
+    "entry_lock",
     "save_npy_atomic",
     "load_npy_entry",
     "remove_stale_temporaries",
@@ -202,6 +205,37 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _lock_file(path: Path) -> Path:
+    folder = Path(tempfile.gettempdir()) / f"hopslite-locks-{os.getuid() if hasattr(os, 'getuid') else 0}"
+    folder.mkdir(mode=0o700, exist_ok=True)
+    return folder / (hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:32] + ".lock")
+
+
+@contextlib.contextmanager
+def entry_lock(path: str | os.PathLike) -> Iterator[None]:
+    """Hold the inter-process lock of the cache entry ``path`` while it is produced.
+
+    Use it around the computation of a missed entry, and look the entry up again once
+    inside: a process that missed the entry while another was computing it waits here,
+    then finds it written instead of computing it a second time. The lock is an
+    ``flock`` on a file named after the entry's absolute path, in a folder of the
+    system's temporary directory (the cache folder holds its entries only); the
+    operating system releases it when its holder exits, even killed. Without ``fcntl``
+    (Windows) nothing is locked: both processes compute, one write wins.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        yield
+        return
+    with open(_lock_file(Path(path)), "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def save_npy_atomic(path: str | os.PathLike, array: np.ndarray) -> Path:

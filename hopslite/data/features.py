@@ -37,7 +37,7 @@ import numpy as np
 
 from .._optional import optional_import
 from .._validation import check_positive_int
-from .cache import cache_dir, content_key, save_npy_atomic
+from .cache import cache_dir, content_key, entry_lock, save_npy_atomic
 
 __all__ = [
     "VERSION",
@@ -746,8 +746,12 @@ def describe(
     cached = _load(path, len(imgs))
     if cached is not None:
         return cached
-    out = _call(extractor, imgs, batch_size, progress)
-    save_npy_atomic(path, out)
+    with entry_lock(path):  # another process may be describing the same images
+        cached = _load(path, len(imgs))
+        if cached is not None:
+            return cached
+        out = _call(extractor, imgs, batch_size, progress)
+        save_npy_atomic(path, out)
     return out
 
 
@@ -792,8 +796,12 @@ def describe_cached(
     cached = _load(path, None)
     if cached is not None:
         return cached
-    if callable(images) and not isinstance(images, np.ndarray):
-        images = images()
-    out = _call(extractor, images, batch_size, progress)
-    save_npy_atomic(path, out)
+    with entry_lock(path):  # another process may be describing the same images
+        cached = _load(path, None)
+        if cached is not None:
+            return cached
+        if callable(images) and not isinstance(images, np.ndarray):
+            images = images()
+        out = _call(extractor, images, batch_size, progress)
+        save_npy_atomic(path, out)
     return out

@@ -52,7 +52,7 @@ import numpy as np
 
 from .._optional import optional_import
 from .._validation import check_positive_int
-from .cache import atomic_dir, cache_dir, content_key
+from .cache import atomic_dir, cache_dir, content_key, entry_lock
 from .datasets import Dataset
 
 __all__ = ["PRESETS", "GENERATOR_VERSION", "IMAGE_SIZE", "render_world", "render_landmarks"]
@@ -1084,6 +1084,14 @@ def render_world(preset: str, n_places: int, seed: int = 0, root=None) -> Datase
     target = _target(root, name, key)
     if (target / "dataset.json").is_file():
         return Dataset(target)
+    with entry_lock(target):  # another process may be rendering the same world
+        if not (target / "dataset.json").is_file():
+            _render_world_into(target, preset, n_places, seed, key)
+    return Dataset(target)
+
+
+def _render_world_into(target: Path, preset: str, n_places: int, seed: int, key: str) -> None:
+    spec = PRESETS[preset]
     scene = _Scene(preset, n_places, seed)
     with atomic_dir(target) as tmp:
         jobs = [(scene, c, spec["params"][c], seed, tmp / c) for c in spec["conditions"]]
@@ -1103,7 +1111,6 @@ def render_world(preset: str, n_places: int, seed: int = 0, root=None) -> Datase
                           "preset": preset, "n_places": n_places, "seed": seed,
                           "step": spec["step"], "key": key},
         })
-    return Dataset(target)
 
 
 _LANDMARK_REF_CONDITIONS = {
@@ -1213,6 +1220,13 @@ def render_landmarks(n_landmarks: int, seed: int = 0, root=None) -> Dataset:
     target = _target(root, name, key)
     if (target / "dataset.json").is_file():
         return Dataset(target)
+    with entry_lock(target):  # another process may be rendering the same landmarks
+        if not (target / "dataset.json").is_file():
+            _render_landmarks_into(target, n_landmarks, seed, key)
+    return Dataset(target)
+
+
+def _render_landmarks_into(target: Path, n_landmarks: int, seed: int, key: str) -> None:
     with atomic_dir(target) as tmp:
         views = _run_parallel(_render_landmark, [(seed, lab, tmp) for lab in range(n_landmarks)])
         counts = {"references": sum(r for r, _ in views), "queries": sum(q for _, q in views)}
