@@ -42,11 +42,16 @@ unit: $(STAMP)
 # book), then a scan of the executed outputs for debris (warnings, paths, progress
 # bars), then the HTML of that executed copy built with warnings as errors, then
 # checks of the built HTML (links, images; pages and equations in headless chromium
-# when it is installed).
+# when it is installed). The first pytest runs on $(WORKERS) workers (pytest-xdist,
+# work stealing; the chapters first, see tests/conftest.py): a world or descriptor
+# file that two workers miss at once is computed by one while the other waits
+# (hopslite.data.cache.entry_lock).
+WORKERS ?= 2
+
 test: $(STAMP)
 	rm -rf _test_book
 	$(PY) tools/stage_book.py _test_book
-	$(PY) -m pytest tests $$(cat _test_book/chapters.txt) --nbmake --nbmake-timeout=900 --overwrite --durations=15
+	$(PY) -m pytest -n $(WORKERS) --dist worksteal tests $$(cat _test_book/chapters.txt) --nbmake --nbmake-timeout=900 --overwrite --durations=15
 	HOPSLITE_EXECUTED_BOOK=$(CURDIR)/_test_book $(PY) -m pytest tests/outputs
 	$(VENV)/bin/jupyter-book build _test_book --warningiserror --keep-going
 	HOPSLITE_BUILT_HTML=$(CURDIR)/_test_book/_build/html $(PY) -m pytest tests/html

@@ -2,6 +2,7 @@
 
 import re
 import shlex
+import sys
 from pathlib import Path
 
 import pytest
@@ -126,3 +127,36 @@ def test_caches_are_keyed_on_what_invalidates_them(ci, pages, monkeypatch, tmp_p
         saves = [s for s in _steps(doc) if s.get("uses", "").startswith("actions/cache/save")]
         assert [s["with"] for s in saves] == [{"path": "~/.cache/hopslite",
                                                "key": "${{ steps.env.outputs.cache-key }}"}]
+
+
+def test_make_test_runs_on_two_workers_with_the_chapters_first():
+    """The first pytest of `make test`: xdist (pinned), and the order of tests/conftest.py."""
+    from types import SimpleNamespace
+
+    from conftest import FIRST_WORKER, SECOND_WORKER, order_for_two_workers
+
+    sys.path.insert(0, str(REPO_ROOT / "tools"))
+    from stage_book import chapter_notebooks
+
+    recipe = (REPO_ROOT / "Makefile").read_text().split("\ntest:", 1)[1].split("\n\n", 1)[0]
+    assert "-m pytest -n $(WORKERS) --dist worksteal tests" in recipe
+    assert re.search(r"^WORKERS \?= 2$", (REPO_ROOT / "Makefile").read_text(), re.M)
+    assert "pytest-xdist==" in (REPO_ROOT / "requirements.txt").read_text()
+    stems = {p.stem for p in chapter_notebooks(REPO_ROOT)}
+    named = FIRST_WORKER + SECOND_WORKER
+    assert len(set(named)) == len(named) and set(named) <= stems, set(named) - stems
+
+    def item(name, notebook):
+        return SimpleNamespace(path=Path(f"/b/{name}.ipynb" if notebook else f"/t/{name}.py"),
+                               nbmake=notebook, name=name)
+
+    units = [item(f"u{k}", False) for k in range(40)]
+    chapters = [item(n, True) for n in ("hdc_basics", "new_chapter", "hops", "landmarks", "scaling")]
+    order = order_for_two_workers(units[:20] + chapters + units[20:])
+    names = [i.name for i in order]
+    assert sorted(names) == sorted(i.name for i in units + chapters)
+    half = len(order) // 2  # what xdist's work stealing hands the first worker
+    assert names[:3] == ["hops", "scaling", "new_chapter"]
+    assert names[half:half + 2] == ["landmarks", "hdc_basics"]
+    assert [n for n in names if n.startswith("u")] == [i.name for i in units]
+    assert order_for_two_workers(units) == units
