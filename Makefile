@@ -45,13 +45,14 @@ unit: $(STAMP)
 # when it is installed). The first pytest runs on $(WORKERS) workers (pytest-xdist,
 # work stealing; the chapters first, see tests/conftest.py): a world or descriptor
 # file that two workers miss at once is computed by one while the other waits
-# (hopslite.data.cache.entry_lock).
+# (hopslite.data.cache.entry_lock). tests/outputs and tests/html read the executed
+# chapters and the built HTML, so they run after those exist, not beside the chapters.
 WORKERS ?= 2
 
 test: $(STAMP)
 	rm -rf _test_book
 	$(PY) tools/stage_book.py _test_book
-	$(PY) -m pytest -n $(WORKERS) --dist worksteal tests $$(cat _test_book/chapters.txt) --nbmake --nbmake-timeout=900 --overwrite --durations=15
+	$(PY) -m pytest -n $(WORKERS) --dist worksteal tests $$(cat _test_book/chapters.txt) --ignore=tests/outputs --ignore=tests/html --nbmake --nbmake-timeout=900 --overwrite --durations=15
 	HOPSLITE_EXECUTED_BOOK=$(CURDIR)/_test_book $(PY) -m pytest tests/outputs
 	$(VENV)/bin/jupyter-book build _test_book --warningiserror --keep-going
 	HOPSLITE_BUILT_HTML=$(CURDIR)/_test_book/_build/html $(PY) -m pytest tests/html

@@ -1,5 +1,7 @@
 """Shared fixtures: seeded random descriptors and the location of the real data."""
 
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -56,3 +58,49 @@ def order_for_two_workers(items: list) -> list:
 
 def pytest_collection_modifyitems(config, items):
     items[:] = order_for_two_workers(items)
+
+
+# Two workers that start a chapter's kernel at the same moment can pick the same TCP
+# ports for it (jupyter_client chooses free ports, closes them and lets the kernel bind
+# them: jupyter/jupyter_client#487), and one kernel then dies at start. So the workers
+# take turns to start a kernel and wait until it answers; the chapters then run at once.
+KERNEL_START_LOCK = Path(tempfile.gettempdir()) / f"hopslite-kernel-start-{os.getuid()}.lock"
+
+
+def serialise_kernel_starts() -> None:
+    """Start nbclient kernels one process at a time (an flock on KERNEL_START_LOCK)."""
+    import fcntl
+
+    from nbclient import NotebookClient
+
+    start, connect = NotebookClient.async_start_new_kernel, NotebookClient.async_start_new_kernel_client
+
+    def release(client):
+        handle = client.__dict__.pop("_hops_start_lock", None)
+        if handle is not None:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+            handle.close()
+
+    async def locked_start(self, **kwargs):
+        handle = open(KERNEL_START_LOCK, "a")
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        self.__dict__["_hops_start_lock"] = handle
+        try:
+            return await start(self, **kwargs)
+        except BaseException:
+            release(self)
+            raise
+
+    async def locked_connect(self):
+        try:
+            return await connect(self)
+        finally:
+            release(self)
+
+    NotebookClient.async_start_new_kernel = locked_start
+    NotebookClient.async_start_new_kernel_client = locked_connect
+
+
+def pytest_configure(config):
+    if os.environ.get("PYTEST_XDIST_WORKER"):  # a worker of `pytest -n 2`
+        serialise_kernel_starts()

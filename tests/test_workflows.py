@@ -140,6 +140,11 @@ def test_make_test_runs_on_two_workers_with_the_chapters_first():
 
     recipe = (REPO_ROOT / "Makefile").read_text().split("\ntest:", 1)[1].split("\n\n", 1)[0]
     assert "-m pytest -n $(WORKERS) --dist worksteal tests" in recipe
+    # the checks of the executed chapters and of the HTML: once, after those exist
+    first = next(line for line in recipe.splitlines() if "--nbmake" in line)
+    assert "--ignore=tests/outputs --ignore=tests/html" in first
+    assert "HOPSLITE_EXECUTED_BOOK=$(CURDIR)/_test_book $(PY) -m pytest tests/outputs" in recipe
+    assert "$(PY) -m pytest tests/html" in recipe
     assert re.search(r"^WORKERS \?= 2$", (REPO_ROOT / "Makefile").read_text(), re.M)
     assert "pytest-xdist==" in (REPO_ROOT / "requirements.txt").read_text()
     stems = {p.stem for p in chapter_notebooks(REPO_ROOT)}
@@ -160,3 +165,39 @@ def test_make_test_runs_on_two_workers_with_the_chapters_first():
     assert names[half:half + 2] == ["landmarks", "hdc_basics"]
     assert [n for n in names if n.startswith("u")] == [i.name for i in units]
     assert order_for_two_workers(units) == units
+
+
+def test_workers_take_turns_to_start_a_kernel(monkeypatch):
+    """tests/conftest.py: a kernel starts and answers before another worker starts one."""
+    import asyncio
+    import threading
+
+    import nbformat
+    from conftest import serialise_kernel_starts
+    from nbclient import NotebookClient
+
+    events = []
+
+    async def start(self, **kwargs):
+        events.append(("start", id(self)))
+        await asyncio.sleep(0.3)  # the other thread tries meanwhile
+
+    async def connect(self):
+        events.append(("ready", id(self)))
+
+    monkeypatch.setattr(NotebookClient, "async_start_new_kernel", start)  # restored after the test
+    monkeypatch.setattr(NotebookClient, "async_start_new_kernel_client", connect)
+    serialise_kernel_starts()
+
+    async def setup(client):
+        await client.async_start_new_kernel()
+        await client.async_start_new_kernel_client()
+
+    clients = [NotebookClient(nbformat.v4.new_notebook()) for _ in range(2)]
+    threads = [threading.Thread(target=asyncio.run, args=(setup(c),)) for c in clients]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=30)
+    assert [e[0] for e in events] == ["start", "ready", "start", "ready"]
+    assert events[0][1] == events[1][1] != events[2][1] == events[3][1]
