@@ -2,15 +2,17 @@
 
 Set HOPSLITE_BUILT_HTML to the build's html folder (make test does); without it these
 tests are skipped. The static checks need nothing else; the browser checks need
-Debian's chromium (`.ci/run` installs it) and are skipped, saying so, without it.
+Debian's chromium (`.ci/run` installs it) and are skipped, saying so, without it. One
+chromium serves every browser check (tools/browser.py: each page in a fresh tab and
+browser context, at the viewport width of the check).
 """
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import shutil
-import subprocess
 import sys
 from html.parser import HTMLParser
 from pathlib import Path
@@ -62,6 +64,12 @@ def _parse(path: Path) -> _Refs:
     return refs
 
 
+@functools.lru_cache(maxsize=None)
+def _ids(path: Path) -> frozenset:
+    """The ids of a built page, parsed once (a page links to a few others hundreds of times)."""
+    return frozenset(_parse(path).ids)
+
+
 def _local(base: Path, ref: str) -> tuple[Path, str] | None:
     parsed = urlparse(ref)
     if parsed.scheme or ref.startswith(("//", "mailto:", "javascript:")):
@@ -92,7 +100,7 @@ def test_no_broken_image_or_internal_link(page):
         target, fragment = local
         if not target.exists():
             broken.append(f"link {href}")
-        elif fragment and target.suffix == ".html" and fragment not in _parse(target).ids:
+        elif fragment and target.suffix == ".html" and fragment not in _ids(target):
             broken.append(f"anchor {href}")
     assert not broken, f"{page.name}: {broken}"
 
@@ -132,19 +140,26 @@ def test_plots_are_numbered_figures(page):
     assert not unnumbered, f"{page.name}: figure/table numbers without the chapter: {unnumbered}"
 
 
-def _dump_dom(page: Path) -> str:
-    out = subprocess.run(
-        [CHROMIUM, *BROWSER_FLAGS, "--virtual-time-budget=8000", "--dump-dom", page.as_uri()],
-        capture_output=True, text=True, timeout=120,
-    )
-    assert out.returncode == 0, out.stderr[-2000:]
-    return out.stdout
+@pytest.fixture(scope="session")
+def browser():
+    """One chromium for every browser check (tools/browser.py): each page in a fresh tab."""
+    from browser import Browser
+
+    with Browser(CHROMIUM, BROWSER_FLAGS, timeout=120) as running:
+        yield running
+
+
+def _dump_dom(browser, page: Path) -> str:
+    """The page's DOM once it has loaded and MathJax has typeset (as ``--dump-dom`` prints it)."""
+    with browser.tab(1280, 900) as tab:
+        tab.open(page.as_uri())
+        return tab.evaluate("document.documentElement.outerHTML")
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
 @pytest.mark.parametrize("page", _pages() if HTML else [], ids=lambda p: p.name)
-def test_page_loads_in_a_browser_and_equations_render(page):
-    dom = _dump_dom(page)
+def test_page_loads_in_a_browser_and_equations_render(browser, page):
+    dom = _dump_dom(browser, page)
     assert "<h1" in dom, f"{page.name} has no title after loading"
     source = page.read_text(encoding="utf-8")
     if re.search(r'class="math', source):
@@ -182,12 +197,11 @@ def test_chapters_have_launch_and_download_buttons(page):
 
 
 # -- Layout at a desktop and a phone width ---------------------------------------------
-# A script added to a copy of the page measures, once MathJax has typeset, every display
+# Evaluated in the page once MathJax has typeset (Tab.open): measures every display
 # equation and every table: content wider than its box is "overflowing"; overflowing
 # content that no scrolling box (overflow-x auto/scroll) holds, or a box that reaches
 # past the text column, is "clipped" (the reader cannot see all of it).
 LAYOUT_SCRIPT = """
-<script>
 (function () {
   function scroller(el) {
     for (var a = el; a && a !== document.body; a = a.parentElement) {
@@ -207,68 +221,28 @@ LAYOUT_SCRIPT = """
     return {label: label, wide: wide, clipped: clipped,
             content: Math.round(content.getBoundingClientRect().width), box: box.clientWidth};
   }
-  function report() {
-    var out = {width: window.innerWidth, equations: [], tables: []};
-    document.querySelectorAll('mjx-container[display="true"]').forEach(function (el) {
-      var m = measure(el, el.firstElementChild || el, el, (el.closest("div.math") || el).id ||
-                      el.textContent.slice(0, 40));
-      if (m) out.equations.push(m);
-    });
-    document.querySelectorAll("table").forEach(function (el) {
-      var cap = el.querySelector("caption");
-      var m = measure(el, el, el.parentElement, el.id || (cap ? cap.textContent.slice(0, 50) : "table"));
-      if (m) out.tables.push(m);
-    });
-    if (window.parent !== window) { window.parent.postMessage(JSON.stringify(out), "*"); return; }
-    var pre = document.createElement("pre");
-    pre.id = "hops-layout-report";
-    pre.textContent = JSON.stringify(out);
-    document.body.appendChild(pre);
-  }
-  window.addEventListener("load", function () {
-    var ready = (window.MathJax && MathJax.startup && MathJax.startup.promise) || Promise.resolve();
-    ready.then(function () { setTimeout(report, 300); });
+  var out = {width: window.innerWidth, equations: [], tables: []};
+  document.querySelectorAll('mjx-container[display="true"]').forEach(function (el) {
+    var m = measure(el, el.firstElementChild || el, el, (el.closest("div.math") || el).id ||
+                    el.textContent.slice(0, 40));
+    if (m) out.equations.push(m);
   });
-})();
-</script>
+  document.querySelectorAll("table").forEach(function (el) {
+    var cap = el.querySelector("caption");
+    var m = measure(el, el, el.parentElement, el.id || (cap ? cap.textContent.slice(0, 50) : "table"));
+    if (m) out.tables.push(m);
+  });
+  return out;
+})()
 """
 
 
-# Headless chromium will not make its window narrower than 500 px, so a page is loaded
-# in an <iframe> of the wanted width (its own viewport: media queries and layout follow it).
-FRAME = """<!DOCTYPE html><html><body style="margin:0">
-<iframe src="{src}" style="border:0;width:{width}px;height:{height}px;display:block"></iframe>
-<script>window.addEventListener("message", function (e) {{
-  var pre = document.createElement("pre"); pre.id = "hops-layout-report";
-  pre.textContent = e.data; document.body.appendChild(pre); }});</script>
-</body></html>"""
-
-
-def _framed(page: Path, src: str, width: int, height: int) -> Path:
-    frame = page.with_name(f"_frame_{width}_{page.name}")
-    frame.write_text(FRAME.format(src=src, width=width, height=height), encoding="utf-8")
-    return frame
-
-
-def _layout(page: Path, width: int) -> dict:
-    import html as html_lib
-    import json
-
-    probe = page.with_name(f"_layout_probe_{page.name}")
-    probe.write_text(page.read_text(encoding="utf-8").replace("</body>", LAYOUT_SCRIPT + "</body>"),
-                     encoding="utf-8")
-    frame = _framed(page, probe.name, width, 900)
-    try:
-        out = subprocess.run(
-            [CHROMIUM, *BROWSER_FLAGS, f"--window-size={max(width, 500) + 20},900",
-             "--virtual-time-budget=10000", "--dump-dom", frame.as_uri()],
-            capture_output=True, text=True, timeout=120)
-    finally:
-        probe.unlink()
-        frame.unlink()
-    found = re.search(r'<pre id="hops-layout-report">(.*?)</pre>', out.stdout, re.S)
-    assert found, f"{page.name}: the layout probe did not report at {width} px ({out.stderr[-500:]})"
-    report = json.loads(html_lib.unescape(found.group(1)))
+def _layout(browser, page: Path, width: int) -> dict:
+    # The tab's viewport is `width` px wide (below the 500 px under which headless
+    # chromium will not make its window): media queries and layout follow it.
+    with browser.tab(width, 900) as tab:
+        tab.open(page.as_uri())
+        report = tab.evaluate(LAYOUT_SCRIPT)
     assert report["width"] == width, f"the page was laid out {report['width']} px wide, not {width}"
     return report
 
@@ -276,8 +250,8 @@ def _layout(page: Path, width: int) -> dict:
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
 @pytest.mark.parametrize("width", [1280, 400])
 @pytest.mark.parametrize("page", _pages() if HTML else [], ids=lambda p: p.name)
-def test_no_equation_or_table_is_clipped(page, width):
-    layout = _layout(page, width)
+def test_no_equation_or_table_is_clipped(browser, page, width):
+    layout = _layout(browser, page, width)
     clipped = [("equation", e) for e in layout["equations"] if e["clipped"]]
     clipped += [("table", t) for t in layout["tables"] if t["clipped"]]
     assert not clipped, f"{page.name} at {width} px: clipped {clipped}"
@@ -289,49 +263,37 @@ def test_no_equation_or_table_is_clipped(page, width):
 SCREENSHOTS = {"landing": "book/intro.html", "hops": "book/hops.html",
                "scaling-equations": "book/scaling.html#equation-eq-scaling-model"}
 
-
-SCROLL_SCRIPT = """<script>window.addEventListener("load", function () {
-  var ready = (window.MathJax && MathJax.startup && MathJax.startup.promise) || Promise.resolve();
-  ready.then(function () { var t = document.getElementById("%s"); if (t) t.scrollIntoView(); });
-});</script>"""
+# Scrolls to the anchor once MathJax has typeset (a plain #fragment is followed before
+# the equations above it have their height), then waits for two frames to be painted.
+SCROLL_SCRIPT = """new Promise(function (done) {
+  var target = document.getElementById(%s);
+  if (target) target.scrollIntoView();
+  requestAnimationFrame(function () { requestAnimationFrame(function () { done(!!target); }); });
+})"""
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
 @pytest.mark.parametrize("width", [1280, 400])
 @pytest.mark.parametrize("name", list(SCREENSHOTS))
-def test_screenshots_for_review(name, width):
+def test_screenshots_for_review(browser, name, width):
     """Screenshots to look at after a change of style, in the build's screenshots/ folder."""
+    import json
+
     page, _, fragment = SCREENSHOTS[name].partition("#")
     page = Path(HTML) / page
-    source = page.read_text(encoding="utf-8")
     if fragment:
-        assert f'id="{fragment}"' in source, f"{page.name} has no anchor {fragment}"
-    # A copy that scrolls to the anchor once MathJax has typeset (a plain #fragment is
-    # followed before the equations above it have their height).
-    shown = page.with_name(f"_shot_{page.name}")
-    shown.write_text(source.replace("</body>", SCROLL_SCRIPT % fragment + "</body>") if fragment else source,
-                     encoding="utf-8")
+        assert f'id="{fragment}"' in page.read_text(encoding="utf-8"), f"{page.name} has no anchor {fragment}"
     folder = Path(HTML).parent / "screenshots"
     folder.mkdir(exist_ok=True)
     target = folder / f"{name}-{width}.png"
     target.unlink(missing_ok=True)
     height = 1000
-    # Framed at every width (see FRAME): the frame scrolls, and chromium's screenshot of a
-    # window scrolled to an anchor comes out shifted.
-    frame = _framed(page, shown.name, width, height)
-    url = frame.as_uri()
-    try:
-        subprocess.run([CHROMIUM, *BROWSER_FLAGS, "--hide-scrollbars",
-                        f"--window-size={max(width, 500)},{height}", "--virtual-time-budget=10000",
-                        f"--screenshot={target}", url], capture_output=True, text=True, timeout=120)
-    finally:
-        shown.unlink()
-        frame.unlink()
-    if target.is_file():
-        from PIL import Image
-
-        with Image.open(target) as shot:
-            shot.crop((0, 0, width, height)).save(target)
+    with browser.tab(width, height) as tab:
+        tab.open(page.as_uri())
+        if fragment:
+            assert tab.evaluate(SCROLL_SCRIPT % json.dumps(fragment)), f"{page.name}: no element {fragment} to scroll to"
+            assert tab.evaluate("window.scrollY") > 0, f"{page.name}: did not scroll to {fragment}"
+        target.write_bytes(tab.screenshot())
     header = target.read_bytes()[:24]
-    assert header[:8] == b"\x89PNG\r\n\x1a\n", f"no screenshot of {url}"
-    assert int.from_bytes(header[16:20], "big") == width
+    assert header[:8] == b"\x89PNG\r\n\x1a\n", f"no screenshot of {page}"
+    assert (int.from_bytes(header[16:20], "big"), int.from_bytes(header[20:24], "big")) == (width, height)
