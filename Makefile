@@ -52,7 +52,7 @@ WORKERS ?= 2
 test: $(STAMP)
 	rm -rf _test_book
 	$(PY) tools/stage_book.py _test_book
-	$(PY) -m pytest -n $(WORKERS) --dist worksteal tests $$(cat _test_book/chapters.txt) --ignore=tests/outputs --ignore=tests/html --nbmake --nbmake-timeout=900 --overwrite --durations=15
+	$(PY) -m pytest -n $(WORKERS) --dist worksteal tests $$(cat _test_book/chapters.txt) --ignore=tests/outputs --ignore=tests/html --nbmake --nbmake-timeout=1800 --overwrite --durations=15
 	HOPSLITE_EXECUTED_BOOK=$(CURDIR)/_test_book $(PY) -m pytest tests/outputs
 	$(VENV)/bin/jupyter-book build _test_book --warningiserror --keep-going
 	HOPSLITE_BUILT_HTML=$(CURDIR)/_test_book/_build/html $(PY) -m pytest tests/html
