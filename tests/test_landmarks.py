@@ -122,3 +122,63 @@ def test_pca_row_validation(rng):
     with pytest.raises(ValueError, match="dim must be <="):
         compression_table(refs, rl, q, ql, seeds=[0], projected_dim=40)
     assert len(compression_table(refs, rl, q, ql, seeds=[0], projected_dim=40, pca=False)) == 4
+
+
+def test_first_per_label_keeps_the_first_rows_of_every_label():
+    labels = [4, 2, 4, 2, 2, 4, 9, 9]
+    np.testing.assert_array_equal(landmarks.first_per_label(labels, 1), [0, 1, 6])
+    np.testing.assert_array_equal(landmarks.first_per_label(labels, 2), [0, 1, 2, 3, 6, 7])
+    with pytest.raises(ValueError, match="label 9 has 2 rows; k = 3"):
+        landmarks.first_per_label(labels, 3)
+    with pytest.raises(ValueError, match="k"):
+        landmarks.first_per_label(labels, 0)
+
+
+def test_shares_query_condition():
+    got = landmarks.shares_query_condition([0, 0, 1, 1, 2], ["dusk", "rain", "rain", "sunny", "rain"],
+                                           [0, 1, 1], ["rain", "sunny", "dusk"])
+    # landmark 0's query is rain; landmark 1 has two queries (sunny, dusk); landmark 2 has none
+    np.testing.assert_array_equal(got, [False, True, False, True, False])
+    with pytest.raises(ValueError, match="query_conditions has shape"):
+        landmarks.shares_query_condition([0], ["a"], [0, 1], ["a"])
+
+
+def test_centre_on_references_uses_the_references_mean(rng):
+    refs = rng.standard_normal((20, 6)).astype(np.float32) + 3
+    queries = rng.standard_normal((4, 6)).astype(np.float32) + 3
+    r, q = landmarks.centre_on_references(refs, queries)
+    mean = refs.mean(axis=0)
+    np.testing.assert_allclose(r, (refs - mean) / np.linalg.norm(refs - mean, axis=1, keepdims=True), atol=1e-6)
+    np.testing.assert_allclose(q, (queries - mean) / np.linalg.norm(queries - mean, axis=1, keepdims=True),
+                               atol=1e-6)
+    # a common offset of every vector disappears: the result does not see it
+    r2, q2 = landmarks.centre_on_references(refs + 10, queries + 10)
+    np.testing.assert_allclose(r2, r, atol=1e-4)
+    np.testing.assert_allclose(q2, q, atol=1e-4)
+    with pytest.raises(ValueError, match="dimensions|columns"):
+        landmarks.centre_on_references(refs, queries[:, :5])
+    with pytest.raises(ValueError, match=">= 2 rows"):
+        landmarks.centre_on_references(refs[:1], queries)
+    with pytest.raises(ValueError, match="equals the references' mean"):
+        landmarks.centre_on_references([[1.0, 2.0], [3.0, 4.0]], [[2.0, 3.0]])
+
+
+def test_equal_memory_comparison_matches_compression_table(rng):
+    refs, rl, q, ql = _landmark_data(rng, n_labels=30)
+    keep = landmarks.first_per_label(rl, 2)
+    cases = {"all": (refs, rl, q, ql), "two": (refs[keep], rl[keep], q, ql)}
+    t = landmarks.equal_memory_comparison(cases, seeds=(0, 1), projected_dims={"two": 5})
+    full = compression_table(refs, rl, q, ql, seeds=(0, 1), one_per_landmark=False, pca=False)
+    assert t.loc["all", "all"] == pytest.approx(full.loc["all references", "recall@1"])
+    assert t.loc["all", "hops"] == pytest.approx(full.loc["HOPS, one per landmark", "recall@1"])
+    assert t.loc["all", "projection"] == pytest.approx(full["recall@1"].iloc[-1])
+    assert t.loc["all", "projected_dim"] == 64 * 30 // len(refs)
+    assert t.loc["two", "projected_dim"] == 5 and t.loc["two", "references"] == 60
+    assert t.loc["two", "per_landmark"] == 2 and t.loc["two", "landmarks"] == 30 and t.loc["two", "dim"] == 64
+    np.testing.assert_allclose(t["hops_minus_projection"], t["hops"] - t["projection"])
+    with pytest.raises(ValueError, match="do not exist"):
+        landmarks.equal_memory_comparison(cases, projected_dims={"three": 4})
+    with pytest.raises(ValueError, match="expected"):
+        landmarks.equal_memory_comparison({"bad": (refs, rl, q)})
+    with pytest.raises(ValueError, match="empty"):
+        landmarks.equal_memory_comparison({})

@@ -85,9 +85,22 @@ def test_single_reference_rmse():
 def test_other_tables():
     assert paper.SYNTHETIC["hops"]["dusk"] == 76.1
     assert paper.LANDMARKS["hops"] == {"references": 3103, "dimensions": 8448, "recall_at_1": 65.8}
+    # the paper prints 8488 for the original SALAD references: corrected to SALAD's 8448
+    assert paper.LANDMARKS["all references"]["dimensions"] == paper.MULTI_REFERENCE["robotcar"]["descriptors"]["SALAD"]
     assert paper.IDENTIFICATION["hops"][("sfu", "jan")] == 99.74
     assert len(paper.IDENTIFICATION["hops"]) == 15
     # Supplementary Table 10: the min rule ranks as pooling does (max similarity), and the
     # paper's two columns agree, which is a check of the typed numbers.
     for row in paper.AGGREGATION.values():
         assert row["dmat min"] == row["pooling"]
+
+
+def test_errata_are_checked_against_the_printed_value():
+    tool = _tool()
+    body = ("\\begin{table}\\begin{tabular}{l}\\toprule\n"
+            " & a & b & c\\\\\n\\hline\n"
+            "Num. of Refs. & 10 & 2 & 10 \\\\\nFeat. Dim. & {} & 8448 & 1024 \\\\\n"
+            "Recall@1 & 69.7 & 65.8 & 59.7 \\\\\n\\bottomrule\\end{tabular}\\label{table:supp_google_lnd}\\end{table}")
+    assert tool.landmarks_table(body.replace("{}", "8488"))["all references"]["dimensions"] == 8448
+    with pytest.raises(ValueError, match="update ERRATA"):
+        tool.landmarks_table(body.replace("{}", "8448"))

@@ -246,3 +246,21 @@ def test_cache_key_covers_the_preset_settings(monkeypatch, tmp_path):
     monkeypatch.setitem(world.PRESETS, "railway", dict(world.PRESETS["railway"], jitter=0.3))
     b = render_world("railway", 2, root=tmp_path)
     assert a.path != b.path
+
+
+def test_landmark_views_follow_the_plan_and_the_dataset_order(tmp_path):
+    ds = render_landmarks(3, seed=5, root=tmp_path)
+    views = world.landmark_views(3, seed=5)
+    for split in ("references", "queries"):
+        np.testing.assert_array_equal(views[split]["label"], ds.labels(split))
+    for lab in range(3):
+        plan = world._landmark_plan(5, lab)
+        for split in ("references", "queries"):
+            rows = views[split]["label"] == lab
+            assert views[split]["condition"][rows].tolist() == [v["condition"] for v in plan[split]]
+            np.testing.assert_array_equal(views[split]["dx"][rows], [v["dx"] for v in plan[split]])
+            assert set(views[split]["preset"][rows]) == {plan["preset"]}
+    assert ds.meta["source"].startswith("hopslite.data.world.render_landmarks")
+    assert ds.meta["generator"]["module"] == "hopslite.data.world"
+    with pytest.raises(ValueError, match="n_landmarks"):
+        world.landmark_views(0)

@@ -128,10 +128,34 @@ def identification_table(tex: str) -> dict:
             for name, *cells in _rows(_table_body(tex, "table:dset_id"))}
 
 
+# Misprints of the paper that the package corrects: (table label, row, column) -> (as
+# printed, corrected, why). The tool checks that the .tex still prints the first value, so
+# a corrected source makes it fail instead of silently keeping the correction.
+ERRATA = {
+    ("table:supp_google_lnd", "feat. dim.", 0): (
+        8488, 8448, "the original GLDv2 references are SALAD descriptors, 8448-dimensional like the "
+                    "HOPS column beside them and SALAD in Tables 1-3; 8488 swaps two digits"),
+}
+
+
+def _corrected(label: str, row: str, column: int, value):
+    if (label, row, column) not in ERRATA:
+        return value
+    printed, corrected, _why = ERRATA[(label, row, column)]
+    if value != printed:
+        raise ValueError(f"{label}, row {row!r}, column {column}: the .tex prints {value}, not the "
+                         f"misprint {printed} that ERRATA corrects; update ERRATA")
+    return corrected
+
+
 def landmarks_table(tex: str) -> dict:
-    """Supplementary Table 8 (SALAD, GLDv2 micro): {strategy: {refs, dim, recall_at_1}}."""
-    rows = {name: [_number(c) for c in cells]
-            for name, *cells in _rows(_table_body(tex, "table:supp_google_lnd"))}
+    """Supplementary Table 8 (SALAD, GLDv2 micro): {strategy: {refs, dim, recall_at_1}}.
+
+    The original references' dimension is printed 8488; :data:`ERRATA` corrects it to 8448.
+    """
+    label = "table:supp_google_lnd"
+    rows = {name: [_corrected(label, name, i, _number(c)) for i, c in enumerate(cells)]
+            for name, *cells in _rows(_table_body(tex, label))}
     strategies = ["all references", "hops", "projection"]
     return {s: {"references": int(rows["num. of refs."][i]), "dimensions": int(rows["feat. dim."][i]),
                 "recall_at_1": rows["recall@1"][i]} for i, s in enumerate(strategies)}
@@ -235,7 +259,8 @@ empty (a set is never its own query).
 - :data:`WIN_COUNTS`: the counts the captions of Tables 1-3 state (HOPS better than the
   best single reference; better than the other multi-reference methods);
 - :data:`SYNTHETIC`: Table 4 (SALAD on RobotCar, sunny and three augmentations of it);
-- :data:`LANDMARKS`: supplementary Table 8 (SALAD on Google Landmarks v2 micro);
+- :data:`LANDMARKS`: supplementary Table 8 (SALAD on Google Landmarks v2 micro; the
+  original references' dimension, printed 8488, is SALAD's 8448);
 - :data:`IDENTIFICATION`: supplementary Table 9 (SALAD, accuracy per query set);
 - :data:`AGGREGATION`: supplementary Table 10 (MixVPR on RobotCar, every aggregation rule).
 """

@@ -55,7 +55,7 @@ from .._validation import check_positive_int
 from .cache import atomic_dir, cache_dir, content_key
 from .datasets import Dataset
 
-__all__ = ["PRESETS", "GENERATOR_VERSION", "IMAGE_SIZE", "render_world", "render_landmarks"]
+__all__ = ["PRESETS", "GENERATOR_VERSION", "IMAGE_SIZE", "render_world", "render_landmarks", "landmark_views"]
 
 #: Bump whenever a change alters rendered pixels: it is part of every cache key.
 GENERATOR_VERSION = 11
@@ -1156,6 +1156,39 @@ def _landmark_plan(seed: int, lab: int) -> dict:
             "renderer_seeds": {c: int(rng.integers(1 << 31)) for c in conditions}}
 
 
+def landmark_views(n_landmarks: int, seed: int = 0) -> dict[str, dict[str, np.ndarray]]:
+    """How every photograph of ``render_landmarks(n_landmarks, seed)`` was taken.
+
+    Read from the generator's plan (no image is rendered), in the order of the
+    dataset's images (:meth:`Dataset.labels`: by landmark, then by view), so that row i
+    describes image i of its split.
+
+    Parameters
+    ----------
+    n_landmarks : int
+        Number of landmarks (>= 1), as given to :func:`render_landmarks`.
+    seed : int
+        Its seed.
+
+    Returns
+    -------
+    dict split -> dict of (N,) arrays for ``"references"`` and ``"queries"``:
+    ``label`` (int64), ``preset`` and ``condition`` (str), ``dx``, ``dy`` (pixels),
+    ``scale`` and ``roll`` (degrees) (float64).
+    """
+    n_landmarks = check_positive_int(n_landmarks, "n_landmarks")
+    seed = _check_seed(seed)
+    rows = {"references": [], "queries": []}
+    for lab in range(n_landmarks):
+        plan = _landmark_plan(seed, lab)
+        for split, out in rows.items():
+            out += [dict(v, label=lab, preset=plan["preset"]) for v in plan[split]]
+    kinds = {"label": np.int64, "preset": str, "condition": str, "dx": np.float64, "dy": np.float64,
+             "scale": np.float64, "roll": np.float64}
+    return {split: {key: np.array([v[key] for v in views], dtype=kind) for key, kind in kinds.items()}
+            for split, views in rows.items()}
+
+
 def _render_landmark(seed: int, lab: int, root: Path) -> tuple[int, int]:
     """Render landmark ``lab`` into ``root/references/<lab>`` and ``root/queries/<lab>``.
 
@@ -1224,10 +1257,11 @@ def render_landmarks(n_landmarks: int, seed: int = 0, root=None) -> Dataset:
             "image_size": list(IMAGE_SIZE),
             "places": n_landmarks,
             "images": counts,
-            "source": f"hopslite.world procedural landmarks v{GENERATOR_VERSION} "
-                      f"(landmark generator v{LANDMARK_VERSION}), seed {seed}",
+            "source": f"hopslite.data.world.render_landmarks, procedural landmarks (world generator "
+                      f"v{GENERATOR_VERSION}, landmark generator v{LANDMARK_VERSION}), seed {seed}",
             "license": "CC0-1.0 (generated)",
-            "generator": {"module": "hopslite.world", "version": GENERATOR_VERSION,
+            "generator": {"module": "hopslite.data.world", "function": "render_landmarks",
+                          "version": GENERATOR_VERSION,
                           "landmark_version": LANDMARK_VERSION, "n_landmarks": n_landmarks, "seed": seed, "key": key},
         })
     return Dataset(target)

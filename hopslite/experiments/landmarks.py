@@ -11,7 +11,12 @@ keeping every reference but projecting it to fewer dimensions at the same memory
 - :func:`landmark_signatures` bundles the references of each label;
 - :func:`landmark_recall` is Recall@1 by label (correct when the retrieved
   reference's label equals the query's);
-- :func:`compression_table` builds the comparison table.
+- :func:`compression_table` builds the comparison table;
+- :func:`equal_memory_comparison` gives its three headline rows (all references,
+  HOPS, equal-memory projection) for several variants of one collection, to vary one
+  factor at a time: :func:`first_per_label` (fewer references per landmark),
+  :func:`shares_query_condition` (the references taken under their query's
+  condition, to drop), :func:`centre_on_references` (remove what all landmarks share).
 """
 
 from __future__ import annotations
@@ -28,7 +33,8 @@ from ..metrics import recall_at_n
 from ..similarity import l2_normalize
 from .reduction import fit_pca, pca_project
 
-__all__ = ["landmark_signatures", "landmark_recall", "compression_table"]
+__all__ = ["landmark_signatures", "landmark_recall", "compression_table", "equal_memory_comparison",
+           "first_per_label", "shares_query_condition", "centre_on_references"]
 
 _MIB = 2.0**20
 
@@ -201,3 +207,133 @@ def compression_table(
                                          pca_project(queries, mean, comps), q_lab)],
                         basis=(projected_dim + 1) * d))
     return pd.DataFrame(rows).set_index("reference set")
+
+
+def first_per_label(labels, k: int) -> np.ndarray:
+    """Indices of the first ``k`` rows of every label, in row order.
+
+    Parameters
+    ----------
+    labels : array-like (N,) of int
+    k : int >= 1
+        Rows to keep per label; every label must have at least ``k``.
+
+    Returns
+    -------
+    (L * k,) int64 array of row indices, increasing.
+    """
+    y = check_labels(labels, "labels")
+    k = check_positive_int(k, "k")
+    unique, inverse, counts = np.unique(y, return_inverse=True, return_counts=True)
+    if unique.size == 0:
+        raise ValueError("labels is empty")
+    if counts.min() < k:
+        raise ValueError(f"label {unique[counts.argmin()]} has {counts.min()} rows; k = {k} needs at least {k}")
+    order = np.argsort(inverse, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    rank = np.empty_like(inverse)
+    rank[order] = np.arange(y.size) - np.repeat(starts, counts)
+    return np.flatnonzero(rank < k)
+
+
+def shares_query_condition(ref_labels, ref_conditions, query_labels, query_conditions) -> np.ndarray:
+    """Which references were taken under the condition of their landmark's query.
+
+    Parameters
+    ----------
+    ref_labels, ref_conditions : array-like (N,)
+        Landmark and condition (any comparable values, e.g. names) of every reference.
+    query_labels, query_conditions : array-like (Q,)
+        The same for the queries; a landmark with several queries counts a reference
+        when it shares the condition of any of them.
+
+    Returns
+    -------
+    (N,) bool array.
+    """
+    r_lab = check_labels(ref_labels, "ref_labels")
+    q_lab = check_labels(query_labels, "query_labels")
+    r_cond, q_cond = np.asarray(ref_conditions), np.asarray(query_conditions)
+    for name, cond, lab in (("ref_conditions", r_cond, r_lab), ("query_conditions", q_cond, q_lab)):
+        if cond.shape != lab.shape:
+            raise ValueError(f"{name} has shape {cond.shape}; expected {lab.shape} like its labels")
+    pairs = set(zip(q_lab.tolist(), q_cond.tolist()))
+    return np.array([(lab, c) in pairs for lab, c in zip(r_lab.tolist(), r_cond.tolist())], dtype=bool)
+
+
+def centre_on_references(ref_desc, query_desc) -> tuple[np.ndarray, np.ndarray]:
+    """Subtract the references' mean from references and queries, then L2-normalise.
+
+    The mean is fitted on the references only (a deployed system has not seen its
+    queries); it removes the component every landmark shares.
+
+    Parameters
+    ----------
+    ref_desc : array-like (N, D), N >= 2; query_desc : array-like (Q, D)
+
+    Returns
+    -------
+    references, queries : float32 arrays (N, D) and (Q, D) of unit rows.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 2 references, mismatched dimensions, or a row equal to the mean.
+    """
+    refs = check_matrix(ref_desc, "ref_desc")
+    queries = check_matrix(query_desc, "query_desc", n_cols=refs.shape[1])
+    if refs.shape[0] < 2:
+        raise ValueError(f"ref_desc must have >= 2 rows to centre on; got {refs.shape[0]}")
+    mean = refs.mean(axis=0, dtype=np.float64).astype(np.float32)
+    out = []
+    for name, x in (("ref_desc", refs), ("query_desc", queries)):
+        c = x - mean
+        if not np.all(np.any(c != 0, axis=1)):
+            raise ValueError(f"a row of {name} equals the references' mean; it has no direction once centred")
+        out.append(l2_normalize(c))
+    return out[0], out[1]
+
+
+def equal_memory_comparison(cases, *, seeds: Sequence[int] = (0, 1, 2), projected_dims=None):
+    """All references, HOPS and the equal-memory Gaussian projection, for several variants.
+
+    Parameters
+    ----------
+    cases : mapping name -> (ref_desc, ref_labels, query_desc, query_labels)
+        Variants of one collection (fewer references, other descriptors, ...).
+    seeds : sequence of int
+        Seeds of the Gaussian projections (mean over them).
+    projected_dims : mapping name -> int, optional
+        Projected dimension of a case; default the equal-memory one of
+        :func:`compression_table`, ``floor(D L / N)``.
+
+    Returns
+    -------
+    pandas.DataFrame indexed by case: ``references`` (N), ``landmarks`` (L, those with
+    at least one reference), ``per_landmark`` (N / L), ``dim`` (D), ``projected_dim``,
+    Recall@1 in % of ``all``, ``hops`` and ``projection``, and ``hops_minus_projection``.
+    """
+    pd = optional_import("pandas")
+    projected_dims = dict(projected_dims or {})
+    unknown = set(projected_dims) - set(cases)
+    if not cases:
+        raise ValueError("cases is empty; give at least one (ref_desc, ref_labels, query_desc, query_labels)")
+    if unknown:
+        raise ValueError(f"projected_dims names cases that do not exist: {sorted(unknown)}")
+    rows = {}
+    for name, case in cases.items():
+        if len(case) != 4:
+            raise ValueError(f"cases[{name!r}] has {len(case)} items; expected (ref_desc, ref_labels, "
+                             "query_desc, query_labels)")
+        t = compression_table(*case, seeds=seeds, projected_dim=projected_dims.get(name),
+                              one_per_landmark=False, pca=False)
+        proj = t.index[-1]
+        n, d = (int(v) for v in t.loc["all references", ["n_vectors", "dim"]])
+        n_lab = int(t.loc["HOPS, one per landmark", "n_vectors"])
+        rows[name] = {"references": n, "landmarks": n_lab, "per_landmark": n / n_lab, "dim": d,
+                      "projected_dim": int(t.loc[proj, "dim"]),
+                      "all": t.loc["all references", "recall@1"],
+                      "hops": t.loc["HOPS, one per landmark", "recall@1"],
+                      "projection": t.loc[proj, "recall@1"]}
+        rows[name]["hops_minus_projection"] = rows[name]["hops"] - rows[name]["projection"]
+    return pd.DataFrame.from_dict(rows, orient="index")

@@ -11,7 +11,8 @@ empty (a set is never its own query).
 - :data:`WIN_COUNTS`: the counts the captions of Tables 1-3 state (HOPS better than the
   best single reference; better than the other multi-reference methods);
 - :data:`SYNTHETIC`: Table 4 (SALAD on RobotCar, sunny and three augmentations of it);
-- :data:`LANDMARKS`: supplementary Table 8 (SALAD on Google Landmarks v2 micro);
+- :data:`LANDMARKS`: supplementary Table 8 (SALAD on Google Landmarks v2 micro; the
+  original references' dimension, printed 8488, is SALAD's 8448);
 - :data:`IDENTIFICATION`: supplementary Table 9 (SALAD, accuracy per query set);
 - :data:`AGGREGATION`: supplementary Table 10 (MixVPR on RobotCar, every aggregation rule).
 """
@@ -832,7 +833,7 @@ SYNTHETIC = {'sunny': {'dusk': 73.6, 'night': 70.5, 'overcast': 84.8, 'overcast2
  'pooling': {'dusk': 73.5, 'night': 69.4, 'overcast': 84.5, 'overcast2': 88.5, 'rain': 86.8},
  'hops': {'dusk': 76.1, 'night': 72.7, 'overcast': 84.2, 'overcast2': 88.8, 'rain': 87.7}}
 
-LANDMARKS = {'all references': {'references': 23294, 'dimensions': 8488, 'recall_at_1': 69.7},
+LANDMARKS = {'all references': {'references': 23294, 'dimensions': 8448, 'recall_at_1': 69.7},
  'hops': {'references': 3103, 'dimensions': 8448, 'recall_at_1': 65.8},
  'projection': {'references': 23294, 'dimensions': 1024, 'recall_at_1': 59.7}}
 
