@@ -182,3 +182,56 @@ def test_equal_memory_comparison_matches_compression_table(rng):
         landmarks.equal_memory_comparison({"bad": (refs, rl, q)})
     with pytest.raises(ValueError, match="empty"):
         landmarks.equal_memory_comparison({})
+
+
+def test_mean_cosines_match_the_pairwise_matrix(rng):
+    x = rng.standard_normal((12, 5)).astype(np.float32) + 1
+    labels = np.array([0, 0, 0, 1, 1, 2, 2, 2, 2, 3, 0, 1])
+    unit = x / np.linalg.norm(x, axis=1, keepdims=True)
+    cos = unit @ unit.T
+    same = (labels[:, None] == labels[None, :]) & ~np.eye(12, dtype=bool)
+    other = labels[:, None] != labels[None, :]
+    within, between = landmarks.mean_cosines(x, labels)
+    assert within == pytest.approx(cos[same].mean(), abs=1e-6)
+    assert between == pytest.approx(cos[other].mean(), abs=1e-6)
+    with pytest.raises(ValueError, match="two labels"):
+        landmarks.mean_cosines(x[:3], [0, 1, 2])
+
+
+def test_per_landmark_sweep_is_the_comparison_of_the_first_k(rng):
+    refs, rl, q, ql = _landmark_data(rng, n_labels=20)
+    sweep = landmarks.per_landmark_sweep(refs, rl, q, ql, [1, 3], seeds=[0])
+    assert list(sweep.index) == [1, 3] and sweep.index.name == "k"
+    assert sweep["per_landmark"].tolist() == [1, 3]
+    assert sweep.loc[1, "projected_dim"] == 64  # one vector per landmark: nothing to compress
+    assert sweep.loc[1, "hops"] == sweep.loc[1, "all"]  # one reference is its own signature
+    keep = landmarks.first_per_label(rl, 3)
+    direct = landmarks.equal_memory_comparison({"k": (refs[keep], rl[keep], q, ql)}, seeds=[0])
+    assert sweep.loc[3, "hops"] == direct.loc["k", "hops"]
+    assert sweep.loc[3, "projection"] == direct.loc["k", "projection"]
+    with pytest.raises(ValueError, match="needs at least 10"):
+        landmarks.per_landmark_sweep(refs, rl, q, ql, [10], seeds=[0])
+    with pytest.raises(ValueError, match="ks is empty"):
+        landmarks.per_landmark_sweep(refs, rl, q, ql, [], seeds=[0])
+
+
+def test_disagreement_factors_change_one_thing_per_row(rng):
+    refs, rl, q, ql = _landmark_data(rng, n_labels=20)
+    conditions = np.array(["dusk", "rain"])[np.arange(len(rl)) % 2]
+    q_cond = np.full(len(ql), "rain")
+    t = landmarks.disagreement_factors(refs, rl, q, ql, conditions, q_cond, paper_dim=32, seeds=[0])
+    assert list(t.index) == list(landmarks.FACTOR_ROWS)
+    assert t.loc["no near-duplicate", "references"] == (conditions == "dusk").sum()
+    assert t.loc["as rendered", "references"] == t.loc["centred", "references"] == len(rl)
+    assert t.loc["projected to the paper's dimension", "projected_dim"] == 32
+    assert t.loc["as rendered", "projected_dim"] == 64 * 20 // len(rl)
+    # the paper-dimension row only changes the projection
+    for col in ("all", "hops"):
+        assert t.loc["projected to the paper's dimension", col] == t.loc["as rendered", col]
+    # centring removes the shared offset of the data: the cosine across landmarks falls to about 0
+    shifted = landmarks.disagreement_factors(refs + 10, rl, q + 10, ql, conditions, q_cond, seeds=[0])
+    assert shifted.loc["as rendered", "between"] > 0.8
+    assert abs(shifted.loc["centred", "between"]) < 0.05
+    assert shifted.loc["centred", "within"] > shifted.loc["centred", "between"]
+    with pytest.raises(ValueError, match="nothing is left"):
+        landmarks.disagreement_factors(refs, rl, q, ql, np.full(len(rl), "rain"), q_cond, seeds=[0])

@@ -16,7 +16,10 @@ keeping every reference but projecting it to fewer dimensions at the same memory
   HOPS, equal-memory projection) for several variants of one collection, to vary one
   factor at a time: :func:`first_per_label` (fewer references per landmark),
   :func:`shares_query_condition` (the references taken under their query's
-  condition, to drop), :func:`centre_on_references` (remove what all landmarks share).
+  condition, to drop), :func:`centre_on_references` (remove what all landmarks share);
+  :func:`per_landmark_sweep` and :func:`disagreement_factors` are the two experiments
+  of the chapter's section on the paper's ranking, :func:`mean_cosines` their
+  measure of how alike references of one landmark and of different landmarks are.
 """
 
 from __future__ import annotations
@@ -34,7 +37,8 @@ from ..similarity import l2_normalize
 from .reduction import fit_pca, pca_project
 
 __all__ = ["landmark_signatures", "landmark_recall", "compression_table", "equal_memory_comparison",
-           "first_per_label", "shares_query_condition", "centre_on_references"]
+           "first_per_label", "shares_query_condition", "centre_on_references", "mean_cosines",
+           "per_landmark_sweep", "disagreement_factors"]
 
 _MIB = 2.0**20
 
@@ -337,3 +341,108 @@ def equal_memory_comparison(cases, *, seeds: Sequence[int] = (0, 1, 2), projecte
                       "projection": t.loc[proj, "recall@1"]}
         rows[name]["hops_minus_projection"] = rows[name]["hops"] - rows[name]["projection"]
     return pd.DataFrame.from_dict(rows, orient="index")
+
+
+def mean_cosines(descriptors, labels) -> tuple[float, float]:
+    """Mean cosine between two rows of one label, and between rows of different labels.
+
+    Computed from the label sums (no (N, N) matrix): for unit rows, the sum of the
+    cosines of all ordered pairs within label l is ``|sum_l|^2 - K_l``.
+
+    Parameters
+    ----------
+    descriptors : array-like (N, D); labels : array-like (N,) of int
+        At least one label with two rows, and two labels.
+
+    Returns
+    -------
+    (within, between) floats: means over the pairs of distinct rows.
+    """
+    x, y = _check_descriptors_labels(descriptors, labels, "descriptors")
+    x = l2_normalize(x).astype(np.float64)
+    unique, inverse, counts = np.unique(y, return_inverse=True, return_counts=True)
+    if unique.size < 2 or counts.max() < 2:
+        raise ValueError("mean_cosines needs two labels and a label with two rows; got "
+                         f"{unique.size} labels of at most {counts.max()} rows")
+    sums = np.zeros((unique.size, x.shape[1]))
+    np.add.at(sums, inverse, x)
+    n = x.shape[0]
+    same_pairs = float(np.sum(counts.astype(float) ** 2) - n)
+    within_total = float(np.sum(sums**2)) - n
+    all_total = float(np.sum(sums.sum(axis=0) ** 2)) - n
+    between_pairs = float(n) * n - n - same_pairs
+    return within_total / same_pairs, (all_total - within_total) / between_pairs
+
+
+def per_landmark_sweep(ref_desc, ref_labels, query_desc, query_labels, ks, *, seeds: Sequence[int] = (0, 1, 2)):
+    """:func:`equal_memory_comparison` with the first k references of every landmark, per k.
+
+    Parameters
+    ----------
+    ref_desc, ref_labels, query_desc, query_labels : as :func:`compression_table`
+    ks : sequence of int >= 1
+        References kept per landmark; every landmark must have at least ``max(ks)``.
+    seeds : seeds of the projections
+
+    Returns
+    -------
+    pandas.DataFrame indexed by k (the columns of :func:`equal_memory_comparison`).
+    """
+    refs, r_lab = _check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
+    ks = [check_positive_int(k, "ks[...]") for k in ks]
+    if not ks:
+        raise ValueError("ks is empty; give at least one number of references per landmark")
+    cases = {}
+    for k in ks:
+        keep = first_per_label(r_lab, k)
+        cases[k] = (refs[keep], r_lab[keep], query_desc, query_labels)
+    out = equal_memory_comparison(cases, seeds=seeds)
+    out.index.name = "k"
+    return out
+
+
+#: The rows of :func:`disagreement_factors`, each changing one thing of the collection.
+FACTOR_ROWS = {
+    "as rendered": "the collection as it is",
+    "no near-duplicate": "every reference taken under its landmark's query condition dropped",
+    "centred": "every descriptor centred on the references' mean, then L2-normalised",
+    "projected to the paper's dimension": "the projection keeps the paper's absolute dimension "
+                                          "(more memory than HOPS)",
+}
+
+
+def disagreement_factors(ref_desc, ref_labels, query_desc, query_labels, ref_conditions, query_conditions,
+                         *, paper_dim: int = 1024, seeds: Sequence[int] = (0, 1, 2)):
+    """All references, HOPS and the projection with one factor of the collection changed per row.
+
+    Parameters
+    ----------
+    ref_desc, ref_labels, query_desc, query_labels : as :func:`compression_table`
+    ref_conditions, query_conditions : array-like (N,) and (Q,)
+        The condition under which every reference and query was taken (for the
+        near-duplicate row, :func:`shares_query_condition`).
+    paper_dim : int
+        The projected dimension of the last row (the paper's 1024).
+    seeds : seeds of the projections
+
+    Returns
+    -------
+    pandas.DataFrame indexed by the keys of :data:`FACTOR_ROWS`: the columns of
+    :func:`equal_memory_comparison` and ``within``, ``between`` (:func:`mean_cosines`
+    of the references of the row).
+    """
+    refs, r_lab = _check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
+    queries, q_lab = _check_descriptors_labels(query_desc, query_labels, "query_desc")
+    keep = ~shares_query_condition(r_lab, ref_conditions, q_lab, query_conditions)
+    if not keep.any():
+        raise ValueError("every reference shares its query's condition; nothing is left to match")
+    c_refs, c_queries = centre_on_references(refs, queries)
+    cases = {"as rendered": (refs, r_lab, queries, q_lab),
+             "no near-duplicate": (refs[keep], r_lab[keep], queries, q_lab),
+             "centred": (c_refs, r_lab, c_queries, q_lab),
+             "projected to the paper's dimension": (refs, r_lab, queries, q_lab)}
+    out = equal_memory_comparison(cases, seeds=seeds,
+                                  projected_dims={"projected to the paper's dimension": paper_dim})
+    cos = [mean_cosines(case[0], case[1]) for case in cases.values()]
+    out["within"], out["between"] = [w for w, _ in cos], [b for _, b in cos]
+    return out
