@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import hopslite as hl
-from hopslite.experiments import landmarks
+from hopslite.experiments import landmarks, reduction, regimes
 from hopslite.experiments.landmarks import compression_table, landmark_recall, landmark_signatures
 from hopslite.experiments.reduction import fit_pca, pca_project
 
@@ -235,3 +235,20 @@ def test_disagreement_factors_change_one_thing_per_row(rng):
     assert shifted.loc["centred", "within"] > shifted.loc["centred", "between"]
     with pytest.raises(ValueError, match="nothing is left"):
         landmarks.disagreement_factors(refs, rl, q, ql, np.full(len(rl), "rain"), q_cond, seeds=[0])
+
+
+def test_native_dimension_sweep_pools_the_grid(rng):
+    refs, rl, q, ql = _landmark_data(rng, n_labels=20, dim=4 * 2 * 4)  # 4 channels on a 2 x 4 grid
+    t = landmarks.native_dimension_sweep(refs, rl, q, ql, (2, 4), [(2, 4), (1, 2), (1, 1)], seeds=[0])
+    assert list(t.index) == ["2 x 4", "1 x 2", "1 x 1"] and t.index.name == "grid"
+    assert t["dim"].tolist() == [32, 8, 4]
+    assert t["projected_dim"].tolist() == [max(1, d * 20 // len(rl)) for d in (32, 8, 4)]
+    assert (t["d_eff"] <= t["dim"]).all() and (t["d_eff"] >= 1).all()
+    pooled = reduction.pool_grid_cells(refs, (2, 4), (1, 2)), reduction.pool_grid_cells(q, (2, 4), (1, 2))
+    direct = landmarks.equal_memory_comparison({"p": (pooled[0], rl, pooled[1], ql)}, seeds=[0])
+    assert t.loc["1 x 2", "hops"] == direct.loc["p", "hops"] and t.loc["1 x 2", "all"] == direct.loc["p", "all"]
+    assert t.loc["1 x 2", "d_eff"] == pytest.approx(regimes.participation_ratio(pooled[0]))
+    with pytest.raises(ValueError, match="divide"):
+        landmarks.native_dimension_sweep(refs, rl, q, ql, (2, 4), [(3, 1)], seeds=[0])
+    with pytest.raises(ValueError, match="intos is empty"):
+        landmarks.native_dimension_sweep(refs, rl, q, ql, (2, 4), [], seeds=[0])

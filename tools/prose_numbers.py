@@ -43,7 +43,7 @@ DEFAULT_TEX = ROOT.parent / "shared" / "paper" / "hops-iccv2025.tex"  # as tools
 # Chapters (notebook stems) whose prose quotes no measured number by hand: --strict and
 # tests/outputs fail on them. Extend the tuple as chapters are converted.
 CONVERTED = ("scaling", "beyond", "hdc_basics", "vpr_retrieval", "synthetic", "identification",
-             "hops", "hops_regimes", "findings")
+             "hops", "hops_regimes", "findings", "landmarks", "projection")
 
 # Numbers that are neither outputs nor the paper's, and are explained: section numbers,
 # parameters fixed before anything is run, constants. Each entry is (chapter stem, or
@@ -57,6 +57,11 @@ EXPLAINED = {
     ("synthetic", r"about\s+\d+\.\d+\s+stops|\*gamma\*\s+of\s+\d+\.\d+|\\sqrt\{30\}\s+\\approx\s+\d+\.\d+"):
         "the darkening's exposure in stops, its tone gamma and the Poisson SNR at white: the "
         "augmentation parameters, fixed before any result was computed",
+    ("landmarks", r"zoom\s+\d+\.\d+\s+to\s+\d+\.\d+(?:\s+or\s+\d+\.\d+\s+to\s+\d+\.\d+)?"):
+        "the landmark generator's zoom ranges (of every view now, of the queries of its earlier "
+        "version): parameters of the generator, fixed before anything was run",
+    ("landmarks", r"offsets\s+of\s+\d+\.\d+\s+to\s+\d+\.\d+\s+of\s+a\s+view"):
+        "the horizontal offsets of the earlier generator's queries, a parameter of that generator",
 }
 
 # A paragraph that says its numbers are the paper's.

@@ -17,7 +17,8 @@ keeping every reference but projecting it to fewer dimensions at the same memory
   factor at a time: :func:`first_per_label` (fewer references per landmark),
   :func:`shares_query_condition` (the references taken under their query's
   condition, to drop), :func:`centre_on_references` (remove what all landmarks share);
-  :func:`per_landmark_sweep` and :func:`disagreement_factors` are the two experiments
+  :func:`per_landmark_sweep`, :func:`disagreement_factors` and
+  :func:`native_dimension_sweep` are the experiments
   of the chapter's section on the paper's ranking, :func:`mean_cosines` their
   measure of how alike references of one landmark and of different landmarks are.
 """
@@ -34,11 +35,11 @@ from ..hdc import PlaceSignatures, gaussian_projection, project
 from ..maps import SingleReference
 from ..metrics import recall_at_n
 from ..similarity import l2_normalize
-from .reduction import fit_pca, pca_project
+from .reduction import fit_pca, pca_project, pool_grid_cells
 
 __all__ = ["landmark_signatures", "landmark_recall", "compression_table", "equal_memory_comparison",
            "first_per_label", "shares_query_condition", "centre_on_references", "mean_cosines",
-           "per_landmark_sweep", "disagreement_factors"]
+           "per_landmark_sweep", "disagreement_factors", "native_dimension_sweep"]
 
 _MIB = 2.0**20
 
@@ -364,8 +365,8 @@ def mean_cosines(descriptors, labels) -> tuple[float, float]:
     if unique.size < 2 or counts.max() < 2:
         raise ValueError("mean_cosines needs two labels and a label with two rows; got "
                          f"{unique.size} labels of at most {counts.max()} rows")
-    sums = np.zeros((unique.size, x.shape[1]))
-    np.add.at(sums, inverse, x)
+    order = np.argsort(inverse, kind="stable")
+    sums = np.add.reduceat(x[order], np.concatenate([[0], np.cumsum(counts)[:-1]]), axis=0)
     n = x.shape[0]
     same_pairs = float(np.sum(counts.astype(float) ** 2) - n)
     within_total = float(np.sum(sums**2)) - n
@@ -445,4 +446,40 @@ def disagreement_factors(ref_desc, ref_labels, query_desc, query_labels, ref_con
                                   projected_dims={"projected to the paper's dimension": paper_dim})
     cos = [mean_cosines(case[0], case[1]) for case in cases.values()]
     out["within"], out["between"] = [w for w, _ in cos], [b for _, b in cos]
+    return out
+
+
+def native_dimension_sweep(ref_desc, ref_labels, query_desc, query_labels, grid: tuple[int, int], intos,
+                           *, seeds: Sequence[int] = (0, 1, 2)):
+    """:func:`equal_memory_comparison` of one grid feature pooled to coarser grids.
+
+    Parameters
+    ----------
+    ref_desc, ref_labels, query_desc, query_labels : as :func:`compression_table`
+        Grid descriptors (:func:`hopslite.experiments.reduction.pool_grid_cells`).
+    grid : (rows, columns) of the descriptors' grid, e.g. ``(4, 8)``
+    intos : sequence of (rows, columns)
+        Coarser grids to pool into (``grid`` itself for the descriptor as it is).
+    seeds : seeds of the projections
+
+    Returns
+    -------
+    pandas.DataFrame indexed by the grid (``"4 x 8"``, ...): the columns of
+    :func:`equal_memory_comparison` and ``d_eff``, the participation ratio of the
+    pooled references (:func:`hopslite.experiments.regimes.participation_ratio`).
+    """
+    from .regimes import participation_ratio  # regimes imports the maps, not landmarks
+
+    intos = [tuple(i) for i in intos]
+    if not intos:
+        raise ValueError("intos is empty; give at least one grid to pool into")
+    refs = check_matrix(ref_desc, "ref_desc")
+    queries = check_matrix(query_desc, "query_desc", n_cols=refs.shape[1])
+    cases = {}
+    for into in intos:
+        cases[f"{into[0]} x {into[1]}"] = (pool_grid_cells(refs, grid, into), ref_labels,
+                                           pool_grid_cells(queries, grid, into), query_labels)
+    out = equal_memory_comparison(cases, seeds=seeds)
+    out["d_eff"] = [participation_ratio(case[0]) for case in cases.values()]
+    out.index.name = "grid"
     return out
