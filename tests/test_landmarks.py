@@ -252,3 +252,18 @@ def test_native_dimension_sweep_pools_the_grid(rng):
         landmarks.native_dimension_sweep(refs, rl, q, ql, (2, 4), [(3, 1)], seeds=[0])
     with pytest.raises(ValueError, match="intos is empty"):
         landmarks.native_dimension_sweep(refs, rl, q, ql, (2, 4), [], seeds=[0])
+
+
+def test_margin_effects_are_relative_to_the_collection_as_it_is():
+    import pandas as pd
+
+    factors = pd.DataFrame({"hops_minus_projection": [-4.0, 1.0, -6.0, 9.0]},
+                           index=list(landmarks.FACTOR_ROWS))
+    native = pd.DataFrame({"hops_minus_projection": [-4.5, -1.0], "dim": [2560, 640]}, index=["4 x 8", "2 x 4"])
+    t = landmarks.margin_effects(factors, native)
+    assert list(t.index) == ["no near-duplicate", "pooled to 2 x 4 (640 D)", "centred"]  # largest effect first
+    assert t["margin"].tolist() == [1.0, -1.0, -6.0]
+    assert t["effect"].tolist() == [5.0, 3.0, -2.0]
+    assert list(landmarks.margin_effects(factors).index) == ["no near-duplicate", "centred"]
+    with pytest.raises(ValueError, match="native must be"):
+        landmarks.margin_effects(factors, native.iloc[:0])

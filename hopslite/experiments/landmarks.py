@@ -39,7 +39,7 @@ from .reduction import fit_pca, pca_project, pool_grid_cells
 
 __all__ = ["landmark_signatures", "landmark_recall", "compression_table", "equal_memory_comparison",
            "first_per_label", "shares_query_condition", "centre_on_references", "mean_cosines",
-           "per_landmark_sweep", "disagreement_factors", "native_dimension_sweep"]
+           "per_landmark_sweep", "disagreement_factors", "native_dimension_sweep", "margin_effects"]
 
 _MIB = 2.0**20
 
@@ -483,3 +483,38 @@ def native_dimension_sweep(ref_desc, ref_labels, query_desc, query_labels, grid:
     out["d_eff"] = [participation_ratio(case[0]) for case in cases.values()]
     out.index.name = "grid"
     return out
+
+
+def margin_effects(factors, native=None):
+    """How much each change of the collection moves HOPS's margin over the projection.
+
+    Parameters
+    ----------
+    factors : DataFrame from :func:`disagreement_factors`
+        Its first row is the collection as it is; the equal-memory rows are compared
+        (the row that projects to the paper's dimension is left out: it does not keep
+        the memory equal).
+    native : DataFrame from :func:`native_dimension_sweep`, optional
+        Its first row must be the descriptor as it is; every other grid is a change.
+
+    Returns
+    -------
+    pandas.DataFrame indexed by change, sorted by ``effect`` (largest first):
+    ``margin`` (HOPS minus projection, points) and ``effect`` (margin minus the
+    margin of the collection as it is).
+    """
+    pd = optional_import("pandas")
+    for name, frame in (("factors", factors), ("native", native)):
+        if frame is not None and (len(frame) == 0 or "hops_minus_projection" not in frame):
+            raise ValueError(f"{name} must be a non-empty table with a hops_minus_projection column")
+    base = float(factors["hops_minus_projection"].iloc[0])
+    margins = {}
+    for name in factors.index[1:]:
+        if name != "projected to the paper's dimension":
+            margins[name] = float(factors.loc[name, "hops_minus_projection"])
+    if native is not None:
+        for name in native.index[1:]:
+            margins[f"pooled to {name} ({int(native.loc[name, 'dim'])} D)"] = \
+                float(native.loc[name, "hops_minus_projection"])
+    out = pd.DataFrame({"margin": margins}).assign(effect=lambda t: t["margin"] - base)
+    return out.sort_values("effect", ascending=False)
