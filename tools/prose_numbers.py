@@ -62,6 +62,13 @@ EXPLAINED = {
         "version): parameters of the generator, fixed before anything was run",
     ("landmarks", r"offsets\s+of\s+\d+\.\d+\s+to\s+\d+\.\d+\s+of\s+a\s+view"):
         "the horizontal offsets of the earlier generator's queries, a parameter of that generator",
+    ("projection", r"factors\s+of\s+2\s+\(\d+\.\d+\s+at\s+the\s+top\)"):
+        "the coarse grid's top step, 2560 / 1024: a parameter of the sweep, fixed before it is run",
+    ("projection", r"possible\s+answers\s+would\s+be\s+[\d.,\s]+and\s+\d+\.\d+\s+%"):
+        "the reductions 1 - o / 2560 that the coarse grid's dimensions can give: set by the grid, "
+        "fixed before anything is run",
+    ("projection", r"\$2\^\{1/16\}\$,\s+about\s+\d+\.\d+\s+%"):
+        "2^(1/16) - 1, the fine grid's step (16 dimensions per factor of 2): a constant",
 }
 
 # A paragraph that says its numbers are the paper's.
