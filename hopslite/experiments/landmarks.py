@@ -11,7 +11,16 @@ keeping every reference but projecting it to fewer dimensions at the same memory
 - :func:`landmark_signatures` bundles the references of each label;
 - :func:`landmark_recall` is Recall@1 by label (correct when the retrieved
   reference's label equals the query's);
-- :func:`compression_table` builds the comparison table.
+- :func:`compression_table` builds the comparison table;
+- :func:`equal_memory_comparison` gives its three headline rows (all references,
+  HOPS, equal-memory projection) for several variants of one collection, to vary one
+  factor at a time: :func:`first_per_label` (fewer references per landmark),
+  :func:`shares_query_condition` (the references taken under their query's
+  condition, to drop), :func:`centre_on_references` (remove what all landmarks share);
+  :func:`per_landmark_sweep`, :func:`disagreement_factors` and
+  :func:`native_dimension_sweep` are the experiments
+  of the chapter's section on the paper's ranking, :func:`mean_cosines` their
+  measure of how alike references of one landmark and of different landmarks are.
 """
 
 from __future__ import annotations
@@ -26,9 +35,11 @@ from ..hdc import PlaceSignatures, gaussian_projection, project
 from ..maps import SingleReference
 from ..metrics import recall_at_n
 from ..similarity import l2_normalize
-from .reduction import fit_pca, pca_project
+from .reduction import fit_pca, pca_project, pool_grid_cells
 
-__all__ = ["landmark_signatures", "landmark_recall", "compression_table"]
+__all__ = ["landmark_signatures", "landmark_recall", "compression_table", "equal_memory_comparison",
+           "first_per_label", "shares_query_condition", "centre_on_references", "mean_cosines",
+           "per_landmark_sweep", "disagreement_factors", "native_dimension_sweep", "margin_effects"]
 
 _MIB = 2.0**20
 
@@ -201,3 +212,309 @@ def compression_table(
                                          pca_project(queries, mean, comps), q_lab)],
                         basis=(projected_dim + 1) * d))
     return pd.DataFrame(rows).set_index("reference set")
+
+
+def first_per_label(labels, k: int) -> np.ndarray:
+    """Indices of the first ``k`` rows of every label, in row order.
+
+    Parameters
+    ----------
+    labels : array-like (N,) of int
+    k : int >= 1
+        Rows to keep per label; every label must have at least ``k``.
+
+    Returns
+    -------
+    (L * k,) int64 array of row indices, increasing.
+    """
+    y = check_labels(labels, "labels")
+    k = check_positive_int(k, "k")
+    unique, inverse, counts = np.unique(y, return_inverse=True, return_counts=True)
+    if unique.size == 0:
+        raise ValueError("labels is empty")
+    if counts.min() < k:
+        raise ValueError(f"label {unique[counts.argmin()]} has {counts.min()} rows; k = {k} needs at least {k}")
+    order = np.argsort(inverse, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    rank = np.empty_like(inverse)
+    rank[order] = np.arange(y.size) - np.repeat(starts, counts)
+    return np.flatnonzero(rank < k)
+
+
+def shares_query_condition(ref_labels, ref_conditions, query_labels, query_conditions) -> np.ndarray:
+    """Which references were taken under the condition of their landmark's query.
+
+    Parameters
+    ----------
+    ref_labels, ref_conditions : array-like (N,)
+        Landmark and condition (any comparable values, e.g. names) of every reference.
+    query_labels, query_conditions : array-like (Q,)
+        The same for the queries; a landmark with several queries counts a reference
+        when it shares the condition of any of them.
+
+    Returns
+    -------
+    (N,) bool array.
+    """
+    r_lab = check_labels(ref_labels, "ref_labels")
+    q_lab = check_labels(query_labels, "query_labels")
+    r_cond, q_cond = np.asarray(ref_conditions), np.asarray(query_conditions)
+    for name, cond, lab in (("ref_conditions", r_cond, r_lab), ("query_conditions", q_cond, q_lab)):
+        if cond.shape != lab.shape:
+            raise ValueError(f"{name} has shape {cond.shape}; expected {lab.shape} like its labels")
+    pairs = set(zip(q_lab.tolist(), q_cond.tolist()))
+    return np.array([(lab, c) in pairs for lab, c in zip(r_lab.tolist(), r_cond.tolist())], dtype=bool)
+
+
+def centre_on_references(ref_desc, query_desc) -> tuple[np.ndarray, np.ndarray]:
+    """Subtract the references' mean from references and queries, then L2-normalise.
+
+    The mean is fitted on the references only (a deployed system has not seen its
+    queries); it removes the component every landmark shares.
+
+    Parameters
+    ----------
+    ref_desc : array-like (N, D), N >= 2; query_desc : array-like (Q, D)
+
+    Returns
+    -------
+    references, queries : float32 arrays (N, D) and (Q, D) of unit rows.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 2 references, mismatched dimensions, or a row equal to the mean.
+    """
+    refs = check_matrix(ref_desc, "ref_desc")
+    queries = check_matrix(query_desc, "query_desc", n_cols=refs.shape[1])
+    if refs.shape[0] < 2:
+        raise ValueError(f"ref_desc must have >= 2 rows to centre on; got {refs.shape[0]}")
+    mean = refs.mean(axis=0, dtype=np.float64).astype(np.float32)
+    out = []
+    for name, x in (("ref_desc", refs), ("query_desc", queries)):
+        c = x - mean
+        if not np.all(np.any(c != 0, axis=1)):
+            raise ValueError(f"a row of {name} equals the references' mean; it has no direction once centred")
+        out.append(l2_normalize(c))
+    return out[0], out[1]
+
+
+def equal_memory_comparison(cases, *, seeds: Sequence[int] = (0, 1, 2), projected_dims=None):
+    """All references, HOPS and the equal-memory Gaussian projection, for several variants.
+
+    Parameters
+    ----------
+    cases : mapping name -> (ref_desc, ref_labels, query_desc, query_labels)
+        Variants of one collection (fewer references, other descriptors, ...).
+    seeds : sequence of int
+        Seeds of the Gaussian projections (mean over them).
+    projected_dims : mapping name -> int, optional
+        Projected dimension of a case; default the equal-memory one of
+        :func:`compression_table`, ``floor(D L / N)``.
+
+    Returns
+    -------
+    pandas.DataFrame indexed by case: ``references`` (N), ``landmarks`` (L, those with
+    at least one reference), ``per_landmark`` (N / L), ``dim`` (D), ``projected_dim``,
+    Recall@1 in % of ``all``, ``hops`` and ``projection``, and ``hops_minus_projection``.
+    """
+    pd = optional_import("pandas")
+    projected_dims = dict(projected_dims or {})
+    unknown = set(projected_dims) - set(cases)
+    if not cases:
+        raise ValueError("cases is empty; give at least one (ref_desc, ref_labels, query_desc, query_labels)")
+    if unknown:
+        raise ValueError(f"projected_dims names cases that do not exist: {sorted(unknown)}")
+    rows = {}
+    for name, case in cases.items():
+        if len(case) != 4:
+            raise ValueError(f"cases[{name!r}] has {len(case)} items; expected (ref_desc, ref_labels, "
+                             "query_desc, query_labels)")
+        t = compression_table(*case, seeds=seeds, projected_dim=projected_dims.get(name),
+                              one_per_landmark=False, pca=False)
+        proj = t.index[-1]
+        n, d = (int(v) for v in t.loc["all references", ["n_vectors", "dim"]])
+        n_lab = int(t.loc["HOPS, one per landmark", "n_vectors"])
+        rows[name] = {"references": n, "landmarks": n_lab, "per_landmark": n / n_lab, "dim": d,
+                      "projected_dim": int(t.loc[proj, "dim"]),
+                      "all": t.loc["all references", "recall@1"],
+                      "hops": t.loc["HOPS, one per landmark", "recall@1"],
+                      "projection": t.loc[proj, "recall@1"]}
+        rows[name]["hops_minus_projection"] = rows[name]["hops"] - rows[name]["projection"]
+    return pd.DataFrame.from_dict(rows, orient="index")
+
+
+def mean_cosines(descriptors, labels) -> tuple[float, float]:
+    """Mean cosine between two rows of one label, and between rows of different labels.
+
+    Computed from the label sums (no (N, N) matrix): for unit rows, the sum of the
+    cosines of all ordered pairs within label l is ``|sum_l|^2 - K_l``.
+
+    Parameters
+    ----------
+    descriptors : array-like (N, D); labels : array-like (N,) of int
+        At least one label with two rows, and two labels.
+
+    Returns
+    -------
+    (within, between) floats: means over the pairs of distinct rows.
+    """
+    x, y = _check_descriptors_labels(descriptors, labels, "descriptors")
+    x = l2_normalize(x).astype(np.float64)
+    unique, inverse, counts = np.unique(y, return_inverse=True, return_counts=True)
+    if unique.size < 2 or counts.max() < 2:
+        raise ValueError("mean_cosines needs two labels and a label with two rows; got "
+                         f"{unique.size} labels of at most {counts.max()} rows")
+    order = np.argsort(inverse, kind="stable")
+    sums = np.add.reduceat(x[order], np.concatenate([[0], np.cumsum(counts)[:-1]]), axis=0)
+    n = x.shape[0]
+    same_pairs = float(np.sum(counts.astype(float) ** 2) - n)
+    within_total = float(np.sum(sums**2)) - n
+    all_total = float(np.sum(sums.sum(axis=0) ** 2)) - n
+    between_pairs = float(n) * n - n - same_pairs
+    return within_total / same_pairs, (all_total - within_total) / between_pairs
+
+
+def per_landmark_sweep(ref_desc, ref_labels, query_desc, query_labels, ks, *, seeds: Sequence[int] = (0, 1, 2)):
+    """:func:`equal_memory_comparison` with the first k references of every landmark, per k.
+
+    Parameters
+    ----------
+    ref_desc, ref_labels, query_desc, query_labels : as :func:`compression_table`
+    ks : sequence of int >= 1
+        References kept per landmark; every landmark must have at least ``max(ks)``.
+    seeds : seeds of the projections
+
+    Returns
+    -------
+    pandas.DataFrame indexed by k (the columns of :func:`equal_memory_comparison`).
+    """
+    refs, r_lab = _check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
+    ks = [check_positive_int(k, "ks[...]") for k in ks]
+    if not ks:
+        raise ValueError("ks is empty; give at least one number of references per landmark")
+    cases = {}
+    for k in ks:
+        keep = first_per_label(r_lab, k)
+        cases[k] = (refs[keep], r_lab[keep], query_desc, query_labels)
+    out = equal_memory_comparison(cases, seeds=seeds)
+    out.index.name = "k"
+    return out
+
+
+#: The rows of :func:`disagreement_factors`, each changing one thing of the collection.
+FACTOR_ROWS = {
+    "as rendered": "the collection as it is",
+    "no near-duplicate": "every reference taken under its landmark's query condition dropped",
+    "centred": "every descriptor centred on the references' mean, then L2-normalised",
+    "projected to the paper's dimension": "the projection keeps the paper's absolute dimension "
+                                          "(more memory than HOPS)",
+}
+
+
+def disagreement_factors(ref_desc, ref_labels, query_desc, query_labels, ref_conditions, query_conditions,
+                         *, paper_dim: int = 1024, seeds: Sequence[int] = (0, 1, 2)):
+    """All references, HOPS and the projection with one factor of the collection changed per row.
+
+    Parameters
+    ----------
+    ref_desc, ref_labels, query_desc, query_labels : as :func:`compression_table`
+    ref_conditions, query_conditions : array-like (N,) and (Q,)
+        The condition under which every reference and query was taken (for the
+        near-duplicate row, :func:`shares_query_condition`).
+    paper_dim : int
+        The projected dimension of the last row (the paper's 1024).
+    seeds : seeds of the projections
+
+    Returns
+    -------
+    pandas.DataFrame indexed by the keys of :data:`FACTOR_ROWS`: the columns of
+    :func:`equal_memory_comparison` and ``within``, ``between`` (:func:`mean_cosines`
+    of the references of the row).
+    """
+    refs, r_lab = _check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
+    queries, q_lab = _check_descriptors_labels(query_desc, query_labels, "query_desc")
+    keep = ~shares_query_condition(r_lab, ref_conditions, q_lab, query_conditions)
+    if not keep.any():
+        raise ValueError("every reference shares its query's condition; nothing is left to match")
+    c_refs, c_queries = centre_on_references(refs, queries)
+    cases = {"as rendered": (refs, r_lab, queries, q_lab),
+             "no near-duplicate": (refs[keep], r_lab[keep], queries, q_lab),
+             "centred": (c_refs, r_lab, c_queries, q_lab),
+             "projected to the paper's dimension": (refs, r_lab, queries, q_lab)}
+    out = equal_memory_comparison(cases, seeds=seeds,
+                                  projected_dims={"projected to the paper's dimension": paper_dim})
+    cos = [mean_cosines(case[0], case[1]) for case in cases.values()]
+    out["within"], out["between"] = [w for w, _ in cos], [b for _, b in cos]
+    return out
+
+
+def native_dimension_sweep(ref_desc, ref_labels, query_desc, query_labels, grid: tuple[int, int], intos,
+                           *, seeds: Sequence[int] = (0, 1, 2)):
+    """:func:`equal_memory_comparison` of one grid feature pooled to coarser grids.
+
+    Parameters
+    ----------
+    ref_desc, ref_labels, query_desc, query_labels : as :func:`compression_table`
+        Grid descriptors (:func:`hopslite.experiments.reduction.pool_grid_cells`).
+    grid : (rows, columns) of the descriptors' grid, e.g. ``(4, 8)``
+    intos : sequence of (rows, columns)
+        Coarser grids to pool into (``grid`` itself for the descriptor as it is).
+    seeds : seeds of the projections
+
+    Returns
+    -------
+    pandas.DataFrame indexed by the grid (``"4 x 8"``, ...): the columns of
+    :func:`equal_memory_comparison` and ``d_eff``, the participation ratio of the
+    pooled references (:func:`hopslite.experiments.regimes.participation_ratio`).
+    """
+    from .regimes import participation_ratio  # regimes imports the maps, not landmarks
+
+    intos = [tuple(i) for i in intos]
+    if not intos:
+        raise ValueError("intos is empty; give at least one grid to pool into")
+    refs = check_matrix(ref_desc, "ref_desc")
+    queries = check_matrix(query_desc, "query_desc", n_cols=refs.shape[1])
+    cases = {}
+    for into in intos:
+        cases[f"{into[0]} x {into[1]}"] = (pool_grid_cells(refs, grid, into), ref_labels,
+                                           pool_grid_cells(queries, grid, into), query_labels)
+    out = equal_memory_comparison(cases, seeds=seeds)
+    out["d_eff"] = [participation_ratio(case[0]) for case in cases.values()]
+    out.index.name = "grid"
+    return out
+
+
+def margin_effects(factors, native=None):
+    """How much each change of the collection moves HOPS's margin over the projection.
+
+    Parameters
+    ----------
+    factors : DataFrame from :func:`disagreement_factors`
+        Its first row is the collection as it is; the equal-memory rows are compared
+        (the row that projects to the paper's dimension is left out: it does not keep
+        the memory equal).
+    native : DataFrame from :func:`native_dimension_sweep`, optional
+        Its first row must be the descriptor as it is; every other grid is a change.
+
+    Returns
+    -------
+    pandas.DataFrame indexed by change, sorted by ``effect`` (largest first):
+    ``margin`` (HOPS minus projection, points) and ``effect`` (margin minus the
+    margin of the collection as it is).
+    """
+    pd = optional_import("pandas")
+    for name, frame in (("factors", factors), ("native", native)):
+        if frame is not None and (len(frame) == 0 or "hops_minus_projection" not in frame):
+            raise ValueError(f"{name} must be a non-empty table with a hops_minus_projection column")
+    base = float(factors["hops_minus_projection"].iloc[0])
+    margins = {}
+    for name in factors.index[1:]:
+        if name != "projected to the paper's dimension":
+            margins[name] = float(factors.loc[name, "hops_minus_projection"])
+    if native is not None:
+        for name in native.index[1:]:
+            margins[f"pooled to {name} ({int(native.loc[name, 'dim'])} D)"] = \
+                float(native.loc[name, "hops_minus_projection"])
+    out = pd.DataFrame({"margin": margins}).assign(effect=lambda t: t["margin"] - base)
+    return out.sort_values("effect", ascending=False)
