@@ -55,10 +55,11 @@ def test_intro_table_names_every_enforced_symbol():
             assert atom in shown, f"the intro's notation table does not show {sym.symbol}"
 
 
-def test_intro_table_uses_no_forbidden_alternative():
+def test_intro_uses_no_forbidden_alternative():
     text = (BOOK / "intro.md").read_text(encoding="utf-8")
-    section = text.split("## Notation", 1)[1].split("\n## ", 1)[0]
-    for math in notation.markdown_math(section):
+    maths = notation.markdown_math(text)
+    assert len(maths) > len(notation.NOTATION)
+    for math in maths:
         assert not notation.violations_in_math(math), math
 
 
