@@ -13,10 +13,6 @@ import notation  # noqa: E402
 
 BOOK = REPO_ROOT / "book"
 
-# Chapters whose owners apply the notation table in their own branches: applied by
-# their owners in session 6. The coordinator empties this set when the branches merge.
-NOT_YET_APPLIED = frozenset({"hops", "scaling", "synthetic", "landmarks"})
-
 CHAPTERS = sorted(p.stem for p in BOOK.glob("*.ipynb"))
 
 
@@ -36,16 +32,12 @@ def _code(cid, text):
             "outputs": [], "execution_count": None}
 
 
-@pytest.mark.parametrize("chapter", [c for c in CHAPTERS if c not in NOT_YET_APPLIED])
+@pytest.mark.parametrize("chapter", CHAPTERS)
 def test_chapter_uses_the_notation(chapter):
     found = notation.chapter_violations(BOOK / f"{chapter}.ipynb")
     assert not found, "\n".join(
         f"cell {cid}: {bad} in ${' '.join(math.split())[:80]}$ (use {use})"
         for cid, math, bad, use in found)
-
-
-def test_allow_list_names_chapters():
-    assert NOT_YET_APPLIED <= set(CHAPTERS)
 
 
 def test_intro_table_names_every_enforced_symbol():
