@@ -703,6 +703,17 @@ def _load(path: Path, n: int | None) -> np.ndarray | None:
     return load_npy_entry(path, n_rows=n)  # a bad entry is a miss, with a warning
 
 
+def _describe_once(path: Path, n_images: int | None, compute) -> np.ndarray:
+    """The entry at ``path`` after a miss: computed by ``compute()`` and saved, unless
+    another process wrote it while this one waited for the entry's lock."""
+    with entry_lock(path):
+        cached = _load(path, n_images)
+        if cached is not None:
+            return cached
+        out = compute()
+        save_npy_atomic(path, out)
+    return out
+
 def describe(
     images,
     extractor="default",
@@ -746,13 +757,7 @@ def describe(
     cached = _load(path, len(imgs))
     if cached is not None:
         return cached
-    with entry_lock(path):  # another process may be describing the same images
-        cached = _load(path, len(imgs))
-        if cached is not None:
-            return cached
-        out = _call(extractor, imgs, batch_size, progress)
-        save_npy_atomic(path, out)
-    return out
+    return _describe_once(path, len(imgs), lambda: _call(extractor, imgs, batch_size, progress))
 
 
 def describe_cached(
@@ -796,12 +801,8 @@ def describe_cached(
     cached = _load(path, None)
     if cached is not None:
         return cached
-    with entry_lock(path):  # another process may be describing the same images
-        cached = _load(path, None)
-        if cached is not None:
-            return cached
-        if callable(images) and not isinstance(images, np.ndarray):
-            images = images()
-        out = _call(extractor, images, batch_size, progress)
-        save_npy_atomic(path, out)
-    return out
+    def compute():
+        source = images() if callable(images) and not isinstance(images, np.ndarray) else images
+        return _call(extractor, source, batch_size, progress)
+
+    return _describe_once(path, None, compute)

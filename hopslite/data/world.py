@@ -1047,6 +1047,15 @@ def _render_traverse(scene: _Scene, cond_name: str, cond: dict, seed: int, folde
         _write_image(folder / f"{i:0{width}d}.jpg", img)
 
 
+def _render_once(target: Path, render) -> Dataset:
+    """The dataset at ``target``, rendered by ``render()`` unless it is there already or
+    another process rendered it while this one waited for the entry's lock."""
+    if not (target / "dataset.json").is_file():
+        with entry_lock(target):
+            if not (target / "dataset.json").is_file():
+                render()
+    return Dataset(target)
+
 def render_world(preset: str, n_places: int, seed: int = 0, root=None) -> Dataset:
     """Render (or reuse) a procedural route of ``n_places`` places under every condition.
 
@@ -1082,12 +1091,7 @@ def render_world(preset: str, n_places: int, seed: int = 0, root=None) -> Datase
                       {k: v for k, v in spec.items() if k != "params"},
                       {c: spec["params"][c] for c in spec["conditions"]})
     target = _target(root, name, key)
-    if (target / "dataset.json").is_file():
-        return Dataset(target)
-    with entry_lock(target):  # another process may be rendering the same world
-        if not (target / "dataset.json").is_file():
-            _render_world_into(target, preset, n_places, seed, key)
-    return Dataset(target)
+    return _render_once(target, lambda: _render_world_into(target, preset, n_places, seed, key))
 
 
 def _render_world_into(target: Path, preset: str, n_places: int, seed: int, key: str) -> None:
@@ -1251,12 +1255,7 @@ def render_landmarks(n_landmarks: int, seed: int = 0, root=None) -> Dataset:
     key = content_key("landmarks", GENERATOR_VERSION, LANDMARK_VERSION, n_landmarks, seed, IMAGE_SIZE,
                       {p: PRESETS[p]["params"] for p in PRESETS})
     target = _target(root, name, key)
-    if (target / "dataset.json").is_file():
-        return Dataset(target)
-    with entry_lock(target):  # another process may be rendering the same landmarks
-        if not (target / "dataset.json").is_file():
-            _render_landmarks_into(target, n_landmarks, seed, key)
-    return Dataset(target)
+    return _render_once(target, lambda: _render_landmarks_into(target, n_landmarks, seed, key))
 
 
 def _render_landmarks_into(target: Path, n_landmarks: int, seed: int, key: str) -> None:
