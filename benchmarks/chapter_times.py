@@ -58,22 +58,22 @@ def run_chapter(path: Path, cache: Path | None, timeout: int = 1800) -> float:
             os.environ["HOPSLITE_CACHE"] = env_before
 
 
-def user_cache() -> Path:
-    """The cache folder the environment names (``$HOPSLITE_CACHE`` or ``~/.cache/hopslite``)."""
-    return Path(os.environ.get("HOPSLITE_CACHE") or Path.home() / ".cache" / "hopslite")
-
-
 def merge_cache(source: Path, target: Path) -> int:
-    """Copy every file of ``source`` that ``target`` lacks, atomically; return the count."""
+    """Copy every file of ``source`` that ``target`` lacks, atomically; return the count.
+
+    A folder's ``dataset.json`` (what marks a rendered dataset complete) is copied after
+    the folder's images.
+    """
+    from hopslite.data.cache import atomic_path
+
     copied = 0
-    for path in sorted(p for p in source.rglob("*") if p.is_file()):
+    files = sorted((p for p in source.rglob("*") if p.is_file()), key=lambda p: (p.name == "dataset.json", p))
+    for path in files:
         dest = target / path.relative_to(source)
         if dest.exists():
             continue
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        partial = dest.with_name(f".{dest.name}.{os.getpid()}.partial")
-        shutil.copy2(path, partial)
-        os.replace(partial, dest)
+        with atomic_path(dest) as partial:
+            shutil.copy2(path, partial)
         copied += 1
     return copied
 
@@ -105,7 +105,9 @@ def main(argv=None) -> dict:
                 row["cold"] = run_chapter(path, cold)
                 row["warm"] = run_chapter(path, cold)
                 if args.keep_cache:
-                    merge_cache(cold, user_cache())
+                    from hopslite.data.cache import cache_dir
+
+                    merge_cache(cold, cache_dir())
             finally:
                 shutil.rmtree(cold, ignore_errors=True)
         times[path.stem] = row
