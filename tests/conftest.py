@@ -34,12 +34,12 @@ def _private_cache(tmp_path_factory, monkeypatch):
 # worker's queue to an idle one. With an empty cache the first chapter that needs the
 # seed-0 worlds renders and describes them (minutes), and the landmarks chapter renders
 # its own landmark set (minutes), so the two start at once, one per worker: the first
-# half opens with the FIRST_WORKER chapters (longest first: hops also renders the
-# worlds of seeds 1 and 2), the second with the SECOND_WORKER chapters (no seed-0
+# half opens with the FIRST_WORKER chapters (longest first: hops_fusion also renders
+# the worlds of seeds 1 and 2), the second with the SECOND_WORKER chapters (no seed-0
 # world), and the unit tests fill both halves. A chapter named in neither list runs
 # after the first worker's chapters, in collection order. Without xdist (one process)
 # the same order just runs the long chapters first.
-FIRST_WORKER = ("hops", "beyond", "projection", "synthetic", "identification", "scaling",
+FIRST_WORKER = ("hops_fusion", "hops", "beyond", "projection", "synthetic", "identification", "scaling",
                 "hops_regimes", "vpr_retrieval", "findings")
 SECOND_WORKER = ("landmarks", "hdc_basics")
 
