@@ -25,6 +25,7 @@ import numpy as np
 from .._optional import optional_import
 from .._validation import check_condition_sets, check_matrix, check_tolerance
 from ..maps import HOPS
+from ..metrics import recall_at_n
 from ..similarity import cosine_similarity
 from .regimes import margins
 
@@ -81,8 +82,8 @@ def _split(references, queries, original, *, shared: bool):
 
 def _recall(scores: np.ndarray, tolerance: int) -> float:
     """Recall@1 (%) of (Q, M) scores, query i = place i; ties to the lower index, as the maps."""
-    best = np.argmax(scores, axis=1)
-    return float(100.0 * np.mean(np.abs(best - np.arange(scores.shape[0])) <= tolerance))
+    ranked = np.argmax(scores, axis=1)[:, None]
+    return 100.0 * recall_at_n(ranked, np.arange(scores.shape[0]), n=1, tolerance=tolerance)[1]
 
 
 def fusion_subsets(references: Mapping[str, np.ndarray], queries: Mapping[str, np.ndarray],
