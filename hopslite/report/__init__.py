@@ -9,11 +9,14 @@ Nothing here computes a result; computing modules never import this package.
   Markdown, LaTeX or a pandas Styler (:func:`to_markdown`, :func:`to_latex`,
   :func:`styled`), with its marks (best single underlined, best multi bold);
 - :mod:`~hopslite.report.markdown`: :func:`pipe_table`, the Markdown table writer;
-- :mod:`~hopslite.report.plotting`: the book's matplotlib style, colours and plots.
+- :mod:`~hopslite.report.plotting`: the book's matplotlib style, colours and plots;
+- :mod:`~hopslite.report.prose`: the words around a sentence's numbers (``listed``,
+  ``span``, ``plural``, ``signed``, ``count_of``, ``compare``).
 """
 
+from . import prose
 from .markdown import pipe_table
 from .markup import NumberedTable, table
 from .multi_reference import markdown_cells, styled, to_latex, to_markdown
 
-__all__ = ["NumberedTable", "table", "pipe_table", "styled", "to_markdown", "to_latex", "markdown_cells"]
+__all__ = ["prose", "NumberedTable", "table", "pipe_table", "styled", "to_markdown", "to_latex", "markdown_cells"]
