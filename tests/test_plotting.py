@@ -118,3 +118,30 @@ def test_figures_shown_in_ipython_are_checked(monkeypatch):
         warnings.simplefilter("error")
         png.lookup_by_type(Figure)(fig)
     plt.close(fig)
+
+
+def test_inline_figures_are_shown_at_twice_the_pixel_density(monkeypatch):
+    """The inline backend's PNG renderer is replaced by IPython's retina one: twice the
+    pixels, the displayed size (half of them) in the output's metadata, still checked."""
+    import base64
+    import struct
+    import types
+    from functools import partial
+
+    import IPython
+    import matplotlib.pyplot as plt
+    from IPython.core.formatters import PNGFormatter
+    from IPython.core.pylabtools import print_figure
+    from matplotlib.figure import Figure
+
+    fig, ax = plt.subplots(figsize=(4, 2))
+    png = PNGFormatter()
+    png.for_type(Figure, partial(print_figure, fmt="png", base64=True, bbox_inches="tight"))
+    shell = types.SimpleNamespace(display_formatter=types.SimpleNamespace(formatters={"image/png": png}))
+    monkeypatch.setattr(IPython, "get_ipython", lambda: shell)
+    use_book_style()
+    data, meta = png.lookup_by_type(Figure)(fig)
+    width, height = struct.unpack(">II", base64.b64decode(data)[16:24])
+    assert (meta["width"], meta["height"]) == (width // 2, height // 2)
+    assert 340 <= meta["width"] <= 420  # about 4 in at the style's 100 dpi, tightly cropped
+    plt.close(fig)

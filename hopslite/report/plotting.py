@@ -86,7 +86,9 @@ class IllegibleFigureWarning(UserWarning):
 def use_book_style() -> None:
     """Apply the book's matplotlib style (call once in a chapter's setup cell).
 
-    In IPython it also checks every figure it shows (see :func:`illegible_text`).
+    In IPython it also shows figures as PNG at twice their pixel density (sharp on any
+    screen, at the same displayed size) and checks every figure it shows (see
+    :func:`illegible_text`).
     """
     mpl = optional_import("matplotlib")
 
@@ -126,6 +128,23 @@ def illegible_text(fig, *, column_px: float = COLUMN_PX, min_px: float = MIN_TEX
     return sorted(set(found), key=lambda item: item[1])
 
 
+def _at_twice_the_density(render):
+    """The inline backend's PNG renderer of figures, at twice the pixels (IPython's retina).
+
+    The PNG carries its displayed size (half its pixels) in the output's metadata, so a
+    figure takes the same room in a notebook and in the book and stays sharp when zoomed
+    or on a dense screen. Any other renderer is returned unchanged.
+    """
+    from functools import partial
+
+    from IPython.core.pylabtools import print_figure, retina_figure
+
+    keywords = dict(getattr(render, "keywords", None) or {})
+    if getattr(render, "func", None) is not print_figure or keywords.pop("fmt", None) != "png":
+        return render
+    return partial(retina_figure, *getattr(render, "args", ()), **keywords)
+
+
 def _check_figures_on_display() -> None:
     """Wrap IPython's PNG formatter of figures so that every figure shown is checked."""
     try:
@@ -145,6 +164,7 @@ def _check_figures_on_display() -> None:
         return
     if getattr(original, "_hopslite_checked", False):
         return
+    original = _at_twice_the_density(original)
 
     def checked(fig, *args, **kwargs):
         small = illegible_text(fig)
