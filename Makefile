@@ -1,9 +1,12 @@
 # Quick start targets. Each creates the environment (.venv) when it is missing.
 #   make book   build the book (HTML in _build/html/index.html)
-#   make test   unit tests + every chapter executed with nbmake + the HTML built with -W
-#   make bench  the top_k performance benchmark (needs ~6 GiB RAM and a few minutes)
+#   make test   lint, unit tests, every chapter executed with nbmake, the HTML built with -W
+#   make unit   the unit tests only (tests/, without executing the chapters)
+#   make lint   ruff: lint rules and formatting of the package, tools, tests and chapters
+#   make bench  the top_k performance benchmark (needs ~6 GiB RAM)
+#   make performance  docs/performance.md from the benchmarks' results (benchmarks/results/)
 #   make student  copies of the chapters without their solutions, in student/
-#   make mutation  mutation testing of the core modules (mutmut; ~45 min on 2 shared cores)
+#   make mutation  mutation testing of the core modules (mutmut; docs/mutation.md)
 #   make cache  render the book's worlds and describe their images once (before a class)
 #   make env    only create the environment
 
@@ -15,12 +18,12 @@ STAMP  := $(VENV)/.hopslite-installed
 # No progress bars in the built book (hopslite's bars stay on in Jupyter).
 export HOPSLITE_PROGRESS ?= 0
 
-# The real data beside the repository, when present (CI has it); see docs/data_layout.md.
+# The real data beside the repository, when present; see docs/data_layout.md.
 ifneq ($(wildcard ../shared/data),)
 export HOPSLITE_DATA ?= $(abspath ../shared/data)
 endif
 
-.PHONY: env book test unit bench cache student mutation clean
+.PHONY: env book test unit lint bench performance cache student mutation clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -38,8 +41,14 @@ book: $(STAMP)
 unit: $(STAMP)
 	$(PY) -m pytest tests
 
-# Unit tests and every chapter (executed once, by nbmake, in a staged copy of the
-# book), then a scan of the executed outputs for debris (warnings, paths, progress
+# One style (configuration in pyproject.toml [tool.ruff]); `ruff check --fix .` and
+# `ruff format .` apply it.
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+# The lint, then unit tests and every chapter (executed once, by nbmake, in a staged
+# copy of the book), then a scan of the executed outputs for debris (warnings, paths, progress
 # bars), then the HTML of that executed copy built with warnings as errors, then
 # checks of the built HTML (links, images; pages and equations in headless chromium
 # when it is installed). The first pytest runs on $(WORKERS) workers (pytest-xdist,
@@ -49,7 +58,7 @@ unit: $(STAMP)
 # chapters and the built HTML, so they run after those exist, not beside the chapters.
 WORKERS ?= 2
 
-test: $(STAMP)
+test: lint
 	rm -rf _test_book
 	$(PY) tools/stage_book.py _test_book
 	$(PY) -m pytest -n $(WORKERS) --dist worksteal tests $$(cat _test_book/chapters.txt) --ignore=tests/outputs --ignore=tests/html --nbmake --nbmake-timeout=1800 --overwrite --durations=15
@@ -58,7 +67,11 @@ test: $(STAMP)
 	HOPSLITE_BUILT_HTML=$(CURDIR)/_test_book/_build/html $(PY) -m pytest tests/html
 
 bench: $(STAMP)
-	$(PY) benchmarks/bench_top_k.py
+	$(PY) benchmarks/bench_top_k.py --json
+
+# docs/performance.md, rendered from the JSON results the benchmarks write with --json.
+performance: $(STAMP)
+	$(PY) tools/performance_page.py
 
 # Every world, landmark render, descriptor and augmentation the chapters use, once,
 # into ~/.cache/hopslite (or $$HOPSLITE_CACHE), with a progress bar.
