@@ -11,13 +11,14 @@ data, so a loaded machine slows both sides alike:
 - image loading (real data only, ``$HOPSLITE_DATA`` with ``nordland-mini``):
   ``Dataset.images`` for both conditions against reading the same files' bytes.
 
-Usage: python benchmarks/bench_timings.py [--images 6700] [--places 800] [--conditions 7]
+Usage: python benchmarks/bench_timings.py [--images 6700] [--places 800] [--conditions 7] [--json [PATH]]
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -25,6 +26,9 @@ from pathlib import Path
 import numpy as np
 
 import hopslite as hl
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _results  # noqa: E402
 
 
 #: Every method of the multi-reference table.
@@ -79,6 +83,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--images", type=int, default=6700)
     parser.add_argument("--places", type=int, default=800)
     parser.add_argument("--conditions", type=int, default=7)
+    _results.add_json_argument(parser)
     args = parser.parse_args(argv)
     times = {}
     times.update(bench_cache(args.images))
@@ -99,6 +104,20 @@ def main(argv=None) -> dict:
         print("image loading: skipped (no nordland-mini under $HOPSLITE_DATA)")
     for name, ratio in ratios.items():
         print(f"{name}: {ratio:.3f}")
+    _results.write(
+        args.json, benchmark="bench_timings", title="Timings the tests do not assert, as ratios",
+        script="bench_timings.py", argv=argv,
+        description="Each ratio is against a baseline measured in the same process on the same "
+                    "data: a descriptor-cache hit against the miss that filled it (PatchNorm), the "
+                    "multi-reference table against the bare similarity matrices it needs, and "
+                    "reading nordland-mini through the loader against reading its bytes.",
+        settings={"images (cache)": args.images, "places (table)": args.places,
+                  "conditions (table)": args.conditions,
+                  "image loading": "nordland-mini" if images else "skipped (no nordland-mini)"},
+        tables=[{"caption": "Seconds", "columns": ["measurement", "s"],
+                 "rows": [[name, round(s, 4)] for name, s in times.items()]},
+                {"caption": "Ratios", "columns": ["ratio", "value"],
+                 "rows": [[name, round(r, 4)] for name, r in ratios.items()]}])
     return {"times": times, "ratios": ratios}
 
 

@@ -13,19 +13,30 @@ Extra peak memory is measured with tracemalloc (NumPy reports its allocations to
 as the peak above what was allocated before the call.
 
 Usage: python benchmarks/bench_top_k.py [--queries 20000] [--refs 20000] [--dim 4096] [--k 1]
+       python benchmarks/bench_top_k.py --quick      # Q = M = 4,000: a minute, not a quarter hour
+       add --json [PATH] to write benchmarks/results/bench_top_k.json
 """
 
 from __future__ import annotations
 
 import argparse
 import gc
+import sys
 import time
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 
 import hopslite as hl
 from hopslite.similarity import DEFAULT_BLOCK_BYTES, block_rows
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _results  # noqa: E402
+
+#: --quick: a size that runs in about a minute on two cores (the ratios, not the seconds,
+#: are what carries over to the full size).
+QUICK = {"queries": 4_000, "refs": 4_000}
 
 
 def timed(fn, repeats: int):
@@ -54,7 +65,12 @@ def main(argv=None) -> dict:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--skip-baseline", action="store_true", help="skip the full-matrix argsort")
     p.add_argument("--skip-faiss", action="store_true", help="skip faiss even when installed")
+    p.add_argument("--quick", action="store_true",
+                   help=f"Q = {QUICK['queries']:,}, M = {QUICK['refs']:,} (overrides --queries and --refs)")
+    _results.add_json_argument(p)
     args = p.parse_args(argv)
+    if args.quick:
+        args.queries, args.refs = QUICK["queries"], QUICK["refs"]
 
     rng = np.random.default_rng(args.seed)
     refs = rng.standard_normal((args.refs, args.dim), dtype=np.float32)
@@ -118,6 +134,21 @@ def main(argv=None) -> dict:
     for name, value in ratios.items():
         print(f"{name:<32}{value:>8.2f}   goal {goals[name]}")
     print(f"{'top_k extra peak memory (MiB)':<32}{peaks['top_k'] / 2**20:>8.0f}   goal < 1024")
+    _results.write(
+        args.json, benchmark="bench_top_k", title="hopslite.top_k against the alternatives",
+        script="bench_top_k.py", argv=argv,
+        description="Exact top-k search on random float32 descriptors, in one process on the "
+                    "same data: the bare matrix products top_k needs (the BLAS limit), top_k "
+                    "itself, the full distance matrix and argsort of the paper authors' "
+                    "evaluation, and faiss IndexFlatIP when faiss-cpu is installed. Extra peak "
+                    "memory is traced with tracemalloc (faiss's own buffers are not traced).",
+        settings={"queries Q": args.queries, "references M": args.refs, "dimensions D": args.dim,
+                  "k": args.k, "best of": args.repeats, "size": "quick" if args.quick else "as given"},
+        tables=[{"caption": "Seconds and extra peak memory",
+                 "columns": ["method", "s", "extra peak (MiB)"],
+                 "rows": [[name, round(t, 3), round(peaks[name] / 2**20, 1)] for name, t in times.items()]},
+                {"caption": "Ratios", "columns": ["ratio", "value", "goal"],
+                 "rows": [[name, round(value, 3), goals[name]] for name, value in ratios.items()]}])
     return {"times": times, "peaks": peaks, "ratios": ratios}
 
 

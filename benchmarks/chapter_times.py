@@ -7,6 +7,7 @@ Usage (from the repository root)::
     .venv/bin/python benchmarks/chapter_times.py --warm-only        # against the current cache
     .venv/bin/python -m hopslite publish-cache /tmp/pub                # a filled cache, published
     .venv/bin/python benchmarks/chapter_times.py --mirror /tmp/pub     # cold, fetching from it
+    .venv/bin/python benchmarks/chapter_times.py --json    # also benchmarks/results/chapter_times.json
 
 A chapter is executed the way Jupyter runs it (a fresh kernel, ``nbclient``, working
 folder ``book/``), once with ``HOPSLITE_CACHE`` set to a new empty folder (what a
@@ -23,7 +24,10 @@ run and executes each chapter once, cold, with ``HOPSLITE_CACHE_URL`` pointing a
 (what a student on Colab waits for when the book's Pages site serves the cache), and
 prints the megabytes the chapter downloaded beside its seconds; the other runs unset
 ``HOPSLITE_CACHE_URL``, so that cold stays cold. The printed load average says how busy
-the machine was; chapters are timed one after the other, never in parallel.
+the machine was; chapters are timed one after the other, never in parallel. ``--json``
+writes the seconds to ``benchmarks/results/chapter_times.json`` (``chapter_times_warm``
+with ``--warm-only``, ``chapter_times_mirror`` with ``--mirror``) for
+``tools/performance_page.py``.
 """
 
 from __future__ import annotations
@@ -38,6 +42,22 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+import _results  # noqa: E402
+
+#: What each run mode measures: the result file's suffix and its description.
+MODES = {
+    "cold": ("", "Each chapter executed alone in a fresh kernel, first in its own empty cache "
+                 "(computing every world and descriptor it needs), then warm on what that run "
+                 "filled."),
+    "warm": ("_warm", "Each chapter executed alone in a fresh kernel against the filled cache "
+                      "of the environment (e.g. after `make cache`)."),
+    "mirror": ("_mirror", "Each chapter executed alone in a fresh kernel in its own empty cache, "
+                          "with HOPSLITE_CACHE_URL pointing at a loopback server of a published "
+                          "cache: a cache miss downloads the entry instead of computing it. Over "
+                          "a real link add the megabytes divided by the bandwidth."),
+}
 
 
 def chapters(book: Path) -> list[Path]:
@@ -148,6 +168,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--mirror", type=Path, metavar="DIR",
                         help="serve the published cache DIR on loopback and run each chapter cold "
                              "with HOPSLITE_CACHE_URL pointing at it; print the MB downloaded")
+    _results.add_json_argument(parser)
     args = parser.parse_args(argv)
     if args.mirror is not None and not (args.mirror / "manifest.json").is_file():
         parser.error(f"--mirror {args.mirror}: no manifest.json there (python -m hopslite publish-cache DIR)")
@@ -160,6 +181,7 @@ def main(argv=None) -> dict:
     selected = [found[n] for n in (args.names or sorted(found))]
 
     times: dict[str, dict[str, float]] = {}
+    start = time.perf_counter()
     print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at the start; "
           f"HOPSLITE_DATA={os.environ.get('HOPSLITE_DATA', '(unset)')}", flush=True)
     with contextlib.ExitStack() as stack:
@@ -188,6 +210,21 @@ def main(argv=None) -> dict:
             print(f"{path.stem:16s} " + "  ".join(f"{v:6.1f} MB downloaded" if k == "MB" else f"{k} {v:6.1f} s"
                                                   for k, v in row.items())
                   + f"  (load {os.getloadavg()[0]:.1f})", flush=True)
+    mode = "mirror" if args.mirror is not None else "warm" if args.warm_only else "cold"
+    columns = {"cold": "cold (s)", "warm": "warm (s)", "mirror": "published cache (s)",
+               "MB": "downloaded (MB)"}
+    keys = list(next(iter(times.values()), {}))
+    suffix, description = MODES[mode]
+    _results.write(
+        args.json, benchmark="chapter_times" + suffix, script="chapter_times.py", argv=argv,
+        title={"cold": "Chapter times, cold and warm", "warm": "Chapter times, warm cache",
+               "mirror": "Chapter times with the published cache"}[mode],
+        description=description,
+        settings={"chapters": len(times), "real data (HOPSLITE_DATA)": "HOPSLITE_DATA" in os.environ,
+                  "wall time of the whole run (s)": round(time.perf_counter() - start, 1)},
+        tables=[{"caption": "Seconds per chapter, each executed alone",
+                 "columns": ["chapter", *(columns[k] for k in keys)],
+                 "rows": [[name, *(round(row[k], 1) for k in keys)] for name, row in times.items()]}])
     return times
 
 

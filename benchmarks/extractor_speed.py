@@ -4,6 +4,7 @@ Usage (from the repository root)::
 
     .venv/bin/python benchmarks/extractor_speed.py            # 512 images, best of 3
     .venv/bin/python benchmarks/extractor_speed.py --images 128 --repeats 1
+    .venv/bin/python benchmarks/extractor_speed.py --json   # also benchmarks/results/extractor_speed.json
 
 Everything runs in one process on the same images (the first ``--images`` frames of
 nordland-mini's summer traverse when ``$HOPSLITE_DATA`` has it, else random 160x120
@@ -37,6 +38,9 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+import _results  # noqa: E402
 
 from hopslite.data import features  # noqa: E402
 
@@ -80,6 +84,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--images", type=int, default=512)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--batch-size", type=int, default=64)
+    _results.add_json_argument(parser)
     args = parser.parse_args(argv)
     import torch
 
@@ -127,6 +132,20 @@ def main(argv=None) -> dict:
     base = rates["bare forward, reference, 2 thread(s)"]
     print(f"describe / bare reference forward (2 threads): {rates['describe (hopslite, default settings)'] / base:.2f}")
     print(f"largest relative difference fused vs reference descriptors: {rel:.1e}")
+    _results.write(
+        args.json, benchmark="extractor_speed", title=__doc__.splitlines()[0].rstrip("."),
+        script="extractor_speed.py", argv=argv,
+        description="Everything in one process on the same images; `describe` includes "
+                    "validation, resizing and pooling, the bare forward passes only the network "
+                    "(reference: the published EfficientNet-Lite0; fused: batch norms folded into "
+                    "the convolutions, what the extractor runs).",
+        settings={"images": source, "batch size": args.batch_size, "best of": args.repeats},
+        tables=[{"caption": "Images per second (higher is faster)",
+                 "columns": ["configuration", "images/s"],
+                 "rows": [[name, round(rate, 1)] for name, rate in rates.items()]}],
+        notes=[f"describe / bare reference forward (2 threads): "
+               f"{rates['describe (hopslite, default settings)'] / base:.2f}",
+               f"largest relative difference, fused against reference descriptors: {rel:.1e}"])
     return {"rates": rates, "relative_difference": rel}
 
 
