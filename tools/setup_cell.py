@@ -35,7 +35,7 @@ TAG = "remove-cell"
 
 
 #: Files besides the chapters that may name the repository (globs below the root).
-URL_FILES = ("README.md", "docs/**/*.md", "binder/*", ".github/**/*.yml", "book/*.md", "_config.yml")
+URL_FILES = ("README.md", "CITATION.cff", "docs/**/*.md", "binder/*", ".github/**/*.yml", "book/*.md", "_config.yml")
 #: Addresses of a GitHub repository: github.com/O/R, O.github.io/R (Pages),
 #: mybinder.org/v2/gh/O/R (Binder), colab.research.google.com/github/O/R (Colab).
 _REPO_ADDRESS = re.compile(
