@@ -42,10 +42,16 @@ sphinx:
     - sphinx_togglebutton
     - sphinxcontrib.bibtex
     - sphinx-mathjax-offline  # MathJax served from _static: equations render offline
+    # The appendix (book/api/): the API reference, from the package's NumPy-style docstrings.
+    - sphinx.ext.autodoc
+    - sphinx.ext.napoleon
   # book/_ext/bib_labels.py: the pybtex style "author_year", whose bibliography labels
   # ("Malone et al., 2025") match the author-year citations in the text.
+  # book/_ext/numpy_returns.py: a Returns section written as a sentence over several
+  # lines stays a sentence in the API reference (napoleon would split it into values).
   local_extensions:
     bib_labels: book/_ext
+    numpy_returns: book/_ext
   config:
     bibtex_bibfiles: ["book/references.bib"]
     bibtex_reference_style: author_year
@@ -62,6 +68,13 @@ sphinx:
     # {table} directive, numbered): the book renders the Markdown, parsed as MyST.
     nb_mime_priority_overrides: [["*", "text/markdown", 1]]
     nb_render_markdown_format: myst
+    # The API reference: members in source order, signatures without type hints (the
+    # docstrings give types and shapes), constants without their (long) values.
+    autodoc_member_order: bysource
+    autodoc_typehints: none
+    autodoc_default_options: {"no-value": true}
+    napoleon_google_docstring: false
+    napoleon_custom_sections: ["Return value", "Yielded value"]  # book/_ext/numpy_returns.py
 
 # The book's public home. Launch buttons (Colab, Binder) open the chapters from it, and
 # every chapter's first code cell installs hopslite from it when it is missing there.

@@ -30,3 +30,11 @@ parts:
   - caption: Back matter
     chapters:
       - file: book/references
+  - caption: Appendix
+    chapters:
+      - file: book/api/index
+        sections:
+          - file: book/api/core
+          - file: book/api/data
+          - file: book/api/experiments
+          - file: book/api/report

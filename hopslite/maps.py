@@ -9,14 +9,14 @@ not change it) and has the same interface:
   float32 descriptors) and ``dot_products_per_query`` (D-dimensional dot products
   one query costs).
 
-=========================  ===============  =================  ====================
+=========================  ===============  ==================  ====================
 map                        stored vectors   dot products/query  paper
-=========================  ===============  =================  ====================
+=========================  ===============  ==================  ====================
 SingleReference            M                M                   one reference set
 HOPS                       M                M                   eq. 2
 Pooling                    K * M            K * M               eq. 4
 DistanceMatrixAggregation  K * M            K * M               eqs. 5-6 (mean)
-=========================  ===============  =================  ====================
+=========================  ===============  ==================  ====================
 """
 
 from __future__ import annotations

@@ -70,9 +70,9 @@ def random_cosine_std(dim) -> np.ndarray:
 
 
 def cosine_tail_bound(dim, eps) -> np.ndarray:
-    """Upper bound on P(|cos| >= eps) for two independent uniform directions in R^n.
+    """Upper bound on ``P(|cos| >= eps)`` for two independent uniform directions in R^n.
 
-    The concentration of measure on the sphere gives P(|c| >= eps) <= 2 exp(-n eps^2 / 2)
+    The concentration of measure on the sphere gives ``P(|c| >= eps) <= 2 exp(-n eps^2 / 2)``
     (e.g. Vershynin, High-Dimensional Probability, 2018, section 5.1; the bound is
     loose by a constant but has the right exponent).
 
@@ -365,13 +365,13 @@ def signature_nonmember_cosine(n_bundled, dim, mean_share, mean_alignment=1.0) -
     The signature is S = sum_j x_j = N mu + Z over N members; the query is
     ``q = mu_q + z_q`` with its own independent deviation, where ``mu_q`` has the same
     norm and cosine ``c`` (``mean_alignment``) with ``mu`` (c = 1: the query comes
-    from the bundled dataset). Then
+    from the bundled dataset). Then::
 
         <q, S> = N rho c + N <z_q, mu> + <mu_q, Z> + <z_q, Z>,   ||S||^2 ~ N^2 rho + N (1 - rho),
 
     and, to first order in the fluctuations (of the numerator and of both norms,
     ||q||^2 = 1 + 2 <mu_q, z_q> + (||z_q||^2 - (1 - rho)) included; L^2 = N^2 rho +
-    N (1 - rho), A = N^2 rho / L^2, the share of ||S||^2 that the mean carries),
+    N (1 - rho), A = N^2 rho / L^2, the share of ||S||^2 that the mean carries)::
 
         E[cos] = N rho c / L,
         n Var[cos] = [N^2 rho (1 - rho)(1 - 2 rho c^2 + rho^2 c^2)
