@@ -17,7 +17,7 @@ Usage::
 The worlds of generator v11 were fitted on seed 1 (the calibration seed); the book
 uses seed 0, so the RMSE printed for seed 0 is the held-out check. What was predicted
 for the multi-reference methods before they were computed on the fitted worlds is in
-``benchmarks/predictions.md``.
+``docs/preregistration/worlds.md``.
 
 ``auto`` uses ``hopslite.data.features.describe`` (the bundled default descriptor) when it
 imports, else a stand-in: greyscale images resized to 32x24, normalised per 8x8 patch
