@@ -1,4 +1,4 @@
-"""Timings that used to be wall-clock asserts in the tests, as ratios from one run.
+"""Timings the tests do not assert (no test asserts a wall-clock time), as ratios from one run.
 
 Each figure is a ratio against a baseline measured in the same process on the same
 data, so a loaded machine slows both sides alike:

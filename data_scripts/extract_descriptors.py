@@ -163,7 +163,7 @@ def list_images(dataset_dir: Path) -> dict[str, list[Path]]:
             f"python -m data_scripts.get_dataset {dataset_dir.name} first"
         )
     try:
-        from hopslite.data.datasets import load_dataset  # written by another helper
+        from hopslite.data.datasets import load_dataset
     except ImportError:
         load_dataset = None
     if load_dataset is not None:
@@ -255,7 +255,7 @@ def _hub_describe(model, paths, method, size, batch_size, device, progress):
 
 def _bundled_describe(dataset_dir: Path, condition: str, paths, extractor="default"):
     """``hopslite.data.features.describe`` on the condition's images (as the loader decodes them)."""
-    from hopslite.data.features import describe  # written by another helper
+    from hopslite.data.features import describe
 
     try:
         from hopslite.data.datasets import load_dataset

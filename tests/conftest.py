@@ -12,7 +12,7 @@ settings.register_profile("ci", max_examples=40, deadline=None, derandomize=True
 settings.load_profile("ci")
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-#: ../shared/data beside the repository (CI has it; a user's machine may not).
+#: ../shared/data beside the repository, when present (real data; most machines have none).
 SHARED_DATA = REPO_ROOT.parent / "shared" / "data"
 
 

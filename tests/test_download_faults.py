@@ -1,4 +1,4 @@
-"""Fault injection for data_scripts downloads and extraction (issue 12).
+"""Fault injection for data_scripts downloads and extraction.
 
 A loopback HTTP server (127.0.0.1, port 0, stopped by the fixture; a stalled answer
 waits at most a few seconds) misbehaves on purpose: a body cut short of its

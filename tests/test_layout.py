@@ -146,7 +146,7 @@ def test_code_lines_skip_docstrings_comments_and_blank_lines():
 
 
 def test_the_core_is_small():
-    # The method, readable in one sitting: about 1,100 lines of code or fewer (issue 10).
+    # The method, readable in one sitting: about 1,100 lines of code or fewer.
     # Docstrings with shapes and examples come on top (about as many lines again).
     code = sum(_code_lines(path.read_text()) for name, path in _modules().items() if name in CORE)
     assert code < 1100, code

@@ -1,4 +1,4 @@
-"""One notation across the chapters (issue #13): ``tools/notation.py`` on the sources."""
+"""One notation across the chapters: ``tools/notation.py`` on the sources."""
 
 import json
 import sys

@@ -1,4 +1,4 @@
-"""Property tests of the public core (issue 12), with hypothesis.
+"""Property tests of the public core, with hypothesis.
 
 For arbitrary finite inputs of any magnitude (rows scaled by 2**-140 to 2**140 in
 float64, up to the dtype's range otherwise) and any real dtype, every function either

@@ -1,4 +1,4 @@
-"""Adversarial inputs (issue 12): no silent wrong answer, a clear error otherwise.
+"""Adversarial inputs: no silent wrong answer, a clear error otherwise.
 
 Each test here failed before the fix it guards: extreme magnitudes, unchecked
 ``dtype=``, negative or wrapped indices, the maps' copy policy, error messages that did

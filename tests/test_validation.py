@@ -92,7 +92,7 @@ def test_finite_fast_path_still_locates_bad_values_and_survives_overflow():
 
 
 def test_rows_too_small_to_square_are_rescaled_not_rejected():
-    # a tiny row is not a zero row: cosine arithmetic rescales it exactly (issue 12)
+    # a tiny row is not a zero row: cosine arithmetic rescales it exactly
     x = check_matrix([[1e-30, 0.0], [1, 1]], "x", nonzero_rows=True, scaled=True)
     np.testing.assert_array_equal(x[1], [1, 1])
     assert 0.5 <= x[0, 0] < 1 and x[0, 1] == 0

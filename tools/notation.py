@@ -1,6 +1,6 @@
 """Check that the chapters write the book's quantities with one symbol each.
 
-The book's notation (issue #13) is the table :data:`NOTATION`: one symbol per quantity,
+The book's notation is the table :data:`NOTATION`: one symbol per quantity,
 the paper's where it has one, vectors bold as in the paper. ``book/intro.md`` shows the
 table to the reader (section "Notation"); ``tests/test_notation.py`` checks that it
 names every symbol of :data:`NOTATION` and that no chapter's math uses one of the
@@ -48,8 +48,9 @@ class Symbol:
     forbidden: tuple[str, ...] = field(default=())
 
 
-# The book's notation. ``forbidden`` lists the alternatives the chapters used before
-# issue #13, as single LaTeX atoms (see the module docstring for the matching rules).
+# The book's notation. ``forbidden`` lists the alternative symbols for each quantity that
+# the chapters must not use, as single LaTeX atoms (see the module docstring for the
+# matching rules).
 NOTATION: tuple[Symbol, ...] = (
     Symbol(r"M", "number of places in the map (landmarks, in the landmark chapter)",
            "`n_places`, rows of a reference set", (r"L",)),

@@ -9,8 +9,9 @@ in a Markdown cell is explained only when
    ``text/markdown``, including the sentences that code cells render as Markdown); a
    number agrees when an output number rounds to it, also as a percentage or a
    fraction; or
-2. it is one of the paper's numbers (every decimal of ``hops-iccv2025.tex`` when the
-   source is found, and every number of ``hopslite.experiments.paper``) *and* its
+2. it is one of the paper's numbers (every number of ``hopslite.experiments.paper``,
+   and every decimal of the paper's LaTeX source when one is given with ``--tex`` or
+   ``$HOPSLITE_PAPER_TEX``; the repository does not ship it) *and* its
    paragraph says it is the paper's (it names the paper, the authors, a table, a
    figure or the supplementary material); or
 3. it is on the small allow-list :data:`EXPLAINED` below: a section number, a model
@@ -33,12 +34,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_TEX = ROOT.parent / "shared" / "paper" / "hops-iccv2025.tex"  # as tools/paper_tables.py
+#: The paper's LaTeX source, when ``$HOPSLITE_PAPER_TEX`` names it (not part of the repository).
+DEFAULT_TEX = os.environ.get("HOPSLITE_PAPER_TEX") or None
 
 # Chapters (notebook stems) whose prose quotes no measured number by hand: --strict and
 # tests/outputs fail on them. Extend the tuple as chapters are converted.
@@ -183,7 +186,8 @@ def main(argv: list[str]) -> int:
     parser.add_argument("notebooks", nargs="+", help="executed chapter notebooks (.ipynb)")
     parser.add_argument("--strict", action="store_true",
                         help=f"exit 1 when a converted chapter ({', '.join(CONVERTED)}) has an unexplained number")
-    parser.add_argument("--tex", default=str(DEFAULT_TEX), help="the paper's LaTeX source (default: %(default)s)")
+    parser.add_argument("--tex", default=DEFAULT_TEX,
+                        help="the paper's LaTeX source (default: $HOPSLITE_PAPER_TEX, else none)")
     args = parser.parse_args(argv)
     paper = paper_numbers(args.tex)
     failing = []

@@ -754,8 +754,9 @@ def describe(
         ``None``/``False``: compute. ``True``: look the result up in (and store it to)
         ``cache_dir("descriptors")``; a path: use that folder instead. The key covers
         every image's bytes and shape, the extractor's name and configuration, the
-        weights file's SHA-256 and :data:`VERSION`. Hashing costs about 0.05 s per
-        10,000 images of 64x32 pixels.
+        weights file's SHA-256 and :data:`VERSION`. Hashing the bytes costs little
+        next to describing the images (``benchmarks/bench_timings.py`` measures a
+        cache hit against the miss that filled it).
     batch_size : int, optional
         Images per forward pass (the extractor's own default otherwise).
     progress : bool, optional
