@@ -40,8 +40,14 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 def add_json_argument(parser: argparse.ArgumentParser) -> None:
     """``--json [PATH]``: also write the results (default ``benchmarks/results/<name>.json``)."""
-    parser.add_argument("--json", nargs="?", const="", default=None, metavar="PATH",
-                        help="also write the results as JSON (default: benchmarks/results/<name>.json)")
+    parser.add_argument(
+        "--json",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="PATH",
+        help="also write the results as JSON (default: benchmarks/results/<name>.json)",
+    )
 
 
 def cpu_model() -> str:
@@ -72,9 +78,18 @@ def command(script: str, argv) -> str:
     return shlex.join(["python", f"benchmarks/{script}", *words])
 
 
-def write(json_arg: str | None, *, benchmark: str, title: str, script: str, argv,
-          settings: dict, tables: list[dict], description: str = "",
-          notes: list[str] = ()) -> Path | None:
+def write(
+    json_arg: str | None,
+    *,
+    benchmark: str,
+    title: str,
+    script: str,
+    argv,
+    settings: dict,
+    tables: list[dict],
+    description: str = "",
+    notes: list[str] = (),
+) -> Path | None:
     """Write one result file when ``--json`` was given (``json_arg`` not None); its path."""
     if json_arg is None:
         return None

@@ -27,14 +27,22 @@ SCHEMA = 1
 ORDER = {
     "chapter_times": "python benchmarks/chapter_times.py --json",
     "chapter_times_mirror": "python -m hopslite publish-cache /tmp/pub && "
-                            "python benchmarks/chapter_times.py --mirror /tmp/pub --json",
+    "python benchmarks/chapter_times.py --mirror /tmp/pub --json",
     "chapter_times_warm": "python benchmarks/chapter_times.py --warm-only --json",
     "extractor_speed": "python benchmarks/extractor_speed.py --json",
     "bench_top_k": "python benchmarks/bench_top_k.py --json",
     "bench_timings": "python benchmarks/bench_timings.py --json",
 }
-REQUIRED = {"schema": int, "benchmark": str, "title": str, "date": str, "machine": dict,
-            "command": str, "settings": dict, "tables": list}
+REQUIRED = {
+    "schema": int,
+    "benchmark": str,
+    "title": str,
+    "date": str,
+    "machine": dict,
+    "command": str,
+    "settings": dict,
+    "tables": list,
+}
 
 HEADER = """\
 # Performance
@@ -71,8 +79,9 @@ def load(path: Path) -> dict:
         if key not in result:
             raise ValueError(f"{path}: missing key {key!r}")
         if not isinstance(result[key], kind):
-            raise ValueError(f"{path}: {key!r} should be a {kind.__name__}, "
-                             f"got {type(result[key]).__name__}")
+            raise ValueError(
+                f"{path}: {key!r} should be a {kind.__name__}, got {type(result[key]).__name__}"
+            )
     if result["schema"] != SCHEMA:
         raise ValueError(f"{path}: schema {result['schema']}; this script reads schema {SCHEMA}")
     for i, table in enumerate(result["tables"]):
@@ -81,8 +90,10 @@ def load(path: Path) -> dict:
             raise ValueError(f"{where} needs 'columns' and 'rows'")
         for j, row in enumerate(table["rows"]):
             if len(row) != len(table["columns"]):
-                raise ValueError(f"{where}.rows[{j}] has {len(row)} cells; "
-                                 f"expected {len(table['columns'])} like its columns")
+                raise ValueError(
+                    f"{where}.rows[{j}] has {len(row)} cells; "
+                    f"expected {len(table['columns'])} like its columns"
+                )
     return result
 
 
@@ -104,8 +115,11 @@ def _table(table: dict) -> list[str]:
     lines = []
     if table.get("caption"):
         lines += [f"*{table['caption']}*", ""]
-    numeric = [all(isinstance(r[c], (int, float)) and not isinstance(r[c], bool)
-                   for r in table["rows"]) and table["rows"] for c in range(len(table["columns"]))]
+    numeric = [
+        all(isinstance(r[c], (int, float)) and not isinstance(r[c], bool) for r in table["rows"])
+        and table["rows"]
+        for c in range(len(table["columns"]))
+    ]
     lines.append("| " + " | ".join(cell(c) for c in table["columns"]) + " |")
     lines.append("|" + "|".join("---:" if n else "---" for n in numeric) + "|")
     lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in table["rows"]]
@@ -125,8 +139,11 @@ def section(result: dict) -> list[str]:
     lines = [f"## {result['title']}", ""]
     if result.get("description"):
         lines += [result["description"], ""]
-    lines += [f"- date: {result['date']}", f"- machine: {where}",
-              f"- command: `{result['command']}`"]
+    lines += [
+        f"- date: {result['date']}",
+        f"- machine: {where}",
+        f"- command: `{result['command']}`",
+    ]
     lines += [f"- {key}: {cell(value)}" for key, value in result["settings"].items()]
     lines.append("")
     for table in result["tables"]:
@@ -148,8 +165,12 @@ def render(results_dir: Path = RESULTS) -> str:
         lines += section(result)
     missing = [name for name in ORDER if name not in {r["benchmark"] for r in results}]
     if missing:
-        lines += ["## Not recorded yet", "",
-                  "These benchmarks have no results file yet; each command records one:", ""]
+        lines += [
+            "## Not recorded yet",
+            "",
+            "These benchmarks have no results file yet; each command records one:",
+            "",
+        ]
         lines += [f"- {name}: `{ORDER[name]}`" for name in missing]
         lines.append("")
     return "\n".join(lines) + "\n" + FOOTER
@@ -159,14 +180,20 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--results", type=Path, default=RESULTS)
     parser.add_argument("--out", type=Path, default=PAGE)
-    parser.add_argument("--check", action="store_true",
-                        help="compare instead of writing; exit 1 when the page is out of date")
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="compare instead of writing; exit 1 when the page is out of date",
+    )
     args = parser.parse_args(argv)
     text = render(args.results)
     if args.check:
         if not args.out.is_file() or args.out.read_text() != text:
-            print(f"{args.out} is not what {Path(__file__).name} writes from {args.results}/: "
-                  f"run python tools/performance_page.py", file=sys.stderr)
+            print(
+                f"{args.out} is not what {Path(__file__).name} writes from {args.results}/: "
+                f"run python tools/performance_page.py",
+                file=sys.stderr,
+            )
             return 1
         return 0
     args.out.write_text(text)

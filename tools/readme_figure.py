@@ -30,8 +30,9 @@ def comparison():
         # the paper's protocol: SFU-Mountain's Table 3 has no night row or column
         conditions = [c for c in ds.conditions if not (name == "forest" and c == "night")]
         descriptors = dataset_descriptors(ds, "default", conditions)
-        tables[name] = multi_reference_table(descriptors, ds.tolerance,
-                                             methods=["single", "dmat mean", "pooling", "hops"])
+        tables[name] = multi_reference_table(
+            descriptors, ds.tolerance, methods=["single", "dmat mean", "pooling", "hops"]
+        )
     return paper_comparison(tables)
 
 
@@ -59,15 +60,23 @@ def draw(table, out: Path) -> None:
         for j, source in enumerate(("book", "paper")):
             x = np.arange(len(worlds)) - 0.45 + width * (2 * i + j + 0.5)
             filled = source == "book"
-            ax.bar(x, means[(source, method)], width, color=colours[method] if filled else "white",
-                   edgecolor=colours[method], linewidth=1.2,
-                   label=f"{method}" if filled else None)
-    ax.set_xticks(np.arange(len(worlds)),
-                  [f"{w} world / {WORLD_DATASET[w]}" for w in worlds])
+            ax.bar(
+                x,
+                means[(source, method)],
+                width,
+                color=colours[method] if filled else "white",
+                edgecolor=colours[method],
+                linewidth=1.2,
+                label=f"{method}" if filled else None,
+            )
+    ax.set_xticks(np.arange(len(worlds)), [f"{w} world / {WORLD_DATASET[w]}" for w in worlds])
     ax.set_ylabel("mean Recall@1 (%)")
     ax.set_ylim(0, 100)
-    ax.set_title("filled: this book (procedural worlds, seed 0, default extractor)\n"
-                 "outlined: the paper (NetVLAD, the real data set)", fontsize="medium")
+    ax.set_title(
+        "filled: this book (procedural worlds, seed 0, default extractor)\n"
+        "outlined: the paper (NetVLAD, the real data set)",
+        fontsize="medium",
+    )
     ax.legend(ncols=len(methods), loc="upper left", frameon=False, fontsize="small")
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, format="svg", metadata={"Date": None, "Creator": None})
