@@ -59,6 +59,8 @@ sphinx:
     # The book's CSS (legible captions, scrolling tables and equations, Jupyter-only lines).
     html_static_path: ["book/_static"]
     html_css_files: ["hops.css"]
+    # Table captions above their scrolling box (hops.js), so a wide table never cuts them.
+    html_js_files: ["hops.js"]
     nb_execution_raise_on_error: true
     numfig: true
     math_numfig: true

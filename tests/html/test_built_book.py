@@ -219,9 +219,22 @@ LAYOUT_SCRIPT = """
     var clipped = (wide && !holder) || box.getBoundingClientRect().right > right ||
                   (holder && holder.getBoundingClientRect().right > right);
     return {label: label, wide: wide, clipped: clipped,
+            cue: !!holder && (holder.offsetHeight - holder.clientHeight >= 4 ||
+                              getComputedStyle(holder).backgroundAttachment.indexOf("local") >= 0),
             content: Math.round(content.getBoundingClientRect().width), box: box.clientWidth};
   }
-  var out = {width: window.innerWidth, equations: [], tables: []};
+  function captionOf(table, label) {
+    var id = table.getAttribute("aria-labelledby");
+    var cap = id ? document.getElementById(id) : table.querySelector("caption");
+    if (!cap) return null;
+    var column = document.querySelector("article.bd-article") || document.querySelector("main") || document.body;
+    var right = Math.min(column.getBoundingClientRect().right, document.documentElement.clientWidth) + 1;
+    var holder = scroller(cap), r = cap.getBoundingClientRect();
+    return {label: label, outside: !table.contains(cap),
+            clipped: r.right > right || cap.scrollWidth > cap.clientWidth + 1 ||
+                     (holder !== null && r.right > holder.getBoundingClientRect().right + 1)};
+  }
+  var out = {width: window.innerWidth, equations: [], tables: [], captions: []};
   document.querySelectorAll('mjx-container[display="true"]').forEach(function (el) {
     var m = measure(el, el.firstElementChild || el, el, (el.closest("div.math") || el).id ||
                     el.textContent.slice(0, 40));
@@ -229,15 +242,28 @@ LAYOUT_SCRIPT = """
   });
   document.querySelectorAll("table").forEach(function (el) {
     var cap = el.querySelector("caption");
-    var m = measure(el, el, el.parentElement, el.id || (cap ? cap.textContent.slice(0, 50) : "table"));
+    var label = el.id || (cap ? cap.textContent.slice(0, 50) : "table");
+    var m = measure(el, el, el.parentElement, label);
     if (m) out.tables.push(m);
+    var c = m && captionOf(el, label);
+    if (c) out.captions.push(c);
   });
   return out;
 })()
 """
 
 
+_LAYOUTS: dict = {}
+
+
 def _layout(browser, page: Path, width: int) -> dict:
+    """The page's layout report at ``width`` px, measured once per page and width."""
+    if (page, width) not in _LAYOUTS:
+        _LAYOUTS[page, width] = _measure_layout(browser, page, width)
+    return _LAYOUTS[page, width]
+
+
+def _measure_layout(browser, page: Path, width: int) -> dict:
     # The tab's viewport is `width` px wide (below the 500 px under which headless
     # chromium will not make its window): media queries and layout follow it.
     with browser.tab(width, 900) as tab:
@@ -258,6 +284,22 @@ def test_no_equation_or_table_is_clipped(browser, page, width):
     if width >= 1280:  # on a desktop every equation fits the column without scrolling
         wide = [e for e in layout["equations"] if e["wide"]]
         assert not wide, f"{page.name} at {width} px: equations wider than the column: {wide}"
+    # A table that scrolls must show it: a scroll bar, or the book's edge shadows
+    # (book/_static/hops.css; headless chromium draws no scroll bars).
+    hidden = [t for t in layout["tables"] if t["wide"] and not t["cue"]]
+    assert not hidden, f"{page.name} at {width} px: tables scroll with no visible cue: {hidden}"
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
+@pytest.mark.parametrize("width", [1280, 400])
+@pytest.mark.parametrize("page", _pages() if HTML else [], ids=lambda p: p.name)
+def test_table_captions_sit_outside_the_scrolling_box_and_are_whole(browser, page, width):
+    """A wide table scrolls; its caption does not (book/_static/hops.js moves it above)."""
+    captions = _layout(browser, page, width)["captions"]
+    inside = [c["label"] for c in captions if not c["outside"]]
+    assert not inside, f"{page.name} at {width} px: captions inside their table: {inside}"
+    clipped = [c["label"] for c in captions if c["clipped"]]
+    assert not clipped, f"{page.name} at {width} px: captions cut: {clipped}"
 
 
 SCREENSHOTS = {"landing": "book/intro.html", "hops": "book/hops.html",
