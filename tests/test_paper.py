@@ -21,8 +21,15 @@ def _tool():
 
 
 @pytest.mark.skipif(not TEX.exists(), reason=f"the paper's source is not at {TEX}")
-def test_module_is_what_the_tex_gives():
+def test_data_file_is_what_the_tex_gives():
     assert _tool().main([str(TEX), "--check"]) == 0
+
+
+def test_the_data_file_ships_with_the_package():
+    tomllib = pytest.importorskip("tomllib")  # Python 3.11+
+    package_data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    assert paper.DATA_FILE.name in package_data["hopslite.experiments"]
+    assert paper.DATA_FILE.parent == ROOT / "hopslite" / "experiments"
 
 
 def test_doctests():

@@ -1,29 +1,30 @@
-"""Write `hopslite/experiments/paper.py`: the paper's published numbers, read from its LaTeX.
+"""Write `hopslite/experiments/paper.json`: the paper's published numbers, read from its LaTeX.
 
-The module it writes is plain data typed out as Python literals, so that the package
-carries the paper's numbers without the paper. This tool is how those literals were
-made, and `tests/test_paper.py` runs it again against the .tex (when the paper source
-is beside the repository) so that the two cannot drift apart.
+The file it writes is plain data, shipped in the package and read by
+`hopslite.experiments.paper`, so that the package carries the paper's numbers without the
+paper. This tool is how that file was made, and `tests/test_paper.py` runs it again
+against the .tex (when the paper source is beside the repository) so that the two cannot
+drift apart.
 
 Usage::
 
-    python tools/paper_tables.py [PAPER.tex] [--check]
+    python tools/paper_tables.py PAPER.tex [--check]
 
-PAPER.tex defaults to ../shared/paper/hops-iccv2025.tex. With --check nothing is
-written; the exit status is 1 when the committed module differs from what the .tex gives.
+for example ``python tools/paper_tables.py ../shared/paper/hops-iccv2025.tex``. With
+--check nothing is written; the exit status is 1 when the committed file differs from
+what the .tex gives.
 """
 
 from __future__ import annotations
 
 import argparse
-import pprint
+import json
 import re
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_TEX = ROOT.parent / "shared" / "paper" / "hops-iccv2025.tex"
-MODULE = ROOT / "hopslite" / "experiments" / "paper.py"
+DATA = ROOT / "hopslite" / "experiments" / "paper.json"
 
 # The LaTeX label of each table, and how its rows and columns are named in the package
 # (the condition names of `hopslite.PRESETS`, the method names of `hopslite.maps`).
@@ -171,132 +172,61 @@ def win_counts(tex: str) -> dict:
     return out
 
 
-_ACCESSORS = '''
+def tables(tex: str) -> dict:
+    """Every table the package carries, as the JSON document :data:`DATA` holds.
 
-def single_reference_matrix(dataset: str, descriptor: str) -> tuple[list[str], list[str], np.ndarray]:
-    """The single-reference block of one of Tables 1-3 as a matrix.
-
-    Parameters
-    ----------
-    dataset : {"robotcar", "nordland", "sfu"}
-    descriptor : str
-        A column group of the table, e.g. ``"NetVLAD"`` or ``"SALAD"``.
-
-    Returns
-    -------
-    references : list of R str
-        The rows (reference conditions), in the paper's order.
-    queries : list of Q str
-        The columns (query conditions), in the paper's order.
-    recall : (R, Q) float64 array
-        Recall@1 in percent; NaN where the paper has no value (reference = query).
-
-    Examples
-    --------
-    >>> refs, queries, r = single_reference_matrix("nordland", "NetVLAD")
-    >>> refs[:2], queries[:2], float(r[refs.index("summer"), queries.index("winter")])
-    (['fall', 'spring'], ['fall', 'spring'], 15.5)
+    JSON has no tuples: a win count is a two-item list, and Table 9's (dataset, query)
+    columns are nested as ``{method: {dataset: {query: accuracy}}}``.
     """
-    if dataset not in MULTI_REFERENCE:
-        raise ValueError(f"dataset must be one of {sorted(MULTI_REFERENCE)}; got {dataset!r}")
-    table = MULTI_REFERENCE[dataset]
-    if descriptor not in table["recall"]:
-        raise ValueError(f"descriptor must be one of {list(table['recall'])}; got {descriptor!r}")
-    rows = table["recall"][descriptor]
-    references = [r for r in rows if r not in MULTI_ROWS]
-    queries = list(table["queries"])
-    recall = np.array([[np.nan if rows[r][q] is None else rows[r][q] for q in queries]
-                       for r in references], dtype=np.float64)
-    return references, queries, recall
+    identification = {}
+    for method, cells in identification_table(tex).items():
+        nested = identification[method] = {}
+        for (dataset, query), value in cells.items():
+            nested.setdefault(dataset, {})[query] = value
+    return {
+        "about": ("The published numbers of Malone et al., ICCV 2025, and its supplementary, "
+                  "written from the paper's LaTeX by tools/paper_tables.py; do not edit by hand. "
+                  "Read by hopslite.experiments.paper."),
+        "multi_rows": list(MULTI_ROWS),
+        "multi_reference": multi_reference_tables(tex),
+        "win_counts": {d: list(counts) for d, counts in win_counts(tex).items()},
+        "synthetic": synthetic_table(tex),
+        "landmarks": landmarks_table(tex),
+        "identification": identification,
+        "aggregation": aggregation_table(tex),
+    }
 
 
-def single_reference_rmse(measured, dataset: str, descriptor: str = "NetVLAD") -> tuple[float, int]:
-    """Root-mean-square difference between measured and published single-reference Recall@1.
-
-    Parameters
-    ----------
-    measured : mapping (reference, query) -> float
-        Recall@1 in percent of one reference condition against one query condition.
-    dataset, descriptor : as for :func:`single_reference_matrix`
-
-    Returns
-    -------
-    rmse : float
-        In percentage points, over the cells that both the paper and ``measured`` have.
-    cells : int
-        How many cells entered it.
-
-    Examples
-    --------
-    >>> measured = {("summer", "winter"): 19.5, ("winter", "summer"): 7.9}  # paper: 15.5, 11.9
-    >>> rmse, cells = single_reference_rmse(measured, "nordland")
-    >>> round(rmse, 3), cells
-    (4.0, 2)
-    """
-    references, queries, paper = single_reference_matrix(dataset, descriptor)
-    diffs = [float(value) - paper[references.index(r), queries.index(q)]
-             for (r, q), value in measured.items()
-             if r in references and q in queries and not np.isnan(paper[references.index(r), queries.index(q)])]
-    if not diffs:
-        raise ValueError(f"measured has no (reference, query) cell that {dataset} {descriptor} has; "
-                         f"the paper's references are {references}, its queries {queries}")
-    return float(np.sqrt(np.mean(np.square(diffs)))), len(diffs)
-'''
+def _json(value, indent: int = 0) -> str:
+    """Indented JSON with each innermost object or list (scalars only) on one line."""
+    if not isinstance(value, (dict, list)) or all(not isinstance(v, (dict, list)) for v in
+                                                  (value.values() if isinstance(value, dict) else value)):
+        return json.dumps(value, ensure_ascii=False)
+    pad = " " * (indent + 1)
+    if isinstance(value, list):
+        items = [pad + _json(v, indent + 1) for v in value]
+        return "[\n" + ",\n".join(items) + "\n" + " " * indent + "]"
+    items = [f"{pad}{json.dumps(k, ensure_ascii=False)}: {_json(v, indent + 1)}" for k, v in value.items()]
+    return "{\n" + ",\n".join(items) + "\n" + " " * indent + "}"
 
 
 def render(tex: str) -> str:
-    fmt = lambda value: pprint.pformat(value, width=96, sort_dicts=False)  # noqa: E731
-    return f'''"""The paper's published numbers (Malone et al., ICCV 2025, and its supplementary).
-
-Everything in this module is the paper's, not this book's: typed from the paper's LaTeX
-by ``tools/paper_tables.py`` (do not edit by hand; ``tests/test_paper.py`` checks the two
-agree). Recall@1 and accuracies are percentages; ``None`` marks a cell the paper leaves
-empty (a set is never its own query).
-
-- :data:`MULTI_REFERENCE`: Tables 1 (RobotCar), 2 (Nordland) and 3 (SFU-Mountain):
-  ``MULTI_REFERENCE[dataset]["recall"][descriptor][row][query]``, rows being the single
-  reference conditions, then ``"dmat mean"``, ``"pooling"`` and ``"hops"``;
-- :data:`WIN_COUNTS`: the counts the captions of Tables 1-3 state (HOPS better than the
-  best single reference; better than the other multi-reference methods);
-- :data:`SYNTHETIC`: Table 4 (SALAD on RobotCar, sunny and three augmentations of it);
-- :data:`LANDMARKS`: supplementary Table 8 (SALAD on Google Landmarks v2 micro; the
-  original references' dimension, printed 8488, is SALAD's 8448);
-- :data:`IDENTIFICATION`: supplementary Table 9 (SALAD, accuracy per query set);
-- :data:`AGGREGATION`: supplementary Table 10 (MixVPR on RobotCar, every aggregation rule).
-"""
-
-from __future__ import annotations
-
-import numpy as np
-
-MULTI_REFERENCE = {fmt(multi_reference_tables(tex))}
-
-WIN_COUNTS = {fmt(win_counts(tex))}
-
-SYNTHETIC = {fmt(synthetic_table(tex))}
-
-LANDMARKS = {fmt(landmarks_table(tex))}
-
-IDENTIFICATION = {fmt(identification_table(tex))}
-
-AGGREGATION = {fmt(aggregation_table(tex))}
-
-MULTI_ROWS = {MULTI_ROWS!r}
-''' + _ACCESSORS
+    """The text of :data:`DATA`: JSON, keys in the paper's order, a table row per line."""
+    return _json(tables(tex)) + "\n"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("tex", nargs="?", default=str(DEFAULT_TEX))
+    ap.add_argument("tex", help="the paper's LaTeX source, e.g. ../shared/paper/hops-iccv2025.tex")
     ap.add_argument("--check", action="store_true")
     args = ap.parse_args(argv)
     text = render(Path(args.tex).read_text(encoding="utf-8"))
     if args.check:
-        same = MODULE.exists() and MODULE.read_text(encoding="utf-8") == text
-        print("up to date" if same else f"{MODULE.relative_to(ROOT)} differs from {args.tex}")
+        same = DATA.exists() and DATA.read_text(encoding="utf-8") == text
+        print("up to date" if same else f"{DATA.relative_to(ROOT)} differs from {args.tex}")
         return 0 if same else 1
-    MODULE.write_text(text, encoding="utf-8")
-    print(f"wrote {MODULE.relative_to(ROOT)}")
+    DATA.write_text(text, encoding="utf-8")
+    print(f"wrote {DATA.relative_to(ROOT)}")
     return 0
 
 

@@ -38,7 +38,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_TEX = ROOT.parent / "shared" / "paper" / "hops-iccv2025.tex"  # as tools/paper_tables.py
+DEFAULT_TEX = ROOT.parent / "shared" / "paper" / "hops-iccv2025.tex"  # the paper beside the repository
 
 # Chapters (notebook stems) whose prose quotes no measured number by hand: --strict and
 # tests/outputs fail on them. Extend the tuple as chapters are converted.
