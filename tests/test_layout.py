@@ -111,10 +111,18 @@ def test_computing_modules_never_import_presentation():
             assert not target.startswith("hopslite.report"), f"{name} imports {target}"
 
 
+#: Modules split into a package: its modules share private helpers among themselves
+#: (the package's ``__init__`` imports what is public), never with other modules.
+SPLIT_PACKAGES = {"hopslite.data.world"}
+
+
 def test_no_private_name_is_imported_across_modules():
     modules = _modules()
     for name, path in modules.items():
         for target, names in _imports(name, path):
+            package = name.rpartition(".")[0]
+            if package in SPLIT_PACKAGES and target.rpartition(".")[0] == package:
+                continue
             if target.startswith("hopslite"):
                 private = [n for n in names if n.startswith("_") and n != "__version__"]
                 assert not private, f"{name} imports {private} from {target}"

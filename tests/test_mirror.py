@@ -19,7 +19,8 @@ import pytest
 
 from _loopback import LoopbackServer
 from hopslite.__main__ import main as cli
-from hopslite.data import features, mirror, world
+from hopslite.data import features, mirror
+from hopslite.data.world import render as world  # the module that renders and caches a world
 from hopslite.data.mirror import MirrorWarning
 
 WORLD = "worlds/tiny-2-s0-0123456789ab"

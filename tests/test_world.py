@@ -7,6 +7,9 @@ import pytest
 
 import hopslite.data.world as world
 from hopslite.data.datasets import list_datasets, load_dataset
+from hopslite.data.world import landmarks as world_landmarks
+from hopslite.data.world import render as world_render
+from hopslite.data.world import scenes as world_scenes
 from hopslite.data.world import IMAGE_SIZE, PRESETS, render_landmarks, render_world
 
 W, H = IMAGE_SIZE
@@ -123,7 +126,7 @@ def test_cache_hit_does_not_render(monkeypatch, tmp_path):
     def boom(*args, **kwargs):
         raise AssertionError("re-rendered although cached")
 
-    monkeypatch.setattr(world, "_Scene", boom)
+    monkeypatch.setattr(world_render, "_Scene", boom)
     second = render_world("railway", 3, seed=5)
     assert second.path == first.path
     assert load_dataset(first.path.name).path == first.path
@@ -131,7 +134,7 @@ def test_cache_hit_does_not_render(monkeypatch, tmp_path):
 
 def test_version_changes_key(monkeypatch, tmp_path):
     a = render_world("railway", 2, root=tmp_path)
-    monkeypatch.setattr(world, "GENERATOR_VERSION", world.GENERATOR_VERSION + 1000)
+    monkeypatch.setattr(world_render, "GENERATOR_VERSION", world.GENERATOR_VERSION + 1000)
     b = render_world("railway", 2, root=tmp_path)
     assert a.path != b.path
 
@@ -165,7 +168,7 @@ def test_landmarks(tmp_path):
 
 def test_landmarks_render_the_same_in_parallel_and_in_order(monkeypatch, tmp_path):
     threaded = render_landmarks(4, seed=2, root=tmp_path / "threaded")
-    monkeypatch.setattr(world, "_run_parallel", lambda fn, jobs: [fn(*job) for job in reversed(jobs)][::-1])
+    monkeypatch.setattr(world_landmarks, "_run_parallel", lambda fn, jobs: [fn(*job) for job in reversed(jobs)][::-1])
     serial = render_landmarks(4, seed=2, root=tmp_path / "serial")
     assert _files(serial) == _files(threaded)
     counts = threaded.meta["images"]
@@ -174,12 +177,12 @@ def test_landmarks_render_the_same_in_parallel_and_in_order(monkeypatch, tmp_pat
 
 def test_landmark_query_is_a_held_out_view_drawn_like_the_references():
     """The query of a landmark comes from its references' distribution (GLDv2 micro)."""
-    plans = [world._landmark_plan(3, lab) for lab in range(600)]
+    plans = [world_landmarks._landmark_plan(3, lab) for lab in range(600)]
     refs = [v for p in plans for v in p["references"]]
     queries = [p["queries"][0] for p in plans]
     assert all(len(p["queries"]) == 1 and 7 <= len(p["references"]) <= 9 for p in plans)
     for p in plans:  # every condition drawn is one of the preset's reference conditions (no night)
-        assert {v["condition"] for v in p["references"] + p["queries"]} <= set(world._LANDMARK_REF_CONDITIONS[p["preset"]])
+        assert {v["condition"] for v in p["references"] + p["queries"]} <= set(world_landmarks._LANDMARK_REF_CONDITIONS[p["preset"]])
         assert set(p["renderer_seeds"]) == {v["condition"] for v in p["references"] + p["queries"]}
     for key, (low, high) in {"dx": (-0.25 * W, 0.25 * W), "dy": (-5, 5), "scale": (0.9, 1.15), "roll": (-3, 3)}.items():
         q = np.array([v[key] for v in queries])
@@ -193,19 +196,19 @@ def test_landmark_query_is_a_held_out_view_drawn_like_the_references():
     # the held-out view is any of the landmark's views, not always the same one
     relative = np.array([p["held_out"] / len(p["references"]) for p in plans])  # in [0, 1]
     assert relative.min() == 0 and relative.max() == 1 and abs(relative.mean() - 0.5) < 0.05
-    assert world._landmark_plan(3, 7) == world._landmark_plan(3, 7)
-    assert world._landmark_plan(3, 7) != world._landmark_plan(4, 7)
+    assert world_landmarks._landmark_plan(3, 7) == world_landmarks._landmark_plan(3, 7)
+    assert world_landmarks._landmark_plan(3, 7) != world_landmarks._landmark_plan(4, 7)
 
 
 def _tiny_scene(preset="forest", n=6, seed=3):
-    return world._Scene(preset, n, seed)
+    return world_scenes._Scene(preset, n, seed)
 
 
 def test_change_hides_objects_but_never_the_terrain():
     scene = _tiny_scene()
     mid = scene.layers[1]
     cond = world.PRESETS["forest"]["params"]["dry"]
-    alpha = {c: world._bake(mid, dict(cond, change=c), salt=11)[0][..., 3] for c in (0.0, 0.5, 1.0)}
+    alpha = {c: world_render._bake(mid, dict(cond, change=c), salt=11)[0][..., 3] for c in (0.0, 0.5, 1.0)}
     opaque = {c: 255 - a for c, a in alpha.items()}  # channel 3 stores 255 - alpha
     movable = np.zeros(mid.mat.shape, bool).ravel()
     movable[mid.prep()["movable"]] = True
@@ -226,7 +229,7 @@ def test_change_hides_objects_but_never_the_terrain():
 def test_change_draws_other_objects_for_another_traverse():
     mid = _tiny_scene().layers[1]
     cond = dict(world.PRESETS["forest"]["params"]["dry"], change=0.5)
-    a, b, again = (world._bake(mid, cond, salt=s)[0][..., 3] for s in (11, 12, 11))
+    a, b, again = (world_render._bake(mid, cond, salt=s)[0][..., 3] for s in (11, 12, 11))
     assert np.array_equal(a, again)
     assert not np.array_equal(a, b)
 
@@ -234,8 +237,8 @@ def test_change_draws_other_objects_for_another_traverse():
 def test_pose_moves_the_camera():
     scene = _tiny_scene("urban", 3, 0)
     cond = world.PRESETS["urban"]["params"]["overcast"]
-    base = np.stack(list(world._traverse_views(scene, "overcast", dict(cond, noise=0.0), 0)))
-    down = np.stack(list(world._traverse_views(scene, "overcast", dict(cond, noise=0.0, pose_dy=6.0), 0)))
+    base = np.stack(list(world_render._traverse_views(scene, "overcast", dict(cond, noise=0.0), 0)))
+    down = np.stack(list(world_render._traverse_views(scene, "overcast", dict(cond, noise=0.0, pose_dy=6.0), 0)))
     g, d = base.astype(np.float32).mean(axis=(0, 3)), down.astype(np.float32).mean(axis=(0, 3))
     err = {s: np.abs(g[max(s, 0):H + min(s, 0)] - d[max(-s, 0):H - max(s, 0)]).mean() for s in range(-10, 11)}
     assert min(err, key=err.get) != 0, "a camera raised by 6 px sees the scene shifted"
@@ -252,14 +255,14 @@ def test_a_world_rendered_by_two_threads_at_once_is_rendered_once(tmp_path, monk
     import threading
     import time
 
-    calls, real = [], world._render_world_into
+    calls, real = [], world_render._render_world_into
 
     def counted(*args):
         calls.append(args[0])
         time.sleep(0.3)  # the other thread arrives meanwhile
         real(*args)
 
-    monkeypatch.setattr(world, "_render_world_into", counted)
+    monkeypatch.setattr(world_render, "_render_world_into", counted)
     found = []
     threads = [threading.Thread(target=lambda: found.append(render_world("forest", 3, seed=0, root=tmp_path)))
                for _ in range(2)]
@@ -275,8 +278,8 @@ def test_landmarks_rendered_by_two_threads_at_once_are_rendered_once(tmp_path, m
     import threading
     import time
 
-    calls, real = [], world._render_landmarks_into
-    monkeypatch.setattr(world, "_render_landmarks_into",
+    calls, real = [], world_landmarks._render_landmarks_into
+    monkeypatch.setattr(world_landmarks, "_render_landmarks_into",
                         lambda *a: calls.append(1) or time.sleep(0.3) or real(*a))
     threads = [threading.Thread(target=lambda: render_landmarks(2, seed=0, root=tmp_path)) for _ in range(2)]
     for t in threads:
@@ -292,7 +295,7 @@ def test_landmark_views_follow_the_plan_and_the_dataset_order(tmp_path):
     for split in ("references", "queries"):
         np.testing.assert_array_equal(views[split]["label"], ds.labels(split))
     for lab in range(3):
-        plan = world._landmark_plan(5, lab)
+        plan = world_landmarks._landmark_plan(5, lab)
         for split in ("references", "queries"):
             rows = views[split]["label"] == lab
             assert views[split]["condition"][rows].tolist() == [v["condition"] for v in plan[split]]
