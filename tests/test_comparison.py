@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hopslite.experiments import paper
-from hopslite.experiments.comparison import paper_comparison, win_summary
+from hopslite.experiments.chapters.findings import paper_comparison, win_summary
 from hopslite.experiments.tables import multi_reference_table
 
 METHODS = ["single", "dmat mean", "pooling", "hops"]

@@ -3,7 +3,7 @@ import pandas as pd
 import pytest
 
 import hopslite as hl
-from hopslite.experiments import copies
+from hopslite.experiments.chapters import synthetic as copies
 from hopslite.experiments.tables import MultiReferenceTable
 
 

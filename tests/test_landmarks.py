@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 import hopslite as hl
-from hopslite.experiments import landmarks, reduction, regimes
+from hopslite.experiments import landmarks, reduction
+from hopslite.experiments.chapters import hops_regimes as regimes
 from hopslite.experiments.landmarks import compression_table, landmark_recall, landmark_signatures
 from hopslite.experiments.reduction import fit_pca, pca_project
 

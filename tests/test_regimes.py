@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import hopslite as hl
-from hopslite.experiments import regimes as R
+from hopslite.experiments.chapters import hops_regimes as R
 from hopslite.experiments.scaling import sample_descriptor_model
 
 SIG = dict(sigma_place=1.0, sigma_shift=1.0, sigma_noise=2.0)

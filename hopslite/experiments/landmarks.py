@@ -468,7 +468,7 @@ def native_dimension_sweep(ref_desc, ref_labels, query_desc, query_labels, grid:
     :func:`equal_memory_comparison` and ``d_eff``, the participation ratio of the
     pooled references (:func:`hopslite.experiments.regimes.participation_ratio`).
     """
-    from .regimes import participation_ratio  # regimes imports the maps, not landmarks
+    from .chapters.hops_regimes import participation_ratio  # it imports the maps, not landmarks
 
     intos = [tuple(i) for i in intos]
     if not intos:

@@ -22,12 +22,12 @@ from typing import Mapping
 
 import numpy as np
 
-from .._optional import optional_import
-from .._validation import check_condition_sets, check_matrix, check_tolerance
-from ..maps import HOPS
-from ..metrics import recall_at_n
-from ..similarity import cosine_similarity
-from .regimes import margins
+from ..._optional import optional_import
+from ..._validation import check_condition_sets, check_matrix, check_tolerance
+from ...maps import HOPS
+from ...metrics import recall_at_n
+from ...similarity import cosine_similarity
+from .hops_regimes import margins
 
 __all__ = ["FACTORS", "paper_gain", "fusion_subsets", "margin_correlations", "disagreement_factors"]
 
@@ -50,7 +50,7 @@ def paper_gain():
     sunny and its three augmented copies).
     """
     pd = optional_import("pandas")
-    from .paper import SYNTHETIC
+    from ..paper import SYNTHETIC
 
     published = pd.DataFrame(SYNTHETIC).T
     singles = published.loc[["sunny", "synthetic dark", "poisson noise", "downsample-upsample"]]

@@ -27,11 +27,11 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .._optional import optional_import
-from .._validation import check_condition_sets, check_matrix, check_positive_int, check_seed, check_tolerance
-from ..maps import HOPS, DistanceMatrixAggregation, Pooling
-from ..metrics import recall_at_n
-from ..similarity import cosine_similarity, paired_cosine
+from ..._optional import optional_import
+from ..._validation import check_condition_sets, check_matrix, check_positive_int, check_seed, check_tolerance
+from ...maps import HOPS, DistanceMatrixAggregation, Pooling
+from ...metrics import recall_at_n
+from ...similarity import cosine_similarity, paired_cosine
 
 __all__ = [
     "FACTORS",

@@ -14,8 +14,8 @@ from typing import Mapping
 
 import numpy as np
 
-from .._optional import optional_import
-from . import paper
+from ..._optional import optional_import
+from .. import paper
 
 __all__ = ["WORLD_DATASET", "METHODS", "paper_comparison", "win_summary"]
 

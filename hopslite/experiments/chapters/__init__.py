@@ -1,0 +1,21 @@
+"""The chapters' own investigations: one module per chapter of the book, named after it.
+
+What is general (tables, retrieval, reduction, diagnostics, theory, ...) sits in
+:mod:`hopslite.experiments`; what only one chapter asks, with the settings and the
+sentences of its answer, sits here, in the module of that chapter (``book/<name>.ipynb``):
+
+- :mod:`~hopslite.experiments.chapters.hops_regimes`: when HOPS beats pooling, one
+  factor at a time (an extended descriptor model and the worlds' measured diagnostics);
+- :mod:`~hopslite.experiments.chapters.synthetic`: augmented copies of one traverse as
+  references (paper Sec. 4.6): subsets of copies, their error correlation, the factor
+  behind each disagreement with the paper's Table 4;
+- :mod:`~hopslite.experiments.chapters.findings`: the book's multi-reference results
+  beside the paper's, query by query, with both sides' win counts.
+
+A chapter reaches them as ``chapters.<chapter>.<name>`` after
+``from hopslite.experiments import chapters`` (``docs/writing_chapters.md``).
+"""
+
+from . import findings, hops_regimes, synthetic
+
+__all__ = ["findings", "hops_regimes", "synthetic"]
