@@ -403,3 +403,10 @@ def check_tolerance(tolerance) -> int:
     if tolerance < 0:
         raise ValueError(f"tolerance must be >= 0; got {tolerance}")
     return int(tolerance)
+
+
+def check_descriptors_labels(descriptors, labels, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Return (descriptors, labels) checked: a matrix without zero rows and one int label per row."""
+    x = check_matrix(descriptors, name, nonzero_rows=True)
+    y = check_labels(labels, f"labels of {name}", n=x.shape[0])
+    return x, y

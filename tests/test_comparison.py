@@ -1,4 +1,4 @@
-"""Tests of hopslite.experiments.comparison: the book's tables beside the paper's."""
+"""Tests of hopslite.experiments.chapters.findings: the book's tables beside the paper's."""
 
 from __future__ import annotations
 

@@ -103,7 +103,7 @@ def test_disagreement_factors_follow_the_rule_in_order():
     # a paper gain of 2 points is not small: the same tie-like difference is then dilution
     assert f.loc["small_but_big_paper", "factor"] == "dilution"
     assert f.loc["dilute", "book gain"] == pytest.approx(-25)
-    assert set(f["factor"].dropna()) <= set(copies.FACTORS)
+    assert set(f["factor"].dropna()) <= set(copies.DISAGREEMENT_FACTORS)
     # the paper losing while the book wins is a disagreement too
     g = copies.disagreement_factors(table, {**paper, "agree": -0.6}, original="orig")
     assert g.loc["agree", "disagree"] and g.loc["agree", "factor"] is not None

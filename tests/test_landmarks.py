@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 import hopslite as hl
-from hopslite.experiments import landmarks, reduction
-from hopslite.experiments.chapters import hops_regimes as regimes
+from hopslite.experiments import diagnostics, landmarks, reduction
+from hopslite.experiments.chapters import landmarks as landmarks_chapter
 from hopslite.experiments.landmarks import compression_table, landmark_recall, landmark_signatures
 from hopslite.experiments.reduction import fit_pca, pca_project
 
@@ -201,7 +201,7 @@ def test_mean_cosines_match_the_pairwise_matrix(rng):
 
 def test_per_landmark_sweep_is_the_comparison_of_the_first_k(rng):
     refs, rl, q, ql = _landmark_data(rng, n_labels=20)
-    sweep = landmarks.per_landmark_sweep(refs, rl, q, ql, [1, 3], seeds=[0])
+    sweep = landmarks_chapter.per_landmark_sweep(refs, rl, q, ql, [1, 3], seeds=[0])
     assert list(sweep.index) == [1, 3] and sweep.index.name == "k"
     assert sweep["per_landmark"].tolist() == [1, 3]
     assert sweep.loc[1, "projected_dim"] == 64  # one vector per landmark: nothing to compress
@@ -211,17 +211,17 @@ def test_per_landmark_sweep_is_the_comparison_of_the_first_k(rng):
     assert sweep.loc[3, "hops"] == direct.loc["k", "hops"]
     assert sweep.loc[3, "projection"] == direct.loc["k", "projection"]
     with pytest.raises(ValueError, match="needs at least 10"):
-        landmarks.per_landmark_sweep(refs, rl, q, ql, [10], seeds=[0])
+        landmarks_chapter.per_landmark_sweep(refs, rl, q, ql, [10], seeds=[0])
     with pytest.raises(ValueError, match="ks is empty"):
-        landmarks.per_landmark_sweep(refs, rl, q, ql, [], seeds=[0])
+        landmarks_chapter.per_landmark_sweep(refs, rl, q, ql, [], seeds=[0])
 
 
-def test_disagreement_factors_change_one_thing_per_row(rng):
+def test_collection_factors_change_one_thing_per_row(rng):
     refs, rl, q, ql = _landmark_data(rng, n_labels=20)
     conditions = np.array(["dusk", "rain"])[np.arange(len(rl)) % 2]
     q_cond = np.full(len(ql), "rain")
-    t = landmarks.disagreement_factors(refs, rl, q, ql, conditions, q_cond, paper_dim=32, seeds=[0])
-    assert list(t.index) == list(landmarks.FACTOR_ROWS)
+    t = landmarks_chapter.collection_factors(refs, rl, q, ql, conditions, q_cond, paper_dim=32, seeds=[0])
+    assert list(t.index) == list(landmarks_chapter.FACTOR_ROWS)
     assert t.loc["no near-duplicate", "references"] == (conditions == "dusk").sum()
     assert t.loc["as rendered", "references"] == t.loc["centred", "references"] == len(rl)
     assert t.loc["projected to the paper's dimension", "projected_dim"] == 32
@@ -230,17 +230,17 @@ def test_disagreement_factors_change_one_thing_per_row(rng):
     for col in ("all", "hops"):
         assert t.loc["projected to the paper's dimension", col] == t.loc["as rendered", col]
     # centring removes the shared offset of the data: the cosine across landmarks falls to about 0
-    shifted = landmarks.disagreement_factors(refs + 10, rl, q + 10, ql, conditions, q_cond, seeds=[0])
+    shifted = landmarks_chapter.collection_factors(refs + 10, rl, q + 10, ql, conditions, q_cond, seeds=[0])
     assert shifted.loc["as rendered", "between"] > 0.8
     assert abs(shifted.loc["centred", "between"]) < 0.05
     assert shifted.loc["centred", "within"] > shifted.loc["centred", "between"]
     with pytest.raises(ValueError, match="nothing is left"):
-        landmarks.disagreement_factors(refs, rl, q, ql, np.full(len(rl), "rain"), q_cond, seeds=[0])
+        landmarks_chapter.collection_factors(refs, rl, q, ql, np.full(len(rl), "rain"), q_cond, seeds=[0])
 
 
 def test_native_dimension_sweep_pools_the_grid(rng):
     refs, rl, q, ql = _landmark_data(rng, n_labels=20, dim=4 * 2 * 4)  # 4 channels on a 2 x 4 grid
-    t = landmarks.native_dimension_sweep(refs, rl, q, ql, (2, 4), [(2, 4), (1, 2), (1, 1)], seeds=[0])
+    t = landmarks_chapter.native_dimension_sweep(refs, rl, q, ql, (2, 4), [(2, 4), (1, 2), (1, 1)], seeds=[0])
     assert list(t.index) == ["2 x 4", "1 x 2", "1 x 1"] and t.index.name == "grid"
     assert t["dim"].tolist() == [32, 8, 4]
     assert t["projected_dim"].tolist() == [max(1, d * 20 // len(rl)) for d in (32, 8, 4)]
@@ -248,23 +248,23 @@ def test_native_dimension_sweep_pools_the_grid(rng):
     pooled = reduction.pool_grid_cells(refs, (2, 4), (1, 2)), reduction.pool_grid_cells(q, (2, 4), (1, 2))
     direct = landmarks.equal_memory_comparison({"p": (pooled[0], rl, pooled[1], ql)}, seeds=[0])
     assert t.loc["1 x 2", "hops"] == direct.loc["p", "hops"] and t.loc["1 x 2", "all"] == direct.loc["p", "all"]
-    assert t.loc["1 x 2", "d_eff"] == pytest.approx(regimes.participation_ratio(pooled[0]))
+    assert t.loc["1 x 2", "d_eff"] == pytest.approx(diagnostics.participation_ratio(pooled[0]))
     with pytest.raises(ValueError, match="divide"):
-        landmarks.native_dimension_sweep(refs, rl, q, ql, (2, 4), [(3, 1)], seeds=[0])
+        landmarks_chapter.native_dimension_sweep(refs, rl, q, ql, (2, 4), [(3, 1)], seeds=[0])
     with pytest.raises(ValueError, match="intos is empty"):
-        landmarks.native_dimension_sweep(refs, rl, q, ql, (2, 4), [], seeds=[0])
+        landmarks_chapter.native_dimension_sweep(refs, rl, q, ql, (2, 4), [], seeds=[0])
 
 
 def test_margin_effects_are_relative_to_the_collection_as_it_is():
     import pandas as pd
 
     factors = pd.DataFrame({"hops_minus_projection": [-4.0, 1.0, -6.0, 9.0]},
-                           index=list(landmarks.FACTOR_ROWS))
+                           index=list(landmarks_chapter.FACTOR_ROWS))
     native = pd.DataFrame({"hops_minus_projection": [-4.5, -1.0], "dim": [2560, 640]}, index=["4 x 8", "2 x 4"])
-    t = landmarks.margin_effects(factors, native)
+    t = landmarks_chapter.margin_effects(factors, native)
     assert list(t.index) == ["no near-duplicate", "pooled to 2 x 4 (640 D)", "centred"]  # largest effect first
     assert t["margin"].tolist() == [1.0, -1.0, -6.0]
     assert t["effect"].tolist() == [5.0, 3.0, -2.0]
-    assert list(landmarks.margin_effects(factors).index) == ["no near-duplicate", "centred"]
+    assert list(landmarks_chapter.margin_effects(factors).index) == ["no near-duplicate", "centred"]
     with pytest.raises(ValueError, match="native must be"):
-        landmarks.margin_effects(factors, native.iloc[:0])
+        landmarks_chapter.margin_effects(factors, native.iloc[:0])

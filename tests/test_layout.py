@@ -116,6 +116,24 @@ def test_computing_modules_never_import_presentation():
 SPLIT_PACKAGES = {"hopslite.data.world"}
 
 
+def test_general_modules_never_import_a_chapter_investigation():
+    # experiments/chapters/<chapter>.py holds what one chapter asks; nothing general needs it
+    for name, path in _modules().items():
+        if name.startswith("hopslite.experiments.chapters"):
+            continue
+        for target, _ in _imports(name, path):
+            assert not target.startswith("hopslite.experiments.chapters"), f"{name} imports {target}"
+
+
+def test_each_chapter_investigation_is_named_after_its_chapter():
+    from hopslite.experiments import chapters
+
+    modules = {n.rpartition(".")[2] for n in _modules() if n.startswith("hopslite.experiments.chapters.")}
+    assert modules and set(chapters.__all__) == modules
+    for module in modules:
+        assert (ROOT / "book" / f"{module}.ipynb").is_file(), f"no chapter book/{module}.ipynb"
+
+
 def test_no_private_name_is_imported_across_modules():
     modules = _modules()
     for name, path in modules.items():

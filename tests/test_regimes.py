@@ -1,9 +1,10 @@
-"""Tests of hopslite.experiments.regimes: the extended descriptor model and its sweeps."""
+"""Tests of hopslite.experiments.chapters.hops_regimes: the extended descriptor model and its sweeps."""
 
 import numpy as np
 import pytest
 
 import hopslite as hl
+from hopslite.experiments import diagnostics
 from hopslite.experiments.chapters import hops_regimes as R
 from hopslite.experiments.scaling import sample_descriptor_model
 
@@ -88,7 +89,7 @@ def test_d_eff_confines_the_place_signal_with_the_same_energy():
     refs, queries = R.sample_regime_model(300, 2, 64, d_eff=8, sigma_noise=0.0, sigma_shift=0.0, seed=2)
     assert np.all(queries[:, 8:] == 0)
     assert np.mean(np.sum(queries**2, axis=1)) == pytest.approx(1.0, rel=0.1)
-    assert R.participation_ratio(queries) <= 8
+    assert diagnostics.participation_ratio(queries) <= 8
 
 
 def test_difficulty_scales_each_place_in_every_condition():
@@ -112,46 +113,6 @@ def test_difficulty_scales_each_place_in_every_condition():
 def test_model_errors(kwargs, match):
     with pytest.raises(ValueError, match=match):
         R.sample_regime_model(10, 3, 16, **kwargs)
-
-
-# -- diagnostics ----------------------------------------------------------------------
-def test_margins_sign_is_recall_at_1_with_tolerance():
-    rng = np.random.default_rng(0)
-    s = rng.standard_normal((30, 40)).astype(np.float32)
-    for tol in (0, 2):
-        m = R.margins(s, tol)
-        hits = np.abs(np.argmax(s, axis=1) - np.arange(30)) <= tol
-        assert np.array_equal(m > 0, hits)
-    with pytest.raises(ValueError, match="leaves no wrong place"):
-        R.margins(s[:3, :3], 5)
-    with pytest.raises(ValueError, match="queries for"):
-        R.margins(s.T, 0)
-
-
-def test_margin_correlation_and_its_errors():
-    x = np.random.default_rng(1).standard_normal((2, 500))
-    assert R.margin_correlation(np.stack([x[0], x[0] * 2 + 1])) == pytest.approx(1.0)
-    assert abs(R.margin_correlation(x)) < 0.15
-    with pytest.raises(ValueError, match="shape"):
-        R.margin_correlation(x[:1])
-    with pytest.raises(ValueError, match="constant row"):
-        R.margin_correlation(np.stack([x[0], np.ones(500)]))
-
-
-def test_duplicate_level_and_participation_ratio():
-    rng = np.random.default_rng(2)
-    a, b = rng.standard_normal((2, 50, 20)).astype(np.float32)
-    assert R.duplicate_level([a, a, b]) == pytest.approx(1.0)
-    assert R.duplicate_level([a, b]) < 0.3
-    with pytest.raises(ValueError, match=">= 2 sets"):
-        R.duplicate_level([a])
-    with pytest.raises(ValueError, match="reference_sets\\[1\\] has shape"):
-        R.duplicate_level([a, b[:10]])
-    iso = rng.standard_normal((4000, 10))
-    assert R.participation_ratio(iso) == pytest.approx(10, rel=0.05)
-    assert R.participation_ratio(np.outer(rng.standard_normal(30), np.ones(5))) == pytest.approx(1.0)
-    with pytest.raises(ValueError, match="identical rows"):
-        R.participation_ratio(np.ones((5, 3)))
 
 
 def test_evaluate_references_agrees_with_the_maps():

@@ -10,18 +10,19 @@ draws or formats (that is :mod:`hopslite.report`).
 - :mod:`~hopslite.experiments.retrieval`: Recall@N curves, tolerance and offset profiles;
 - :mod:`~hopslite.experiments.reduction`: random projection sweeps (Fig. 4);
 - :mod:`~hopslite.experiments.identification`: which dataset am I in (section 4.7);
-- :mod:`~hopslite.experiments.landmarks`: compressing an unstructured reference set;
+- :mod:`~hopslite.experiments.landmarks`: compressing an unstructured reference set
+  (one signature per landmark against keeping every reference);
 - :mod:`~hopslite.experiments.scaling` and :mod:`~hopslite.experiments.theory`: costs,
   signal-to-noise and capacity, measured and derived;
-- :mod:`~hopslite.experiments.comparison`: the book's multi-reference results beside
-  the paper's, query by query, with both sides' win counts;
+- :mod:`~hopslite.experiments.diagnostics`: why a method wins or loses on a set of
+  descriptors (per-query margins and their correlation, duplicate level, participation
+  ratio);
 - :mod:`~hopslite.experiments.variants`: extensions beyond the paper (normalisation,
   binary codes, weighted and decayed bundles, superposed maps);
-- :mod:`~hopslite.experiments.regimes`: when HOPS beats pooling, one factor at a time
-  (an extended descriptor model and the worlds' measured diagnostics; beyond the paper);
-- :mod:`~hopslite.experiments.copies`: augmented copies of one traverse as references
-  (section 4.6): subsets of copies, their error correlation, the factor behind each
-  disagreement with the paper's Table 4.
+- :mod:`~hopslite.experiments.paper`: the paper's published numbers (``paper.json``);
+- :mod:`~hopslite.experiments.chapters`: each chapter's own investigation, in a module
+  named after the chapter (``chapters.hops_regimes``, ``chapters.synthetic``,
+  ``chapters.landmarks``, ``chapters.findings``).
 
 Table-building functions return pandas objects and need the ``chapters`` extra.
 """

@@ -17,10 +17,11 @@ keeping every reference but projecting it to fewer dimensions at the same memory
   factor at a time: :func:`first_per_label` (fewer references per landmark),
   :func:`shares_query_condition` (the references taken under their query's
   condition, to drop), :func:`centre_on_references` (remove what all landmarks share);
-  :func:`per_landmark_sweep`, :func:`disagreement_factors` and
-  :func:`native_dimension_sweep` are the experiments
-  of the chapter's section on the paper's ranking, :func:`mean_cosines` their
-  measure of how alike references of one landmark and of different landmarks are.
+  :func:`mean_cosines` measures how alike references of one landmark and of different
+  landmarks are.
+
+The landmarks chapter's experiments on the paper's ranking, built from these, are in
+:mod:`hopslite.experiments.chapters.landmarks`.
 """
 
 from __future__ import annotations
@@ -30,24 +31,17 @@ from typing import Sequence
 import numpy as np
 
 from .._optional import optional_import
-from .._validation import check_labels, check_matrix, check_positive_int
+from .._validation import check_descriptors_labels, check_labels, check_matrix, check_positive_int
 from ..hdc import PlaceSignatures, gaussian_projection, project
 from ..maps import SingleReference
 from ..metrics import recall_at_n
 from ..similarity import l2_normalize
-from .reduction import fit_pca, pca_project, pool_grid_cells
+from .reduction import fit_pca, pca_project
 
 __all__ = ["landmark_signatures", "landmark_recall", "compression_table", "equal_memory_comparison",
-           "first_per_label", "shares_query_condition", "centre_on_references", "mean_cosines",
-           "per_landmark_sweep", "disagreement_factors", "native_dimension_sweep", "margin_effects"]
+           "first_per_label", "shares_query_condition", "centre_on_references", "mean_cosines"]
 
 _MIB = 2.0**20
-
-
-def _check_descriptors_labels(descriptors, labels, name: str):
-    x = check_matrix(descriptors, name, nonzero_rows=True)
-    y = check_labels(labels, f"labels of {name}", n=x.shape[0])
-    return x, y
 
 
 def landmark_signatures(descriptors, labels, *, normalize_inputs: bool = False):
@@ -74,7 +68,7 @@ def landmark_signatures(descriptors, labels, *, normalize_inputs: bool = False):
     ValueError
         Shapes disagree, NaN/inf, all-zero rows, or a signature that sums to zero.
     """
-    x, y = _check_descriptors_labels(descriptors, labels, "descriptors")
+    x, y = check_descriptors_labels(descriptors, labels, "descriptors")
     if normalize_inputs:
         x = l2_normalize(x)
     unique, inverse = np.unique(y, return_inverse=True)
@@ -109,8 +103,8 @@ def landmark_recall(ref_desc, ref_labels, query_desc, query_labels) -> float:
     -------
     float, the fraction of correct queries in [0, 1].
     """
-    refs, r_lab = _check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
-    queries, q_lab = _check_descriptors_labels(query_desc, query_labels, "query_desc")
+    refs, r_lab = check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
+    queries, q_lab = check_descriptors_labels(query_desc, query_labels, "query_desc")
     if queries.shape[1] != refs.shape[1]:
         raise ValueError(
             f"query_desc has {queries.shape[1]} dimensions; expected {refs.shape[1]} like ref_desc"
@@ -169,8 +163,8 @@ def compression_table(
     """
     pd = optional_import("pandas")
 
-    refs, r_lab = _check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
-    queries, q_lab = _check_descriptors_labels(query_desc, query_labels, "query_desc")
+    refs, r_lab = check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
+    queries, q_lab = check_descriptors_labels(query_desc, query_labels, "query_desc")
     if queries.shape[1] != refs.shape[1]:
         raise ValueError(
             f"query_desc has {queries.shape[1]} dimensions; expected {refs.shape[1]} like ref_desc"
@@ -359,7 +353,7 @@ def mean_cosines(descriptors, labels) -> tuple[float, float]:
     -------
     (within, between) floats: means over the pairs of distinct rows.
     """
-    x, y = _check_descriptors_labels(descriptors, labels, "descriptors")
+    x, y = check_descriptors_labels(descriptors, labels, "descriptors")
     x = l2_normalize(x).astype(np.float64)
     unique, inverse, counts = np.unique(y, return_inverse=True, return_counts=True)
     if unique.size < 2 or counts.max() < 2:
@@ -373,148 +367,3 @@ def mean_cosines(descriptors, labels) -> tuple[float, float]:
     all_total = float(np.sum(sums.sum(axis=0) ** 2)) - n
     between_pairs = float(n) * n - n - same_pairs
     return within_total / same_pairs, (all_total - within_total) / between_pairs
-
-
-def per_landmark_sweep(ref_desc, ref_labels, query_desc, query_labels, ks, *, seeds: Sequence[int] = (0, 1, 2)):
-    """:func:`equal_memory_comparison` with the first k references of every landmark, per k.
-
-    Parameters
-    ----------
-    ref_desc, ref_labels, query_desc, query_labels : as :func:`compression_table`
-    ks : sequence of int >= 1
-        References kept per landmark; every landmark must have at least ``max(ks)``.
-    seeds : seeds of the projections
-
-    Returns
-    -------
-    pandas.DataFrame indexed by k (the columns of :func:`equal_memory_comparison`).
-    """
-    refs, r_lab = _check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
-    ks = [check_positive_int(k, "ks[...]") for k in ks]
-    if not ks:
-        raise ValueError("ks is empty; give at least one number of references per landmark")
-    cases = {}
-    for k in ks:
-        keep = first_per_label(r_lab, k)
-        cases[k] = (refs[keep], r_lab[keep], query_desc, query_labels)
-    out = equal_memory_comparison(cases, seeds=seeds)
-    out.index.name = "k"
-    return out
-
-
-#: The rows of :func:`disagreement_factors`, each changing one thing of the collection.
-FACTOR_ROWS = {
-    "as rendered": "the collection as it is",
-    "no near-duplicate": "every reference taken under its landmark's query condition dropped",
-    "centred": "every descriptor centred on the references' mean, then L2-normalised",
-    "projected to the paper's dimension": "the projection keeps the paper's absolute dimension "
-                                          "(more memory than HOPS)",
-}
-
-
-def disagreement_factors(ref_desc, ref_labels, query_desc, query_labels, ref_conditions, query_conditions,
-                         *, paper_dim: int = 1024, seeds: Sequence[int] = (0, 1, 2)):
-    """All references, HOPS and the projection with one factor of the collection changed per row.
-
-    Parameters
-    ----------
-    ref_desc, ref_labels, query_desc, query_labels : as :func:`compression_table`
-    ref_conditions, query_conditions : array-like (N,) and (Q,)
-        The condition under which every reference and query was taken (for the
-        near-duplicate row, :func:`shares_query_condition`).
-    paper_dim : int
-        The projected dimension of the last row (the paper's 1024).
-    seeds : seeds of the projections
-
-    Returns
-    -------
-    pandas.DataFrame indexed by the keys of :data:`FACTOR_ROWS`: the columns of
-    :func:`equal_memory_comparison` and ``within``, ``between`` (:func:`mean_cosines`
-    of the references of the row).
-    """
-    refs, r_lab = _check_descriptors_labels(ref_desc, ref_labels, "ref_desc")
-    queries, q_lab = _check_descriptors_labels(query_desc, query_labels, "query_desc")
-    keep = ~shares_query_condition(r_lab, ref_conditions, q_lab, query_conditions)
-    if not keep.any():
-        raise ValueError("every reference shares its query's condition; nothing is left to match")
-    c_refs, c_queries = centre_on_references(refs, queries)
-    cases = {"as rendered": (refs, r_lab, queries, q_lab),
-             "no near-duplicate": (refs[keep], r_lab[keep], queries, q_lab),
-             "centred": (c_refs, r_lab, c_queries, q_lab),
-             "projected to the paper's dimension": (refs, r_lab, queries, q_lab)}
-    out = equal_memory_comparison(cases, seeds=seeds,
-                                  projected_dims={"projected to the paper's dimension": paper_dim})
-    cos = [mean_cosines(case[0], case[1]) for case in cases.values()]
-    out["within"], out["between"] = [w for w, _ in cos], [b for _, b in cos]
-    return out
-
-
-def native_dimension_sweep(ref_desc, ref_labels, query_desc, query_labels, grid: tuple[int, int], intos,
-                           *, seeds: Sequence[int] = (0, 1, 2)):
-    """:func:`equal_memory_comparison` of one grid feature pooled to coarser grids.
-
-    Parameters
-    ----------
-    ref_desc, ref_labels, query_desc, query_labels : as :func:`compression_table`
-        Grid descriptors (:func:`hopslite.experiments.reduction.pool_grid_cells`).
-    grid : (rows, columns) of the descriptors' grid, e.g. ``(4, 8)``
-    intos : sequence of (rows, columns)
-        Coarser grids to pool into (``grid`` itself for the descriptor as it is).
-    seeds : seeds of the projections
-
-    Returns
-    -------
-    pandas.DataFrame indexed by the grid (``"4 x 8"``, ...): the columns of
-    :func:`equal_memory_comparison` and ``d_eff``, the participation ratio of the
-    pooled references (:func:`hopslite.experiments.regimes.participation_ratio`).
-    """
-    from .chapters.hops_regimes import participation_ratio  # it imports the maps, not landmarks
-
-    intos = [tuple(i) for i in intos]
-    if not intos:
-        raise ValueError("intos is empty; give at least one grid to pool into")
-    refs = check_matrix(ref_desc, "ref_desc")
-    queries = check_matrix(query_desc, "query_desc", n_cols=refs.shape[1])
-    cases = {}
-    for into in intos:
-        cases[f"{into[0]} x {into[1]}"] = (pool_grid_cells(refs, grid, into), ref_labels,
-                                           pool_grid_cells(queries, grid, into), query_labels)
-    out = equal_memory_comparison(cases, seeds=seeds)
-    out["d_eff"] = [participation_ratio(case[0]) for case in cases.values()]
-    out.index.name = "grid"
-    return out
-
-
-def margin_effects(factors, native=None):
-    """How much each change of the collection moves HOPS's margin over the projection.
-
-    Parameters
-    ----------
-    factors : DataFrame from :func:`disagreement_factors`
-        Its first row is the collection as it is; the equal-memory rows are compared
-        (the row that projects to the paper's dimension is left out: it does not keep
-        the memory equal).
-    native : DataFrame from :func:`native_dimension_sweep`, optional
-        Its first row must be the descriptor as it is; every other grid is a change.
-
-    Returns
-    -------
-    pandas.DataFrame indexed by change, sorted by ``effect`` (largest first):
-    ``margin`` (HOPS minus projection, points) and ``effect`` (margin minus the
-    margin of the collection as it is).
-    """
-    pd = optional_import("pandas")
-    for name, frame in (("factors", factors), ("native", native)):
-        if frame is not None and (len(frame) == 0 or "hops_minus_projection" not in frame):
-            raise ValueError(f"{name} must be a non-empty table with a hops_minus_projection column")
-    base = float(factors["hops_minus_projection"].iloc[0])
-    margins = {}
-    for name in factors.index[1:]:
-        if name != "projected to the paper's dimension":
-            margins[name] = float(factors.loc[name, "hops_minus_projection"])
-    if native is not None:
-        for name in native.index[1:]:
-            margins[f"pooled to {name} ({int(native.loc[name, 'dim'])} D)"] = \
-                float(native.loc[name, "hops_minus_projection"])
-    out = pd.DataFrame({"margin": margins}).assign(effect=lambda t: t["margin"] - base)
-    return out.sort_values("effect", ascending=False)

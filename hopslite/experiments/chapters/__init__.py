@@ -9,6 +9,8 @@ sentences of its answer, sits here, in the module of that chapter (``book/<name>
 - :mod:`~hopslite.experiments.chapters.synthetic`: augmented copies of one traverse as
   references (paper Sec. 4.6): subsets of copies, their error correlation, the factor
   behind each disagreement with the paper's Table 4;
+- :mod:`~hopslite.experiments.chapters.landmarks`: why the paper's ranking of HOPS and
+  the equal-memory projection differs on the procedural landmarks, one factor at a time;
 - :mod:`~hopslite.experiments.chapters.findings`: the book's multi-reference results
   beside the paper's, query by query, with both sides' win counts.
 
@@ -16,6 +18,6 @@ A chapter reaches them as ``chapters.<chapter>.<name>`` after
 ``from hopslite.experiments import chapters`` (``docs/writing_chapters.md``).
 """
 
-from . import findings, hops_regimes, synthetic
+from . import findings, hops_regimes, landmarks, synthetic
 
-__all__ = ["findings", "hops_regimes", "synthetic"]
+__all__ = ["findings", "hops_regimes", "landmarks", "synthetic"]

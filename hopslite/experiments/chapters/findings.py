@@ -17,13 +17,13 @@ import numpy as np
 from ..._optional import optional_import
 from .. import paper
 
-__all__ = ["WORLD_DATASET", "METHODS", "paper_comparison", "win_summary"]
+__all__ = ["WORLD_DATASET", "COMPARED_METHODS", "paper_comparison", "win_summary"]
 
 #: The paper's data set each procedural world stands for.
 WORLD_DATASET = {"urban": "robotcar", "railway": "nordland", "forest": "sfu"}
 
 #: Columns compared, as (label in a MultiReferenceTable, key in ``paper.MULTI_REFERENCE``).
-METHODS = {"best single": None, "dMat mean": "dmat mean", "Pooling": "pooling", "HOPS": "hops"}
+COMPARED_METHODS = {"best single": None, "dMat mean": "dmat mean", "Pooling": "pooling", "HOPS": "hops"}
 
 
 def paper_comparison(tables: Mapping[str, object], descriptor: str = "NetVLAD"):
@@ -44,7 +44,7 @@ def paper_comparison(tables: Mapping[str, object], descriptor: str = "NetVLAD"):
     -------
     pandas.DataFrame
         Index (world, query); columns a MultiIndex (source, method) with source
-        ``"book"`` or ``"paper"`` and method one of :data:`METHODS`; percentages. The
+        ``"book"`` or ``"paper"`` and method one of :data:`COMPARED_METHODS`; percentages. The
         paper's best single is the maximum of its single-reference rows for that query
         (the reference sets the paper lists; the query's own condition excluded).
 
@@ -65,22 +65,22 @@ def paper_comparison(tables: Mapping[str, object], descriptor: str = "NetVLAD"):
             raise ValueError(f"the paper's {spec['table']} has no descriptor {descriptor!r}; "
                              f"it has {list(spec['recall'])}")
         theirs = spec["recall"][descriptor]
-        missing = [m for m in METHODS if m != "best single" and m not in table.multi_rows]
+        missing = [m for m in COMPARED_METHODS if m != "best single" and m not in table.multi_rows]
         if missing or not table.single_rows:
             raise ValueError(f"the {world} table lacks the rows {missing or ['(single reference sets)']}")
-        singles = [r for r in theirs if r not in METHODS.values()]
+        singles = [r for r in theirs if r not in COMPARED_METHODS.values()]
         queries = [q for q in table.recall.columns if q in spec["queries"]]
         if not queries:
             raise ValueError(f"the {world} table has no query condition of the paper's "
                              f"{spec['table']} ({spec['queries']})")
         best = table.best_single
         for q in queries:
-            book = [float(best[q])] + [float(table.recall.loc[m, q]) for m in METHODS if m != "best single"]
+            book = [float(best[q])] + [float(table.recall.loc[m, q]) for m in COMPARED_METHODS if m != "best single"]
             ref = [max(theirs[s][q] for s in singles if s != q and np.isfinite(theirs[s].get(q, np.nan)))]
-            ref += [float(theirs[key][q]) for key in METHODS.values() if key is not None]
+            ref += [float(theirs[key][q]) for key in COMPARED_METHODS.values() if key is not None]
             rows.append(book + ref)
             index.append((world, q))
-    columns = pd.MultiIndex.from_product([["book", "paper"], list(METHODS)], names=["source", "method"])
+    columns = pd.MultiIndex.from_product([["book", "paper"], list(COMPARED_METHODS)], names=["source", "method"])
     return pd.DataFrame(rows, index=pd.MultiIndex.from_tuples(index, names=["world", "query"]),
                         columns=columns)
 

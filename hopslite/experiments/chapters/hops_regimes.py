@@ -14,15 +14,15 @@ This is the book's own analysis, beyond the paper. Two kinds of evidence:
 - :func:`evaluate_conditions` does the same on real or procedural descriptors (one
   query condition against the others), so that the worlds' points can be drawn on the
   axes they share with the model: the correlation of the references' per-query margins
-  (:func:`margin_correlation`), how alike the references are (:func:`duplicate_level`),
-  the participation ratio (:func:`participation_ratio`) and the spread of the single
-  references' recall. :func:`fit_whitening` / :func:`whiten` and
+  (:func:`~hopslite.experiments.diagnostics.margin_correlation`), how alike the
+  references are (:func:`~hopslite.experiments.diagnostics.duplicate_level`), the
+  participation ratio (:func:`~hopslite.experiments.diagnostics.participation_ratio`)
+  and the spread of the single references' recall. :func:`fit_whitening` / :func:`whiten` and
   :func:`center_conditions` are the transforms the chapter applies to the worlds.
 """
 
 from __future__ import annotations
 
-import itertools
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -31,16 +31,13 @@ from ..._optional import optional_import
 from ..._validation import check_condition_sets, check_matrix, check_positive_int, check_seed, check_tolerance
 from ...maps import HOPS, DistanceMatrixAggregation, Pooling
 from ...metrics import recall_at_n
-from ...similarity import cosine_similarity, paired_cosine
+from ...similarity import cosine_similarity
+from ..diagnostics import duplicate_level, margin_correlation, margins, participation_ratio
 
 __all__ = [
     "FACTORS",
     "BASE_MODEL",
     "sample_regime_model",
-    "margins",
-    "margin_correlation",
-    "duplicate_level",
-    "participation_ratio",
     "evaluate_references",
     "sweep_factor",
     "evaluate_conditions",
@@ -209,108 +206,6 @@ def sample_regime_model(
     if query_shift:
         queries += shifts[k]
     return references, queries
-
-
-# -- diagnostics ---------------------------------------------------------------------
-def _true_window(n_queries: int, n_places: int, tolerance: int) -> np.ndarray:
-    rows, cols = np.arange(n_queries)[:, None], np.arange(n_places)[None, :]
-    return np.abs(rows - cols) <= tolerance
-
-
-def margins(similarities, tolerance: int = 0) -> np.ndarray:
-    """Per-query margin of the true place over the best wrong place.
-
-    Parameters
-    ----------
-    similarities : array (Q, M)
-        Scores of query i (place i) against the M places, larger is better.
-    tolerance : int
-        Places ``|j - i| <= tolerance`` count as the true place.
-
-    Returns
-    -------
-    (Q,) float64 array: best true score minus best wrong score; > 0 where the query is
-    answered correctly at Recall@1 (up to ties).
-    """
-    s = check_matrix(similarities, "similarities")
-    tol = check_tolerance(tolerance)
-    q, m = s.shape
-    if q > m:
-        raise ValueError(f"similarities has {q} queries for {m} places; query i must be place i")
-    window = _true_window(q, m, tol)
-    if window.all(axis=1).any():
-        raise ValueError(f"tolerance {tol} leaves no wrong place among the {m} places")
-    true = np.where(window, s, -np.inf).max(axis=1)
-    wrong = np.where(window, -np.inf, s).max(axis=1)
-    return (true - wrong).astype(np.float64)
-
-
-def margin_correlation(margin_sets) -> float:
-    """Mean Pearson correlation of per-query margins between pairs of reference sets.
-
-    Parameters
-    ----------
-    margin_sets : array (K, Q), K >= 2
-        :func:`margins` of the same Q queries against each of K reference sets.
-
-    Returns
-    -------
-    float in [-1, 1]: the mean over the K(K-1)/2 pairs. High means the sets fail on
-    the same queries (little for pooling's max to exploit).
-    """
-    x = np.asarray(margin_sets, dtype=np.float64)
-    if x.ndim != 2 or x.shape[0] < 2 or x.shape[1] < 2:
-        raise ValueError(f"margin_sets must have shape (K >= 2, Q >= 2); got {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("margin_sets contains NaN or inf")
-    if np.any(x.std(axis=1) == 0):
-        raise ValueError("margin_sets has a constant row; its correlation is undefined")
-    c = np.corrcoef(x)
-    return float(c[np.triu_indices(x.shape[0], k=1)].mean())
-
-
-def duplicate_level(reference_sets) -> float:
-    """How alike the references of one place are: the largest mean same-place cosine.
-
-    Parameters
-    ----------
-    reference_sets : sequence of K >= 2 arrays (M, D)
-
-    Returns
-    -------
-    float: ``max over pairs (k, l) of mean_i cos(x_ik, x_il)``; 1 for two identical sets.
-    """
-    sets = [check_matrix(x, f"reference_sets[{i}]", nonzero_rows=True) for i, x in enumerate(reference_sets)]
-    if len(sets) < 2:
-        raise ValueError(f"reference_sets must hold >= 2 sets; got {len(sets)}")
-    for i, x in enumerate(sets[1:], 1):
-        if x.shape != sets[0].shape:
-            raise ValueError(f"reference_sets[{i}] has shape {x.shape}; expected {sets[0].shape} "
-                             "like reference_sets[0]")
-    return float(max(paired_cosine(a, b).mean() for a, b in itertools.combinations(sets, 2)))
-
-
-def participation_ratio(x) -> float:
-    """Effective dimension of a set of descriptors: ``(sum lambda)^2 / sum lambda^2``.
-
-    Parameters
-    ----------
-    x : array (N, D), N >= 2
-        The eigenvalues lambda are those of the covariance of the rows (centred).
-
-    Returns
-    -------
-    float in [1, min(N - 1, D)]: D for isotropic data, 1 for data on one line.
-    """
-    x = check_matrix(x, "x")
-    if x.shape[0] < 2:
-        raise ValueError(f"x must have >= 2 rows; got {x.shape[0]}")
-    c = x - x.mean(axis=0, dtype=np.float64).astype(np.float32)
-    gram = c @ c.T if c.shape[0] <= c.shape[1] else c.T @ c  # same non-zero eigenvalues
-    total = np.trace(gram, dtype=np.float64)
-    if total == 0:
-        raise ValueError("x has identical rows; its participation ratio is undefined")
-    return float(total**2 / np.sum(np.square(gram, dtype=np.float64)))
 
 
 # -- one query set against K references -------------------------------------------------

@@ -8,7 +8,7 @@ at a time, what decides whether such a fusion beats the best single reference se
   number of copies, and which ones), with the single recalls of the sets fused, all
   from one cosine matrix per (query condition, reference set);
 - :func:`margin_correlations`: how strongly each reference set's per-query margins
-  (:func:`hopslite.experiments.regimes.margins`) correlate with the original's: copies
+  (:func:`hopslite.experiments.diagnostics.margins`) correlate with the original's: copies
   of one image share its failures, real traverses less so;
 - :func:`disagreement_factors`: per query condition, whether the book's verdict (HOPS
   above the best single set) differs from the paper's and, where it does, the factor a
@@ -27,12 +27,12 @@ from ..._validation import check_condition_sets, check_matrix, check_tolerance
 from ...maps import HOPS
 from ...metrics import recall_at_n
 from ...similarity import cosine_similarity
-from .hops_regimes import margins
+from ..diagnostics import margins
 
-__all__ = ["FACTORS", "paper_gain", "fusion_subsets", "margin_correlations", "disagreement_factors"]
+__all__ = ["DISAGREEMENT_FACTORS", "paper_gain", "fusion_subsets", "margin_correlations", "disagreement_factors"]
 
 #: The factors :func:`disagreement_factors` can name, with their rule (checked in order).
-FACTORS = {
+DISAGREEMENT_FACTORS = {
     "resolution": "McNemar p >= alpha for HOPS against the best single set, and the paper's gain is "
                   "below `resolution` points: a difference the data cannot resolve",
     "a copy is the better reference": "the best single set is a copy, and HOPS beats the original",
@@ -156,7 +156,7 @@ def margin_correlations(references: Mapping[str, np.ndarray], queries: Mapping[s
     Returns
     -------
     pandas.DataFrame (query conditions, the other reference sets): the Pearson
-    correlation, over the M queries, of :func:`~hopslite.experiments.regimes.margins`
+    correlation, over the M queries, of :func:`~hopslite.experiments.diagnostics.margins`
     against the set with the margins against the original. 1 when the set fails on
     exactly the queries the original fails on, by the same amounts; NaN where the set
     is the query itself.
@@ -201,7 +201,7 @@ def disagreement_factors(table, paper_gain: Mapping[str, float], *, original: st
     pandas.DataFrame (query conditions): ``paper gain``, ``book gain`` (HOPS minus the
     best single set), ``book vs original`` (HOPS minus the original), ``best single``
     (its row), ``p`` (McNemar, HOPS against that row), ``paper wins`` / ``book wins``
-    (gain > 0, strictly), ``disagree`` and ``factor``: a key of :data:`FACTORS`, the
+    (gain > 0, strictly), ``disagree`` and ``factor``: a key of :data:`DISAGREEMENT_FACTORS`, the
     first whose rule holds, where the verdicts differ; None where they agree.
     """
     pd = optional_import("pandas")
