@@ -105,6 +105,8 @@ _LAZY_MODULES = {
     "scaling": "hopslite.experiments.scaling",
     "theory": "hopslite.experiments.theory",
     "variants": "hopslite.experiments.variants",
+    "diagnostics": "hopslite.experiments.diagnostics",
+    "chapters": "hopslite.experiments.chapters",
 }
 
 __all__ = _CORE + list(_LAZY) + list(_LAZY_MODULES)

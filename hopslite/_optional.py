@@ -58,3 +58,28 @@ def optional_import(module: str):
             f"this part of hopslite needs {package!r}, which is not installed: "
             f'pip install "hopslite[{extra}]"', name=exc.name
         ) from exc
+
+
+def submodule_getattr(package: str):
+    """A module ``__getattr__`` for ``package`` that imports its modules on first use.
+
+    With it, ``hl.data.world`` or ``hl.experiments.paper`` works without an import of
+    that module first (the chapters' idiom, ``docs/writing_chapters.md``); a missing
+    optional package inside the module still raises its own error.
+
+    Examples
+    --------
+    >>> import hopslite.experiments as experiments
+    >>> experiments.__getattr__("paper").MULTI_ROWS
+    ('dmat mean', 'pooling', 'hops')
+    """
+
+    def __getattr__(name: str):
+        try:
+            return importlib.import_module(f"{package}.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{package}.{name}":
+                raise
+            raise AttributeError(f"module {package!r} has no attribute {name!r}") from None
+
+    return __getattr__

@@ -19,3 +19,7 @@ Everything before the method: images and the descriptor arrays made from them.
 
 Image decoding and the CNN need the ``features`` extra (OpenCV, PyTorch).
 """
+
+from .._optional import submodule_getattr
+
+__getattr__ = submodule_getattr(__name__)  # hl.data.<module>, imported on first use

@@ -26,3 +26,7 @@ draws or formats (that is :mod:`hopslite.report`).
 
 Table-building functions return pandas objects and need the ``chapters`` extra.
 """
+
+from .._optional import submodule_getattr
+
+__getattr__ = submodule_getattr(__name__)  # hl.experiments.<module>, imported on first use

@@ -12,8 +12,11 @@ Nothing here computes a result; computing modules never import this package.
 - :mod:`~hopslite.report.plotting`: the book's matplotlib style, colours and plots.
 """
 
+from .._optional import submodule_getattr
 from .markdown import pipe_table
 from .markup import NumberedTable, table
 from .multi_reference import markdown_cells, styled, to_latex, to_markdown
 
 __all__ = ["NumberedTable", "table", "pipe_table", "styled", "to_markdown", "to_latex", "markdown_cells"]
+
+__getattr__ = submodule_getattr(__name__)  # hl.report.<module>, imported on first use

@@ -1,0 +1,162 @@
+"""The chapters reach hopslite one way (docs/writing_chapters.md, "Imports").
+
+``import hopslite as hl`` is the chapters' only import of hopslite, and every name is
+written from ``hl`` by the shortest path the root offers: ``hl.book_worlds``, not
+``hl.data.corpus.book_worlds``; ``hl.theory.signature_snr``, not
+``hl.experiments.theory.signature_snr``; ``hl.chapters.synthetic.fusion_subsets``.
+
+The chapters written before the rule keep some other imports; :data:`EXCEPTIONS` lists
+them, chapter by chapter, and must shrink: an import that is not the idiom and not
+listed fails, and so does a listed one that a chapter no longer has.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+from pathlib import Path
+
+import pytest
+
+import hopslite as hl
+
+ROOT = Path(__file__).resolve().parents[1]
+CHAPTERS = sorted((ROOT / "book").glob("*.ipynb"))
+IDIOM = "import hopslite as hl"
+
+#: Imports of hopslite that are not the idiom, per chapter, as written today (to remove).
+EXCEPTIONS = {
+    "beyond": ["from hopslite.experiments import variants as hv",
+               "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style"],
+    "findings": ["from hopslite.data.corpus import book_worlds, dataset_descriptors",
+                 "from hopslite.experiments import paper",
+                 "from hopslite.experiments.tables import multi_reference_table",
+                 "from hopslite.report.plotting import HOPS_COLOR, PALETTE, use_book_style",
+                 "from hopslite.data import synthetic",
+                 "from hopslite.data.world import landmark_views"],
+    "hdc_basics": ["from hopslite.experiments import paper, theory",
+                   "from hopslite.report.plotting import METHOD_COLORS, palette, use_book_style"],
+    "hops": [],
+    "hops_fusion": ["from hopslite.experiments.frame_errors import error_histogram, error_summary, error_transitions",
+                    "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, PALETTE, use_book_style",
+                    "from hopslite.experiments import paper as published"],
+    "hops_regimes": ["from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, palette, use_book_style"],
+    "identification": ["from hopslite.experiments import paper",
+                       "from hopslite.experiments.identification import identification_accuracy, "
+                       "identification_table, leave_one_out_signatures, paper_query_sets",
+                       "from hopslite.report.plotting import use_book_style, METHOD_COLORS, HOPS_COLOR, heatmap"],
+    "landmarks": ["from hopslite.experiments import paper",
+                  "from hopslite.experiments.landmarks import compression_table, landmark_signatures",
+                  "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
+                  "from hopslite.data.world import landmark_views"],
+    "projection": ["from hopslite.experiments.reduction import pool_grid_cells, projection_sweep, refined_sweep, "
+                   "smallest_matching_dim",
+                   "from hopslite.report.plotting import use_book_style, METHOD_COLORS, HOPS_COLOR"],
+    "scaling": ["from hopslite.experiments import scaling, theory",
+                "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style"],
+    "scaling_cost": ["from hopslite.experiments import scaling, theory",
+                     "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style"],
+    "synthetic": ["from hopslite.data import synthetic",
+                  "from hopslite.experiments import paper",
+                  "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style"],
+    "vpr_retrieval": ["from hopslite.report.plotting import PALETTE, use_book_style, heatmap, show_matches",
+                      "from hopslite.experiments.retrieval import offset_profile, pick_examples, recall_curve, "
+                      "recall_vs_tolerance"],
+}
+
+
+def _code_trees(path: Path):
+    from IPython.core.inputtransformer2 import TransformerManager
+
+    for cell in json.loads(path.read_text())["cells"]:
+        if cell["cell_type"] == "code":
+            yield ast.parse(TransformerManager().transform_cell("".join(cell["source"])))  # %magics -> Python
+
+
+def _hopslite_imports(tree) -> list[str]:
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import) and any(a.name.split(".")[0] == "hopslite" for a in node.names):
+            out.append(ast.unparse(node))
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "hopslite":
+            out.append(ast.unparse(node))
+    return out
+
+
+def _is_module(dotted: str) -> bool:
+    parts = dotted.split(".")
+    base = ROOT.joinpath(*parts)
+    return base.with_suffix(".py").is_file() or (base / "__init__.py").is_file()
+
+
+def shortest(chain: list[str]) -> list[str]:
+    """The shortest spelling from ``hl`` of the attribute chain ``hl.<chain>``."""
+    first = chain[0]
+    module = hl._LAZY_MODULES.get(first, f"hopslite.{first}" if _is_module(f"hopslite.{first}") else "hopslite")
+    rest = chain[1:] if module != "hopslite" else chain
+    while rest and _is_module(f"{module}.{rest[0]}"):
+        module, rest = f"{module}.{rest[0]}", rest[1:]
+    aliases = {m: name for name, m in hl._LAZY_MODULES.items()}
+    if rest and hl._LAZY.get(rest[0]) == module:
+        return rest  # a chapter convenience: hl.book_worlds
+    parts = module.split(".")
+    for i in range(len(parts), 1, -1):  # the longest module path the root names
+        if ".".join(parts[:i]) in aliases:
+            return [aliases[".".join(parts[:i])]] + parts[i:] + rest
+    return parts[1:] + rest
+
+
+def _hl_chains(tree):
+    """Every maximal attribute chain that starts at the name ``hl``, as a list of names."""
+    inner = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Attribute):
+            inner.add(id(node.value))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and id(node) not in inner:
+            names, value = [], node
+            while isinstance(value, ast.Attribute):
+                names.append(value.attr)
+                value = value.value
+            if isinstance(value, ast.Name) and value.id == "hl":
+                yield names[::-1]
+
+
+def test_shortest_spelling():
+    assert shortest(["data", "corpus", "book_worlds"]) == ["book_worlds"]
+    assert shortest(["experiments", "theory", "signature_snr"]) == ["theory", "signature_snr"]
+    assert shortest(["experiments", "chapters", "synthetic", "fusion_subsets"]) == \
+        ["chapters", "synthetic", "fusion_subsets"]
+    assert shortest(["experiments", "paper", "LANDMARKS"]) == ["experiments", "paper", "LANDMARKS"]
+    assert shortest(["report", "plotting", "HOPS_COLOR"]) == ["report", "plotting", "HOPS_COLOR"]
+    assert shortest(["HOPS"]) == ["HOPS"] and shortest(["report", "table"]) == ["report", "table"]
+
+
+def test_every_chapter_has_its_exceptions_listed():
+    assert sorted(EXCEPTIONS) == [p.stem for p in CHAPTERS]
+
+
+@pytest.mark.parametrize("path", CHAPTERS, ids=lambda p: p.stem)
+def test_chapter_follows_the_import_idiom(path):
+    trees = list(_code_trees(path))
+    imports = [s for tree in trees for s in _hopslite_imports(tree)]
+    assert IDIOM in imports, f"{path.name} does not import hopslite as hl"
+    others = [s for s in imports if s != IDIOM]
+    new = [s for s in others if s not in EXCEPTIONS[path.stem]]
+    assert not new, f"{path.name}: reach these through hl (docs/writing_chapters.md): {new}"
+    gone = [s for s in EXCEPTIONS[path.stem] if s not in others]
+    assert not gone, f"{path.name} no longer has {gone}: remove them from EXCEPTIONS"
+    longer = sorted({".".join(["hl", *c]) for tree in trees for c in _hl_chains(tree) if shortest(c) != c})
+    assert not longer, f"{path.name}: write these by the root's shorter path: {longer}"
+
+
+def test_the_checks_see_what_breaks_the_idiom():
+    tree = ast.parse("import hopslite as hl\nfrom hopslite.data.corpus import book_worlds\nimport hopslite.maps\n"
+                     "w = hl.data.corpus.book_worlds()\nt = hl.experiments.theory.signature_snr(1, 2)\n"
+                     "ok = hl.report.table(hl.chapters.synthetic.paper_gain(), 'c', name='tab-x')")
+    assert _hopslite_imports(tree) == [IDIOM, "from hopslite.data.corpus import book_worlds", "import hopslite.maps"]
+    chains = {".".join(c): shortest(c) for c in _hl_chains(tree)}
+    assert chains == {"data.corpus.book_worlds": ["book_worlds"],
+                      "experiments.theory.signature_snr": ["theory", "signature_snr"],
+                      "report.table": ["report", "table"],
+                      "chapters.synthetic.paper_gain": ["chapters", "synthetic", "paper_gain"]}
