@@ -69,8 +69,8 @@ _LAZY = {
     "multi_reference_table": "hopslite.experiments.tables",
     "fusion_progression": "hopslite.experiments.tables",
     "from_stored": "hopslite.experiments.tables",
-    "multi_seed_wins": "hopslite.experiments.tables",
-    "paper_table": "hopslite.experiments.tables",
+    "multi_seed_wins": "hopslite.experiments.wins",
+    "paper_table": "hopslite.experiments.wins",
     "dataset_signature": "hopslite.experiments.identification",
     "identify_dataset": "hopslite.experiments.identification",
     # data: datasets, worlds, descriptors

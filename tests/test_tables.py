@@ -202,7 +202,7 @@ def test_paper_convention_on_the_papers_own_numbers():
     # Rebuilt from the paper's Tables 1-3, win_counts gives the captions' counts (ties as
     # wins) and 61 of 90 strictly against the other multi-reference methods.
     from hopslite.experiments import paper
-    from hopslite.experiments.tables import paper_table
+    from hopslite.experiments.wins import paper_table
 
     totals = {"loss": 0, "win": 0}
     for dataset, spec in paper.MULTI_REFERENCE.items():
@@ -483,7 +483,7 @@ def _views(seed, noise=1.0, m=120, dim=8):
 
 
 def test_multi_seed_wins_match_the_tables_of_each_seed():
-    from hopslite.experiments.tables import SEED_MEASURES, multi_seed_wins
+    from hopslite.experiments.wins import SEED_MEASURES, multi_seed_wins
 
     result = multi_seed_wins(_views, seeds=[3, 5, 8], tolerance=1)
     assert list(result.per_seed.index) == [3, 5, 8] and result.per_seed.index.name == "seed"
@@ -507,7 +507,7 @@ def test_multi_seed_wins_match_the_tables_of_each_seed():
 
 
 def test_multi_seed_wins_accepts_lists_and_mappings_and_kwargs():
-    from hopslite.experiments.tables import multi_seed_wins
+    from hopslite.experiments.wins import multi_seed_wins
 
     by_call = multi_seed_wins(_views, seeds=[0, 1], queries=["a", "b"], alpha=0.01)
     by_list = multi_seed_wins([_views(0), _views(1)], queries=["a", "b"], alpha=0.01)
@@ -530,7 +530,7 @@ def test_multi_seed_wins_accepts_lists_and_mappings_and_kwargs():
 
 
 def test_multi_seed_wins_errors():
-    from hopslite.experiments.tables import multi_seed_wins
+    from hopslite.experiments.wins import multi_seed_wins
 
     with pytest.raises(ValueError, match="seeds is required"):
         multi_seed_wins(_views)

@@ -5,6 +5,8 @@ draws or formats (that is :mod:`hopslite.report`).
 
 - :mod:`~hopslite.experiments.tables`: the multi-reference tables (paper Tables 1-3)
   and the fusion progression (Fig. 2);
+- :mod:`~hopslite.experiments.wins`: the win counts of the paper's own tables and of
+  one protocol over several world seeds;
 - :mod:`~hopslite.experiments.frame_errors`: how far the top match lands from the
   true place (error histograms, summaries, transitions);
 - :mod:`~hopslite.experiments.retrieval`: Recall@N curves, tolerance and offset profiles;
