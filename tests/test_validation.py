@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from hopslite import cosine_similarity
-from hopslite._validation import (check_index_array, check_labels, check_matrix, check_positive_int,
-                                  check_reference_sets, check_seed, check_tolerance)
+from hopslite._validation import (check_descriptors_labels, check_index_array, check_labels, check_matrix,
+                                  check_positive_int, check_reference_sets, check_seed, check_tolerance)
 from hopslite.metrics import recall_at_n
 
 
@@ -310,3 +310,14 @@ def test_index_arrays_through_recall():
 def test_check_labels_ragged_input_names_the_argument():
     with pytest.raises(ValueError, match=r"^t could not be read as an array \(ragged\?\)"):
         check_labels([[1], [1, 2]], "t")
+
+
+def test_check_descriptors_labels_pairs_a_matrix_with_one_label_per_row():
+    x, y = check_descriptors_labels([[1, 0], [0, 2], [3, 3]], np.array([2.0, 0.0, 2.0]), "refs")
+    assert x.dtype == np.float32 and x.shape == (3, 2) and y.dtype == np.int64 and y.tolist() == [2, 0, 2]
+    with pytest.raises(ValueError, match=r"^refs has 1 all-zero rows .* row 1$"):
+        check_descriptors_labels([[1, 0], [0, 0]], [0, 1], "refs")
+    with pytest.raises(ValueError, match=r"^labels of refs has 1 entries; expected 2$"):
+        check_descriptors_labels([[1, 0], [0, 1]], [0], "refs")
+    with pytest.raises(TypeError, match="labels of refs must hold integers"):
+        check_descriptors_labels([[1, 0]], [0.5], "refs")
