@@ -178,6 +178,20 @@ def test_the_core_is_small():
     assert code < 1100, code
 
 
+#: Library modules longer than MAX_LINES today, to split (the list may only shrink).
+LONG_MODULES = {"hopslite.data.features", "hopslite.data.datasets", "hopslite.experiments.tables"}
+MAX_LINES = 600  # one idea per module; the world package's parts stay near 400
+MAX_WORLD_LINES = 450
+
+
+def test_modules_stay_small():
+    lengths = {name: len(path.read_text().splitlines()) for name, path in _modules().items()}
+    long = {name for name, n in lengths.items() if n > MAX_LINES}
+    assert long == LONG_MODULES, f"over {MAX_LINES} lines: {sorted(long)}; listed: {sorted(LONG_MODULES)}"
+    world = {name: n for name, n in lengths.items() if name.startswith("hopslite.data.world.")}
+    assert len(world) == 5 and max(world.values()) <= MAX_WORLD_LINES, world
+
+
 _BLOCK = textwrap.dedent(f"""
     import importlib.abc, sys
     BLOCKED = {OPTIONAL!r}
