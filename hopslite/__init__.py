@@ -69,8 +69,8 @@ _LAZY = {
     "multi_reference_table": "hopslite.experiments.tables",
     "fusion_progression": "hopslite.experiments.tables",
     "from_stored": "hopslite.experiments.tables",
-    "multi_seed_wins": "hopslite.experiments.tables",
-    "paper_table": "hopslite.experiments.tables",
+    "multi_seed_wins": "hopslite.experiments.wins",
+    "paper_table": "hopslite.experiments.wins",
     "dataset_signature": "hopslite.experiments.identification",
     "identify_dataset": "hopslite.experiments.identification",
     # data: datasets, worlds, descriptors
@@ -105,6 +105,8 @@ _LAZY_MODULES = {
     "scaling": "hopslite.experiments.scaling",
     "theory": "hopslite.experiments.theory",
     "variants": "hopslite.experiments.variants",
+    "diagnostics": "hopslite.experiments.diagnostics",
+    "chapters": "hopslite.experiments.chapters",
 }
 
 __all__ = _CORE + list(_LAZY) + list(_LAZY_MODULES)

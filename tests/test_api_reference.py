@@ -33,9 +33,9 @@ def _public_modules() -> set[str]:
     for package in ("data", "experiments", "report"):
         module = importlib.import_module(f"hopslite.{package}")
         found |= {
-            f"hopslite.{package}.{info.name}"
-            for info in pkgutil.iter_modules(module.__path__)
-            if not info.name.startswith("_")
+            info.name
+            for info in pkgutil.walk_packages(module.__path__, prefix=f"hopslite.{package}.")
+            if not any(part.startswith("_") for part in info.name.split("."))
         }
     assert hopslite  # imported for its subpackages
     return found

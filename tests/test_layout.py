@@ -111,10 +111,36 @@ def test_computing_modules_never_import_presentation():
             assert not target.startswith("hopslite.report"), f"{name} imports {target}"
 
 
+#: Modules split into a package: its modules share private helpers among themselves
+#: (the package's ``__init__`` imports what is public), never with other modules.
+SPLIT_PACKAGES = {"hopslite.data.world"}
+
+
+def test_general_modules_never_import_a_chapter_investigation():
+    # experiments/chapters/<chapter>.py holds what one chapter asks; nothing general needs it
+    for name, path in _modules().items():
+        if name.startswith("hopslite.experiments.chapters"):
+            continue
+        for target, _ in _imports(name, path):
+            assert not target.startswith("hopslite.experiments.chapters"), f"{name} imports {target}"
+
+
+def test_each_chapter_investigation_is_named_after_its_chapter():
+    from hopslite.experiments import chapters
+
+    modules = {n.rpartition(".")[2] for n in _modules() if n.startswith("hopslite.experiments.chapters.")}
+    assert modules and set(chapters.__all__) == modules
+    for module in modules:
+        assert (ROOT / "book" / f"{module}.ipynb").is_file(), f"no chapter book/{module}.ipynb"
+
+
 def test_no_private_name_is_imported_across_modules():
     modules = _modules()
     for name, path in modules.items():
         for target, names in _imports(name, path):
+            package = name.rpartition(".")[0]
+            if package in SPLIT_PACKAGES and target.rpartition(".")[0] == package:
+                continue
             if target.startswith("hopslite"):
                 private = [n for n in names if n.startswith("_") and n != "__version__"]
                 assert not private, f"{name} imports {private} from {target}"
@@ -150,6 +176,20 @@ def test_the_core_is_small():
     # Docstrings with shapes and examples come on top (about as many lines again).
     code = sum(_code_lines(path.read_text()) for name, path in _modules().items() if name in CORE)
     assert code < 1100, code
+
+
+#: Library modules longer than MAX_LINES today, to split (the list may only shrink).
+LONG_MODULES = {"hopslite.data.features", "hopslite.data.datasets", "hopslite.experiments.tables"}
+MAX_LINES = 600  # one idea per module; the world package's parts stay near 400
+MAX_WORLD_LINES = 450
+
+
+def test_modules_stay_small():
+    lengths = {name: len(path.read_text().splitlines()) for name, path in _modules().items()}
+    long = {name for name, n in lengths.items() if n > MAX_LINES}
+    assert long == LONG_MODULES, f"over {MAX_LINES} lines: {sorted(long)}; listed: {sorted(LONG_MODULES)}"
+    world = {name: n for name, n in lengths.items() if name.startswith("hopslite.data.world.")}
+    assert len(world) == 5 and max(world.values()) <= MAX_WORLD_LINES, world
 
 
 _BLOCK = textwrap.dedent(f"""

@@ -22,7 +22,7 @@ OUT = REPO / "docs" / "img" / "headline.svg"
 def comparison():
     """The findings chapter's table: book and paper Recall@1 per (world, query)."""
     from hopslite.data.corpus import book_worlds, dataset_descriptors
-    from hopslite.experiments.comparison import paper_comparison
+    from hopslite.experiments.chapters.findings import paper_comparison
     from hopslite.experiments.tables import multi_reference_table
 
     tables = {}
@@ -44,7 +44,7 @@ def draw(table, out: Path) -> None:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from hopslite.experiments.comparison import WORLD_DATASET
+    from hopslite.experiments.chapters.findings import WORLD_DATASET
     from hopslite.maps import BEST_SINGLE
     from hopslite.report.plotting import METHOD_COLORS, use_book_style
 

@@ -14,9 +14,12 @@ Nothing here computes a result; computing modules never import this package.
   ``span``, ``plural``, ``signed``, ``count_of``, ``compare``).
 """
 
+from .._optional import submodule_getattr
 from . import prose
 from .markdown import pipe_table
 from .markup import NumberedTable, table
 from .multi_reference import markdown_cells, styled, to_latex, to_markdown
 
 __all__ = ["prose", "NumberedTable", "table", "pipe_table", "styled", "to_markdown", "to_latex", "markdown_cells"]
+
+__getattr__ = submodule_getattr(__name__)  # hl.report.<module>, imported on first use
