@@ -33,7 +33,7 @@ from .maps import (
     SingleReference,
     build_map,
 )
-from .metrics import match_errors, mcnemar, recall_at_n
+from .metrics import holm, match_errors, mcnemar, recall_at_n
 from .similarity import cosine_similarity, l2_normalize, paired_cosine, top_k
 
 __version__ = "0.1.0"
@@ -60,6 +60,7 @@ _CORE = [
     "recall_at_n",
     "match_errors",
     "mcnemar",
+    "holm",
 ]
 
 # -- chapter conveniences, imported on first use: name -> module ----------------------

@@ -1,5 +1,6 @@
-"""Evaluation metrics: Recall@N with a frame tolerance, top-match frame errors, and the
-paired McNemar test between two methods answering the same queries."""
+"""Evaluation metrics: Recall@N with a frame tolerance, top-match frame errors, the
+paired McNemar test between two methods answering the same queries, and Holm's
+correction when several such tests make one verdict."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import numpy as np
 
 from ._validation import check_index_array, check_positive_int, check_tolerance
 
-__all__ = ["recall_at_n", "match_errors", "mcnemar", "McNemarResult"]
+__all__ = ["recall_at_n", "match_errors", "mcnemar", "McNemarResult", "holm"]
 
 
 def _check_ranked(ranked_places, true_places) -> tuple[np.ndarray, np.ndarray]:
@@ -182,3 +183,40 @@ def mcnemar(hits_a, hits_b) -> McNemarResult:
         return McNemarResult((only_a, only_b), 1.0)
     tail = sum(math.comb(total, k) for k in range(low + 1))  # exact integers
     return McNemarResult((only_a, only_b), min(1.0, 2 * tail / 2**total))
+
+
+def holm(pvalues) -> np.ndarray:
+    """Holm's step-down adjusted p-values (Holm 1979) for tests that make one verdict together.
+
+    The i-th smallest of m p-values is multiplied by ``m - i + 1`` (i from 1), running
+    maxima keep the order, and values are capped at 1. Rejecting every hypothesis with
+    an adjusted p-value below ``alpha`` keeps the chance of any false rejection at most
+    ``alpha``, whatever the dependence between the tests. NaN entries (no test) stay NaN
+    and do not count in m.
+
+    Parameters
+    ----------
+    pvalues : array-like of floats in [0, 1] (NaN allowed)
+
+    Returns
+    -------
+    float array of the input's shape.
+
+    Examples
+    --------
+    >>> holm([0.01, 0.04, 0.03])
+    array([0.03, 0.06, 0.06])
+    """
+    p = np.asarray(pvalues, dtype=float)
+    ok = ~np.isnan(p)
+    if np.any((p[ok] < 0) | (p[ok] > 1)):
+        raise ValueError(f"pvalues must lie in [0, 1]; got {p[ok][(p[ok] < 0) | (p[ok] > 1)][:3].tolist()}")
+    out = np.full(p.shape, np.nan)
+    values = p[ok]
+    order = np.argsort(values, kind="stable")
+    factors = len(values) - np.arange(len(values))
+    adjusted = np.minimum(1.0, np.maximum.accumulate(values[order] * factors))
+    flat = np.empty_like(values)
+    flat[order] = adjusted
+    out[ok] = flat
+    return out

@@ -163,3 +163,18 @@ def test_mcnemar_errors():
         mcnemar(["a", "b"], [1, 0])
     with pytest.raises(ValueError, match=r"hits_a must hold only 0/1"):
         mcnemar([0.5, 1.0], [1, 0])
+
+
+def test_holm_matches_its_definition_and_keeps_nan():
+    from hopslite.metrics import holm
+
+    p = np.array([0.01, 0.04, 0.03, np.nan, 0.5])
+    adjusted = holm(p)
+    # m = 4 tests: sorted 0.01*4, 0.03*3, 0.04*2, 0.5*1, then running maxima
+    np.testing.assert_allclose(adjusted[[0, 2, 1, 4]], [0.04, 0.09, 0.09, 0.5])
+    assert np.isnan(adjusted[3])
+    assert (adjusted >= np.nan_to_num(p, nan=0))[~np.isnan(p)].all()
+    np.testing.assert_allclose(holm([0.2]), [0.2])  # one test: unchanged
+    np.testing.assert_allclose(holm([0.6, 0.7]), [1.0, 1.0])  # capped at 1
+    with pytest.raises(ValueError, match=r"pvalues must lie in \[0, 1\]; got \[1.5\]"):
+        holm([0.1, 1.5])

@@ -1,0 +1,149 @@
+"""Summaries behind the fusion and regimes chapters: fusion curves, Holm-corrected win
+counts, the Gardens Point predictions set against their outcomes, and which factors of the
+regime model move HOPS against pooling.
+
+- :func:`curve_summary`: how many fusion curves (``tables.fusion_progression``) peak with
+  every set fused, never fall, end above the best single set, and the largest drop;
+- :func:`holm_counts`: the significant wins and losses of HOPS over the query conditions
+  of one table, McNemar p-values corrected together with Holm's method (the conditions
+  of one table make one verdict);
+- :func:`gardens_point_outcomes`: the measured side of each multi-reference prediction of
+  ``docs/preregistration/gardens_point.md``, from the two descriptors' tables;
+- :func:`factor_effects`: per factor of a regime-model sweep, how far the gap moves, whether
+  that exceeds what the seeds alone move, and whether its sign turns.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+from ..metrics import holm, mcnemar
+
+__all__ = ["curve_summary", "holm_counts", "gardens_point_outcomes", "PREDICTIONS", "factor_effects"]
+
+
+def curve_summary(curves: Mapping[str, object]) -> dict:
+    """Counts over the fusion curves of one world, ``{query: fusion_progression frame}``.
+
+    Returns
+    -------
+    dict with ``curves`` (how many), ``at_end`` (maximum reached with every set fused),
+    ``never_fall``, ``above`` (last point above the best single set among those fused),
+    and the largest single-step drop: ``drop`` (points, 0 if none), ``drop_query``,
+    ``drop_added`` (the set whose fusion caused it).
+    """
+    out = {"curves": len(curves), "at_end": 0, "never_fall": 0, "above": 0,
+           "drop": 0.0, "drop_query": None, "drop_added": None}
+    for q, p in curves.items():
+        hops = p["hops"].to_numpy()
+        out["at_end"] += int(hops[-1] == hops.max())
+        out["never_fall"] += int(bool(np.all(np.diff(hops) >= 0)))
+        out["above"] += int(hops[-1] > p["best_single"].iloc[-1])
+        steps = hops[:-1] - hops[1:]
+        if len(steps) and steps.max() > out["drop"]:
+            i = int(steps.argmax())
+            out.update(drop=float(steps[i]), drop_query=q, drop_added=p["added"].iloc[i + 1])
+    return out
+
+
+def holm_counts(table, key: str = "hops_vs_best_single", alpha: float = 0.05) -> dict[str, int]:
+    """Significant wins and losses of HOPS in one table, Holm-corrected over its query conditions.
+
+    Parameters
+    ----------
+    table : MultiReferenceTable with per-query hits
+    key : ``"hops_vs_best_single"`` or ``"hops_vs_other_multi"`` (the row that decides, as in
+        ``table.paired_tests()``)
+    alpha : family-wise significance level
+
+    Returns
+    -------
+    ``{"wins": w, "losses": l, "cases": c}``
+    """
+    side = table.COMPARISONS[key]
+    tests = table.paired_tests()
+    ok = tests[f"{side}: p"].notna()
+    diff = tests.loc[ok, f"{side}: points"].to_numpy(dtype=float)
+    adjusted = holm(tests.loc[ok, f"{side}: p"].to_numpy(dtype=float))
+    return {"wins": int(((diff > 0) & (adjusted < alpha)).sum()),
+            "losses": int(((diff < 0) & (adjusted < alpha)).sum()), "cases": int(ok.sum())}
+
+
+#: The multi-reference predictions of docs/preregistration/gardens_point.md, word for word.
+PREDICTIONS = {
+    1: "**HOPS against the best single reference**: HOPS >= best single in all 6 cells, strictly "
+       "higher in at least 4. The largest gain is on the `day_left` queries, for both descriptors "
+       "(the lowest best single, the most room).",
+    2: "**HOPS against pooling**: HOPS >= pooling in at least 4 of the 6 cells.",
+    3: "**HOPS against dMat mean**: within 3 points in every cell.",
+    4: "**Pooling is the weakest multi-reference method** (below HOPS and dMat mean) in at least "
+       "4 of the 6 cells.",
+    5: "**Significance**: of the 6 McNemar tests of HOPS against pooling, with Holm's correction "
+       "over the 6, at least 1 is significant at 0.05 in favour of HOPS; none in favour of pooling.",
+    6: "**Oracle** (per query, the better of the two single sets): above HOPS in at least 4 of 6.",
+}
+
+
+def gardens_point_outcomes(tables: Mapping[str, object], alpha: float = 0.05) -> dict[int, str]:
+    """The measured outcome of each prediction of :data:`PREDICTIONS`, as a short phrase.
+
+    Parameters
+    ----------
+    tables : {descriptor: MultiReferenceTable} with rows HOPS, Pooling and dMat mean and
+        per-query hits (Gardens Point, every condition a query, the others the references)
+    """
+    from .._optional import optional_import
+
+    pd = optional_import("pandas")
+    r = pd.concat({d: t.recall for d, t in tables.items()}, axis=1)
+    best = pd.concat({d: t.best_single for d, t in tables.items()})
+    oracle = pd.concat({d: t.oracle for d, t in tables.items()})
+    hops, pool, dmat = r.loc["HOPS"], r.loc["Pooling"], r.loc["dMat mean"]
+    cells = len(hops)
+    gain = hops - best
+    largest = {d: gain[d].idxmax() for d in tables}
+    p = np.array([mcnemar(t.hits["HOPS"][q], t.hits["Pooling"][q]).pvalue
+                  for t in tables.values() for q in t.recall.columns])
+    adjusted = holm(p)
+    diff = (hops - pool).to_numpy()
+    return {
+        1: f"HOPS >= best single in {int((gain >= 0).sum())} of {cells}, strictly higher in "
+           f"{int((gain > 0).sum())}; largest gain on " + ", ".join(f"{q} ({d})" for d, q in largest.items()),
+        2: f"HOPS >= pooling in {int((hops >= pool).sum())} of {cells}",
+        3: f"largest |HOPS - dMat mean|: {float((hops - dmat).abs().max()):.1f} points",
+        4: f"pooling below both in {int(((pool < hops) & (pool < dmat)).sum())} of {cells}",
+        5: f"significant after Holm: {int(((diff > 0) & (adjusted < alpha)).sum())} for HOPS, "
+           f"{int(((diff < 0) & (adjusted < alpha)).sum())} for pooling",
+        6: f"oracle above HOPS in {int((oracle > hops).sum())} of {cells}",
+    }
+
+
+def factor_effects(model, spread, values: Mapping[str, list], gap: str = "hops - pooling"):
+    """Per factor of a regime sweep: the change of ``gap`` over the sweep and what it means.
+
+    Parameters
+    ----------
+    model, spread : DataFrames indexed by (factor, value): the seed mean and standard
+        deviation of each quantity (``hops_regimes``'s pivots of ``regimes.sweep_factor``)
+    values : {factor: swept values}, in order
+
+    Returns
+    -------
+    pandas.DataFrame (factor): ``change`` (last minus first value of the gap), ``margin``
+    (twice the largest seed standard deviation, at least 1 point), ``moves``
+    (|change| > margin), ``flips`` (the gap's sign differs somewhere from its first
+    value's) and ``pooling wins`` (the gap is negative somewhere).
+    """
+    from .._optional import optional_import
+
+    pd = optional_import("pandas")
+    rows = {}
+    for factor in values:
+        g, sd = model.loc[factor, gap], spread.loc[factor, gap]
+        change, margin = float(g.iloc[-1] - g.iloc[0]), 2 * max(float(sd.max()), 0.5)
+        rows[factor] = {"change": change, "margin": margin, "moves": abs(change) > margin,
+                        "flips": bool((np.sign(g) != np.sign(g.iloc[0])).any()),
+                        "pooling wins": bool((g < 0).any())}
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("factor")
