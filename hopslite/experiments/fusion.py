@@ -21,7 +21,8 @@ import numpy as np
 
 from ..metrics import holm, mcnemar
 
-__all__ = ["curve_summary", "holm_counts", "gardens_point_outcomes", "PREDICTIONS", "factor_effects"]
+__all__ = ["curve_summary", "holm_counts", "gardens_point_outcomes", "PREDICTIONS", "PREREGISTRATION",
+           "PREREGISTRATION_URL", "factor_effects"]
 
 
 def curve_summary(curves: Mapping[str, object]) -> dict:
@@ -71,6 +72,10 @@ def holm_counts(table, key: str = "hops_vs_best_single", alpha: float = 0.05) ->
             "losses": int(((diff < 0) & (adjusted < alpha)).sum()), "cases": int(ok.sum())}
 
 
+#: Where the predictions are published, and the file's path in the repository.
+PREREGISTRATION = "docs/preregistration/gardens_point.md"
+PREREGISTRATION_URL = "https://github.com/hopslite/hops-book/blob/main/" + PREREGISTRATION
+
 #: The multi-reference predictions of docs/preregistration/gardens_point.md, word for word.
 PREDICTIONS = {
     1: "**HOPS against the best single reference**: HOPS >= best single in all 6 cells, strictly "
@@ -112,7 +117,7 @@ def gardens_point_outcomes(tables: Mapping[str, object], alpha: float = 0.05) ->
         1: f"HOPS >= best single in {int((gain >= 0).sum())} of {cells}, strictly higher in "
            f"{int((gain > 0).sum())}; largest gain on " + ", ".join(f"{q} ({d})" for d, q in largest.items()),
         2: f"HOPS >= pooling in {int((hops >= pool).sum())} of {cells}",
-        3: f"largest |HOPS - dMat mean|: {float((hops - dmat).abs().max()):.1f} points",
+        3: f"largest gap between HOPS and dMat mean: {float((hops - dmat).abs().max()):.1f} points",
         4: f"pooling below both in {int(((pool < hops) & (pool < dmat)).sum())} of {cells}",
         5: f"significant after Holm: {int(((diff > 0) & (adjusted < alpha)).sum())} for HOPS, "
            f"{int(((diff < 0) & (adjusted < alpha)).sum())} for pooling",
