@@ -57,3 +57,11 @@ def test_predictions_are_quoted_word_for_word_from_the_preregistration():
                     .read_text().split())
     for number, prediction in fusion.PREDICTIONS.items():
         assert f"{number}. {prediction}" in text
+
+
+def test_factor_effects_read_the_sweep_order_not_the_row_order():
+    index = pd.MultiIndex.from_tuples([("f", 0.0), ("f", 1.0), ("f", 0.5)], names=["factor", "value"])
+    model = pd.DataFrame({"hops - pooling": [10.0, -4.0, 3.0]}, index=index)  # rows: 0, 1, 0.5
+    spread = pd.DataFrame({"hops - pooling": [0.1, 0.1, 0.1]}, index=index)
+    found = fusion.factor_effects(model, spread, {"f": [0.0, 0.5, 1.0]})
+    assert found.loc["f", "change"] == pytest.approx(-14.0)  # last swept value 1.0, not the last row

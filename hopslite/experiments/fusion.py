@@ -132,7 +132,8 @@ def factor_effects(model, spread, values: Mapping[str, list], gap: str = "hops -
     ----------
     model, spread : DataFrames indexed by (factor, value): the seed mean and standard
         deviation of each quantity (``hops_regimes``'s pivots of ``regimes.sweep_factor``)
-    values : {factor: swept values}, in order
+    values : {factor: swept values}, in the order of the sweep (first and last are its ends,
+        whatever the order of the rows of ``model``)
 
     Returns
     -------
@@ -146,7 +147,8 @@ def factor_effects(model, spread, values: Mapping[str, list], gap: str = "hops -
     pd = optional_import("pandas")
     rows = {}
     for factor in values:
-        g, sd = model.loc[factor, gap], spread.loc[factor, gap]
+        order = list(values[factor])  # the sweep's order, not the pivot's
+        g, sd = model.loc[factor, gap].reindex(order), spread.loc[factor, gap].reindex(order)
         change, margin = float(g.iloc[-1] - g.iloc[0]), 2 * max(float(sd.max()), 0.5)
         rows[factor] = {"change": change, "margin": margin, "moves": abs(change) > margin,
                         "flips": bool((np.sign(g) != np.sign(g.iloc[0])).any()),

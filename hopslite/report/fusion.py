@@ -117,7 +117,8 @@ def regime_model_figure(model, spread, values: Mapping[str, Sequence], labels: M
     plt = _plt()
     fig, axes = plt.subplots(2, 3, figsize=(9.4, 6.0), sharey=True, layout="constrained")
     for ax, factor in zip(axes.flat, values):
-        gap, sd = model.loc[factor, "hops - pooling"], spread.loc[factor, "hops - pooling"]
+        gap = model.loc[factor, "hops - pooling"].sort_index()  # lines run along the x axis
+        sd = spread.loc[factor, "hops - pooling"].reindex(gap.index)
         x = np.asarray(gap.index, dtype=float)
         ax.errorbar(x, gap.to_numpy(), yerr=sd.to_numpy(), fmt="o-", color=HOPS_COLOR, capsize=3)
         ax.axhline(0, color="k", lw=0.8)
