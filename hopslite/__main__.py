@@ -9,6 +9,11 @@ From a dataset's stored descriptors (``<root>/<dataset>/descriptors/<method>/``)
 
     python -m hopslite table nordland-mini --method effnet-b10 --root ../shared/data
 
+With ``HOPSLITE_DATA`` set, by name, every row of the paper's tables and the oracle::
+
+    python -m hopslite table gardens-point --method hdc-delf --oracle \
+        --methods single dmat-mean dmat-min dmat-max dmat-median pooling hops
+
 From loose .npy files, one (M, D) array per condition, named after the file stems::
 
     python -m hopslite table --npy summer.npy winter.npy fall.npy --tolerance 0
@@ -81,6 +86,9 @@ def _build_parser() -> argparse.ArgumentParser:
     table.add_argument("--queries", nargs="+", metavar="C", help="query conditions (default all)")
     table.add_argument("--references", nargs="+", metavar="C", help="reference conditions (default all)")
     table.add_argument("--decimals", type=_non_negative_int, default=1, help="digits after the point (default 1)")
+    table.add_argument("--oracle", action="store_true",
+                       help="add the oracle row: the share of queries some single reference set "
+                            "answers correctly (markdown and csv)")
     table.set_defaults(func=_table)
     key = sub.add_parser(
         "cache-key",
@@ -193,11 +201,13 @@ def _table(args) -> str:
             kwargs["tolerance"] = args.tolerance
         table = from_stored(args.dataset, args.method, root=args.root, **kwargs)
     if args.format == "markdown":
-        return to_markdown(table, args.decimals) + "\n" + table.caption() + "\n"
+        return to_markdown(table, args.decimals, oracle=args.oracle) + "\n" + table.caption() + "\n"
     if args.format == "latex":
+        if args.oracle:
+            raise _UsageError("--oracle is available for --format markdown and csv")
         return to_latex(table, args.decimals, caption=True)
     print(table.caption(), file=sys.stderr)
-    return table.to_csv()
+    return table.frame(oracle=args.oracle).to_csv() if args.oracle else table.to_csv()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -11,12 +11,17 @@ Nothing here computes a result; computing modules never import this package.
 - :mod:`~hopslite.report.markdown`: :func:`pipe_table`, the Markdown table writer;
 - :mod:`~hopslite.report.plotting`: the book's matplotlib style, colours and plots;
 - :mod:`~hopslite.report.prose`: the words around a sentence's numbers (``listed``,
-  ``span``, ``plural``, ``signed``, ``count_of``, ``compare``).
+  ``span``, ``plural``, ``signed``, ``count_of``, ``compare``);
+- :mod:`~hopslite.report.glued`: :func:`glue`, a computed number or word stored for the
+  chapter's prose (myst-nb's ``{glue:text}`name```);
+- :mod:`~hopslite.report.gains`: figures of the multi-reference comparison (recall per
+  method, HOPS's differences with their significance).
 """
 
-from . import prose
+from . import gains, prose
+from .glued import glue
 from .markdown import pipe_table
 from .markup import NumberedTable, table
 from .multi_reference import markdown_cells, styled, to_latex, to_markdown
 
-__all__ = ["prose", "NumberedTable", "table", "pipe_table", "styled", "to_markdown", "to_latex", "markdown_cells"]
+__all__ = ["prose", "gains", "glue", "NumberedTable", "table", "pipe_table", "styled", "to_markdown", "to_latex", "markdown_cells"]

@@ -1,0 +1,65 @@
+"""Numbers and words of a chapter's computation, glued into its prose (myst-nb).
+
+A chapter computes a value in a code cell and calls ``hl.report.glue("name", value)``;
+its Markdown then shows the value with ``{glue:text}`name:.1f``` (a number with a
+format) or ``{glue:text}`name``` (a word or phrase), so that the sentence stays true
+when the computation changes and no cell has to write the sentence itself.
+
+:func:`glue` is :func:`myst_nb.glue` with ``display=False`` and with NumPy scalars turned
+into Python numbers first (``np.float64(3.5)`` would reach the page as its repr, which
+no format applies to). Where myst-nb is not installed (Colab, a plain Jupyter) it
+writes the same output itself: the book's build reads it, and Jupyter shows nothing.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+__all__ = ["glue", "plain"]
+
+#: The MIME prefix myst-nb gives a glued value that is not displayed.
+_PREFIX = "application/papermill.record/"
+
+
+def plain(value):
+    """``value`` with NumPy scalars as Python ``int``/``float``/``bool``; others unchanged.
+
+    Examples
+    --------
+    >>> plain(np.float64(2.5)), plain(np.int64(3)), plain("ahead")
+    (2.5, 3, 'ahead')
+    """
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        return int(value)
+    return value
+
+
+def glue(name: str, value) -> None:
+    """Store ``value`` under ``name`` for ``{glue:text}`name``` in the chapter's Markdown.
+
+    Parameters
+    ----------
+    name : str
+        The key, unique in the chapter (and across the book, for cross-page pastes).
+    value : number, str, or anything IPython can display (a DataFrame, a figure)
+    """
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"name must be a non-empty string; got {name!r}")
+    value = plain(value)
+    try:
+        from myst_nb import glue as myst_glue
+    except ImportError:
+        myst_glue = None
+    if myst_glue is not None:
+        myst_glue(name, value, display=False)
+        return
+    from IPython.core.formatters import format_display_data
+    from IPython.display import display
+
+    bundle, metadata = format_display_data(value)
+    metadata["scrapbook"] = {"name": name, "mime_prefix": _PREFIX}
+    display({_PREFIX + k: v for k, v in bundle.items()}, raw=True, metadata=metadata)

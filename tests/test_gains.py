@@ -1,0 +1,83 @@
+"""hopslite.report.gains (the multi-reference figures) and hopslite.report.glued."""
+
+import sys
+
+import matplotlib
+import numpy as np
+import pandas as pd
+import pytest
+
+matplotlib.use("Agg")
+
+from hopslite.experiments.tables import multi_reference_table  # noqa: E402
+from hopslite.experiments.verdicts import paired_differences  # noqa: E402
+from hopslite.report import gains, glued  # noqa: E402
+from hopslite.report.plotting import HOPS_COLOR, illegible_text, use_book_style  # noqa: E402
+
+
+def _table(seed):
+    rng = np.random.default_rng(seed)
+    places = rng.standard_normal((80, 16))
+    d = {c: places + s * rng.standard_normal((80, 16)) for c, s in zip("abc", (0.9, 1.0, 1.5))}
+    return multi_reference_table(d, methods=["single", "dmat mean", "pooling", "hops"])
+
+
+def test_recall_bars_one_panel_per_table_a_bar_per_row_and_query():
+    use_book_style()
+    tabs = {"one": _table(0), "two": _table(1)}
+    fig = gains.recall_bars(tabs)
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_title() for ax in axes] == ["one", "two"]
+    for ax, t in zip(axes, tabs.values()):
+        heights = sorted(round(p.get_height(), 6) for p in ax.patches)
+        want = [t.best_single, t.recall.loc["dMat mean"], t.recall.loc["Pooling"], t.recall.loc["HOPS"]]
+        assert heights == sorted(round(float(v), 6) for s in want for v in s)
+        assert ax.get_legend() is not None
+    assert illegible_text(fig) == []
+    matplotlib.pyplot.close(fig)
+    with pytest.raises(ValueError, match="1 to 4"):
+        gains.recall_bars({})
+
+
+def test_difference_dots_fill_only_what_holm_keeps_significant():
+    use_book_style()
+    frame = pd.DataFrame({"points": [5.0, -2.0, 1.0], "p": [0.001, 0.03, 0.5]},
+                         index=["w: a", "w: b", "w: c"])
+    fig = gains.difference_dots({"vs pooling": frame})
+    ax = fig.axes[0]
+    filled, hollow = ax.collections[0], ax.collections[1]
+    # Holm over 3: 0.003, 0.06, 0.5: only the first stays below 0.05
+    assert filled.get_offsets().tolist() == [[5.0, 0.0]]
+    assert sorted(hollow.get_offsets()[:, 0].tolist()) == [-2.0, 1.0]
+    assert matplotlib.colors.to_hex(filled.get_facecolor()[0]) == HOPS_COLOR
+    assert [t.get_text() for t in ax.get_yticklabels()] == list(frame.index)
+    assert illegible_text(fig) == []
+    matplotlib.pyplot.close(fig)
+    with pytest.raises(ValueError, match="same rows"):
+        gains.difference_dots({"a": frame, "b": frame.iloc[:2]})
+
+
+def test_difference_dots_accept_paired_differences():
+    d = paired_differences(_table(2), against=["Pooling"]).droplevel("side")
+    fig = gains.difference_dots({"pooling": d})
+    assert len(fig.axes[0].get_yticklabels()) == 3
+    matplotlib.pyplot.close(fig)
+
+
+def test_plain_turns_numpy_scalars_into_python_numbers():
+    assert type(glued.plain(np.float32(1.5))) is float and type(glued.plain(np.int64(2))) is int
+    assert glued.plain(True) is True and glued.plain("x") == "x"
+
+
+def test_glue_without_myst_nb_writes_what_myst_nb_reads(monkeypatch):
+    shown = []
+    import IPython.display
+
+    monkeypatch.setitem(sys.modules, "myst_nb", None)  # import fails
+    monkeypatch.setattr(IPython.display, "display", lambda obj, **kw: shown.append((obj, kw)))
+    glued.glue("gain", np.float64(2.5))
+    (bundle, kw), = shown
+    assert bundle == {"application/papermill.record/text/plain": "2.5"}
+    assert kw["raw"] is True and kw["metadata"]["scrapbook"]["name"] == "gain"
+    with pytest.raises(ValueError, match="name"):
+        glued.glue("", 1)
