@@ -30,7 +30,7 @@ import numpy as np
 from data_scripts import _download as dl
 from data_scripts._download import DataScriptError
 
-__all__ = ["DATASETS", "get", "prepare", "write_sequence", "write_landmarks", "main"]
+__all__ = ["DATASETS", "DOWNLOADED", "get", "prepare", "record_downloads", "write_sequence", "write_landmarks", "main"]
 
 IMAGE_EXTS = (".jpg", ".jpeg", ".png", ".ppm", ".bmp", ".tif", ".tiff")
 
@@ -560,13 +560,44 @@ for _name, _entry in DATASETS.items():
 # ----------------------------------------------------------------------- driver
 
 
-def _download_all(entry: dict, work: Path, progress: bool) -> None:
+#: Where :func:`get` records the size and SHA-256 of each file it downloaded without a
+#: pin: ``<root>/<name>/downloaded.json``, beside the prepared layout.
+DOWNLOADED = "downloaded.json"
+
+
+def _download_all(entry: dict, work: Path, progress: bool) -> list[dict]:
+    """Download every file of ``entry``; return what was fetched without a pin.
+
+    Each such file is described by its url, filename, size (bytes) and SHA-256, the
+    values to copy into the entry's ``"size"`` and ``"sha256"`` fields.
+    """
     headers = {}
     if entry["access"] == "kaggle":
         headers = dl.basic_auth_header(*dl.kaggle_credentials())
+    unpinned = []
     for spec in entry["files"]:
-        dl.download(spec["url"], work / spec["filename"], sha256=spec.get("sha256"), size=spec.get("size"),
-                    headers=headers, progress=progress)
+        path = dl.download(spec["url"], work / spec["filename"], sha256=spec.get("sha256"),
+                           size=spec.get("size"), headers=headers, progress=progress)
+        if spec.get("sha256") is None or spec.get("size") is None:
+            unpinned.append({"url": spec["url"], "filename": spec["filename"],
+                             "size": Path(path).stat().st_size, "sha256": dl.sha256_file(path)})
+    return unpinned
+
+
+def record_downloads(name: str, target: Path, unpinned: list[dict], file=None) -> None:
+    """Print the size and SHA-256 of each unpinned download and write them beside the data.
+
+    The line on stderr says what to pin in :data:`DATASETS` (``"size"``, ``"sha256"``);
+    ``<target>/downloaded.json`` keeps the same values for a later look.
+    """
+    if not unpinned:
+        return
+    file = file or sys.stderr
+    for item in unpinned:
+        print(f"{name}: downloaded {item['filename']} without a pin: size {item['size']} bytes, "
+              f"sha256 {item['sha256']} (pin them as \"size\" and \"sha256\" of DATASETS[{name!r}])",
+              file=file)
+    (Path(target) / DOWNLOADED).write_text(json.dumps(unpinned, indent=2) + "\n", encoding="utf-8")
 
 
 def _unpack(entry: dict, work: Path, source: Path | None) -> Path:
@@ -649,10 +680,12 @@ def get(
         raise DataScriptError(f"{name} needs a local copy: pass it with --from DIR (see the steps above)")
     work = root / ".downloads" / name
     work.mkdir(parents=True, exist_ok=True)
-    if source is None:
-        _download_all(entry, work, progress)
+    unpinned = _download_all(entry, work, progress) if source is None else []
     src = _unpack(entry, work, source)
-    return prepare(name, src, target, options=options, force=force, _cleanup=None if keep_downloads or source is not None else work)
+    prepared = prepare(name, src, target, options=options, force=force,
+                       _cleanup=None if keep_downloads or source is not None else work)
+    record_downloads(name, prepared, unpinned)
+    return prepared
 
 
 def prepare(

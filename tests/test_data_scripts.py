@@ -236,6 +236,41 @@ def test_prepare_fake_gardens_point_end_to_end(server, tmp_path, monkeypatch):
         np.testing.assert_allclose(images.mean(axis=(1, 2, 3)), 10 * np.arange(n) + c, atol=1)
 
 
+def test_first_download_without_a_pin_records_its_size_and_sha256(server, tmp_path, monkeypatch, capsys):
+    files = {f"GP/{c}/Image{i:03d}.jpg": _png_bytes(i) for c in ["day_left", "day_right", "night_right"]
+             for i in range(3)}
+    archive = _zip_bytes(files)
+    server.files["/GardensPoint_Walking.zip"] = archive
+    entry = dict(gd.DATASETS["gardens-point"])
+    assert {"sha256", "size"} <= set(entry["files"][0])  # the pin fields, ready
+    entry["files"] = [{"url": server.url("/GardensPoint_Walking.zip"), "filename": "GP.zip",
+                       "sha256": None, "size": None}]
+    monkeypatch.setitem(gd.DATASETS, "gardens-point", entry)
+
+    assert dl.run_cli(gd.main, ["gardens-point", "--root", str(tmp_path), "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert f"size {len(archive)} bytes, sha256 {_sha(archive)}" in err
+    recorded = json.loads((tmp_path / "gardens-point" / gd.DOWNLOADED).read_text())
+    assert recorded == [{"url": server.url("/GardensPoint_Walking.zip"), "filename": "GP.zip",
+                         "size": len(archive), "sha256": _sha(archive)}]
+    import hopslite as hl
+
+    assert len(hl.load_dataset(str(tmp_path / "gardens-point")).image_paths("day_left")) == 3
+
+
+def test_a_pinned_download_records_nothing(server, tmp_path, monkeypatch, capsys):
+    files = {f"GP/{c}/Image000.jpg": _png_bytes(1) for c in ["day_left", "day_right", "night_right"]}
+    archive = _zip_bytes(files)
+    server.files["/GP.zip"] = archive
+    entry = dict(gd.DATASETS["gardens-point"])
+    entry["files"] = [{"url": server.url("/GP.zip"), "filename": "GP.zip", "sha256": _sha(archive),
+                       "size": len(archive)}]
+    monkeypatch.setitem(gd.DATASETS, "gardens-point", entry)
+    assert dl.run_cli(gd.main, ["gardens-point", "--root", str(tmp_path), "--no-progress"]) == 0
+    assert "without a pin" not in capsys.readouterr().err
+    assert not (tmp_path / "gardens-point" / gd.DOWNLOADED).exists()
+
+
 def test_prepare_failure_leaves_no_dataset(tmp_path):
     src = tmp_path / "src"
     for c, k in (("day_left", 3), ("day_right", 3), ("night_right", 2)):  # unequal counts

@@ -221,3 +221,28 @@ def test_workers_take_turns_to_start_a_kernel(monkeypatch):
         t.join(timeout=30)
     assert [e[0] for e in events] == ["start", "ready", "start", "ready"]
     assert events[0][1] == events[1][1] != events[2][1] == events[3][1]
+
+
+@pytest.mark.parametrize("name, command", [("ci.yml", "make test"), ("pages.yml", "make book")])
+def test_workflows_fetch_gardens_point_and_point_hopslite_data_at_it_first(name, command):
+    """Before the README's command: data_scripts fetches gardens-point into a root outside the
+    checkout, and HOPSLITE_DATA (through $GITHUB_ENV, for the later steps) names that root. A
+    failed download does not stop the build, which then reads as without real data."""
+    sys.path.insert(0, str(REPO_ROOT))
+    from data_scripts import get_dataset
+
+    steps = _steps(_load(WORKFLOWS / name))
+    runs = [s.get("run", "") for s in steps]
+    main = next(i for i, r in enumerate(runs) if r.strip() == command)
+    fetch = next(i for i, r in enumerate(runs) if "data_scripts.get_dataset" in r)
+    assert fetch < main
+    lines = [line.strip() for line in runs[fetch].splitlines() if line.strip()]
+    words = shlex.split(lines[0])
+    assert words[:3] == [".venv/bin/python", "-m", "data_scripts.get_dataset"]
+    args = get_dataset._parser().parse_args(words[3:])
+    assert args.name == "gardens-point" and args.name in get_dataset.DATASETS
+    assert args.root and not args.root.startswith((".", "/")) and "$RUNNER_TEMP" in args.root
+    assert lines[1] == f'echo "HOPSLITE_DATA={args.root}" >> "$GITHUB_ENV"'
+    assert steps[fetch].get("continue-on-error") is True
+    # the Makefile keeps a HOPSLITE_DATA it is given (?=), so `make` reads that root
+    assert re.search(r"^export HOPSLITE_DATA \?=", (REPO_ROOT / "Makefile").read_text(), re.M)

@@ -17,6 +17,13 @@ jobs:
       - name: Environment and caches
         id: env
         uses: ./.github/actions/environment
+      - name: Gardens Point (real images, three conditions), for the chapters' real-data sections
+        # data_scripts downloads and lays it out (32 MB) and points HOPSLITE_DATA at it for the
+        # steps below; without it (the host unreachable) the book builds and reads as without data.
+        continue-on-error: true
+        run: |
+          .venv/bin/python -m data_scripts.get_dataset gardens-point --root "$RUNNER_TEMP/hopslite-data" --no-progress
+          echo "HOPSLITE_DATA=$RUNNER_TEMP/hopslite-data" >> "$GITHUB_ENV"
       - name: Tests (unit, every chapter, the HTML built with -W, browser checks)
         run: make test
       - name: Save the descriptor/world cache (also after a failed test run)

@@ -23,6 +23,13 @@ jobs:
       - name: Environment and caches
         id: env
         uses: ./.github/actions/environment
+      - name: Gardens Point (real images, three conditions), for the chapters' real-data sections
+        # data_scripts downloads and lays it out (32 MB) and points HOPSLITE_DATA at it for the
+        # steps below; without it (the host unreachable) the book builds and reads as without data.
+        continue-on-error: true
+        run: |
+          .venv/bin/python -m data_scripts.get_dataset gardens-point --root "$RUNNER_TEMP/hopslite-data" --no-progress
+          echo "HOPSLITE_DATA=$RUNNER_TEMP/hopslite-data" >> "$GITHUB_ENV"
       - name: Build the book
         run: make book
       - name: Publish the filled cache beside the book (HOPSLITE_CACHE_URL of the Colab setup cell)
