@@ -121,3 +121,17 @@ def test_command_line_names_a_missing_descriptor(root, monkeypatch, capsys):
     code = main(["table", gp.NAME, "--method", "netvlad"])
     _, err = capsys.readouterr()
     assert code == 2 and "no stored descriptors for method 'netvlad'" in err and "hdc-delf" in err
+
+
+def test_predictions_are_the_committed_text_word_for_word():
+    import re
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / gp.PREREGISTRATION).read_text(encoding="utf-8")
+    section = doc.split("## Predictions", 1)[1].split("## Other chapters", 1)[0]
+    items = dict(re.findall(r"^(\d)\. (.*?)(?=^\d\. |\Z)", section, re.S | re.M))
+    assert {int(k): " ".join(v.split()) for k, v in items.items()} == gp.PREDICTIONS
+    box = gp.prediction_box("https://example.org/p.md")
+    assert box.startswith(":::{admonition} Prediction, written before the computation\n")
+    assert box.rstrip().endswith(":::") and "(https://example.org/p.md)" in box
+    assert all(f"{k}. {text}" in box for k, text in gp.PREDICTIONS.items())

@@ -7,7 +7,8 @@ import pytest
 from hopslite.experiments import paper
 from hopslite.experiments.tables import multi_reference_table, paper_table
 from hopslite.experiments.verdicts import (BEST_OTHER_MULTI, BEST_SINGLE, CLAIMS, Verdict, agreement,
-                                           holm, paired_differences, paper_counts, verdict)
+                                           holm, paired_differences, paper_counts, verdict,
+                                           verdict_table)
 from hopslite.metrics import mcnemar
 
 
@@ -137,3 +138,25 @@ def test_verdict_is_frozen():
     v = Verdict("x", 1, 1, 0, 0, 0, 0, 1, 0.05)
     with pytest.raises(AttributeError):
         v.higher = 2
+
+
+def test_verdict_table_corrects_over_each_sides_family_and_counts_by_group():
+    tables = {"w1": _table(0), "w2": _table(1)}
+    diffs = pd.concat({w: paired_differences(t, against=[BEST_SINGLE, "Pooling"]) for w, t in tables.items()},
+                      names=["world"])
+    whole = verdict_table(diffs)
+    assert list(whole.index) == [BEST_SINGLE, "Pooling"]
+    for side in whole.index:
+        cells = diffs.xs(side, level="side")
+        v = verdict(cells)
+        assert whole.loc[side, "verdict"] == v.word
+        assert (whole.loc[side, "higher"], whole.loc[side, "significant higher"]) == (v.higher, v.significant_higher)
+        assert whole.loc[side, "higher or level"] == v.higher + v.level
+    split = verdict_table(diffs, by="world")
+    assert list(split.index) == [(w, s) for w in tables for s in (BEST_SINGLE, "Pooling")]
+    assert "verdict" not in split
+    # counting by world splits the same family: the significant counts add up
+    for column in ("cells", "higher", "significant higher", "significant lower"):
+        assert split[column].groupby(level="side").sum().to_dict() == whole[column].to_dict()
+    with pytest.raises(ValueError, match="index level"):
+        verdict_table(diffs, by="nope")

@@ -20,13 +20,31 @@ from .._optional import optional_import
 from .tables import multi_reference_table
 from .verdicts import BEST_SINGLE, paired_differences, verdict
 
-__all__ = ["NAME", "DESCRIPTORS", "ALL_METHODS", "tables", "prediction_outcomes"]
+__all__ = ["NAME", "DESCRIPTORS", "ALL_METHODS", "PREREGISTRATION", "PREDICTIONS", "tables",
+           "prediction_outcomes", "prediction_box"]
 
 #: The dataset's folder name in the data roots.
 NAME = "gardens-point"
 
 #: The descriptors of the tables, in order: name for ``dataset_descriptors`` -> label.
 DESCRIPTORS = {"default": "default extractor", "hdc-delf": "HDC-DELF"}
+
+#: Where the predictions were committed, before any multi-reference result on the dataset.
+PREREGISTRATION = "docs/preregistration/gardens_point.md"
+
+#: Items 1-6 of :data:`PREREGISTRATION`, word for word (the tests compare them with it).
+PREDICTIONS = {
+    1: "**HOPS against the best single reference**: HOPS >= best single in all 6 cells, strictly "
+       "higher in at least 4. The largest gain is on the `day_left` queries, for both descriptors "
+       "(the lowest best single, the most room).",
+    2: "**HOPS against pooling**: HOPS >= pooling in at least 4 of the 6 cells.",
+    3: "**HOPS against dMat mean**: within 3 points in every cell.",
+    4: "**Pooling is the weakest multi-reference method** (below HOPS and dMat mean) in at least "
+       "4 of the 6 cells.",
+    5: "**Significance**: of the 6 McNemar tests of HOPS against pooling, with Holm's correction "
+       "over the 6, at least 1 is significant at 0.05 in favour of HOPS; none in favour of pooling.",
+    6: "**Oracle** (per query, the better of the two single sets): above HOPS in at least 4 of 6.",
+}
 
 #: Every row of the paper's tables and of its supplementary aggregation table.
 ALL_METHODS = ("single", "dmat mean", "dmat min", "dmat max", "dmat median", "pooling", "hops")
@@ -140,3 +158,18 @@ def prediction_outcomes(tabs: Mapping[str, object], *, alpha: float = 0.05):
     frame = pd.DataFrame.from_dict(rows, orient="index", columns=["prediction", "what came", "as predicted"])
     frame.index.name = "item"
     return frame
+
+
+def prediction_box(url: str) -> str:
+    """The predictions as one MyST admonition, "Prediction, written before the computation".
+
+    Parameters
+    ----------
+    url : str
+        Where the reader finds :data:`PREREGISTRATION` (the repository's copy).
+    """
+    items = "\n".join(f"{k}. {text}" for k, text in PREDICTIONS.items())
+    return (":::{admonition} Prediction, written before the computation\n:class: note\n\n"
+            f"Committed before any multi-reference result on Gardens Point was computed "
+            f"([{PREREGISTRATION}]({url})), from the single-reference matrices and the regime "
+            f"map; six cells, two descriptors by three query conditions:\n\n{items}\n:::\n")

@@ -30,7 +30,7 @@ import numpy as np
 from .._optional import optional_import
 from ..maps import BEST_SINGLE
 
-__all__ = ["holm", "paired_differences", "Verdict", "verdict", "CLAIMS", "agreement",
+__all__ = ["holm", "paired_differences", "Verdict", "verdict", "verdict_table", "CLAIMS", "agreement",
            "paper_counts", "BEST_SINGLE", "BEST_OTHER_MULTI"]
 
 #: The compared sides: :data:`BEST_SINGLE` (``hopslite.maps``, "best single") is the best
@@ -267,6 +267,61 @@ def verdict(differences, *, alpha: float = 0.05, side: str | None = None) -> Ver
                    level=int((points == 0).sum()), lower=int((points < 0).sum()),
                    significant_higher=sig_up, significant_lower=sig_down, tests=tests,
                    alpha=float(alpha))
+
+
+def verdict_table(differences, *, by: str | None = None, alpha: float = 0.05):
+    """Counts and significance of HOPS against each side, one family per side.
+
+    Parameters
+    ----------
+    differences : pandas.DataFrame
+        Rows of :func:`paired_differences` (index level ``side``), possibly from several
+        tables concatenated under further index levels (``"world"``, ``"descriptor"``).
+    by : str, optional
+        An index level to count by (e.g. ``"world"``). Holm's correction still runs over
+        every row of a side, the claim's whole family; only the counting is split.
+    alpha : float
+        Family-wise significance level.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per side (or per (``by``, side)); columns ``"cells"``, ``"higher"``,
+        ``"higher or level"`` (the paper's convention, ties as wins), ``"lower"``,
+        ``"significant higher"``, ``"significant lower"``, and, without ``by``,
+        ``"verdict"`` (:attr:`Verdict.word`).
+    """
+    pd = optional_import("pandas")
+
+    if not (isinstance(alpha, (int, float)) and 0 < alpha < 1):
+        raise ValueError(f"alpha must be a number in (0, 1); got {alpha!r}")
+    names = list(differences.index.names)
+    if "side" not in names:
+        raise ValueError("differences must have an index level 'side' (see paired_differences)")
+    if by is not None and by not in names:
+        raise ValueError(f"by must be an index level of differences {names}; got {by!r}")
+    frame = differences.copy()
+    sides = frame.index.get_level_values("side")
+    frame["adjusted"] = np.nan
+    for side in sides.unique():
+        mask = np.asarray(sides == side)
+        frame.loc[mask, "adjusted"] = holm(frame.loc[mask, "p"].to_numpy(dtype=float))
+    keys = ["side"] if by is None else [by, "side"]
+    records = {}
+    for key, group in frame.groupby(level=keys, sort=False):
+        pts, sig = group["points"], group["adjusted"] < alpha
+        rec = {"cells": len(group), "higher": int((pts > 0).sum()), "higher or level": int((pts >= 0).sum()),
+               "lower": int((pts < 0).sum()), "significant higher": int((sig & (pts > 0)).sum()),
+               "significant lower": int((sig & (pts < 0)).sum())}
+        if by is None:
+            rec["verdict"] = verdict(group, alpha=alpha).word
+        records[key[0] if by is None and isinstance(key, tuple) else key] = rec
+    out = pd.DataFrame.from_dict(records, orient="index")
+    if by is not None:
+        out.index = pd.MultiIndex.from_tuples(out.index, names=keys)
+    else:
+        out.index.name = "side"
+    return out
 
 
 #: The two claims of the paper's captions: label -> the compared side.
