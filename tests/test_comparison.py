@@ -69,3 +69,30 @@ def test_errors_name_the_problem():
         paper_comparison({"railway": table.subset(["hops"])})
     with pytest.raises(ValueError, match="ties must be"):
         win_summary(paper_comparison({"railway": table}), ties="half")
+
+
+def test_real_rows_have_the_books_columns_per_descriptor_and_query():
+    from hopslite.experiments.comparison import METHODS, real_rows
+
+    table = _railway_table()
+    rows = real_rows({"one": table, "two": table})
+    assert list(rows.columns) == list(METHODS)
+    assert list(rows.index.get_level_values(0).unique()) == ["one", "two"]
+    assert rows.loc[("one", table.recall.columns[0]), "HOPS"] == table.recall.loc["HOPS", table.recall.columns[0]]
+    assert (rows.xs("two")["best single"] == table.best_single).all()
+    with pytest.raises(ValueError, match="lacks"):
+        real_rows({"x": table.subset(["hops"])})
+
+
+def test_calibration_distance_is_zero_between_a_table_and_itself():
+    from hopslite.experiments import paper
+    from hopslite.experiments.comparison import calibration_distance
+
+    table = _railway_table()
+    out = calibration_distance({"railway": table}, {"railway": table})
+    row = out.loc["railway"]
+    assert row["between the seeds"] == 0 and row["RMSE, calibration seed"] == row["RMSE, book's seed"]
+    cells = {(r, q): table.recall.loc[r, q] for r in table.single_rows for q in table.recall.columns if r != q}
+    assert (row["RMSE, book's seed"], row["cells"]) == paper.single_reference_rmse(cells, "nordland", "NetVLAD")
+    with pytest.raises(ValueError, match="calibration"):
+        calibration_distance({"railway": table}, {})

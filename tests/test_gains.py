@@ -32,7 +32,9 @@ def test_recall_bars_one_panel_per_table_a_bar_per_row_and_query():
         heights = sorted(round(p.get_height(), 6) for p in ax.patches)
         want = [t.best_single, t.recall.loc["dMat mean"], t.recall.loc["Pooling"], t.recall.loc["HOPS"]]
         assert heights == sorted(round(float(v), 6) for s in want for v in s)
-        assert ax.get_legend() is not None
+    assert len(fig.legends) == 1  # one legend for the panels, which share their colours
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["best single", "dMat mean", "Pooling", "HOPS", "oracle"]
     assert illegible_text(fig) == []
     matplotlib.pyplot.close(fig)
     with pytest.raises(ValueError, match="1 to 4"):
@@ -81,3 +83,21 @@ def test_glue_without_myst_nb_writes_what_myst_nb_reads(monkeypatch):
     assert kw["raw"] is True and kw["metadata"]["scrapbook"]["name"] == "gain"
     with pytest.raises(ValueError, match="name"):
         glued.glue("", 1)
+
+
+def test_book_and_paper_gains_plots_both_sources_in_both_panels():
+    from hopslite.experiments.comparison import paper_comparison
+
+    use_book_style()
+    t = _table(3)
+    t.recall.columns = ["spring", "summer", "fall"]
+    t.recall.index = ["spring", "summer", "fall", "dMat mean", "Pooling", "HOPS"]
+    t.single_rows = ["spring", "summer", "fall"]
+    comparison = paper_comparison({"railway": t})
+    fig = gains.book_and_paper_gains(comparison)
+    assert [len(ax.collections) for ax in fig.axes] == [2, 2] and len(fig.legends) == 1
+    book = comparison["book"]
+    assert sorted(fig.axes[0].collections[0].get_offsets()[:, 0].round(6).tolist()) == \
+        sorted((book["HOPS"] - book["best single"]).round(6).tolist())
+    assert illegible_text(fig) == []
+    matplotlib.pyplot.close(fig)

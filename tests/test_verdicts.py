@@ -7,6 +7,7 @@ import pytest
 from hopslite.experiments import paper
 from hopslite.experiments.tables import multi_reference_table, paper_table
 from hopslite.experiments.verdicts import (BEST_OTHER_MULTI, BEST_SINGLE, CLAIMS, Verdict, agreement,
+                                           agreement_phrase,
                                            holm, paired_differences, paper_counts, verdict,
                                            verdict_table)
 from hopslite.metrics import mcnemar
@@ -91,7 +92,8 @@ def test_verdict_counts_and_corrects_over_the_whole_family():
     # uncorrected both would be significant; Holm: 0.04 and 0.06
     assert (v.significant_higher, v.significant_lower) == (1, 0)
     assert v.word == "significantly ahead" and v.direction == "split"
-    assert v.summary() == "higher in 2 of 4, lower in 1; 1 of 4 significant"
+    assert v.summary() == "higher in 2 of 4, lower in 1, 1 significant"
+    assert verdict(cells.assign(p=1.0)).summary() == "higher in 2 of 4, lower in 1, none significant"
     assert verdict(cells.assign(points=-cells["points"])).word == "significantly behind"
     mixed = pd.DataFrame({"points": [5.0, -5.0], "p": [0.001, 0.001]})
     assert verdict(mixed).word == "mixed"
@@ -160,3 +162,11 @@ def test_verdict_table_corrects_over_each_sides_family_and_counts_by_group():
         assert split[column].groupby(level="side").sum().to_dict() == whole[column].to_dict()
     with pytest.raises(ValueError, match="index level"):
         verdict_table(diffs, by="nope")
+
+
+def test_agreement_phrase_words_every_value_of_the_column():
+    assert agreement_phrase("yes") == "the book agrees with the paper"
+    assert agreement_phrase("no", where="on Gardens Point") == "on Gardens Point the book disagrees with the paper"
+    assert "not" not in agreement_phrase("partly") and "installed" in agreement_phrase("needs real data")
+    with pytest.raises(ValueError, match="one of"):
+        agreement_phrase("maybe")

@@ -5,7 +5,9 @@ Recall@1 of the best single reference set, distance-matrix averaging, pooling an
 measured by the book (on a procedural world) with the paper's values for one of its
 descriptors (on the real data set the world stands for); :func:`win_summary` counts,
 on both sides, where HOPS beats the best single set and the other multi-reference
-methods.
+methods; :func:`real_rows` gives the same columns for tables of real data (Gardens Point),
+and :func:`calibration_distance` says how far the worlds' single-reference matrices are
+from the paper's, on the seed they were fitted on and on the book's.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ import numpy as np
 from .._optional import optional_import
 from . import paper
 
-__all__ = ["WORLD_DATASET", "METHODS", "paper_comparison", "win_summary"]
+__all__ = ["WORLD_DATASET", "METHODS", "paper_comparison", "win_summary", "real_rows",
+           "calibration_distance"]
 
 #: The paper's data set each procedural world stands for.
 WORLD_DATASET = {"urban": "robotcar", "railway": "nordland", "forest": "sfu"}
@@ -115,3 +118,80 @@ def win_summary(comparison, *, ties: str = "loss"):
         n = len(side)
         out[source] = [f"{int(beats(hops, single).sum())}/{n}", f"{int(beats(hops, others).sum())}/{n}"]
     return pd.DataFrame(out, index=["HOPS > best single", "HOPS > other multi-reference"])
+
+
+def real_rows(tables: Mapping[str, object]):
+    """The columns of :func:`paper_comparison`'s ``"book"`` side for tables of real data.
+
+    Parameters
+    ----------
+    tables : mapping {label: MultiReferenceTable}
+        E.g. Gardens Point per descriptor, with the rows dMat mean, Pooling and HOPS and
+        at least one single reference set.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index (label, query); columns :data:`METHODS` (Recall@1, %).
+    """
+    pd = optional_import("pandas")
+
+    rows, index = [], []
+    for label, table in tables.items():
+        missing = [m for m in METHODS if m != "best single" and m not in table.multi_rows]
+        if missing or not table.single_rows:
+            raise ValueError(f"the {label} table lacks the rows {missing or ['(single reference sets)']}")
+        for q in table.recall.columns:
+            rows.append([float(table.best_single[q])]
+                        + [float(table.recall.loc[m, q]) for m in METHODS if m != "best single"])
+            index.append((label, q))
+    return pd.DataFrame(rows, index=pd.MultiIndex.from_tuples(index, names=["descriptor", "query"]),
+                        columns=list(METHODS))
+
+
+def _single_cells(table) -> dict:
+    return {(r, q): float(table.recall.loc[r, q]) for r in table.single_rows
+            for q in table.recall.columns if r != q}
+
+
+def calibration_distance(tables: Mapping[str, object], calibration: Mapping[str, object],
+                         descriptor: str = "NetVLAD"):
+    """How far each world's single-reference Recall@1 is from the paper's, on two seeds.
+
+    Parameters
+    ----------
+    tables : mapping {world: MultiReferenceTable}
+        The book's tables (seed 0), with single reference rows.
+    calibration : mapping {world: MultiReferenceTable}
+        The same worlds on the seed their settings were fitted on (single rows suffice).
+    descriptor : str
+        The paper's descriptor the worlds were fitted to.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: the worlds. Columns ``"paper's data set"``, ``"cells"`` (the paper's
+        single-reference cells compared), ``"RMSE, calibration seed"``, ``"RMSE, book's
+        seed"`` (points of Recall@1) and ``"between the seeds"`` (the RMSE between the two
+        seeds' matrices on those cells: how much the same settings move with the seed).
+    """
+    pd = optional_import("pandas")
+
+    records = {}
+    for world, table in tables.items():
+        if world not in calibration:
+            raise ValueError(f"calibration has no table for the world {world!r}")
+        dataset = WORLD_DATASET[world]
+        book, fitted = _single_cells(table), _single_cells(calibration[world])
+        book_rmse, cells = paper.single_reference_rmse(book, dataset, descriptor)
+        fit_rmse, _ = paper.single_reference_rmse(fitted, dataset, descriptor)
+        refs, queries, theirs = paper.single_reference_matrix(dataset, descriptor)
+        shared = [k for k in fitted if k in book and k[0] in refs and k[1] in queries
+                  and np.isfinite(theirs[refs.index(k[0]), queries.index(k[1])])]
+        spread = float(np.sqrt(np.mean([(fitted[k] - book[k]) ** 2 for k in shared])))
+        records[world] = {"paper's data set": paper.MULTI_REFERENCE[dataset]["table"] + f" ({dataset})",
+                          "cells": cells, "RMSE, calibration seed": fit_rmse,
+                          "RMSE, book's seed": book_rmse, "between the seeds": spread}
+    out = pd.DataFrame.from_dict(records, orient="index")
+    out.index.name = "world"
+    return out

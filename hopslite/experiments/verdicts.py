@@ -31,7 +31,7 @@ from .._optional import optional_import
 from ..maps import BEST_SINGLE
 
 __all__ = ["holm", "paired_differences", "Verdict", "verdict", "verdict_table", "CLAIMS", "agreement",
-           "paper_counts", "BEST_SINGLE", "BEST_OTHER_MULTI"]
+           "paper_counts", "agreement_phrase", "BEST_SINGLE", "BEST_OTHER_MULTI"]
 
 #: The compared sides: :data:`BEST_SINGLE` (``hopslite.maps``, "best single") is the best
 #: single reference set of each query; this one "the best of the other multi-reference methods" (per query).
@@ -206,12 +206,16 @@ class Verdict:
         return "no significant difference"
 
     def summary(self) -> str:
-        """One short phrase: ``"higher in 3 of 6, lower in 2; 0 of 6 significant"``."""
+        """One short phrase: ``"higher in 3 of 6, lower in 2, none significant"``.
+
+        The significant count is after Holm's correction over the :attr:`tests`; cells
+        without tests give only the first part.
+        """
         text = f"higher in {self.higher} of {self.cells}, lower in {self.lower}"
         if self.significant_higher is None:
             return text
         sig = self.significant_higher + self.significant_lower
-        return text + f"; {sig} of {self.tests} significant"
+        return text + f", {'none' if sig == 0 else sig} significant"
 
 
 def verdict(differences, *, alpha: float = 0.05, side: str | None = None) -> Verdict:
@@ -412,3 +416,24 @@ def agreement(worlds: Sequence, real: Mapping[str, object] | None = None, *, alp
     frame = pd.DataFrame.from_dict(rows, orient="index")
     frame.index.name = "claim"
     return frame
+
+
+#: What an entry of the ``"agrees with the paper"`` column of :func:`agreement` says.
+_AGREES = {"yes": "agrees with", "no": "disagrees with", "partly": "partly agrees with"}
+
+
+def agreement_phrase(value: str, where: str = "") -> str:
+    """An entry of :func:`agreement`'s last column as words for a sentence.
+
+    Examples
+    --------
+    >>> agreement_phrase("partly", where="on Gardens Point")
+    'on Gardens Point the book partly agrees with the paper'
+    >>> agreement_phrase("needs real data")
+    'no real dataset with three or more conditions is installed in this build'
+    """
+    if value == "needs real data":
+        return "no real dataset with three or more conditions is installed in this build"
+    if value not in _AGREES:
+        raise ValueError(f"value must be one of {[*_AGREES, 'needs real data']}; got {value!r}")
+    return f"{where} the book {_AGREES[value]} the paper".strip()
