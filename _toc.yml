@@ -29,4 +29,5 @@ parts:
       - file: book/findings
   - caption: Back matter
     chapters:
+      - file: book/notation
       - file: book/references

@@ -40,17 +40,19 @@ def test_chapter_uses_the_notation(chapter):
         for cid, math, bad, use in found)
 
 
-def test_intro_table_names_every_enforced_symbol():
-    shown = notation.intro_notation_symbols(BOOK / "intro.md")
+def test_notation_page_names_every_enforced_symbol():
+    shown = notation.notation_page_symbols(BOOK / "notation.md")
     for sym in notation.NOTATION:
         for atom in notation.atoms(sym.symbol):
-            assert atom in shown, f"the intro's notation table does not show {sym.symbol}"
+            assert atom in shown, f"book/notation.md's table does not show {sym.symbol}"
 
 
-def test_intro_uses_no_forbidden_alternative():
-    text = (BOOK / "intro.md").read_text(encoding="utf-8")
+@pytest.mark.parametrize("page", ["notation.md", "intro.md"])
+def test_notation_and_landing_pages_use_no_forbidden_alternative(page):
+    text = (BOOK / page).read_text(encoding="utf-8")
     maths = notation.markdown_math(text)
-    assert len(maths) > len(notation.NOTATION)
+    if page == "notation.md":
+        assert len(maths) > len(notation.NOTATION)
     for math in maths:
         assert not notation.violations_in_math(math), math
 
@@ -124,8 +126,11 @@ def test_pattern_must_be_one_symbol():
         notation.pattern("a + b")
 
 
-def test_intro_without_notation_section(tmp_path):
-    intro = tmp_path / "intro.md"
-    intro.write_text("# Title\n\n## Other\n", encoding="utf-8")
+def test_page_without_notation_section(tmp_path):
+    page = tmp_path / "notation.md"
+    page.write_text("# Title\n\n## Other\n", encoding="utf-8")
     with pytest.raises(ValueError, match="Notation"):
-        notation.intro_notation_symbols(intro)
+        notation.notation_page_symbols(page)
+    page.write_text("# Notation\n\n| symbol | meaning |\n|---|---|\n| $M$ | places |\n\n# Next\n",
+                    encoding="utf-8")
+    assert notation.notation_page_symbols(page) == notation.atoms("M")

@@ -1,8 +1,8 @@
 """Check that the chapters write the book's quantities with one symbol each.
 
 The book's notation (issue #13) is the table :data:`NOTATION`: one symbol per quantity,
-the paper's where it has one, vectors bold as in the paper. ``book/intro.md`` shows the
-table to the reader (section "Notation"); ``tests/test_notation.py`` checks that it
+the paper's where it has one, vectors bold as in the paper. ``book/notation.md``, an
+appendix page, shows the table to the reader; ``tests/test_notation.py`` checks that it
 names every symbol of :data:`NOTATION` and that no chapter's math uses one of the
 *forbidden alternatives* listed beside each symbol.
 
@@ -42,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 class Symbol:
     """One row of the notation table."""
 
-    symbol: str  # LaTeX of the symbol, as the intro's table writes it
+    symbol: str  # LaTeX of the symbol, as the notation page's table writes it
     meaning: str
     code: str
     forbidden: tuple[str, ...] = field(default=())
@@ -112,8 +112,8 @@ NOTATION: tuple[Symbol, ...] = (
 )
 
 
-def intro_table(notation=NOTATION) -> str:
-    """The notation table as the intro shows it (symbol | meaning | in the code)."""
+def notation_table(notation=NOTATION) -> str:
+    """The notation table as book/notation.md shows it (symbol | meaning | in the code)."""
     rows = ["| symbol | meaning | in the code |", "|---|---|---|"]
     rows += [f"| ${s.symbol}$ | {s.meaning} | {s.code} |" for s in notation]
     return "\n".join(rows)
@@ -399,12 +399,13 @@ def chapter_violations(path: Path, notation=NOTATION) -> list[tuple[str, str, st
             for bad, use in violations_in_math(math, notation)]
 
 
-def intro_notation_symbols(intro: Path = ROOT / "book" / "intro.md") -> list[Atom]:
-    """The atoms of the first column of the table under ``## Notation`` in the intro."""
-    text = Path(intro).read_text(encoding="utf-8")
-    m = re.search(r"^## Notation\s*$(.*?)(?=^## |\Z)", text, re.S | re.M)
+def notation_page_symbols(page: Path = ROOT / "book" / "notation.md") -> list[Atom]:
+    """The atoms of the first column of the table under the page's ``# Notation`` title
+    (or a ``## Notation`` section), up to the next section."""
+    text = Path(page).read_text(encoding="utf-8")
+    m = re.search(r"^#{1,2} Notation\s*$(.*?)(?=^#{1,2} |\Z)", text, re.S | re.M)
     if m is None:
-        raise ValueError(f"{intro} has no '## Notation' section")
+        raise ValueError(f"{page} has no 'Notation' title or section")
     found = []
     for line in m.group(1).splitlines():
         if line.startswith("|") and not re.match(r"^\|[-| :]+\|$", line.strip()):
