@@ -2,11 +2,10 @@
 command line `python -m hopslite table gardens-point --method hdc-delf` with HOPSLITE_DATA."""
 
 import json
-import struct
-import zlib
 
 import numpy as np
 import pytest
+from test_cli import _png_1x1  # a valid 1x1 PNG, the image of every place of the stand-in
 
 from hopslite.__main__ import main
 from hopslite.data.datasets import load_dataset
@@ -15,15 +14,6 @@ from hopslite.experiments.verdicts import holm, paired_differences
 
 CONDITIONS = ["day_left", "day_right", "night_right"]
 PLACES = 40
-
-
-def _png_1x1() -> bytes:
-    def chunk(kind, data):
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
-
-    header = struct.pack(">IIBBBBB", 1, 1, 8, 0, 0, 0, 0)
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(b"\x00\x80"))
-            + chunk(b"IEND", b""))
 
 
 @pytest.fixture

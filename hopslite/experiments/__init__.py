@@ -15,6 +15,11 @@ draws or formats (that is :mod:`hopslite.report`).
   signal-to-noise and capacity, measured and derived;
 - :mod:`~hopslite.experiments.comparison`: the book's multi-reference results beside
   the paper's, query by query, with both sides' win counts;
+- :mod:`~hopslite.experiments.verdicts`: one verdict per claim from several McNemar tests
+  (Holm's correction), the differences as the tables print them, and the book's verdicts
+  beside the paper's;
+- :mod:`~hopslite.experiments.gardens_point`: the real Gardens Point tables in the
+  paper's format for each descriptor, and the outcomes of their committed predictions;
 - :mod:`~hopslite.experiments.variants`: extensions beyond the paper (normalisation,
   binary codes, weighted and decayed bundles, superposed maps);
 - :mod:`~hopslite.experiments.regimes`: when HOPS beats pooling, one factor at a time
