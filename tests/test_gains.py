@@ -101,3 +101,12 @@ def test_book_and_paper_gains_plots_both_sources_in_both_panels():
         sorted((book["HOPS"] - book["best single"]).round(6).tolist())
     assert illegible_text(fig) == []
     matplotlib.pyplot.close(fig)
+
+
+def test_scrolling_table_wraps_the_frames_html_in_a_scrolling_box():
+    frame = pd.DataFrame({"paper": ["87 of 90"], "worlds": ["16 of 16 <all>"]}, index=["claim"])
+    obj = glued.scrolling_table(frame)
+    html = obj._repr_html_()
+    assert html.startswith('<div style="overflow-x: auto;') and html.endswith("</div>")
+    assert "<table" in html and "87 of 90" in html and "&lt;all&gt;" in html  # escaped
+    assert "16 of 16 <all>" in repr(obj)

@@ -9,6 +9,8 @@ when the computation changes and no cell has to write the sentence itself.
 into Python numbers first (``np.float64(3.5)`` would reach the page as its repr, which
 no format applies to). Where myst-nb is not installed (Colab, a plain Jupyter) it
 writes the same output itself: the book's build reads it, and Jupyter shows nothing.
+:func:`scrolling_table` makes a DataFrame a value for another page's ``{glue:any}``: its
+HTML in a box that scrolls sideways on a narrow screen instead of being cut.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["glue", "plain"]
+__all__ = ["glue", "plain", "scrolling_table"]
 
 #: The MIME prefix myst-nb gives a glued value that is not displayed.
 _PREFIX = "application/papermill.record/"
@@ -63,3 +65,29 @@ def glue(name: str, value) -> None:
     bundle, metadata = format_display_data(value)
     metadata["scrapbook"] = {"name": name, "mime_prefix": _PREFIX}
     display({_PREFIX + k: v for k, v in bundle.items()}, raw=True, metadata=metadata)
+
+
+class _HTML:
+    """An object IPython displays as the given HTML (and as plain text)."""
+
+    def __init__(self, html: str, text: str):
+        self._html, self._text = html, text
+
+    def _repr_html_(self) -> str:
+        return self._html
+
+    def __repr__(self) -> str:
+        return self._text
+
+
+def scrolling_table(frame):
+    """``frame`` as an HTML table in a sideways-scrolling box, for ``{glue:any}`` pastes.
+
+    A pasted table gets none of the book's table styling; the box keeps a table wider
+    than a phone's screen readable (scrolled, not cut).
+    """
+    import html
+
+    table = frame.to_html(border=0, classes=["table"], escape=True)
+    return _HTML(f'<div style="overflow-x: auto; max-width: 100%;">{table}</div>',
+                 html.unescape(frame.to_string()))
