@@ -88,6 +88,6 @@ def scrolling_table(frame):
     """
     import html
 
-    table = frame.to_html(border=0, classes=["table"], escape=True)
+    table = frame.to_html(border=0, classes=["table"], escape=True, index_names=False)
     return _HTML(f'<div style="overflow-x: auto; max-width: 100%;">{table}</div>',
                  html.unescape(frame.to_string()))
