@@ -29,6 +29,7 @@ parts:
       - file: book/findings
   - caption: Back matter
     chapters:
+      - file: book/notation
       - file: book/references
   - caption: Appendix
     chapters:

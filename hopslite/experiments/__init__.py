@@ -19,6 +19,11 @@ draws or formats (that is :mod:`hopslite.report`).
 - :mod:`~hopslite.experiments.diagnostics`: why a method wins or loses on a set of
   descriptors (per-query margins and their correlation, duplicate level, participation
   ratio);
+- :mod:`~hopslite.experiments.verdicts`: one verdict per claim from several McNemar tests
+  (Holm's correction), the differences as the tables print them, and the book's verdicts
+  beside the paper's;
+- :mod:`~hopslite.experiments.gardens_point`: the real Gardens Point tables in the
+  paper's format for each descriptor, and the outcomes of their committed predictions;
 - :mod:`~hopslite.experiments.variants`: extensions beyond the paper (normalisation,
   binary codes, weighted and decayed bundles, superposed maps);
 - :mod:`~hopslite.experiments.paper`: the paper's published numbers (``paper.json``);
