@@ -174,11 +174,59 @@ def test_default_threads_share_the_cpus_among_workers(monkeypatch):
             features.default_threads()
 
 
-def test_descriptors_do_not_depend_on_the_thread_count(default):
-    ims = _images(6)
+#: How far descriptors computed with different torch thread counts may differ: the
+#: convolutions sum in another order (oneDNN/MKL split the reductions per thread), so
+#: each element may move by a few float32 roundings of the values it is built from.
+#: 128 float32 epsilons (1.5e-5) of the largest element; measured on AMD EPYC: 2e-7
+#: absolute on elements up to about 0.1, i.e. about 17 epsilons.
+THREAD_RTOL = 128 * float(np.finfo(np.float32).eps)
+
+
+def _scenes(n, seed):
+    """n smooth RGB scenes (random low-frequency patterns, 48 x 96) and, per scene, a
+    brighter noisy view of it: references and queries whose matches are clear."""
+    import cv2
+
+    rng = np.random.default_rng(seed)
+    coarse = rng.integers(0, 256, size=(n, 6, 12, 3)).astype(np.float32)
+    scenes = np.stack([cv2.resize(c, (96, 48), interpolation=cv2.INTER_CUBIC) for c in coarse])
+    views = 0.8 * scenes + 30 + rng.normal(0, 12, size=scenes.shape)
+    to_u8 = lambda x: np.clip(x, 0, 255).astype(np.uint8)  # noqa: E731
+    return to_u8(scenes), to_u8(views)
+
+
+def test_descriptors_agree_across_thread_counts_to_float32_rounding(default):
+    """1 and 2 torch threads: equal within THREAD_RTOL of the descriptor scale (not bit
+    for bit: the order of the sums may differ), and the same matches."""
+    refs, queries = _scenes(12, seed=4)
+    ims = np.concatenate([refs, queries])
     one = EfficientNetLite0Extractor(num_threads=1)(ims)
     two = EfficientNetLite0Extractor(num_threads=2)(ims)
-    assert np.array_equal(one, two)
+    assert one.dtype == two.dtype == np.float32 and one.shape == two.shape
+    scale = np.abs(one).max()
+    assert np.abs(one - two).max() <= THREAD_RTOL * scale
+    from hopslite import SingleReference, recall_at_n
+
+    truth = np.arange(len(refs))
+    ranked = [SingleReference(d[: len(refs)]).rank(d[len(refs):], k=3) for d in (one, two)]
+    np.testing.assert_array_equal(ranked[0], ranked[1])
+    assert recall_at_n(ranked[0], truth, n=1) == recall_at_n(ranked[1], truth, n=1)
+    assert recall_at_n(ranked[0], truth, n=1)[1] >= 0.5  # a sample with real matches
+
+
+def test_cache_keys_do_not_depend_on_the_thread_count(monkeypatch, tmp_path):
+    """Describing with HOPSLITE_THREADS=1 then 2 (or num_threads=1 then 2) reads one
+    entry: the thread count is not part of the key."""
+    ims = _images(2)
+    monkeypatch.setenv("HOPSLITE_THREADS", "1")
+    one = EfficientNetLite0Extractor(num_threads=1)
+    first = describe(ims, one, cache=True)
+    assert one.cache_parts() == EfficientNetLite0Extractor(num_threads=2).cache_parts()
+    monkeypatch.setenv("HOPSLITE_THREADS", "2")
+    for ex in (EfficientNetLite0Extractor(), EfficientNetLite0Extractor(num_threads=2)):
+        monkeypatch.setattr(ex, "_forward", lambda x: pytest.fail("the entry was not read"))
+        np.testing.assert_array_equal(describe(ims, ex, cache=True), first)
+    assert len(_cache_files(tmp_path / "cache" / "descriptors")) == 1
 
 
 def test_progress_bar_can_be_disabled(default, capsys, monkeypatch):

@@ -16,7 +16,9 @@ Two extractors turn images into one row vector each:
 
 Every descriptor depends on its own image only (no statistics of the set being
 described enter it), so describing images one at a time, in batches of any size, or
-references and queries separately gives the same rows.
+references and queries separately gives the same rows up to float32 rounding (the batch
+size and the torch thread count change the order of some sums: about 1e-6 of the
+largest element, not bit for bit).
 
 :func:`describe` runs an extractor on a set of images and, with ``cache=True``, keeps
 the result on disk under ``cache_dir("descriptors")``, keyed by the images' bytes, the
@@ -219,7 +221,10 @@ def default_threads() -> int:
     ``benchmarks/extractor_speed.py`` on this project's quiet 2-CPU machine: two threads
     describe 1.45 times more images per second than one, and two processes of two
     threads each wait for each other (one thread was 1.9 to 2.6 times faster there under
-    load). The descriptors are bit-identical for any thread count.
+    load). The thread count changes the order of the convolutions' sums, so descriptors
+    computed with different counts agree to float32 rounding (within 128 float32
+    epsilons of the largest element; tested with 1 and 2 threads), not bit for bit; it
+    is not part of the cache key, so every count reads the same entry.
     """
     explicit = os.environ.get("HOPSLITE_THREADS", "").strip()
     if explicit:
