@@ -93,6 +93,26 @@ class _FaultyServer:
                     self.wfile.flush()
                     self.connection.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
                     self.connection.close()
+                elif kind == "endless":  # 200, no Content-Length, a body that never ends
+                    self.send_response(200)
+                    self.end_headers()
+                    while not owner.release.is_set():
+                        try:
+                            self.wfile.write(DATA[:65536])
+                        except OSError:
+                            break
+                    self.close_connection = True
+                elif kind == "trickle":  # announces the file, sends a byte every 50 ms
+                    self._head(200, n)
+                    while not owner.release.wait(0.05):
+                        try:
+                            self.wfile.write(DATA[:1])
+                            self.wfile.flush()
+                        except OSError:
+                            break
+                elif kind == "garbage":  # not HTTP at all
+                    self.wfile.write(b"SSH-2.0-OpenSSH\r\n\r\n")
+                    self.close_connection = True
                 elif kind == "wrong-bytes":
                     self._head(200, n)
                     self.wfile.write(DATA[:-1] + bytes([DATA[-1] ^ 1]))
@@ -191,6 +211,36 @@ def test_more_bytes_than_announced_are_removed(server, tmp_path):
     assert _listing(tmp_path) == []
 
 
+def test_an_endless_body_is_cut_off_at_the_expected_size(server, tmp_path):
+    with pytest.raises(dl.ChecksumError, match="more than the 200000 bytes expected"):
+        dl.download(server.url("endless"), tmp_path / "f.bin", size=200_000, progress=False)
+    with pytest.raises(dl.ChecksumError, match="more than the 100000 bytes expected"):
+        dl.download(server.url("endless"), tmp_path / "g.bin", max_bytes=100_000, progress=False)
+    assert _listing(tmp_path) == []
+
+
+def test_an_answer_announcing_more_than_the_size_is_refused_unread(server, tmp_path):
+    with pytest.raises(dl.ChecksumError, match="more than the 1000 bytes expected"):
+        dl.download(server.url("range-416"), tmp_path / "f.bin", size=1000, progress=False)
+    assert _listing(tmp_path) == []
+
+
+def test_a_trickle_ends_at_the_deadline_and_keeps_the_part(server, tmp_path):
+    """A byte every 50 ms never trips a 10 s read timeout; the 0.4 s deadline ends it."""
+    with pytest.raises(dl.NetworkError, match=r"did not finish within its deadline of 0.4 s.*kept in f.bin.part"):
+        dl.download(server.url("trickle"), tmp_path / "f.bin", progress=False, timeout=10, deadline=0.4)
+    assert _listing(tmp_path) == ["f.bin.part"]
+    assert 0 < (tmp_path / "f.bin.part").stat().st_size < 1000
+
+
+def test_an_answer_that_is_not_http_is_a_network_error(server, tmp_path):
+    with pytest.raises(dl.NetworkError, match="cannot download") as exc:
+        dl.download(server.url("garbage"), tmp_path / "f.bin", progress=False)
+    assert "\n" not in str(exc.value)
+    with pytest.raises(dl.NetworkError, match="not a valid address"):
+        dl.download("http://[::1/x", tmp_path / "f.bin", progress=False)
+
+
 # ------------------------------------------------------------------ hostile archives
 
 
@@ -250,6 +300,18 @@ def test_hostile_zip_members_are_refused(tmp_path, name):
     with pytest.raises(dl.DataScriptError, match="absolute or outside"):
         dl.extract(archive, tmp_path / "out")
     assert _listing(tmp_path) == ["evil.zip"]
+
+
+def test_a_zip_symlink_member_is_refused_not_written_as_a_file(tmp_path):
+    archive = tmp_path / "link.zip"
+    with zipfile.ZipFile(archive, "w") as zf:
+        zf.writestr("ok.txt", b"ok")
+        link = zipfile.ZipInfo("inside")
+        link.external_attr = 0o120777 << 16
+        zf.writestr(link, "ok.txt")
+    with pytest.raises(dl.DataScriptError, match="'inside': a symbolic link"):
+        dl.extract(archive, tmp_path / "out")
+    assert _listing(tmp_path) == ["link.zip"]
 
 
 def test_corrupt_archive_is_one_line_error(tmp_path):

@@ -27,6 +27,13 @@ NPY = "descriptors/fake-00112233445566778899aabbccddeeff00112233.npy"
 ARRAY = np.arange(24, dtype=np.float32).reshape(6, 4) / 7
 
 
+def _jpeg(rng, shape=(12, 16, 3)) -> bytes:
+    import cv2
+
+    ok, data = cv2.imencode(".jpg", rng.integers(0, 256, shape, dtype=np.uint8))
+    return data.tobytes()
+
+
 def _fill(cache: Path) -> None:
     """A cache with one descriptor entry, one world folder, and what publish must skip."""
     (cache / "descriptors").mkdir(parents=True)
@@ -36,7 +43,7 @@ def _fill(cache: Path) -> None:
     for condition in ("sunny", "night"):
         (folder / condition).mkdir(parents=True)
         for i in range(2):
-            (folder / condition / f"{i:05d}.jpg").write_bytes(rng.integers(0, 256, 300, dtype=np.uint8).tobytes())
+            (folder / condition / f"{i:05d}.jpg").write_bytes(_jpeg(rng))
     (folder / "dataset.json").write_text(json.dumps(
         {"name": folder.name, "kind": "sequence", "conditions": ["sunny", "night"], "tolerance": 0}))
     # skipped: temporaries of killed writers, a partial download, a lock-like file, an
@@ -231,7 +238,7 @@ def test_render_world_reads_a_published_world_instead_of_rendering(tmp_path, mon
     def fake_render(target, preset, n_places, seed, key):  # a tiny stand-in for the renderer
         with world.atomic_dir(target) as tmp:
             (tmp / "spring").mkdir()
-            (tmp / "spring" / "00000.jpg").write_bytes(b"jpeg bytes")
+            (tmp / "spring" / "00000.jpg").write_bytes(_jpeg(np.random.default_rng(2)))
             (tmp / "dataset.json").write_text(json.dumps(
                 {"name": target.name, "kind": "sequence", "conditions": ["spring"], "tolerance": 0}))
 
@@ -356,7 +363,7 @@ def test_a_corrupt_archive_is_refused(filled, server, monkeypatch):
     path.write_bytes(b"\x00" * 10 + b"not a tar" * 100)
     _rewrite_manifest(filled[1], lambda e: e[WORLD].update(size=path.stat().st_size, sha256=mirror.sha256_file(path)))
     cold = _use(monkeypatch, server.url())
-    with pytest.warns(MirrorWarning, match="not a zip or tar archive"):
+    with pytest.warns(MirrorWarning, match="cannot be read as an uncompressed tar"):
         assert not mirror.fetch_entry(cold / WORLD, "folder")
     assert not (cold / WORLD).exists()
 
@@ -433,3 +440,170 @@ def test_a_fetched_entry_is_read_back_like_any_entry_and_recomputed_when_wrong(d
         got = features.describe(_images(0), extractor, cache=True)
     assert extractor.calls == 1 and np.array_equal(got, expected)
     assert srv.requests(entry["file"]) == [None]  # fetched once, then computed
+
+
+# ------------------------------------------------------------- hostile mirrors
+
+def _mirror_warnings(caught) -> list[str]:
+    return [str(w.message) for w in caught if issubclass(w.category, MirrorWarning)]
+
+
+def test_an_endless_body_is_cut_off_at_the_manifest_size(filled, server, monkeypatch):
+    """A 200 with no Content-Length that never ends: nothing past the listed size is kept."""
+    from _loopback import endless
+
+    cold = _use(monkeypatch, server.url())
+    size = json.loads((filled[1] / "manifest.json").read_text())["entries"][NPY]["size"]
+    server.answers["/" + NPY] = endless
+    with pytest.warns(MirrorWarning, match=f"more than the {size} bytes expected"):
+        assert not mirror.fetch_entry(cold / NPY, "npy")
+    assert not (cold / NPY).exists() and not list((cold / mirror.STAGING).iterdir())
+
+
+def test_an_endless_manifest_is_cut_off_at_its_cap(filled, server, monkeypatch, tmp_path):
+    from _loopback import endless
+
+    monkeypatch.setattr(mirror, "MANIFEST_MAX_BYTES", 100_000)
+    monkeypatch.setenv("TMPDIR", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    monkeypatch.setattr(mirror.tempfile, "tempdir", None)  # TMPDIR is read again
+    server.answers["/manifest.json"] = endless
+    cold = _use(monkeypatch, server.url())
+    with pytest.warns(MirrorWarning, match="cannot be used.*more than the 100000 bytes"):
+        assert not mirror.fetch_entry(cold / NPY, "npy")
+    assert list((tmp_path / "tmp").iterdir()) == []
+
+
+def test_a_trickling_mirror_is_released_at_its_deadline_with_the_lock(filled, server, monkeypatch):
+    """One byte every 50 ms never trips the read timeout; the entry's deadline ends it:
+    one MirrorWarning, the entry computed locally, its lock free, the mirror not asked
+    again in the process."""
+    import fcntl
+
+    from _loopback import trickle
+    from hopslite.data.cache import _lock_file, entry_lock
+
+    monkeypatch.setattr(mirror, "ENTRY_DEADLINE_S", 0.5)
+    monkeypatch.setattr(mirror, "MIN_BYTES_PER_S", 10**12)
+    cold = _use(monkeypatch, server.url())
+    size = json.loads((filled[1] / "manifest.json").read_text())["entries"][NPY]["size"]
+    server.answers["/" + NPY] = lambda h: trickle(h, length=size)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with entry_lock(cold / NPY):
+            assert not mirror.fetch_entry(cold / NPY, "npy")
+        assert not mirror.fetch_entry(cold / WORLD, "folder")  # given up: no second wait
+    (message,) = _mirror_warnings(caught)
+    assert "did not finish within its deadline" in message and "every entry in this session" in message
+    assert server.requests(WORLD + ".tar") == [] and not (cold / NPY).exists()
+    with open(_lock_file(cold / NPY), "a") as handle:  # the lock is free again
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+
+
+def test_a_malformed_address_is_one_warning_not_an_error_per_miss(filled, monkeypatch):
+    cold = _use(monkeypatch, "http://[::1")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert not mirror.fetch_entry(cold / NPY, "npy")
+        assert not mirror.fetch_entry(cold / WORLD, "folder")
+    (message,) = _mirror_warnings(caught)
+    assert "not a valid address" in message
+    for bad, why in [("ftp://example.org/c", "scheme is 'ftp'"), ("http:///c", "names no host"),
+                     ("http://h:99999/c", "not a valid address")]:
+        monkeypatch.setattr(mirror, "_manifests", {})
+        _use(monkeypatch, bad)
+        with pytest.warns(MirrorWarning, match=why):
+            assert not mirror.fetch_entry(cold / NPY, "npy")
+
+
+def _republish(published: Path, rel: str, data: bytes) -> None:
+    """Replace an entry's published file by ``data`` and update its size and SHA-256."""
+    import hashlib
+
+    entry = json.loads((published / "manifest.json").read_text())["entries"][rel]
+    (published / entry["file"]).write_bytes(data)
+    _rewrite_manifest(published, lambda e: e[rel].update(size=len(data), sha256=hashlib.sha256(data).hexdigest()))
+
+
+def _tar_bytes(build, mode="w") -> bytes:
+    import io
+
+    buffer = io.BytesIO()
+    with tarfile.open(fileobj=buffer, mode=mode) as tar:
+        build(tar)
+    return buffer.getvalue()
+
+
+def _world_members(tar, meta=None, image=None, extra=()):
+    rng = np.random.default_rng(3)
+    meta = meta or {"name": Path(WORLD).name, "kind": "sequence", "conditions": ["sunny"], "tolerance": 0}
+    _add(tar, "dataset.json", json.dumps(meta).encode())
+    _add(tar, "sunny/00000.jpg", _jpeg(rng) if image is None else image)
+    for member in extra:
+        member(tar)
+
+
+def _zip_bytes() -> bytes:
+    import io
+    import zipfile
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as z:
+        z.writestr("dataset.json", "{}")
+        link = zipfile.ZipInfo("sunny")
+        link.external_attr = 0o120777 << 16  # a symbolic link member
+        z.writestr(link, "/etc")
+    return buffer.getvalue()
+
+
+@pytest.mark.parametrize("data, why", [
+    (lambda: _tar_bytes(_world_members, "w:gz"), "compressed or a zip"),
+    (lambda: _tar_bytes(_world_members, "w:bz2"), "compressed or a zip"),
+    (_zip_bytes, "compressed or a zip"),
+    (lambda: _tar_bytes(lambda t: _world_members(t, extra=[lambda t: _add(t, "fifo", type=tarfile.FIFOTYPE)])),
+     "not a regular file or folder"),
+    (lambda: _tar_bytes(lambda t: _world_members(t, extra=[
+        lambda t: _add(t, "sunny/00001.jpg", type=tarfile.LNKTYPE, linkname="sunny/00000.jpg")])), "a link"),
+    (lambda: _tar_bytes(lambda t: _world_members(t, extra=[lambda t: _add(t, "sunny/00000.jpg")])), "appears twice"),
+    (lambda: _tar_bytes(lambda t: _world_members(t, meta={"name": "x"})), "not a valid dataset"),
+    (lambda: _tar_bytes(lambda t: _world_members(t, meta={
+        "name": "other", "kind": "sequence", "conditions": ["sunny"], "tolerance": 0})), "names 'other'"),
+    (lambda: _tar_bytes(lambda t: _world_members(t, meta={
+        "name": Path(WORLD).name, "kind": "sequence", "conditions": ["sunny"], "tolerance": 0,
+        "generator": {"key": "ffffffffffff"}})), "generator key"),
+    (lambda: _tar_bytes(lambda t: _world_members(t, image=b"\xff\xd8 not a jpeg \xff\xd9")), "does not decode"),
+    (lambda: _tar_bytes(lambda t: _world_members(t, image=_jpeg(np.random.default_rng(0))[:-40])),
+     "not a complete JPEG"),
+    (lambda: _tar_bytes(lambda t: _world_members(t, meta={
+        "name": Path(WORLD).name, "kind": "sequence", "conditions": ["sunny"], "tolerance": 0,
+        "image_size": [160, 120]})), "says 160 x 120"),
+])
+def test_only_a_valid_world_in_the_published_format_is_placed(filled, server, monkeypatch, data, why):
+    """Checksums match the manifest in every case: the format and the content refuse it."""
+    _republish(filled[1], WORLD, data())
+    cold = _use(monkeypatch, server.url())
+    with pytest.warns(MirrorWarning, match=f"cannot fetch the cache entry {WORLD}.*{why}"):
+        assert not mirror.fetch_entry(cold / WORLD, "folder")
+    assert not (cold / WORLD).exists() and not list((cold / mirror.STAGING).iterdir())
+    assert not any(p.name.startswith(".") for p in (cold / "worlds").iterdir())  # no temporary left
+
+
+def test_a_valid_hand_built_world_is_placed(filled, server, monkeypatch):
+    """The checks above refuse what is wrong, not everything: the same tar, valid."""
+    _republish(filled[1], WORLD, _tar_bytes(_world_members))
+    cold = _use(monkeypatch, server.url())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert mirror.fetch_entry(cold / WORLD, "folder")
+    assert sorted(_files(cold / WORLD)) == ["dataset.json", "sunny/00000.jpg"]
+
+
+def test_an_entry_that_is_not_a_npy_or_too_large_is_refused(filled, server, monkeypatch):
+    _republish(filled[1], NPY, b"PK\x03\x04 a zip, not an array")
+    cold = _use(monkeypatch, server.url())
+    with pytest.warns(MirrorWarning, match="not a .npy array"):
+        assert not mirror.fetch_entry(cold / NPY, "npy")
+    monkeypatch.setattr(mirror, "MAX_ENTRY_BYTES", 10)
+    with pytest.warns(MirrorWarning, match="more than the 10 the mirror fetches"):
+        assert not mirror.fetch_entry(cold / NPY, "npy")
+    assert not (cold / NPY).exists() and server.requests(NPY) == [None]

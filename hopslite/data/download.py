@@ -13,6 +13,10 @@ helper follows:
 - A body shorter than its ``Content-Length`` / ``Content-Range`` (a connection closed
   early) is never promoted: it stays in ``.part`` for a resume and the call raises
   :class:`NetworkError`; a longer one is removed (:class:`ChecksumError`).
+- A body is never written past the expected ``size`` (or ``max_bytes``): an answer
+  that announces more is refused before its body is read, one that sends more is cut
+  off there and removed. ``deadline`` bounds the whole call, not only each read: a
+  server that trickles its answer is disconnected when the time is up.
 - Where no checksum is published, the SHA-256 of the first complete download is
   recorded in a sidecar ``<dest>.sha256`` and every later use is checked against it.
 - Archives are extracted into a temporary folder beside the target and renamed into
@@ -25,11 +29,14 @@ from __future__ import annotations
 
 import errno
 import hashlib
+import http.client
 import os
 import shutil
 import socket
 import sys
 import tarfile
+import threading
+import time
 import urllib.error
 import urllib.request
 import zipfile
@@ -93,7 +100,10 @@ def _sidecar(dest: Path) -> Path:
 
 
 def _explain_network(url: str, reason, hint: str) -> str:
-    host = urllib.request.urlparse(url).netloc or url
+    try:
+        host = urllib.request.urlparse(url).netloc or url
+    except ValueError:
+        host = url
     if isinstance(reason, socket.gaierror):
         why = "the host name could not be resolved (no network or DNS failure)"
     elif isinstance(reason, ConnectionRefusedError) or getattr(reason, "errno", None) == errno.ECONNREFUSED:
@@ -106,14 +116,96 @@ def _explain_network(url: str, reason, hint: str) -> str:
     ):
         why = "the network is unreachable"
     else:
-        why = str(reason) or type(reason).__name__
+        why = " ".join(str(reason).split()) or type(reason).__name__  # one line, whatever came
     return f"cannot download {url}: {why} (host {host}). {hint}"
 
 
-def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str):
-    request = urllib.request.Request(url, headers={"User-Agent": USER_AGENT, **headers})
+class _Watchdog:
+    """Shuts the sockets of one download when its deadline passes (None: never).
+
+    A per-read timeout does not bound a download: a server that sends one byte every
+    few seconds never trips it. The watchdog's timer shuts every socket the download
+    opened, which wakes the blocked read; the reader then sees :attr:`expired`.
+    """
+
+    def __init__(self, seconds: float | None):
+        self.seconds = seconds
+        self.end = None if seconds is None else time.monotonic() + seconds
+        self.expired = False
+        self._sockets: list = []
+        self._lock = threading.Lock()
+        self._timer = None
+        if seconds is not None:
+            self._timer = threading.Timer(max(seconds, 0.0), self._expire)
+            self._timer.daemon = True
+            self._timer.start()
+
+    def remaining(self, timeout: float) -> float:
+        """``timeout``, or less when the deadline is nearer (at least 1 ms)."""
+        return timeout if self.end is None else max(min(timeout, self.end - time.monotonic()), 1e-3)
+
+    def track(self, sock):
+        with self._lock:
+            self._sockets.append(sock)
+            if self.expired:
+                self._shut(sock)
+        return sock
+
+    @staticmethod
+    def _shut(sock) -> None:
+        try:
+            sock.shutdown(socket.SHUT_RDWR)
+        except OSError:
+            pass  # already closed, or detached into an SSL socket (tracked too)
+
+    def _expire(self) -> None:
+        with self._lock:
+            self.expired = True
+            for sock in self._sockets:
+                self._shut(sock)
+
+    def reason(self) -> Exception:
+        return Exception(f"the download did not finish within its deadline of {self.seconds:g} s")
+
+    def cancel(self) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
+
+
+def _opener(watchdog: _Watchdog):
+    """A urllib opener whose HTTP(S) connections register their sockets with ``watchdog``."""
+
+    def watched(base):
+        class Connection(base):
+            def __init__(self, *args, **kwargs):
+                super().__init__(*args, **kwargs)
+                create = self._create_connection
+                self._create_connection = lambda *a, **k: watchdog.track(create(*a, **k))
+
+            def connect(self):
+                super().connect()
+                watchdog.track(self.sock)  # the SSL socket, for HTTPS
+
+        return Connection
+
+    http_connection, https_connection = watched(http.client.HTTPConnection), watched(http.client.HTTPSConnection)
+
+    class HTTPHandler(urllib.request.HTTPHandler):
+        def http_open(self, req):
+            return self.do_open(http_connection, req)
+
+    class HTTPSHandler(urllib.request.HTTPSHandler):
+        def https_open(self, req):
+            return self.do_open(https_connection, req, context=self._context)
+
+    return urllib.request.build_opener(HTTPHandler, HTTPSHandler)
+
+
+def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str, watchdog: _Watchdog | None = None):
+    watchdog = watchdog or _Watchdog(None)
     try:
-        return urllib.request.urlopen(request, timeout=timeout)
+        request = urllib.request.Request(url, headers={"User-Agent": USER_AGENT, **headers})
+        return _opener(watchdog).open(request, timeout=watchdog.remaining(timeout))
     except urllib.error.HTTPError as exc:
         if exc.code == 416:  # range not satisfiable: handled by the caller
             return exc
@@ -121,8 +213,12 @@ def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str):
         raise DownloadError(f"cannot download {url}: HTTP {exc.code} {exc.reason}") from None
     except urllib.error.URLError as exc:
         raise NetworkError(_explain_network(url, exc.reason, hint)) from None
-    except (ConnectionError, socket.timeout, TimeoutError, OSError) as exc:
+    except (ConnectionError, socket.timeout, TimeoutError, OSError, http.client.HTTPException) as exc:
+        if watchdog.expired:
+            raise NetworkError(_explain_network(url, watchdog.reason(), hint)) from None
         raise NetworkError(_explain_network(url, exc, hint)) from None
+    except ValueError as exc:  # a malformed address (e.g. "http://[::1")
+        raise NetworkError(f"cannot download {url}: not a valid address ({exc})") from None
 
 
 def _content_range_start(value: str | None) -> int | None:
@@ -171,6 +267,8 @@ def download(
     headers: Mapping[str, str] | None = None,
     progress: bool = True,
     timeout: float = 60.0,
+    deadline: float | None = None,
+    max_bytes: int | None = None,
     record_checksum: bool = True,
     network_hint: str = NETWORK_HINT,
 ) -> Path:
@@ -187,13 +285,20 @@ def download(
         is recorded in ``<dest>.sha256`` (when ``record_checksum``) and later runs
         verify the existing file against that sidecar.
     size : int, optional
-        Expected size in bytes.
+        Expected size in bytes. No more than this is ever written: an answer announcing
+        more is refused unread, one sending more is cut off and removed.
     headers : mapping, optional
         Extra request headers (e.g. ``Authorization`` for Kaggle).
     progress : bool
         Show a tqdm progress bar on stderr.
     timeout : float
-        Socket timeout in seconds.
+        Socket timeout in seconds: the longest wait for the connection or for any byte.
+    deadline : float, optional
+        Seconds the whole call may take (connection, every read, both attempts); when
+        they are up the connection is shut and :class:`NetworkError` raised, the bytes
+        received staying in ``.part``. Default: no bound beyond ``timeout`` per read.
+    max_bytes : int, optional
+        Refuse a file larger than this (when ``size`` is not given), as for ``size``.
     record_checksum : bool
         Write the sidecar when no ``sha256`` is given.
     network_hint : str
@@ -210,9 +315,28 @@ def download(
     DownloadError
         The server answered with an HTTP error (404, 403, ...).
     ChecksumError
-        Size or SHA-256 mismatch; the bad file is removed and no final file is left.
+        Size or SHA-256 mismatch, or more bytes than ``size`` / ``max_bytes``; the bad
+        file is removed and no final file is left.
     """
-    dest = Path(dest)
+    watchdog = _Watchdog(deadline)
+    try:
+        return _download(url, Path(dest), sha256, size, headers, progress, timeout, watchdog,
+                         size if size is not None else max_bytes, record_checksum, network_hint)
+    finally:
+        watchdog.cancel()
+
+
+def _too_long(url: str, limit: int, part: Path) -> ChecksumError:
+    part.unlink(missing_ok=True)
+    return ChecksumError(
+        f"{url}: the server sends more than the {limit} bytes expected; "
+        "the partial file was removed"
+    )
+
+
+def _download(url, dest, sha256, size, headers, progress, timeout, watchdog, limit, record_checksum,
+              network_hint) -> Path:
+    """:func:`download`'s body; ``limit`` is the most bytes the file may have."""
     dest.parent.mkdir(parents=True, exist_ok=True)
     expected = sha256
     sidecar = _sidecar(dest)
@@ -238,7 +362,7 @@ def download(
         request_headers = dict(headers)
         if offset:
             request_headers["Range"] = f"bytes={offset}-"
-        response = _open(url, request_headers, timeout, network_hint)
+        response = _open(url, request_headers, timeout, network_hint, watchdog)
         if isinstance(response, urllib.error.HTTPError):  # 416
             remote = _content_range_total(response.headers.get("Content-Range"))
             response.close()
@@ -286,6 +410,8 @@ def download(
                     )
                 mode, offset = "wb", 0
                 total = length
+            if limit is not None and total is not None and total > limit:
+                raise _too_long(url, limit, part)
             bar = None
             if progress:
                 from tqdm.auto import tqdm
@@ -297,18 +423,29 @@ def download(
             try:
                 # read1: what has arrived, so that a stall keeps every byte received
                 read = getattr(response, "read1", response.read)
+                written = offset
                 with open(part, mode) as f:
                     while True:
                         try:
                             chunk = read(_CHUNK)
-                        except (ConnectionError, socket.timeout, TimeoutError, OSError) as exc:
+                        except (ConnectionError, socket.timeout, TimeoutError, OSError,
+                                http.client.HTTPException) as exc:
+                            chunk, error = b"", exc
+                        else:
+                            error = None
+                        if watchdog.expired or error is not None:
                             f.flush()
+                            why = watchdog.reason() if watchdog.expired else error
                             raise NetworkError(
-                                _explain_network(url, exc, network_hint)
+                                _explain_network(url, why, network_hint)
                                 + f"; {part.stat().st_size if part.exists() else 0} bytes kept in {part.name} for a resume"
                             ) from None
                         if not chunk:
                             break
+                        if limit is not None and written + len(chunk) > limit:
+                            f.close()
+                            raise _too_long(url, limit, part)
+                        written += len(chunk)
                         f.write(chunk)
                         if bar is not None:
                             bar.update(len(chunk))
@@ -373,8 +510,9 @@ def extract_members(archive: str | os.PathLike, folder: str | os.PathLike, *, li
     """Unpack a zip or tar(.gz/.bz2/.xz) archive into the existing folder ``folder``.
 
     Every member is checked before anything is written: a member with an absolute
-    path or a ``..`` component, a device file, a link pointing outside ``folder`` and,
-    with ``links=False``, any symbolic or hard link, is refused with a one-line
+    path or a ``..`` component, a device file, a link pointing outside ``folder``, a
+    zip member that is a symbolic link (zipfile cannot create one) and, with
+    ``links=False``, any symbolic or hard link, is refused with a one-line
     :class:`DataError`, as is an unreadable archive. Use it inside a temporary folder
     that is renamed into place afterwards (as :func:`extract` does), so that a refused
     or broken archive leaves nothing behind.
@@ -395,6 +533,9 @@ def extract_members(archive: str | os.PathLike, folder: str | os.PathLike, *, li
             with zipfile.ZipFile(archive) as zf:
                 for member in zf.infolist():
                     _check_member_name(archive, member.filename, folder)
+                    if (member.external_attr >> 16) & 0o170000 == 0o120000:
+                        # zipfile would write the link's target path as the file's content
+                        raise DataError(f"{archive}: refusing member {member.filename!r}: a symbolic link")
                 zf.extractall(folder)
             return
         with tarfile.open(archive) as tf:

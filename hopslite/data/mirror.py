@@ -23,9 +23,15 @@ do not compress) whose members are sorted, with mtime 0 and no owner, so the sam
 cache always publishes the same bytes.
 
 Nothing fetched is trusted beyond its checksum: a download whose size or SHA-256
-differs from the manifest's is discarded; a tar member with an absolute path, a ``..``
-component or a link is refused; a manifest naming such a path is rejected whole. The
-entry is then placed atomically (:func:`hopslite.data.cache.atomic_path` or
+differs from the manifest's is discarded, and no download is written past the size the
+manifest gives (``manifest.json`` itself past :data:`MANIFEST_MAX_BYTES`); every
+download has a total deadline (:func:`entry_deadline`), not only a per-read timeout,
+and a mirror that misses one (a stalled or trickling server) or cannot be reached is
+not used again in the process. Only the published format is accepted: a ``.npy``
+file, or an uncompressed tar of regular files and folders (no links, no compression,
+no zip), whose ``dataset.json`` must parse as a dataset named like the entry and whose
+images must decode as JPEGs before it is placed. A manifest naming an unsafe path is
+rejected whole. The entry is then placed atomically (:func:`hopslite.data.cache.atomic_path` or
 :func:`~hopslite.data.cache.atomic_dir`) and the caller reads it through its usual
 validated path (:func:`hopslite.data.cache.load_npy_entry` for descriptors), so a bad
 entry is still a miss. Any failure (server down, HTTP 404, checksum mismatch, corrupt
@@ -44,6 +50,7 @@ import shutil
 import tarfile
 import tempfile
 import threading
+import time
 import urllib.parse
 import warnings
 from pathlib import Path
@@ -51,9 +58,9 @@ from pathlib import Path
 import numpy as np
 
 from .cache import atomic_dir, atomic_path, cache_dir
-from .download import DataError, NetworkError, download, extract_members, progress_disabled, sha256_file
+from .download import DataError, NetworkError, download, progress_disabled, sha256_file
 
-__all__ = ["FORMAT", "URL_VARIABLE", "MirrorWarning", "cache_entries", "publish", "fetch_entry"]
+__all__ = ["FORMAT", "URL_VARIABLE", "MirrorWarning", "cache_entries", "publish", "fetch_entry", "entry_deadline"]
 
 #: Version of the manifest layout; a mirror with another one is not used.
 FORMAT = 1
@@ -70,6 +77,18 @@ STAGING = ".mirror-downloads"
 ATTEMPTS = 3
 #: Entries at least this large show a download progress bar (unless ``HOPSLITE_PROGRESS=0``).
 PROGRESS_FROM_BYTES = 20 * 2**20
+#: The longest wait for the connection or for any byte of an answer, in seconds.
+READ_TIMEOUT_S = 20.0
+#: The most bytes ``manifest.json`` may have (a manifest of 10,000 entries is ~2.5 MB).
+MANIFEST_MAX_BYTES = 16 * 2**20
+#: Seconds the manifest's download may take in all.
+MANIFEST_DEADLINE_S = 60.0
+#: An entry's download may take ``ENTRY_DEADLINE_S`` seconds plus its size at
+#: ``MIN_BYTES_PER_S`` (:func:`entry_deadline`), over all its attempts.
+ENTRY_DEADLINE_S = 60.0
+MIN_BYTES_PER_S = 2**20
+#: The largest entry the mirror fetches; the manifest may not list more.
+MAX_ENTRY_BYTES = 4 * 2**30
 
 _KINDS = ("npy", "folder")
 _HEX64 = re.compile(r"^[0-9a-f]{64}$")
@@ -256,6 +275,26 @@ def _base_url(value: str) -> str:
     return value.strip().rstrip("/") + "/"
 
 
+def _check_base_url(base: str) -> None:
+    """ValueError unless ``base`` is an http(s) address with a host, or a file:// one."""
+    try:
+        parts = urllib.parse.urlsplit(base)
+        parts.port  # noqa: B018 - raises for a port that is not a number in range
+    except ValueError as exc:
+        raise ValueError(f"it is not a valid address ({exc})") from None
+    if parts.scheme not in ("http", "https", "file"):
+        raise ValueError(f"its scheme is {parts.scheme or 'missing'!r}, not http, https or file")
+    if parts.scheme != "file" and not parts.hostname:
+        raise ValueError("it names no host")
+
+
+def entry_deadline(size: int) -> float:
+    """Seconds an entry of ``size`` bytes may take to download, over all attempts:
+    :data:`ENTRY_DEADLINE_S` plus the size at :data:`MIN_BYTES_PER_S` (60 s plus one
+    second per MiB by default)."""
+    return ENTRY_DEADLINE_S + size / MIN_BYTES_PER_S
+
+
 def _entry_url(base: str, file: str) -> str:
     return urllib.parse.urljoin(base, urllib.parse.quote(file))
 
@@ -269,18 +308,31 @@ def _manifest(base: str) -> dict | None:
     with _manifest_lock:
         if base in _manifests:
             return _manifests[base]
-        url = _entry_url(base, MANIFEST)
+        url = base + MANIFEST
         try:
+            _check_base_url(base)
+            url = _entry_url(base, MANIFEST)
             with tempfile.TemporaryDirectory(prefix="hopslite-manifest-") as tmp:
-                path = download(url, Path(tmp) / MANIFEST, progress=False, timeout=20,
+                path = download(url, Path(tmp) / MANIFEST, progress=False, timeout=READ_TIMEOUT_S,
+                                deadline=MANIFEST_DEADLINE_S, max_bytes=MANIFEST_MAX_BYTES,
                                 record_checksum=False, network_hint=f"Check {URL_VARIABLE}")
-                entries = _checked_entries(json.loads(path.read_text(encoding="utf-8")))
+                try:
+                    doc = json.loads(path.read_text(encoding="utf-8"))
+                except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+                    raise ValueError(f"it is not JSON: {exc}") from None
+                entries = _checked_entries(doc)
         except Exception as exc:  # noqa: BLE001 - whatever went wrong, the chapter computes
             entries = None
             _warn(f"the published cache {url} cannot be used ({_reason(exc)}); every entry "
                   "is computed locally in this session", stacklevel=4)
         _manifests[base] = entries
         return entries
+
+
+def _give_up(base: str) -> None:
+    """Use no more of the mirror at ``base`` in this process (it timed out or is unreachable)."""
+    with _manifest_lock:
+        _manifests[base] = None
 
 
 def _reason(exc: BaseException) -> str:
@@ -303,29 +355,115 @@ def _download_entry(url: str, entry: dict, rel: str) -> Path:
     name = hashlib.sha256(rel.encode()).hexdigest()[:32] + (".npy" if entry["kind"] == "npy" else ".tar")
     staged = cache_dir(STAGING) / name
     part = staged.with_name(staged.name + ".part")
+    end = time.monotonic() + entry_deadline(entry["size"])
     for attempt in range(1, ATTEMPTS + 1):
         before = part.stat().st_size if part.is_file() else 0
         try:
             return download(url, staged, sha256=entry["sha256"], size=entry["size"],
                             progress=_progress_wanted(entry["size"]), record_checksum=False,
+                            timeout=READ_TIMEOUT_S, deadline=max(end - time.monotonic(), 0.0),
                             network_hint=f"Check {URL_VARIABLE}")
         except NetworkError:
             grew = part.is_file() and part.stat().st_size > before
-            if attempt == ATTEMPTS or not grew:
+            if attempt == ATTEMPTS or not grew or time.monotonic() >= end:
                 raise  # the .part stays: a later miss resumes it
 
 
-def _place(staged: Path, path: Path, kind: str) -> None:
-    """Move a verified download into the cache at ``path``, atomically."""
-    if kind == "npy":
-        with atomic_path(path) as tmp:
-            shutil.move(staged, tmp)
-        return
+def _unpack_published_tar(archive: Path, folder: Path) -> None:
+    """Unpack a tar as :func:`publish` writes it into ``folder``, or raise DataError.
+
+    Uncompressed, members with safe relative names (:func:`_safe_relative`), regular
+    files and folders only (no links, devices, FIFOs or sparse files), each name once;
+    every member is checked before anything is written.
+    """
+    with open(archive, "rb") as f:
+        head = f.read(512)
+    if head[:2] == b"\x1f\x8b" or head[:3] == b"BZh" or head[:6] == b"\xfd7zXZ\x00" or head[:4] == b"PK\x03\x04":
+        raise DataError("the archive is compressed or a zip; the published format is an uncompressed tar")
     try:
+        with tarfile.open(archive, mode="r:") as tar:
+            members = tar.getmembers()
+            seen, total = set(), 0
+            for member in members:
+                name = member.name.rstrip("/") if member.isdir() else member.name
+                if not _safe_relative(name):
+                    raise DataError(f"refusing member {member.name!r}: its path is absolute or outside the target folder")
+                if not (member.isdir() or (member.type in (tarfile.REGTYPE, tarfile.AREGTYPE)
+                                           and not member.issparse())):
+                    what = "a link" if member.issym() or member.islnk() else "not a regular file or folder"
+                    raise DataError(f"refusing member {member.name!r}: {what}")
+                if name in seen:
+                    raise DataError(f"refusing member {member.name!r}: it appears twice")
+                seen.add(name)
+                total += member.size
+            if total > archive.stat().st_size:
+                raise DataError(f"its members claim {total} bytes, more than the archive's {archive.stat().st_size}")
+            for member in members:
+                target = folder / member.name.rstrip("/")
+                if member.isdir():
+                    target.mkdir(parents=True, exist_ok=True)
+                    continue
+                target.parent.mkdir(parents=True, exist_ok=True)
+                with tar.extractfile(member) as src, open(target, "xb") as dst:
+                    shutil.copyfileobj(src, dst)
+                if target.stat().st_size != member.size:
+                    raise DataError(f"member {member.name!r} is truncated")
+    except (tarfile.TarError, EOFError, OSError) as exc:
+        raise DataError(f"the archive cannot be read as an uncompressed tar ({type(exc).__name__}: {exc})") from None
+
+
+def _check_world(folder: Path, name: str) -> None:
+    """Raise DataError unless ``folder`` is a dataset named ``name`` whose images are JPEGs.
+
+    ``dataset.json`` must be what :class:`hopslite.data.datasets.Dataset` accepts, with
+    ``name`` equal to the entry's folder name (and a generator key that starts with the
+    folder's key suffix, when it has one); every image listed must be a complete JPEG
+    that decodes (to ``image_size``, when given).
+    """
+    from .datasets import Dataset, _decode
+
+    if not (folder / COMPLETE_MARKER).is_file():
+        raise DataError(f"the archive has no {COMPLETE_MARKER}, which marks a dataset complete")
+    try:
+        dataset = Dataset(folder)
+    except (ValueError, OSError) as exc:
+        raise DataError(f"the world is not a valid dataset ({str(exc).replace(str(folder), '<entry>')})") from None
+    if dataset.name != name:
+        raise DataError(f"its {COMPLETE_MARKER} names {dataset.name!r}, not {name!r}")
+    generator = dataset.meta.get("generator")
+    suffix = name.rsplit("-", 1)[-1]
+    if isinstance(generator, dict) and isinstance(generator.get("key"), str) and not generator["key"].startswith(suffix):
+        raise DataError(f"its generator key {generator['key'][:12]!r}... does not match the entry's {suffix!r}")
+    size = dataset.meta.get("image_size")
+    for condition in dataset.conditions:
+        for image in dataset.image_paths(condition):
+            rel = image.relative_to(folder).as_posix()
+            data = image.read_bytes()
+            if image.suffix.lower() not in (".jpg", ".jpeg") or data[:2] != b"\xff\xd8" or data[-2:] != b"\xff\xd9":
+                raise DataError(f"{rel} is not a complete JPEG file")
+            try:
+                pixels = _decode(image)
+            except ValueError:
+                raise DataError(f"{rel} does not decode as an image") from None
+            if size is not None and pixels.shape[1::-1] != tuple(size):
+                raise DataError(f"{rel} is {pixels.shape[1]} x {pixels.shape[0]} pixels; "
+                                f"{COMPLETE_MARKER} says {size[0]} x {size[1]}")
+
+
+def _place(staged: Path, path: Path, kind: str) -> None:
+    """Move a verified download into the cache at ``path``, atomically, once it is
+    in the published format (a ``.npy`` file; a tar of a valid world)."""
+    try:
+        if kind == "npy":
+            with open(staged, "rb") as f:
+                if f.read(6) != b"\x93NUMPY":
+                    raise DataError("the file is not a .npy array")
+            with atomic_path(path) as tmp:
+                shutil.move(staged, tmp)
+            return
         with atomic_dir(path) as tmp:
-            extract_members(staged, tmp, links=False)
-            if not (tmp / COMPLETE_MARKER).is_file():
-                raise DataError(f"the archive has no {COMPLETE_MARKER}, which marks a dataset complete")
+            _unpack_published_tar(staged, tmp)
+            _check_world(tmp, path.name)
     finally:
         staged.unlink(missing_ok=True)
 
@@ -375,7 +513,15 @@ def fetch_entry(path: str | os.PathLike, kind: str) -> bool:
     try:
         if entry["kind"] != kind:
             raise ValueError(f"the manifest lists it as {entry['kind']!r}, not {kind!r}")
+        if entry["size"] > MAX_ENTRY_BYTES:
+            raise ValueError(f"the manifest lists {entry['size']} bytes, more than the "
+                             f"{MAX_ENTRY_BYTES} the mirror fetches (MAX_ENTRY_BYTES)")
         _place(_download_entry(url, entry, rel), path, kind)
+    except NetworkError as exc:  # unreachable, stalled or too slow: not tried again
+        _give_up(base)
+        _warn(f"cannot fetch the cache entry {rel} from {url} ({_reason(exc)}); it is computed "
+              "locally, and so is every entry in this session", stacklevel=3)
+        return False
     except Exception as exc:  # noqa: BLE001 - whatever went wrong, the caller computes
         _warn(f"cannot fetch the cache entry {rel} from {url} ({_reason(exc)}); it is computed locally", stacklevel=3)
         return False
