@@ -459,3 +459,70 @@ def test_as_image_list_accepts_batches_and_lists_and_names_bad_input():
         as_image_list(batch[0])
     with pytest.raises(ValueError, match="is empty"):
         as_image_list([])
+
+
+# ------------------------------------------------- cache hits checked against the call
+
+
+def _entry(folder) -> Path:
+    (path,) = Path(folder).glob("*.npy")
+    return path
+
+
+@pytest.mark.parametrize("stored", [np.ones((2, 5), np.float32), np.ones((2, 7), np.float32),
+                                    np.ones((3, 4), np.float32), np.ones((2, 4), np.float64)])
+def test_a_hit_of_another_shape_or_dtype_is_a_miss_and_replaced(tmp_path, stored):
+    from hopslite.data.cache import CacheWarning
+
+    ex, ims = Counting(), _images(2)
+    expected = describe(ims, ex, cache=True)
+    np.save(_entry(tmp_path / "cache" / "descriptors"), stored)
+    with pytest.warns(CacheWarning, match="columns|rows|dtype"):
+        got = describe(ims, ex, cache=True)
+    assert ex.calls == 2 and np.array_equal(got, expected)
+    assert np.array_equal(np.load(_entry(tmp_path / "cache" / "descriptors")), expected)  # replaced
+
+
+def test_describe_cached_checks_the_row_count(tmp_path):
+    from hopslite.data.cache import CacheWarning
+
+    ex, ims = Counting(), _images(3)
+    expected = describe_cached(ims, ex, key_parts="three")
+    np.save(_entry(tmp_path / "cache" / "descriptors"), expected[:2])
+    with pytest.warns(CacheWarning, match="has 2 rows, not 3"):
+        assert np.array_equal(describe_cached(ims, ex, key_parts="three"), expected)
+    np.save(_entry(tmp_path / "cache" / "descriptors"), expected[:2])
+    with pytest.warns(CacheWarning, match="has 2 rows, not 3"):  # a callable with its count
+        assert np.array_equal(describe_cached(lambda: ims, ex, key_parts="three", n_images=3), expected)
+    assert ex.calls == 3
+    with pytest.raises(ValueError, match="n_images is 2, but 3 images"):
+        describe_cached(ims, ex, key_parts="three", n_images=2)
+
+
+def test_a_header_claiming_a_huge_shape_allocates_nothing_and_is_replaced(tmp_path):
+    from hopslite.data.cache import CacheWarning
+
+    ex, ims = Counting(), _images(2)
+    expected = describe(ims, ex, cache=True)
+    path = _entry(tmp_path / "cache" / "descriptors")
+    with open(path, "wb") as f:  # a valid header for (1e6, 1e6) float32 and no data
+        np.lib.format.write_array_header_1_0(f, {"descr": "<f4", "fortran_order": False, "shape": (10**6, 10**6)})
+    with pytest.warns(CacheWarning, match=r"header says \(1000000, 1000000\)"):
+        got = describe(ims, ex, cache=True)
+    assert np.array_equal(got, expected) and np.array_equal(np.load(path), expected)
+
+
+def test_a_symlinked_entry_is_not_read_and_is_replaced(tmp_path):
+    from hopslite.data.cache import CacheWarning
+
+    ex, ims = Counting(), _images(2)
+    expected = describe(ims, ex, cache=True)
+    path = _entry(tmp_path / "cache" / "descriptors")
+    outside = tmp_path / "outside.npy"
+    np.save(outside, np.zeros_like(expected))
+    path.unlink()
+    path.symlink_to(outside)
+    with pytest.warns(CacheWarning, match="symbolic link"):
+        got = describe(ims, ex, cache=True)
+    assert np.array_equal(got, expected) and not path.is_symlink()
+    assert np.array_equal(np.load(outside), np.zeros_like(expected))  # the target is left alone

@@ -7,7 +7,7 @@ and host; a temporary whose writer is gone (a run killed mid-write) is removed b
 next write into the same folder. Two processes that miss the same entry at once (two
 notebooks, two test workers) compute it once: the second waits under
 :func:`entry_lock` and then reads what the first wrote. An entry that cannot be read back as what was stored
-(empty, truncated, a folder, the wrong shape or dtype, NaN) is a miss: it is removed with
+(empty, truncated, a folder, a link, the wrong shape or dtype, NaN) is a miss: it is removed with
 a :class:`CacheWarning`, recomputed and replaced atomically (:func:`load_npy_entry`).
 
 The cache folder is ``$HOPSLITE_CACHE`` when set, else ``~/.cache/hopslite``.
@@ -258,38 +258,77 @@ def _discard(path: Path, why: str) -> None:
         pass  # replaced by the atomic write, or reported by it
 
 
+def _npy_header(path: Path) -> tuple[tuple, np.dtype, int]:
+    """``(shape, dtype, data offset)`` from a ``.npy`` header, without reading the data.
+
+    Raises ValueError for a file that is not a ``.npy`` (or holds objects) and for one
+    shorter than its header says, so that a header claiming a huge shape is caught
+    before anything of that size is allocated.
+    """
+    with open(path, "rb") as f:
+        version = np.lib.format.read_magic(f)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(f)
+        elif version in ((2, 0), (3, 0)):
+            shape, _, dtype = np.lib.format.read_array_header_2_0(f)
+        else:
+            raise ValueError(f"unsupported .npy version {version}")
+        offset = f.tell()
+    if dtype.hasobject:
+        raise ValueError("it holds Python objects")
+    needed = offset + int(np.prod(shape, dtype=object)) * dtype.itemsize
+    if path.stat().st_size != needed:
+        raise ValueError(f"its header says {shape} {dtype} ({needed} bytes), the file has {path.stat().st_size}")
+    return shape, dtype, offset
+
+
 def load_npy_entry(
-    path: str | os.PathLike, *, n_rows: int | None = None, dtype=np.float32
+    path: str | os.PathLike, *, n_rows: int | None = None, n_cols: int | None = None, dtype=np.float32
 ) -> np.ndarray | None:
     """Read a cached (N, D) array, or None for a miss.
 
-    A missing entry is a silent miss. An entry that is not what the cache stores (not
-    a regular file, empty or truncated, not a ``.npy``, not 2-D with D > 0, another
-    dtype than ``dtype``, another row count than ``n_rows``, NaN or inf) is removed
-    with a :class:`CacheWarning` and reported as a miss, so that the caller
-    recomputes and atomically replaces it. Pickles are never loaded.
+    A missing entry is a silent miss. An entry that is not what the cache stores (a
+    symbolic link or not a regular file, empty or truncated, not a ``.npy``, not 2-D
+    with D > 0, another dtype than ``dtype``, another row count than ``n_rows`` or
+    column count than ``n_cols``, NaN or inf) is removed with a :class:`CacheWarning`
+    and reported as a miss, so that the caller recomputes and atomically replaces it.
+    The header is checked against what is expected before the data are read (a
+    header claiming a huge shape allocates nothing). Pickles are never loaded, and a
+    link is never followed (the cache writes regular files only).
     """
     path = Path(path)
     if not os.path.lexists(path):
+        return None
+    if path.is_symlink():
+        _discard(path, "is a symbolic link, which the cache never writes")
         return None
     if not path.is_file():
         _discard(path, "is not a regular file")
         return None
     try:
-        arr = np.load(path, allow_pickle=False)
+        shape, stored, _ = _npy_header(path)
     except (OSError, ValueError, EOFError) as exc:
         _discard(path, f"cannot be read ({type(exc).__name__}: {exc})")
         return None
-    if not isinstance(arr, np.ndarray):
-        _discard(path, "is not a .npy array")
-        return None
     problem = None
-    if arr.ndim != 2 or arr.shape[1] == 0:
-        problem = f"has shape {arr.shape}, not (N, D)"
-    elif arr.dtype != np.dtype(dtype):
-        problem = f"has dtype {arr.dtype}, not {np.dtype(dtype)}"
-    elif n_rows is not None and arr.shape[0] != n_rows:
-        problem = f"has {arr.shape[0]} rows, not {n_rows}"
+    if len(shape) != 2 or shape[1] == 0:
+        problem = f"has shape {shape}, not (N, D)"
+    elif stored != np.dtype(dtype):
+        problem = f"has dtype {stored}, not {np.dtype(dtype)}"
+    elif n_rows is not None and shape[0] != n_rows:
+        problem = f"has {shape[0]} rows, not {n_rows}"
+    elif n_cols is not None and shape[1] != n_cols:
+        problem = f"has {shape[1]} columns, not {n_cols}"
+    if problem is not None:
+        _discard(path, problem)
+        return None
+    try:
+        arr = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError, MemoryError) as exc:
+        _discard(path, f"cannot be read ({type(exc).__name__}: {exc})")
+        return None
+    if not isinstance(arr, np.ndarray) or arr.shape != shape:
+        problem = "changed while it was read"
     elif not np.isfinite(arr).all():
         problem = "holds NaN or inf"
     if problem is not None:

@@ -97,7 +97,8 @@ def dataset_descriptors(
                 stored = describe(dataset.images(condition), extractor, cache=True, progress=progress)
             else:
                 stored = describe_cached(lambda c=condition: dataset.images(c), extractor,
-                                         key_parts=identity, progress=progress)
+                                         key_parts=identity, n_images=len(dataset.image_paths(condition)),
+                                         progress=progress)
         out[condition] = np.asarray(stored, dtype=np.float32)
     return out
 

@@ -716,20 +716,27 @@ def _call(extractor, images, batch_size, progress) -> np.ndarray:
     return np.asarray(extractor(images), dtype=np.float32)
 
 
-def _load(path: Path, n: int | None) -> np.ndarray | None:
+def _dim(extractor) -> int | None:
+    """The extractor's descriptor length when it states one (``.dim``), else None."""
+    dim = getattr(extractor, "dim", None)
+    return int(dim) if isinstance(dim, (int, np.integer)) and not isinstance(dim, bool) and dim > 0 else None
+
+
+def _load(path: Path, n: int | None, dim: int | None) -> np.ndarray | None:
     from .cache import load_npy_entry
 
-    return load_npy_entry(path, n_rows=n)  # a bad entry is a miss, with a warning
+    # an entry of another shape than the caller needs is a miss, with a warning
+    return load_npy_entry(path, n_rows=n, n_cols=dim)
 
 
-def _describe_once(path: Path, n_images: int | None, compute) -> np.ndarray:
+def _describe_once(path: Path, n_images: int | None, dim: int | None, compute) -> np.ndarray:
     """The entry at ``path`` after a miss: computed by ``compute()`` and saved, unless
     another process wrote it while this one waited for the entry's lock or the
     published cache provides it (:func:`hopslite.data.mirror.fetch_entry`)."""
     with entry_lock(path):
-        cached = _load(path, n_images)
+        cached = _load(path, n_images, dim)
         if cached is None and fetch_entry(path, "npy"):  # the published cache ($HOPSLITE_CACHE_URL)
-            cached = _load(path, n_images)  # read back like any entry: a bad copy is a miss
+            cached = _load(path, n_images, dim)  # read back like any entry: a bad copy is a miss
         if cached is not None:
             return cached
         out = compute()
@@ -777,10 +784,10 @@ def describe(
     # Keyed image by image, so a batch array and a list of the same images share an entry.
     key = content_key("descriptors", VERSION, *_extractor_parts(extractor), len(imgs), *imgs)
     path = _cache_file(key, extractor, cache)
-    cached = _load(path, len(imgs))
+    cached = _load(path, len(imgs), _dim(extractor))
     if cached is not None:
         return cached
-    return _describe_once(path, len(imgs), lambda: _call(extractor, imgs, batch_size, progress))
+    return _describe_once(path, len(imgs), _dim(extractor), lambda: _call(extractor, imgs, batch_size, progress))
 
 
 def describe_cached(
@@ -789,6 +796,7 @@ def describe_cached(
     *,
     key_parts,
     cache=True,
+    n_images: int | None = None,
     batch_size: int | None = None,
     progress: bool | None = None,
 ) -> np.ndarray:
@@ -808,6 +816,10 @@ def describe_cached(
         ``key_parts`` would share a cache entry.
     cache : True or path
         Cache folder (``True``: ``cache_dir("descriptors")``).
+    n_images : int, optional
+        How many images ``images`` holds, when a callable gives them; a cache entry
+        with another row count is a miss. For images given directly it is their count.
+        A hit is also checked against the extractor's ``dim`` when it has one.
     batch_size, progress
         As for :func:`describe`.
 
@@ -818,14 +830,26 @@ def describe_cached(
     extractor = _resolve(extractor)
     if cache is None or cache is False:
         raise ValueError("describe_cached needs cache=True or a folder; use describe otherwise")
+    lazy = callable(images) and not isinstance(images, np.ndarray)
+    if not lazy:
+        images = as_image_list(images)
+        if n_images is not None and check_positive_int(n_images, "n_images") != len(images):
+            raise ValueError(f"n_images is {n_images}, but {len(images)} images were given")
+        n_images = len(images)
+    elif n_images is not None:
+        n_images = check_positive_int(n_images, "n_images")
     parts = key_parts if isinstance(key_parts, tuple) else (key_parts,)
     key = content_key("descriptors-by-key", VERSION, *_extractor_parts(extractor), *parts)
     path = _cache_file(key, extractor, cache)
-    cached = _load(path, None)
+    cached = _load(path, n_images, _dim(extractor))
     if cached is not None:
         return cached
-    def compute():
-        source = images() if callable(images) and not isinstance(images, np.ndarray) else images
-        return _call(extractor, source, batch_size, progress)
 
-    return _describe_once(path, None, compute)
+    def compute():
+        source = images() if lazy else images
+        out = _call(extractor, source, batch_size, progress)
+        if n_images is not None and len(out) != n_images:
+            raise ValueError(f"n_images is {n_images}, but the images describe {len(out)} rows")
+        return out
+
+    return _describe_once(path, n_images, _dim(extractor), compute)

@@ -234,6 +234,6 @@ def describe_augmented(
         key = ("synthetic", _VERSION, source, a, full, seed)
         out[a] = describe_cached(
             lambda a=a: augment_images(imgs, a, seed=seed, params=params.get(a)),
-            extractor, key_parts=key, progress=progress,
+            extractor, key_parts=key, n_images=len(imgs), progress=progress,
         )
     return out
