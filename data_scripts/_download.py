@@ -9,15 +9,18 @@ adds what only the scripts need: the data root, Kaggle credentials and
 (a ``.part`` renamed only once verified, resumed with ``Range``, a sidecar SHA-256
 where none is published, archives unpacked atomically with escaping members refused).
 Failures raise :class:`DataScriptError` subclasses with one-line messages; the
-command-line entry points turn them into ``error: ...`` on stderr and exit code 1.
+command-line entry points turn them into ``error: ...`` on stderr and exit code 1
+(2 for a bad argument, :class:`ArgumentError`, including argparse's own errors).
 """
 
 from __future__ import annotations
 
+import argparse
 import base64
 import json
 import os
 import sys
+import tempfile
 from pathlib import Path
 from typing import Callable
 
@@ -37,7 +40,11 @@ __all__ = [
     "DownloadError",
     "ChecksumError",
     "CredentialsError",
+    "ArgumentError",
+    "ArgumentParser",
     "data_root",
+    "writable_folder",
+    "plain_name",
     "sha256_file",
     "download",
     "extract",
@@ -62,6 +69,45 @@ def download(url: str, dest: str | os.PathLike, **kwargs) -> Path:
 
 class CredentialsError(DataScriptError):
     """Credentials needed for a download (Kaggle) are missing."""
+
+
+class ArgumentError(DataScriptError):
+    """A command-line argument (or the function argument behind it) is wrong; the
+    scripts exit with status 2."""
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse, with its errors as :class:`ArgumentError` (one ``error:`` line, exit 2,
+    through :func:`run_cli`) instead of a usage block."""
+
+    def error(self, message):
+        raise ArgumentError(message)
+
+
+def plain_name(value: str, what: str) -> str:
+    """``value`` if it is a plain folder name
+    (:func:`hopslite.data.datasets.check_plain_name`), else :class:`ArgumentError`."""
+    from hopslite.data.datasets import check_plain_name
+
+    try:
+        return check_plain_name(value, what)
+    except ValueError as exc:
+        raise ArgumentError(str(exc)) from None
+
+
+def writable_folder(path: str | os.PathLike, what: str) -> Path:
+    """Create the folder ``path`` if needed and check that files can be written in it;
+    :class:`ArgumentError` naming ``what`` otherwise (a file, an unwritable folder)."""
+    path = Path(path).expanduser()
+    if path.exists() and not path.is_dir():
+        raise ArgumentError(f"{what} {path} is a file, not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as exc:
+        raise ArgumentError(f"{what} {path} cannot be written to ({exc.strerror or exc})") from None
+    return path
 
 
 # --------------------------------------------------------------------------- paths
@@ -139,10 +185,14 @@ def basic_auth_header(user: str, key: str) -> dict[str, str]:
 def run_cli(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
     """Run ``main(argv)``, turning :class:`DataScriptError` into a one-line error.
 
-    Returns the exit code: ``main``'s own, 1 for a data-script error, 130 on Ctrl-C.
+    Returns the exit code: ``main``'s own, 2 for a bad argument, 1 for another
+    data-script error, 130 on Ctrl-C.
     """
     try:
         return int(main(argv) or 0)
+    except ArgumentError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     except DataScriptError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from data_scripts import _download as dl
-from data_scripts._download import DataScriptError
+from data_scripts._download import ArgumentError, DataScriptError
 
 __all__ = ["METHODS", "extract", "list_images", "main"]
 
@@ -167,7 +167,10 @@ def list_images(dataset_dir: Path) -> dict[str, list[Path]]:
     except ImportError:
         load_dataset = None
     if load_dataset is not None:
-        ds = load_dataset(str(dataset_dir))
+        try:
+            ds = load_dataset(str(dataset_dir))
+        except (ValueError, OSError) as exc:
+            raise DataScriptError(f"cannot read the data set {dataset_dir}: {exc}") from None
         return {c: [Path(p) for p in ds.image_paths(c)] for c in ds.conditions}
     meta = json.loads(meta_file.read_text())
     exts = {".png", ".jpg", ".jpeg"}
@@ -195,9 +198,12 @@ def _load_batch(paths, size, multiple, mean, std):
         h, w = max(multiple, round(h / multiple) * multiple), max(multiple, round(w / multiple) * multiple)
     batch = np.empty((len(paths), 3, h, w), dtype=np.float32)
     for i, p in enumerate(paths):
-        with Image.open(p) as im:
-            im = im.convert("RGB").resize((w, h), Image.BILINEAR)
-            arr = np.asarray(im, dtype=np.float32) / 255.0
+        try:
+            with Image.open(p) as im:
+                im = im.convert("RGB").resize((w, h), Image.BILINEAR)
+                arr = np.asarray(im, dtype=np.float32) / 255.0
+        except (OSError, ValueError, SyntaxError, Image.DecompressionBombError) as exc:
+            raise DataScriptError(f"{p}: cannot decode the image ({type(exc).__name__}: {exc})") from None
         batch[i] = ((arr - np.asarray(mean, np.float32)) / np.asarray(std, np.float32)).transpose(2, 0, 1)
     return batch
 
@@ -330,16 +336,22 @@ def extract(
     """
     from hopslite.data.cache import atomic_path, save_npy_atomic
 
+    dl.plain_name(method, "--method")  # it names a folder under descriptors/: nothing outside it
     if method not in METHODS and not hub_repo:
-        raise DataScriptError(f"unknown method {method!r}; choose one of {sorted(METHODS)} or pass --hub-repo")
+        raise ArgumentError(f"unknown method {method!r}; choose one of {sorted(METHODS)} or pass --hub-repo")
     spec = dict(METHODS.get(method, {"kind": "hub", "dim": None, "mean": IMAGENET_MEAN, "std": IMAGENET_STD,
                                       "multiple": 1, "image_size": (224, 224), "kwargs": {}, "entry": None,
                                       "confirmed": "custom"}))
     spec["name"] = method
-    if batch_size < 1:
-        raise DataScriptError(f"--batch-size must be >= 1; got {batch_size}")
+    if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
+        raise ArgumentError(f"--batch-size must be a positive integer; got {batch_size!r}")
+    if image_size is not None and (
+        len(image_size) != 2
+        or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in image_size)
+    ):
+        raise ArgumentError(f"--image-size must be two positive integers H W; got {image_size!r}")
     if device not in ("cpu", "cuda") and not str(device).startswith("cuda:"):
-        raise DataScriptError(f"--device must be cpu or cuda; got {device!r}")
+        raise ArgumentError(f"--device must be cpu or cuda; got {device!r}")
     if str(device).startswith("cuda"):
         import torch
 
@@ -354,7 +366,7 @@ def extract(
     if conditions:
         missing = [c for c in conditions if c not in images]
         if missing:
-            raise DataScriptError(f"{dataset_dir.name} has no condition(s) {missing}; it has {list(images)}")
+            raise ArgumentError(f"{dataset_dir.name} has no condition(s) {missing}; it has {list(images)}")
         images = {c: images[c] for c in conditions}
 
     out_dir = dataset_dir / "descriptors" / method
@@ -434,7 +446,7 @@ def extract(
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = dl.ArgumentParser(
         prog="python -m data_scripts.extract_descriptors",
         description="Extract global descriptors of a prepared data set into <root>/<dataset>/descriptors/<method>/.",
     )
@@ -466,9 +478,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         hub_kwargs = json.loads(args.hub_kwargs)
     except ValueError as exc:
-        raise DataScriptError(f"--hub-kwargs is not valid JSON: {exc}") from None
+        raise ArgumentError(f"--hub-kwargs is not valid JSON: {exc}") from None
     if not isinstance(hub_kwargs, dict):
-        raise DataScriptError(f"--hub-kwargs must be a JSON object; got {args.hub_kwargs!r}")
+        raise ArgumentError(f"--hub-kwargs must be a JSON object; got {args.hub_kwargs!r}")
     extract(args.dataset, args.method, args.root, device=args.device, batch_size=args.batch_size,
             image_size=tuple(args.image_size) if args.image_size else None, hub_source=args.hub_source,
             hub_repo=args.hub_repo, hub_entry=args.hub_entry, hub_kwargs=hub_kwargs,

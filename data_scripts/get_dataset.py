@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from data_scripts import _download as dl
-from data_scripts._download import DataScriptError
+from data_scripts._download import ArgumentError, DataScriptError
 
 __all__ = ["DATASETS", "get", "prepare", "write_sequence", "write_landmarks", "main"]
 
@@ -39,8 +39,8 @@ IMAGE_EXTS = (".jpg", ".jpeg", ".png", ".ppm", ".bmp", ".tif", ".tiff")
 
 
 def _natural_key(path: Path):
-    parts = re.split(r"(\d+)", str(path))
-    return [int(p) if p.isdigit() else p.lower() for p in parts]
+    parts = re.split(r"([0-9]+)", str(path))  # ASCII digits only: int() of "²" fails
+    return [int(p) if p.isascii() and p.isdigit() else p.lower() for p in parts]
 
 
 def _images_in(folder: Path, recursive: bool = False) -> list[Path]:
@@ -61,21 +61,46 @@ def _find_dir(root: Path, name: str) -> Path:
     return hits[0]
 
 
+def _check_decodes(src: Path) -> None:
+    """DataScriptError naming ``src`` unless the whole image decodes (a truncated or
+    corrupt file anywhere in a data set is found before it is reported prepared)."""
+    from PIL import Image
+
+    try:
+        with Image.open(src) as im:
+            im.load()
+    except (OSError, ValueError, SyntaxError, Image.DecompressionBombError) as exc:
+        raise DataScriptError(f"{src}: cannot decode the image ({type(exc).__name__}: {exc})") from None
+
+
+def _claim(written: dict[Path, str], dst: Path, source: str) -> None:
+    """Record that ``source`` becomes ``dst``; DataScriptError naming both when another
+    input already became it (names that collapse to the same safe name)."""
+    if dst in written:
+        raise DataScriptError(
+            f"{written[dst]} and {source} would both be written to {dst.name}; rename one of them"
+        )
+    written[dst] = source
+
+
+def _destination(src: Path, dst_stem: Path) -> Path:
+    """Where :func:`_copy_image` writes ``src``: ``dst_stem`` plus .jpg (for .jpg and
+    .jpeg) or .png (everything else, converted). The suffix is appended, so a stem
+    with a dot in it ("img.v2") keeps it."""
+    return dst_stem.with_name(dst_stem.name + (".jpg" if src.suffix.lower() in (".jpg", ".jpeg") else ".png"))
+
+
 def _copy_image(src: Path, dst_stem: Path) -> Path:
-    """Copy a .jpg/.png as is; convert anything else to .png."""
-    ext = src.suffix.lower()
-    if ext in (".jpg", ".png"):
-        dst = dst_stem.with_suffix(ext)
-        shutil.copyfile(src, dst)
-    elif ext == ".jpeg":
-        dst = dst_stem.with_suffix(".jpg")
+    """Copy a .jpg/.png as is; convert anything else to .png. The image must decode."""
+    _check_decodes(src)
+    dst = _destination(src, dst_stem)
+    if src.suffix.lower() in (".jpg", ".jpeg", ".png"):
         shutil.copyfile(src, dst)
     else:
         from PIL import Image
 
-        dst = dst_stem.with_suffix(".png")
         with Image.open(src) as im:
-            im.convert("RGB").save(dst)
+            im.convert("RGB").save(dst, format="PNG")
     return dst
 
 
@@ -158,13 +183,22 @@ def write_landmarks(out: Path, conditions: dict[str, list[tuple[str, Path]]], me
     """
     counts = {}
     first = None
+    folders: dict[Path, str] = {}  # safe label folder -> the label written there
+    written: dict[Path, str] = {}  # output file -> the source written there
     for condition, items in conditions.items():
         if not items:
             raise DataScriptError(f"no images found for condition {condition!r}")
         for label, src in items:
             folder = out / condition / _safe_name(label)
+            if folders.setdefault(folder, str(label)) != str(label):
+                raise DataScriptError(
+                    f"the labels {folders[folder]!r} and {str(label)!r} would share the folder "
+                    f"{condition}/{folder.name}; rename one of them"
+                )
             folder.mkdir(parents=True, exist_ok=True)
-            dst = _copy_image(Path(src), folder / _safe_name(Path(src).stem))
+            stem = folder / _safe_name(Path(src).stem)
+            _claim(written, _destination(Path(src), stem), str(src))
+            dst = _copy_image(Path(src), stem)
             first = first or dst
         counts[condition] = len(items)
     labels = {c: len({lab for lab, _ in items}) for c, items in conditions.items()}
@@ -240,7 +274,10 @@ def _prepare_st_lucia(src: Path, out: Path, opts: dict, entry: dict) -> dict:
 
 def _prepare_nordland_partitioned(src: Path, out: Path, opts: dict, entry: dict) -> dict:
     split = opts.get("split") or "all"
-    places = int(opts.get("places") or entry.get("places", 3975))
+    places = opts.get("places")
+    places = entry.get("places", 3975) if places is None else places
+    if isinstance(places, bool) or not isinstance(places, int) or places < 1:
+        raise ArgumentError(f"--places must be a positive integer; got {places!r}")
     splits = ["train", "test"] if split == "all" else [split]
     per_season: dict[str, list[Path]] = {}
     for season in entry["conditions"]:
@@ -296,7 +333,16 @@ def _prepare_folders(src: Path, out: Path, opts: dict, entry: dict) -> dict:
     subdirs = sorted(p for p in src.iterdir() if p.is_dir() and _images_in(p, recursive=True))
     if len(subdirs) < 2:
         raise DataScriptError(f"{src}: expected one sub-folder of images per traverse; found {len(subdirs)}")
-    conditions = {_safe_name(p.name): _images_in(p, recursive=True) for p in subdirs}
+    conditions: dict[str, list[Path]] = {}
+    folder_of: dict[str, Path] = {}
+    for p in subdirs:
+        name = _safe_name(p.name)
+        if name in folder_of:
+            raise DataScriptError(
+                f"the condition folders {folder_of[name]} and {p} would both become {name!r}; rename one of them"
+            )
+        folder_of[name] = p
+        conditions[name] = _images_in(p, recursive=True)
     counts = {c: len(v) for c, v in conditions.items()}
     if len(set(counts.values())) != 1:
         raise DataScriptError(
@@ -576,7 +622,7 @@ def _unpack(entry: dict, work: Path, source: Path | None) -> Path:
         if source.is_dir():
             return source
         if not source.is_file():
-            raise DataScriptError(f"--from {source}: no such file or folder")
+            raise ArgumentError(f"--from {source}: no such file or folder")
         return dl.extract(source, work / "extracted" / _safe_name(source.name))
     extracted = work / "extracted"
     extracted.mkdir(parents=True, exist_ok=True)
@@ -637,9 +683,9 @@ def get(
     Path of the prepared data set folder.
     """
     if name not in DATASETS:
-        raise DataScriptError(f"unknown data set {name!r}; choose one of {sorted(DATASETS)}")
+        raise ArgumentError(f"unknown data set {name!r}; choose one of {sorted(DATASETS)}")
     entry = DATASETS[name]
-    root = dl.data_root(root)
+    root = dl.writable_folder(dl.data_root(root), "--root" if root else "the data root")
     target = root / name
     if (target / "dataset.json").is_file() and not force:
         print(f"{name} is already prepared in {target} (use --force to prepare it again)", file=sys.stderr)
@@ -717,8 +763,14 @@ def prepare(
     return target
 
 
+def _positive_int(text: str) -> int:
+    if not (text.isascii() and text.strip().isdigit()) or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer; got {text!r}")
+    return int(text)
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = dl.ArgumentParser(
         prog="python -m data_scripts.get_dataset",
         description="Download and prepare a data set of the HOPS paper into the hopslite layout.",
     )
@@ -729,7 +781,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--keep-downloads", action="store_true", help="keep the downloaded archives afterwards")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--split", choices=["all", "train", "test"], help="Nordland partition(s) to use (default all)")
-    p.add_argument("--places", type=int, help="Nordland: number of evenly spaced places to keep (default 3975)")
+    p.add_argument("--places", type=_positive_int, help="Nordland: number of evenly spaced places to keep (default 3975)")
     p.add_argument("--list", action="store_true", help="list the data sets and exit")
     return p
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import os
 import socket
 import sys
 import tarfile
@@ -316,7 +317,7 @@ def test_robotcar_from_local_copy(tmp_path):
 
 
 def test_unknown_dataset_and_list(capsys):
-    assert dl.run_cli(gd.main, ["nope"]) == 1
+    assert dl.run_cli(gd.main, ["nope"]) == 2  # a bad argument
     assert "unknown data set" in capsys.readouterr().err
     assert gd.main(["--list"]) == 0
     assert "gardens-point" in capsys.readouterr().out
@@ -427,7 +428,7 @@ def test_extract_is_atomic_on_failure(tiny_dataset):
 
 def test_extract_errors_are_clear(tiny_dataset, capsys):
     root, hub = tiny_dataset
-    assert dl.run_cli(ed.main, ["tiny", "--method", "nope", "--root", str(root)]) == 1
+    assert dl.run_cli(ed.main, ["tiny", "--method", "nope", "--root", str(root)]) == 2
     assert "unknown method" in capsys.readouterr().err
     assert dl.run_cli(ed.main, ["tiny", "--method", "mixvpr", "--root", str(root)]) == 1
     assert "no torch.hub entry point upstream" in capsys.readouterr().err
@@ -513,3 +514,132 @@ def test_prepare_sfu_concatenates_parts(tmp_path):
     assert meta["places"] == 5 and meta["conditions"] == list(names) and meta["tolerance"] == 1
     for condition in names:  # part-A then part-B, each in its own order
         assert _greys(target / condition) == [0, 1, 2, 50, 51], condition
+
+
+# ------------------------------------------------- bad arguments and hostile inputs
+
+
+def _one_error_line(capsys) -> str:
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1 and "Traceback" not in err, err
+    return err
+
+
+def _sequence_source(src: Path, folders=("day", "night"), n=3, corrupt=None) -> Path:
+    for c in folders:
+        (src / c).mkdir(parents=True)
+        for i in range(n):
+            (src / c / f"{i}.png").write_bytes(_png_bytes(20 * i))
+    if corrupt is not None:
+        (src / corrupt).write_bytes(_png_bytes(1)[:40])  # a PNG cut short
+    return src
+
+
+@pytest.mark.parametrize("argv, why", [
+    (["robotcar", "--places", "0"], "argument --places: must be a positive integer; got '0'"),
+    (["robotcar", "--places", "-3"], "--places"),
+    (["robotcar", "--split", "x"], "argument --split"),
+    (["nope"], "unknown data set 'nope'"),
+    (["robotcar", "--from", "/no/such/folder"], "--from /no/such/folder: no such file or folder"),
+])
+def test_get_dataset_bad_arguments_are_one_line_and_exit_2(tmp_path, capsys, argv, why):
+    assert dl.run_cli(gd.main, [*argv, "--root", str(tmp_path / "root")]) == 2
+    assert why in _one_error_line(capsys)
+
+
+def test_a_root_that_is_a_file_or_unwritable_is_one_line(tmp_path, capsys):
+    src = _sequence_source(tmp_path / "src")
+    (tmp_path / "file").write_text("x")
+    assert dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "file"), "--from", str(src)]) == 2
+    assert f"--root {tmp_path / 'file'} is a file, not a folder" in _one_error_line(capsys)
+    assert dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "file" / "below"), "--from", str(src)]) == 2
+    assert "cannot be written to" in _one_error_line(capsys)
+
+
+@pytest.mark.skipif(getattr(os, "geteuid", lambda: 1)() == 0, reason="root may write anywhere")
+def test_an_unwritable_root_is_one_line(tmp_path, capsys):
+    src = _sequence_source(tmp_path / "src")
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o500)
+    try:
+        assert dl.run_cli(gd.main, ["robotcar", "--root", str(locked), "--from", str(src)]) == 2
+        assert "cannot be written to" in _one_error_line(capsys)
+    finally:
+        locked.chmod(0o700)
+
+
+@pytest.mark.parametrize("corrupt", ["day/0.png", "night/2.png"])  # the first image, a later one
+def test_a_corrupt_image_anywhere_stops_the_preparation(tmp_path, capsys, corrupt):
+    src = _sequence_source(tmp_path / "src", corrupt=corrupt)
+    assert dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "root"), "--from", str(src)]) == 1
+    err = _one_error_line(capsys)
+    assert str(src / corrupt) in err and "cannot decode the image" in err
+    assert not (tmp_path / "root" / "robotcar").exists()
+
+
+def test_condition_folders_that_collapse_to_one_name_are_refused(tmp_path, capsys):
+    src = _sequence_source(tmp_path / "src", folders=("day 1", "day_1", "night"))
+    assert dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "root"), "--from", str(src)]) == 1
+    err = _one_error_line(capsys)
+    assert "day 1" in err and "day_1" in err and "would both become 'day_1'" in err
+    assert not (tmp_path / "root" / "robotcar").exists()
+
+
+@pytest.mark.parametrize("items, why", [
+    ([("a b", "x.png"), ("a_b", "y.png")], "the labels 'a b' and 'a_b' would share the folder"),
+    ([("1", "a b.png"), ("1", "a_b.png")], "would both be written to a_b.png"),
+    ([("1", "x.jpg"), ("1", "x.jpeg")], "would both be written to x.jpg"),
+])
+def test_landmark_names_that_collapse_are_refused(tmp_path, items, why):
+    from PIL import Image
+
+    files = []
+    for label, name in items:
+        path = tmp_path / "src" / f"{len(files)}" / name
+        path.parent.mkdir(parents=True)
+        Image.new("RGB", (8, 6)).save(path, format="PNG" if name.endswith(".png") else "JPEG")
+        files.append((label, path))
+    with pytest.raises(dl.DataScriptError, match=why):
+        gd.write_landmarks(tmp_path / "out", {"references": files, "queries": files[:1]}, {"name": "x"})
+
+
+def test_a_dot_in_a_landmark_image_stem_is_kept(tmp_path):
+    from PIL import Image
+
+    files = []
+    for name in ("img.v1.png", "img.v2.png"):
+        path = tmp_path / name
+        Image.new("RGB", (8, 6)).save(path)
+        files.append(("7", path))
+    gd.write_landmarks(tmp_path / "out", {"references": files, "queries": files[:1]}, {"name": "x"})
+    assert sorted(p.name for p in (tmp_path / "out" / "references" / "7").iterdir()) == ["img.v1.png", "img.v2.png"]
+
+
+@pytest.mark.parametrize("argv, why", [
+    (["--method", "../../x"], "--method must be a plain folder name"),
+    (["--method", "a/b"], "--method must be a plain folder name"),
+    (["--method", ".."], "--method must be a plain folder name"),
+    (["--method", "default", "--image-size", "0", "0"], "--image-size must be two positive integers"),
+    (["--method", "default", "--batch-size", "0"], "--batch-size must be a positive integer"),
+    (["--method", "default", "--batch-size", "x"], "argument --batch-size: invalid int value"),
+    (["--method", "default", "--hub-kwargs", "[1]"], "--hub-kwargs must be a JSON object"),
+    (["--method", "default", "--conditions", "zzz"], "no condition(s) ['zzz']"),
+])
+def test_extract_descriptors_bad_arguments_are_one_line_and_exit_2(tiny_dataset, capsys, argv, why):
+    root, _ = tiny_dataset
+    assert dl.run_cli(ed.main, ["tiny", *argv, "--root", str(root)]) == 2
+    assert why in _one_error_line(capsys)
+    assert sorted(p.name for p in root.iterdir()) == ["tiny"]  # nothing created outside the root
+    assert not (root / "tiny" / "descriptors").exists()
+
+
+def test_the_scripts_print_one_error_line_and_exit_2_in_a_subprocess(tmp_path):
+    import subprocess
+
+    env = {**os.environ, "PYTHONPATH": _REPO}
+    for module, argv in [("data_scripts.get_dataset", ["robotcar", "--places", "0"]),
+                         ("data_scripts.extract_descriptors", ["x", "--method", "../../x"])]:
+        run = subprocess.run([sys.executable, "-m", module, *argv, "--root", str(tmp_path)],
+                             capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120)
+        assert run.returncode == 2 and run.stderr.startswith("error: ") and run.stderr.count("\n") == 1, run.stderr
+    assert list(tmp_path.iterdir()) == []
