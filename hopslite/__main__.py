@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -49,8 +50,35 @@ def _non_negative_int(text: str) -> int:
     return value
 
 
+def _decimals(text: str) -> int:
+    from .report.multi_reference import MAX_DECIMALS
+
+    value = _non_negative_int(text)
+    if value > MAX_DECIMALS:
+        raise argparse.ArgumentTypeError(f"expected an integer from 0 to {MAX_DECIMALS}; got {value}")
+    return value
+
+
+def _megabytes(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of megabytes > 0; got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number of megabytes > 0; got {text!r}")
+    return value
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors as one line, ``<prog>: error: ...`` (exit status 2),
+    like every other error of the command line; its sub-commands inherit it."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def _build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m hopslite", description="hopslite command line tools")
+    parser = _Parser(prog="python -m hopslite", description="hopslite command line tools")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     table = sub.add_parser(
         "table",
@@ -80,7 +108,7 @@ def _build_parser() -> argparse.ArgumentParser:
                             "(default: single dmat-mean pooling hops)")
     table.add_argument("--queries", nargs="+", metavar="C", help="query conditions (default all)")
     table.add_argument("--references", nargs="+", metavar="C", help="reference conditions (default all)")
-    table.add_argument("--decimals", type=_non_negative_int, default=1, help="digits after the point (default 1)")
+    table.add_argument("--decimals", type=_decimals, default=1, help="digits after the point, 0-15 (default 1)")
     table.set_defaults(func=_table)
     key = sub.add_parser(
         "cache-key",
@@ -108,7 +136,7 @@ def _build_parser() -> argparse.ArgumentParser:
     publish.add_argument("dest", metavar="DEST", type=Path, help="folder to publish into (created)")
     publish.add_argument("--cache", type=Path, default=None,
                          help="the filled cache folder (default $HOPSLITE_CACHE or ~/.cache/hopslite)")
-    publish.add_argument("--max-mb", type=float, default=None, metavar="MB",
+    publish.add_argument("--max-mb", type=_megabytes, default=None, metavar="MB",
                          help="fail (exit 2) when the published entries exceed MB megabytes "
                               "(GitHub Pages sites must stay under 1 GB)")
     publish.set_defaults(func=_publish_cache)
@@ -134,7 +162,16 @@ def _cache_key(args) -> str:
 def _publish_cache(args) -> str:
     from .data.mirror import publish
 
-    manifest = publish(args.dest, cache=args.cache)
+    dest = args.dest.expanduser()
+    if dest.exists() and not dest.is_dir():
+        raise _UsageError(f"DEST {dest} is a file, not a folder")
+    try:
+        manifest = publish(dest, cache=args.cache)
+    except (FileNotFoundError, ValueError):
+        raise
+    except OSError as exc:  # an unwritable folder, a full disk
+        raise _UsageError(f"cannot publish into {dest}: {exc.strerror or exc}"
+                          + (f" ({exc.filename})" if exc.filename else "")) from None
     entries = json.loads(manifest.read_text())["entries"]
     mb = sum(e["size"] for e in entries.values()) / 1e6
     if args.max_mb is not None and mb > args.max_mb:

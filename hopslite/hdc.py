@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._validation import (
+    _as_int_scalar,
     check_matrix,
     check_positive_int,
     check_reference_sets,
@@ -61,6 +62,19 @@ def normalize_rows(x: np.ndarray, name: str = "x") -> np.ndarray:
                          f"(the first at index {tuple(int(i) for i in zero[0])})")
     x = scale_rows(x)  # exact; only rows whose norm would overflow or underflow
     return x / np.linalg.norm(x, axis=-1, keepdims=True)
+
+
+def _hypervectors(x, name: str) -> np.ndarray:
+    """``x`` as a float32 array of real, finite numbers (any shape), or raise naming ``name``."""
+    arr = np.asarray(x)
+    if arr.dtype.kind not in "biuf":
+        raise TypeError(f"{name} must hold real numbers; got dtype {arr.dtype}")
+    with np.errstate(over="ignore"):
+        out = arr.astype(np.float32)
+    if not np.isfinite(out).all():
+        why = "NaN or inf" if not np.isfinite(arr).all() else "values beyond the float32 range"
+        raise ValueError(f"{name} holds {why}")
+    return out
 
 
 def _peak(x: np.ndarray) -> float:
@@ -253,7 +267,8 @@ def bind(a, b) -> np.ndarray:
     Returns
     -------
     float32 array of the same shape. For random bipolar vectors the result is
-    quasi-orthogonal to both inputs, and ``bind(bind(a, b), b) == a``.
+    quasi-orthogonal to both inputs, and ``bind(bind(a, b), b) == a``. Non-finite
+    inputs and a product beyond float32 raise ValueError.
 
     Examples
     --------
@@ -263,11 +278,17 @@ def bind(a, b) -> np.ndarray:
     >>> bind(bind(a, b), b)  # bipolar binding is its own inverse
     array([ 1., -1.,  1.], dtype=float32)
     """
-    a = np.asarray(a, dtype=np.float32)
-    b = np.asarray(b, dtype=np.float32)
+    a, b = _hypervectors(a, "a"), _hypervectors(b, "b")
     if a.shape != b.shape:
         raise ValueError(f"bind needs arrays of one shape; got {a.shape} and {b.shape}")
-    return a * b
+    with np.errstate(over="ignore"):
+        out = a * b
+    if not np.isfinite(out).all():
+        raise ValueError(
+            f"bind overflows float32 (entries of a up to {_peak(a):.3g}, of b up to {_peak(b):.3g}); "
+            "rescale the inputs"
+        )
+    return out
 
 
 def permute(x, shifts: int = 1) -> np.ndarray:
@@ -277,7 +298,8 @@ def permute(x, shifts: int = 1) -> np.ndarray:
     ----------
     x : array-like (..., D)
     shifts : int
-        Positions to roll; ``permute(permute(x, s), -s) == x``.
+        Positions to roll (an integer; a float such as 1.7 is refused, not truncated);
+        ``permute(permute(x, s), -s) == x``.
 
     Returns
     -------
@@ -290,7 +312,10 @@ def permute(x, shifts: int = 1) -> np.ndarray:
     >>> permute(permute([1, 2, 3, 4], 3), -3)
     array([1., 2., 3., 4.], dtype=float32)
     """
-    return np.roll(np.asarray(x, dtype=np.float32), int(shifts), axis=-1)
+    shifts = _as_int_scalar(shifts)
+    if isinstance(shifts, bool) or not isinstance(shifts, (int, np.integer)):
+        raise TypeError(f"shifts must be an integer number of positions; got {shifts!r}")
+    return np.roll(_hypervectors(x, "x"), int(shifts), axis=-1)
 
 
 def gaussian_projection(dim_in: int, dim_out: int, seed: int = 0) -> np.ndarray:

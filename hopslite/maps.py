@@ -4,7 +4,8 @@ Every map copies its reference descriptors (later edits of the caller's arrays d
 not change it) and has the same interface:
 
 - ``rank(queries, k=1) -> (Q, k)`` int64 array of distinct place indices, best first
-  (ties go to the lower place index);
+  (equal computed scores go to the lower place index; scores equal only
+  mathematically may differ by a float32 epsilon, see :mod:`hopslite.similarity`);
 - ``n_places`` (M), ``n_stored_vectors``, ``memory_bytes`` (bytes of the stored
   float32 descriptors) and ``dot_products_per_query`` (D-dimensional dot products
   one query costs).
@@ -276,6 +277,7 @@ class Pooling(ReferenceMap):
     keeps_every_set = True
 
     def __init__(self, reference_sets, *, block_bytes: int = DEFAULT_BLOCK_BYTES):
+        block_bytes = check_positive_int(block_bytes, "block_bytes")
         sets = check_reference_sets(reference_sets)
         _check_nonzero(sets, "reference_sets")
         n_sets, n_places, dim = sets.shape

@@ -7,8 +7,14 @@ magnitude are accepted: a row whose squared norm would overflow or underflow is 
 rescaled by a power of two, which is exact and does not change its cosines (ordinary
 rows are never touched, see ``_validation.scale_rows``).
 
-Ties: when several references have the same similarity to a query, the one with the
-lower index ranks first. Every ranking function in hopslite follows this policy.
+Ties: when several references have the same similarity to a query *as computed* (the
+same float), the one with the lower index ranks first. Every ranking function in
+hopslite follows this policy. Similarities that are equal mathematically but computed
+from different columns of a matrix product (a duplicated reference row, a row and its
+positive multiple) may differ in the last bit: BLAS rounds column blocks differently,
+so even two identical rows can score one float32 epsilon (1.2e-7) apart. Such a pair
+is ordered by the computed values, not by index; no tolerance is applied, because one
+would also merge genuinely different scores and change established rankings.
 """
 
 from __future__ import annotations
@@ -152,7 +158,8 @@ def iter_blocks(n: int, rows: int) -> Iterator[slice]:
 def select_top_k(scores: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """Indices and values of the k largest entries of each row, best first.
 
-    Ties go to the lower column index, whatever the row length or k.
+    Ties (entries with the same value) go to the lower column index, whatever the row
+    length or k; values that differ in the last bit are not ties.
 
     Parameters
     ----------
@@ -236,8 +243,9 @@ def top_k(
     """The k references most similar (cosine) to each query, best first.
 
     Exact search, computed in blocks of queries so that the extra memory stays about
-    ``block_bytes`` whatever Q and M (no Q x M matrix is ever formed). Ties go to the
-    lower reference index.
+    ``block_bytes`` whatever Q and M (no Q x M matrix is ever formed). Ties between
+    equal computed similarities go to the lower reference index (duplicated or
+    proportional references may score a float32 epsilon apart, see the module notes).
 
     Parameters
     ----------

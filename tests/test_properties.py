@@ -282,3 +282,26 @@ def test_recall_and_match_errors_equal_the_python_reference(q, k, tolerance, dat
     for v in ns:
         hits = [any(abs(int(r_int[i, j]) - int(t_int[i])) <= tolerance for j in range(v)) for i in range(q)]
         assert out[v] == sum(hits) / q
+
+
+@SETTINGS
+@given(st.integers(0, 2**32 - 1), st.integers(2, 300), st.floats(1e-3, 1e3), st.integers(2, 40))
+def test_equal_cosines_agree_to_a_few_epsilons_and_computed_ties_go_low(seed, dim, factor, n_refs):
+    """What ties mean (docs/guarantees.md): a reference row, its duplicate and its
+    positive multiple score within 8 float32 epsilons of each other (BLAS may round
+    the columns differently); scores equal as computed go to the lower index."""
+    from hopslite.similarity import select_top_k
+
+    rng = np.random.default_rng(seed)
+    refs = rng.standard_normal((n_refs, dim)).astype(np.float32)
+    refs[-1] = refs[0]  # a duplicate, last
+    refs[n_refs // 2] = refs[0] * np.float32(factor)  # a multiple
+    queries = np.concatenate([refs[:1], rng.standard_normal((3, dim)).astype(np.float32)])
+    sims = hl.cosine_similarity(queries, refs)
+    eps = float(np.finfo(np.float32).eps)
+    for j in (n_refs // 2, n_refs - 1):
+        assert np.abs(sims[:, j] - sims[:, 0]).max() <= 8 * eps
+    idx, vals = select_top_k(sims, n_refs)
+    assert np.all(np.diff(vals, axis=1) <= 0)
+    same = vals[:, 1:] == vals[:, :-1]  # equal as computed: the lower index first
+    assert np.all(idx[:, 1:][same] > idx[:, :-1][same])

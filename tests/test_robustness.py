@@ -204,8 +204,10 @@ def test_table_decimals_are_checked():
     rng = np.random.default_rng(0)
     sets = {c: rng.standard_normal((10, 4)).astype(np.float32) for c in "abc"}
     table = hl.multi_reference_table(sets, 0)
-    with pytest.raises(ValueError, match="decimals must be an integer >= 0; got -1"):
+    with pytest.raises(ValueError, match="decimals must be an integer from 0 to 15; got -1"):
         hl.report.to_markdown(table, -1)
+    with pytest.raises(ValueError, match="decimals must be an integer from 0 to 15; got 1000000000000"):
+        hl.report.to_markdown(table, 10**12)
     with pytest.raises(ValueError, match="decimals"):
         hl.report.to_latex(table, 1.5)
 
@@ -473,3 +475,79 @@ def test_extractor_names_cannot_leave_the_cache_folder(tmp_path):
     ex.name = "../../escaped"
     describe(_images(), ex, cache=tmp_path / "c")
     assert [p.parent for p in tmp_path.rglob("*.npy")] == [tmp_path / "c"]
+
+
+# -- arguments checked where they are given ---------------------------------------------
+
+@pytest.mark.parametrize("bad, exc", [(0, ValueError), (-1, ValueError), (1.5, TypeError), ("x", TypeError)])
+def test_pooling_block_bytes_are_checked_at_construction(bad, exc):
+    _, a, b = _data()
+    with pytest.raises(exc, match="block_bytes"):
+        hl.Pooling([a, b], block_bytes=bad)
+
+
+def test_bind_and_permute_refuse_what_they_cannot_compute():
+    big = np.full(4, 1e30, np.float32)
+    with pytest.raises(ValueError, match="bind overflows float32"):
+        hl.bind(big, big)
+    with pytest.raises(ValueError, match="a holds NaN or inf"):
+        hl.bind([np.nan, 1.0], [1.0, 1.0])
+    with pytest.raises(ValueError, match="b holds values beyond the float32 range"):
+        hl.bind([1.0, 1.0], [1e300, 1.0])
+    with pytest.raises(TypeError, match="shifts must be an integer number of positions; got 1.7"):
+        hl.permute([1.0, 2.0, 3.0], 1.7)
+    with pytest.raises(TypeError, match="shifts"):
+        hl.permute([1.0, 2.0, 3.0], True)
+    assert np.array_equal(hl.permute([1, 2, 3], np.int64(1)), hl.permute([1, 2, 3], 1))
+    assert np.array_equal(hl.bind([2.0, -1.0], [3.0, 4.0]), np.float32([6.0, -4.0]))
+
+
+def test_identification_seeds_and_signature_overflow_are_checked():
+    from hopslite.experiments.identification import dataset_signature, identification_accuracy
+
+    rng = np.random.default_rng(0)
+    datasets = {n: {c: rng.standard_normal((6, 4)).astype(np.float32) for c in "xy"} for n in "ab"}
+    with pytest.raises(TypeError, match=r"seeds\[0\] must be a non-negative integer; got 1.7"):
+        identification_accuracy(datasets, seeds=[1.7])
+    with pytest.raises(ValueError, match=r"seeds\[1\]"):
+        identification_accuracy(datasets, seeds=[0, -2])
+    huge = np.full((3, 2), 3e38, np.float32)
+    with pytest.raises(ValueError, match=r"descriptor_sets\[0\] overflows the float32 dataset signature"):
+        dataset_signature(huge)
+    with pytest.raises(ValueError, match="overflows"):  # as bundle does
+        hl.bundle([huge[:1], huge[:1]])
+
+
+def test_cli_decimals_and_max_mb_are_bounded(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    for c in "ab":
+        np.save(tmp_path / f"{c}.npy", rng.standard_normal((10, 4)).astype(np.float32))
+    files = [str(tmp_path / "a.npy"), str(tmp_path / "b.npy")]
+    for argv, why in [(["table", "--npy", *files, "--decimals", str(10**12)], "from 0 to 15; got 1000000000000"),
+                      (["publish-cache", str(tmp_path / "p"), "--max-mb", "nan"], "finite number of megabytes"),
+                      (["publish-cache", str(tmp_path / "p"), "--max-mb", "-1"], "finite number of megabytes")]:
+        with pytest.raises(SystemExit) as exc:
+            cli_main(argv)
+        err = capsys.readouterr().err
+        assert exc.value.code == 2 and why in err and err.count("\n") == 1 and "usage" not in err, err
+    assert cli_main(["table", "--npy", *files, "--decimals", "15"]) == 0
+
+
+def test_publish_cache_into_a_file_or_unwritable_folder_is_one_line(tmp_path, capsys, monkeypatch):
+    cache = tmp_path / "cache"
+    (cache / "descriptors").mkdir(parents=True)
+    np.save(cache / "descriptors" / "x-0.npy", np.ones((2, 3), np.float32))
+    (tmp_path / "file").write_text("x")
+    for dest, why in [(tmp_path / "file", "is a file, not a folder"),
+                      (tmp_path / "file" / "below", "cannot publish into")]:
+        assert cli_main(["publish-cache", str(dest), "--cache", str(cache)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("python -m hopslite publish-cache: error: ") and why in err
+        assert err.count("\n") == 1
+
+
+def test_non_ascii_digits_in_image_names_are_an_error_naming_the_file(tmp_path, _no_user_roots):
+    folder = _sequence(tmp_path / "data", conditions=("a",), n=1)
+    _png(folder / "a" / "\u00b2.png", 1)  # superscript two: str.isdigit() but not int()
+    with pytest.raises(ValueError, match="\u00b2.png: sequence images must be named <index>"):
+        hl.load_dataset(folder)

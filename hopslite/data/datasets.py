@@ -116,7 +116,8 @@ def data_roots(root: str | os.PathLike | Sequence[str | os.PathLike] | None = No
 
 
 def _natural_key(name: str):
-    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", name)]
+    # ASCII digits only: "²" is a digit to str.isdigit but not to int()
+    return [int(t) if t.isascii() and t.isdigit() else t for t in re.split(r"([0-9]+)", name)]
 
 
 def _image_files(folder: Path, root: Path | None = None, allow_external_links: bool = True) -> list[Path]:
@@ -323,10 +324,10 @@ class Dataset:
             folder = self.path / cond
             by_index: dict[int, Path] = {}
             for p in self._images_of(folder):
-                if not p.stem.isdigit():
+                if not (p.stem.isascii() and p.stem.isdigit()):
                     raise ValueError(
                         f"{p}: sequence images must be named <index>{p.suffix} "
-                        f"(an integer, zero-padding allowed)"
+                        f"(an integer in ASCII digits 0-9, zero-padding allowed)"
                     )
                 i = int(p.stem)
                 if i in by_index:
@@ -383,7 +384,7 @@ class Dataset:
             if not groups[cond]:
                 raise ValueError(f"condition folder {folder} holds no <label>/ folders with images")
         names = sorted({n for g in groups.values() for n in g}, key=_natural_key)
-        numeric = all(re.fullmatch(r"\d+", n) for n in names)
+        numeric = all(re.fullmatch(r"[0-9]+", n) for n in names)
         code = {n: (int(n) if numeric else k) for k, n in enumerate(names)}
         self._label_names = tuple(names)
         for cond in self.conditions:

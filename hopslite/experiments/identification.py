@@ -47,7 +47,8 @@ def dataset_signature(*descriptor_sets, normalize_inputs: bool = False) -> np.nd
 
     Returns
     -------
-    (D,) float32 array: the sum of all rows.
+    (D,) float32 array: the sum of all rows. A sum beyond float32 raises ValueError,
+    as :func:`hopslite.bundle` does.
     """
     if not descriptor_sets:
         raise ValueError("dataset_signature needs at least one descriptor set")
@@ -60,7 +61,13 @@ def dataset_signature(*descriptor_sets, normalize_inputs: bool = False) -> np.nd
             )
         if normalize_inputs:
             x = x / np.linalg.norm(x, axis=1, keepdims=True)
-        total = x.sum(axis=0) if total is None else total + x.sum(axis=0)
+        with np.errstate(over="ignore", invalid="ignore"):
+            total = x.sum(axis=0) if total is None else total + x.sum(axis=0)
+        if not np.isfinite(total).all():
+            raise ValueError(
+                f"adding descriptor_sets[{j}] overflows the float32 dataset signature; rescale "
+                "the descriptors (cosine matching ignores each row's scale)"
+            )
     return total.astype(np.float32)
 
 
@@ -290,7 +297,7 @@ def identification_accuracy(
         queries = [(name, c) for name, conds in datasets.items() if len(conds) > 1 for c in conds]
     queries = [_check_query(datasets, q) for q in queries]
     n_random = [check_positive_int(v, "n_random") for v in n_random]
-    seeds = [int(s) for s in seeds]
+    seeds = [check_seed(s, f"seeds[{i}]") for i, s in enumerate(seeds)]
     rules = [random_rule] if isinstance(random_rule, str) else list(random_rule)
     if not set(rules) <= {"nearest", "bundle"} or len(set(rules)) != len(rules):
         raise ValueError(f"random_rule must be distinct values from ['nearest', 'bundle']; got {rules}")

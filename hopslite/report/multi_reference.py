@@ -16,12 +16,17 @@ from .._optional import optional_import
 from .markdown import pipe_table
 from .plotting import HOPS_COLOR
 
-__all__ = ["markdown_cells", "to_markdown", "to_latex", "styled"]
+__all__ = ["markdown_cells", "to_markdown", "to_latex", "styled", "MAX_DECIMALS"]
+
+#: The most digits after the point a table prints: a float64 carries about 16
+#: significant digits, so more would print rounding noise (or exhaust memory).
+MAX_DECIMALS = 15
 
 
 def _cells(table, decimals: int, fmt_under, fmt_bold, oracle: bool = False) -> list[list[str]]:
-    if isinstance(decimals, bool) or not isinstance(decimals, (int, np.integer)) or decimals < 0:
-        raise ValueError(f"decimals must be an integer >= 0; got {decimals!r}")
+    if (isinstance(decimals, bool) or not isinstance(decimals, (int, np.integer))
+            or not 0 <= decimals <= MAX_DECIMALS):
+        raise ValueError(f"decimals must be an integer from 0 to {MAX_DECIMALS}; got {decimals!r}")
     underline, bold = table.marks(oracle)  # the oracle row is never marked: a ceiling
     out = []
     for i, row in enumerate(table.frame(oracle).to_numpy()):
