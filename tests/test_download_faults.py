@@ -110,6 +110,11 @@ class _FaultyServer:
                             self.wfile.flush()
                         except OSError:
                             break
+                elif kind == "to-ftp":  # a redirect away from HTTP
+                    self.send_response(302)
+                    self.send_header("Location", "ftp://127.0.0.1:9/file")
+                    self.send_header("Content-Length", "0")
+                    self.end_headers()
                 elif kind == "garbage":  # not HTTP at all
                     self.wfile.write(b"SSH-2.0-OpenSSH\r\n\r\n")
                     self.close_connection = True
@@ -231,6 +236,12 @@ def test_a_trickle_ends_at_the_deadline_and_keeps_the_part(server, tmp_path):
         dl.download(server.url("trickle"), tmp_path / "f.bin", progress=False, timeout=10, deadline=0.4)
     assert _listing(tmp_path) == ["f.bin.part"]
     assert 0 < (tmp_path / "f.bin.part").stat().st_size < 1000
+
+
+def test_a_redirect_away_from_http_is_refused(server, tmp_path):
+    with pytest.raises(dl.DownloadError, match="redirect to 'ftp://127.0.0.1:9/file' refused"):
+        dl.download(server.url("to-ftp"), tmp_path / "f.bin", progress=False)
+    assert _listing(tmp_path) == []
 
 
 def test_an_answer_that_is_not_http_is_a_network_error(server, tmp_path):

@@ -607,3 +607,72 @@ def test_an_entry_that_is_not_a_npy_or_too_large_is_refused(filled, server, monk
     with pytest.warns(MirrorWarning, match="more than the 10 the mirror fetches"):
         assert not mirror.fetch_entry(cold / NPY, "npy")
     assert not (cold / NPY).exists() and server.requests(NPY) == [None]
+
+
+def test_two_describers_missing_one_published_entry_download_it_once(described, monkeypatch):
+    """The entry lock covers the download: the second waits, then reads the first's copy."""
+    import threading
+    import time
+
+    srv, expected, root = described
+    rel, entry = next(iter(json.loads((root / "manifest.json").read_text())["entries"].items()))
+    body = (root / entry["file"]).read_bytes()
+
+    def slow(handler):
+        time.sleep(0.3)
+        handler.send_response(200)
+        handler.send_header("Content-Length", str(len(body)))
+        handler.end_headers()
+        handler.wfile.write(body)
+
+    srv.answers["/" + entry["file"]] = slow
+    _use(monkeypatch, srv.url())
+    extractor, results = _CountingExtractor(), []
+    threads = [threading.Thread(target=lambda: results.append(features.describe(_images(0), extractor, cache=True)))
+               for _ in range(2)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    assert extractor.calls == 0 and len(results) == 2 and all(np.array_equal(r, expected) for r in results)
+    assert srv.requests(entry["file"]) == [None]
+
+
+def test_a_download_killed_mid_entry_is_finished_by_the_next_process(filled, server, monkeypatch):
+    """kill -9 while the mirror trickles: the lock dies with the process, and the next
+    fetch places the whole, verified entry."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import threading
+
+    cold = _use(monkeypatch, server.url())
+    body = (filled[1] / NPY).read_bytes()
+    started = threading.Event()
+
+    def stall(handler):
+        handler.send_response(200)
+        handler.send_header("Content-Length", str(len(body)))
+        handler.end_headers()
+        handler.wfile.write(body[:50])
+        handler.wfile.flush()
+        started.set()
+        handler.server_stop.wait(30)
+
+    server.answers["/" + NPY] = stall
+    code = f"from hopslite.data import mirror; mirror.fetch_entry({str(cold / NPY)!r}, 'npy')"
+    child = subprocess.Popen([sys.executable, "-c", code], env={**os.environ})
+    try:
+        assert started.wait(60), "the child never reached the mirror"
+    finally:
+        child.send_signal(signal.SIGKILL)
+        child.wait(30)
+    del server.answers["/" + NPY]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert mirror.fetch_entry(cold / NPY, "npy")
+    assert (cold / NPY).read_bytes() == body
+    assert [p.name for p in (cold / mirror.STAGING).iterdir()] == []

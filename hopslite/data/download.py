@@ -38,6 +38,7 @@ import tarfile
 import threading
 import time
 import urllib.error
+import urllib.parse
 import urllib.request
 import zipfile
 from pathlib import Path
@@ -198,7 +199,15 @@ def _opener(watchdog: _Watchdog):
         def https_open(self, req):
             return self.do_open(https_connection, req, context=self._context)
 
-    return urllib.request.build_opener(HTTPHandler, HTTPSHandler)
+    class RedirectHandler(urllib.request.HTTPRedirectHandler):
+        def redirect_request(self, req, fp, code, msg, headers, newurl):
+            # urllib would also follow a redirect to ftp://, which no deadline watches
+            if urllib.parse.urlsplit(newurl).scheme not in ("http", "https"):
+                raise urllib.error.HTTPError(newurl, code, f"redirect to {newurl!r} refused (not http or https)",
+                                             headers, fp)
+            return super().redirect_request(req, fp, code, msg, headers, newurl)
+
+    return urllib.request.build_opener(HTTPHandler, HTTPSHandler, RedirectHandler)
 
 
 def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str, watchdog: _Watchdog | None = None):
