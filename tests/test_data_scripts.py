@@ -640,6 +640,6 @@ def test_the_scripts_print_one_error_line_and_exit_2_in_a_subprocess(tmp_path):
     for module, argv in [("data_scripts.get_dataset", ["robotcar", "--places", "0"]),
                          ("data_scripts.extract_descriptors", ["x", "--method", "../../x"])]:
         run = subprocess.run([sys.executable, "-m", module, *argv, "--root", str(tmp_path)],
-                             capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120)
+                             capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120, check=False)
         assert run.returncode == 2 and run.stderr.startswith("error: ") and run.stderr.count("\n") == 1, run.stderr
     assert list(tmp_path.iterdir()) == []

@@ -191,8 +191,7 @@ def _scenes(n, seed):
     coarse = rng.integers(0, 256, size=(n, 6, 12, 3)).astype(np.float32)
     scenes = np.stack([cv2.resize(c, (96, 48), interpolation=cv2.INTER_CUBIC) for c in coarse])
     views = 0.8 * scenes + 30 + rng.normal(0, 12, size=scenes.shape)
-    to_u8 = lambda x: np.clip(x, 0, 255).astype(np.uint8)  # noqa: E731
-    return to_u8(scenes), to_u8(views)
+    return tuple(np.clip(x, 0, 255).astype(np.uint8) for x in (scenes, views))
 
 
 def test_descriptors_agree_across_thread_counts_to_float32_rounding(default):

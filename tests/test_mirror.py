@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from _loopback import LoopbackServer
+
 from hopslite.__main__ import main as cli
 from hopslite.data import features, mirror, world
 from hopslite.data.mirror import MirrorWarning
@@ -30,7 +30,7 @@ ARRAY = np.arange(24, dtype=np.float32).reshape(6, 4) / 7
 def _jpeg(rng, shape=(12, 16, 3)) -> bytes:
     import cv2
 
-    ok, data = cv2.imencode(".jpg", rng.integers(0, 256, shape, dtype=np.uint8))
+    _, data = cv2.imencode(".jpg", rng.integers(0, 256, shape, dtype=np.uint8))
     return data.tobytes()
 
 
@@ -481,6 +481,7 @@ def test_a_trickling_mirror_is_released_at_its_deadline_with_the_lock(filled, se
     import fcntl
 
     from _loopback import trickle
+
     from hopslite.data.cache import _lock_file, entry_lock
 
     monkeypatch.setattr(mirror, "ENTRY_DEADLINE_S", 0.5)
@@ -615,7 +616,7 @@ def test_two_describers_missing_one_published_entry_download_it_once(described, 
     import time
 
     srv, expected, root = described
-    rel, entry = next(iter(json.loads((root / "manifest.json").read_text())["entries"].items()))
+    entry = next(iter(json.loads((root / "manifest.json").read_text())["entries"].values()))
     body = (root / entry["file"]).read_bytes()
 
     def slow(handler):

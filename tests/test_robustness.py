@@ -20,7 +20,13 @@ import pytest
 
 import hopslite as hl
 from hopslite.__main__ import main as cli_main
-from hopslite.data.cache import CacheWarning, atomic_dir, load_npy_entry, remove_stale_temporaries, save_npy_atomic
+from hopslite.data.cache import (
+    CacheWarning,
+    atomic_dir,
+    load_npy_entry,
+    remove_stale_temporaries,
+    save_npy_atomic,
+)
 from hopslite.data.features import describe
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -503,7 +509,10 @@ def test_bind_and_permute_refuse_what_they_cannot_compute():
 
 
 def test_identification_seeds_and_signature_overflow_are_checked():
-    from hopslite.experiments.identification import dataset_signature, identification_accuracy
+    from hopslite.experiments.identification import (
+        dataset_signature,
+        identification_accuracy,
+    )
 
     rng = np.random.default_rng(0)
     datasets = {n: {c: rng.standard_normal((6, 4)).astype(np.float32) for c in "xy"} for n in "ab"}
