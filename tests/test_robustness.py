@@ -560,3 +560,12 @@ def test_non_ascii_digits_in_image_names_are_an_error_naming_the_file(tmp_path, 
     _png(folder / "a" / "\u00b2.png", 1)  # superscript two: str.isdigit() but not int()
     with pytest.raises(ValueError, match="\u00b2.png: sequence images must be named <index>"):
         hl.load_dataset(folder)
+
+
+def test_a_cache_folder_that_is_a_file_is_a_clear_error(tmp_path, monkeypatch):
+    from hopslite.data.cache import cache_dir
+
+    (tmp_path / "file").write_text("x")
+    monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "file"))
+    with pytest.raises(OSError, match=r"cannot use the cache folder .*file.*\$HOPSLITE_CACHE"):
+        cache_dir("descriptors")

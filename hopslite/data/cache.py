@@ -60,7 +60,11 @@ def cache_dir(*parts: str) -> Path:
     """
     root = Path(os.environ.get("HOPSLITE_CACHE") or Path.home() / ".cache" / "hopslite")
     path = root.joinpath(*parts)
-    path.mkdir(parents=True, exist_ok=True)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # a file in the way, no permission: say which folder and why
+        raise OSError(exc.errno, f"cannot use the cache folder {path} ($HOPSLITE_CACHE, else "
+                                 f"~/.cache/hopslite): {exc.strerror or exc}") from None
     return path
 
 
