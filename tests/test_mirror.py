@@ -677,3 +677,34 @@ def test_a_download_killed_mid_entry_is_finished_by_the_next_process(filled, ser
         assert mirror.fetch_entry(cold / NPY, "npy")
     assert (cold / NPY).read_bytes() == body
     assert [p.name for p in (cold / mirror.STAGING).iterdir()] == []
+
+
+def test_any_manifest_bytes_give_a_miss_never_an_exception(tmp_path, monkeypatch):
+    """hypothesis: whatever manifest.json holds (JSON of any shape, or any bytes), a miss
+    returns False with at most one MirrorWarning and raises nothing."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    leaves = st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=8)
+    docs = st.recursive(leaves, lambda inner: st.lists(inner, max_size=3) | st.dictionaries(
+        st.sampled_from(["format", "entries", NPY, "file", "size", "sha256", "kind", "x"]), inner, max_size=4),
+        max_leaves=12)
+    shaped = st.builds(lambda e: {"format": 1, "entries": {NPY: e}}, st.dictionaries(
+        st.sampled_from(["file", "size", "sha256", "kind"]), leaves | st.just(NPY) | st.just("npy"), max_size=4))
+    base = tmp_path / "pub"
+    base.mkdir()
+    monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "cold"))
+    monkeypatch.setenv("HOPSLITE_CACHE_URL", base.as_uri())
+
+    @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(st.one_of(docs.map(lambda d: json.dumps(d).encode()), shaped.map(lambda d: json.dumps(d).encode()),
+                     st.binary(max_size=64)))
+    def check(data):
+        (base / "manifest.json").write_bytes(data)
+        monkeypatch.setattr(mirror, "_manifests", {})
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            assert mirror.fetch_entry(mirror.cache_dir() / NPY, "npy") is False
+        assert len(_mirror_warnings(caught)) <= 1
+
+    check()

@@ -189,15 +189,21 @@ def _opener(watchdog: _Watchdog):
 
         return Connection
 
-    http_connection, https_connection = watched(http.client.HTTPConnection), watched(http.client.HTTPSConnection)
+    http_connection = watched(http.client.HTTPConnection)
 
     class HTTPHandler(urllib.request.HTTPHandler):
         def http_open(self, req):
             return self.do_open(http_connection, req)
 
-    class HTTPSHandler(urllib.request.HTTPSHandler):
-        def https_open(self, req):
-            return self.do_open(https_connection, req, context=self._context)
+    handlers = [HTTPHandler]
+    if hasattr(http.client, "HTTPSConnection"):  # Python built with ssl
+        https_connection = watched(http.client.HTTPSConnection)
+
+        class HTTPSHandler(urllib.request.HTTPSHandler):
+            def https_open(self, req):
+                return self.do_open(https_connection, req, context=self._context)
+
+        handlers.append(HTTPSHandler)
 
     class RedirectHandler(urllib.request.HTTPRedirectHandler):
         def redirect_request(self, req, fp, code, msg, headers, newurl):
@@ -207,7 +213,7 @@ def _opener(watchdog: _Watchdog):
                                              headers, fp)
             return super().redirect_request(req, fp, code, msg, headers, newurl)
 
-    return urllib.request.build_opener(HTTPHandler, HTTPSHandler, RedirectHandler)
+    return urllib.request.build_opener(*handlers, RedirectHandler)
 
 
 def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str, watchdog: _Watchdog | None = None):
