@@ -209,8 +209,8 @@ def _opener(watchdog: _Watchdog):
         def redirect_request(self, req, fp, code, msg, headers, newurl):
             # urllib would also follow a redirect to ftp://, which no deadline watches
             if urllib.parse.urlsplit(newurl).scheme not in ("http", "https"):
-                raise urllib.error.HTTPError(newurl, code, f"redirect to {newurl!r} refused (not http or https)",
-                                             headers, fp)
+                why = f"redirect to {newurl!r} refused (not http or https)"
+                raise urllib.error.HTTPError(newurl, code, why, headers, fp)
             return super().redirect_request(req, fp, code, msg, headers, newurl)
 
     return urllib.request.build_opener(*handlers, RedirectHandler)

@@ -31,9 +31,9 @@ not used again in the process. Only the published format is accepted: a ``.npy``
 file, or an uncompressed tar of regular files and folders (no links, no compression,
 no zip), whose ``dataset.json`` must parse as a dataset named like the entry and whose
 images must decode as JPEGs before it is placed. A manifest naming an unsafe path is
-rejected whole. The entry is then placed atomically (:func:`hopslite.data.cache.atomic_path` or
-:func:`~hopslite.data.cache.atomic_dir`) and the caller reads it through its usual
-validated path (:func:`hopslite.data.cache.load_npy_entry` for descriptors), so a bad
+rejected whole. The entry is then placed atomically
+(:func:`hopslite.data.cache.atomic_path` or :func:`~hopslite.data.cache.atomic_dir`)
+and the caller reads it through its usual validated path (:func:`hopslite.data.cache.load_npy_entry` for descriptors), so a bad
 entry is still a miss. Any failure (server down, HTTP 404, checksum mismatch, corrupt
 tar, bad manifest) is one :class:`MirrorWarning` naming the address, the entry and the
 reason, and the caller computes the entry locally as it always did: the mirror can
@@ -60,7 +60,8 @@ import numpy as np
 from .cache import atomic_dir, atomic_path, cache_dir
 from .download import DataError, NetworkError, download, progress_disabled, sha256_file
 
-__all__ = ["FORMAT", "URL_VARIABLE", "MirrorWarning", "cache_entries", "publish", "fetch_entry", "entry_deadline"]
+__all__ = ["FORMAT", "URL_VARIABLE", "MirrorWarning", "cache_entries", "publish", "fetch_entry",
+           "entry_deadline"]
 
 #: Version of the manifest layout; a mirror with another one is not used.
 FORMAT = 1
@@ -378,7 +379,7 @@ def _unpack_published_tar(archive: Path, folder: Path) -> None:
     """
     with open(archive, "rb") as f:
         head = f.read(512)
-    if head[:2] == b"\x1f\x8b" or head[:3] == b"BZh" or head[:6] == b"\xfd7zXZ\x00" or head[:4] == b"PK\x03\x04":
+    if head.startswith((b"\x1f\x8b", b"BZh", b"\xfd7zXZ\x00", b"PK\x03\x04")):  # gzip, bzip2, xz, zip
         raise DataError("the archive is compressed or a zip; the published format is an uncompressed tar")
     try:
         with tarfile.open(archive, mode="r:") as tar:
@@ -387,7 +388,8 @@ def _unpack_published_tar(archive: Path, folder: Path) -> None:
             for member in members:
                 name = member.name.rstrip("/") if member.isdir() else member.name
                 if not _safe_relative(name):
-                    raise DataError(f"refusing member {member.name!r}: its path is absolute or outside the target folder")
+                    raise DataError(f"refusing member {member.name!r}: its path is absolute or "
+                                    "outside the target folder")
                 if not (member.isdir() or (member.type in (tarfile.REGTYPE, tarfile.AREGTYPE)
                                            and not member.issparse())):
                     what = "a link" if member.issym() or member.islnk() else "not a regular file or folder"
@@ -397,7 +399,8 @@ def _unpack_published_tar(archive: Path, folder: Path) -> None:
                 seen.add(name)
                 total += member.size
             if total > archive.stat().st_size:
-                raise DataError(f"its members claim {total} bytes, more than the archive's {archive.stat().st_size}")
+                raise DataError(f"its members claim {total} bytes, more than the archive's "
+                                f"{archive.stat().st_size}")
             for member in members:
                 target = folder / member.name.rstrip("/")
                 if member.isdir():
@@ -409,7 +412,8 @@ def _unpack_published_tar(archive: Path, folder: Path) -> None:
                 if target.stat().st_size != member.size:
                     raise DataError(f"member {member.name!r} is truncated")
     except (tarfile.TarError, EOFError, OSError) as exc:
-        raise DataError(f"the archive cannot be read as an uncompressed tar ({type(exc).__name__}: {exc})") from None
+        raise DataError(f"the archive cannot be read as an uncompressed tar "
+                        f"({type(exc).__name__}: {exc})") from None
 
 
 def _check_world(folder: Path, name: str) -> None:
@@ -427,19 +431,22 @@ def _check_world(folder: Path, name: str) -> None:
     try:
         dataset = Dataset(folder)
     except (ValueError, OSError) as exc:
-        raise DataError(f"the world is not a valid dataset ({str(exc).replace(str(folder), '<entry>')})") from None
+        why = str(exc).replace(str(folder), "<entry>")  # the temporary folder's name says nothing
+        raise DataError(f"the world is not a valid dataset ({why})") from None
     if dataset.name != name:
         raise DataError(f"its {COMPLETE_MARKER} names {dataset.name!r}, not {name!r}")
     generator = dataset.meta.get("generator")
     suffix = name.rsplit("-", 1)[-1]
-    if isinstance(generator, dict) and isinstance(generator.get("key"), str) and not generator["key"].startswith(suffix):
-        raise DataError(f"its generator key {generator['key'][:12]!r}... does not match the entry's {suffix!r}")
+    key = generator.get("key") if isinstance(generator, dict) else None
+    if isinstance(key, str) and not key.startswith(suffix):
+        raise DataError(f"its generator key {key[:12]!r}... does not match the entry's {suffix!r}")
     size = dataset.meta.get("image_size")
     for condition in dataset.conditions:
         for image in dataset.image_paths(condition):
             rel = image.relative_to(folder).as_posix()
             data = image.read_bytes()
-            if image.suffix.lower() not in (".jpg", ".jpeg") or data[:2] != b"\xff\xd8" or data[-2:] != b"\xff\xd9":
+            complete = data.startswith(b"\xff\xd8") and data.endswith(b"\xff\xd9")  # SOI ... EOI
+            if image.suffix.lower() not in (".jpg", ".jpeg") or not complete:
                 raise DataError(f"{rel} is not a complete JPEG file")
             try:
                 pixels = _decode(image)
@@ -523,6 +530,7 @@ def fetch_entry(path: str | os.PathLike, kind: str) -> bool:
               "locally, and so is every entry in this session", stacklevel=3)
         return False
     except Exception as exc:  # noqa: BLE001 - whatever went wrong, the caller computes
-        _warn(f"cannot fetch the cache entry {rel} from {url} ({_reason(exc)}); it is computed locally", stacklevel=3)
+        _warn(f"cannot fetch the cache entry {rel} from {url} ({_reason(exc)}); it is computed locally",
+              stacklevel=3)
         return False
     return True
