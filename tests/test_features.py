@@ -525,3 +525,23 @@ def test_a_symlinked_entry_is_not_read_and_is_replaced(tmp_path):
         got = describe(ims, ex, cache=True)
     assert np.array_equal(got, expected) and not path.is_symlink()
     assert np.array_equal(np.load(outside), np.zeros_like(expected))  # the target is left alone
+
+
+@pytest.mark.parametrize("wrong", [lambda x: x[:-1], lambda x: x[:, :3], lambda x: x * np.nan])
+def test_a_wrong_extractor_result_is_neither_returned_nor_cached(tmp_path, wrong):
+    class Wrong(Counting):
+        def __call__(self, images):
+            return wrong(super().__call__(images))
+
+    for cache in (None, True):
+        with pytest.raises(ValueError, match="the extractor .* returned"):
+            describe(_images(3), Wrong(), cache=cache)
+    with pytest.raises(ValueError, match="the extractor .* returned"):
+        describe_cached(_images(3), Wrong(), key_parts="wrong")
+    assert not list((tmp_path / "cache").rglob("*.npy"))
+
+
+def test_a_cache_folder_that_is_a_file_is_named(tmp_path):
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ValueError, match="cache must be True or a folder; .*file is a file"):
+        describe(_images(1), Counting(), cache=tmp_path / "file")

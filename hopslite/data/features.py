@@ -684,6 +684,8 @@ def _extractor_parts(extractor) -> tuple:
 
 def _cache_file(key: str, extractor, cache) -> Path:
     folder = cache_dir("descriptors") if cache is True else Path(cache)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"cache must be True or a folder; {folder} is a file")
     folder.mkdir(parents=True, exist_ok=True)
     name = str(getattr(extractor, "name", type(extractor).__name__))
     # the name becomes part of a file name: keep it inside the cache folder
@@ -701,6 +703,18 @@ def _accepts_progress(extractor) -> bool:
     return "progress" in params or any(
         p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()
     )
+
+
+def _checked_output(out: np.ndarray, n: int | None, extractor) -> np.ndarray:
+    """``out`` if it is (n, dim) (each when known) and finite, else a ValueError naming
+    the extractor: a wrong result is neither returned nor cached."""
+    dim = _dim(extractor)
+    if out.ndim != 2 or (n is not None and out.shape[0] != n) or (dim is not None and out.shape[1] != dim):
+        expected = f"({'N' if n is None else n}, {'D' if dim is None else dim})"
+        raise ValueError(f"the extractor {extractor!r} returned shape {out.shape}; expected {expected}")
+    if not np.isfinite(out).all():
+        raise ValueError(f"the extractor {extractor!r} returned NaN or inf")
+    return out
 
 
 def _call(extractor, images, batch_size, progress) -> np.ndarray:
@@ -779,7 +793,8 @@ def describe(
     """
     extractor = _resolve(extractor)
     if cache is None or cache is False:
-        return _call(extractor, images, batch_size, progress)
+        out = _call(extractor, images, batch_size, progress)
+        return _checked_output(out, len(images) if hasattr(images, "__len__") else None, extractor)
     imgs = as_image_list(images)
     # Keyed image by image, so a batch array and a list of the same images share an entry.
     key = content_key("descriptors", VERSION, *_extractor_parts(extractor), len(imgs), *imgs)
@@ -787,7 +802,8 @@ def describe(
     cached = _load(path, len(imgs), _dim(extractor))
     if cached is not None:
         return cached
-    return _describe_once(path, len(imgs), _dim(extractor), lambda: _call(extractor, imgs, batch_size, progress))
+    return _describe_once(path, len(imgs), _dim(extractor),
+                          lambda: _checked_output(_call(extractor, imgs, batch_size, progress), len(imgs), extractor))
 
 
 def describe_cached(
@@ -847,9 +863,6 @@ def describe_cached(
 
     def compute():
         source = images() if lazy else images
-        out = _call(extractor, source, batch_size, progress)
-        if n_images is not None and len(out) != n_images:
-            raise ValueError(f"n_images is {n_images}, but the images describe {len(out)} rows")
-        return out
+        return _checked_output(_call(extractor, source, batch_size, progress), n_images, extractor)
 
     return _describe_once(path, n_images, _dim(extractor), compute)
