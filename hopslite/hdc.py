@@ -8,10 +8,11 @@ arrays of real-valued descriptors.
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 
 from ._validation import (
-    _as_int_scalar,
     check_matrix,
     check_positive_int,
     check_reference_sets,
@@ -312,10 +313,13 @@ def permute(x, shifts: int = 1) -> np.ndarray:
     >>> permute(permute([1, 2, 3, 4], 3), -3)
     array([1., 2., 3., 4.], dtype=float32)
     """
-    shifts = _as_int_scalar(shifts)
-    if isinstance(shifts, bool) or not isinstance(shifts, (int, np.integer)):
+    try:  # ints, NumPy integers and 0-d integer arrays; not floats such as 1.7
+        count = None if isinstance(shifts, (bool, np.bool_)) else operator.index(shifts)
+    except TypeError:
+        count = None
+    if count is None:
         raise TypeError(f"shifts must be an integer number of positions; got {shifts!r}")
-    return np.roll(_hypervectors(x, "x"), int(shifts), axis=-1)
+    return np.roll(_hypervectors(x, "x"), count, axis=-1)
 
 
 def gaussian_projection(dim_in: int, dim_out: int, seed: int = 0) -> np.ndarray:

@@ -572,7 +572,7 @@ def _zip_bytes() -> bytes:
     (lambda: _tar_bytes(lambda t: _world_members(t, meta={
         "name": Path(WORLD).name, "kind": "sequence", "conditions": ["sunny"], "tolerance": 0,
         "generator": {"key": "ffffffffffff"}})), "generator key"),
-    (lambda: _tar_bytes(lambda t: _world_members(t, image=b"\xff\xd8 not a jpeg \xff\xd9")), "does not decode"),
+    (lambda: _tar_bytes(lambda t: _world_members(t, image=b"\xff\xd8 not a jpeg \xff\xd9")), "does not decode.*00000.jpg"),
     (lambda: _tar_bytes(lambda t: _world_members(t, image=_jpeg(np.random.default_rng(0))[:-40])),
      "not a complete JPEG"),
     (lambda: _tar_bytes(lambda t: _world_members(t, meta={

@@ -424,15 +424,18 @@ def _check_world(folder: Path, name: str) -> None:
     folder's key suffix, when it has one); every image listed must be a complete JPEG
     that decodes (to ``image_size``, when given).
     """
-    from .datasets import Dataset, _decode
+    from .datasets import Dataset
 
     if not (folder / COMPLETE_MARKER).is_file():
         raise DataError(f"the archive has no {COMPLETE_MARKER}, which marks a dataset complete")
+
+    def hide(exc: Exception) -> str:
+        return str(exc).replace(str(folder), "<entry>")  # the temporary folder's name says nothing
+
     try:
         dataset = Dataset(folder)
     except (ValueError, OSError) as exc:
-        why = str(exc).replace(str(folder), "<entry>")  # the temporary folder's name says nothing
-        raise DataError(f"the world is not a valid dataset ({why})") from None
+        raise DataError(f"the world is not a valid dataset ({hide(exc)})") from None
     if dataset.name != name:
         raise DataError(f"its {COMPLETE_MARKER} names {dataset.name!r}, not {name!r}")
     generator = dataset.meta.get("generator")
@@ -443,18 +446,17 @@ def _check_world(folder: Path, name: str) -> None:
     size = dataset.meta.get("image_size")
     for condition in dataset.conditions:
         for image in dataset.image_paths(condition):
-            rel = image.relative_to(folder).as_posix()
             data = image.read_bytes()
             complete = data.startswith(b"\xff\xd8") and data.endswith(b"\xff\xd9")  # SOI ... EOI
             if image.suffix.lower() not in (".jpg", ".jpeg") or not complete:
-                raise DataError(f"{rel} is not a complete JPEG file")
-            try:
-                pixels = _decode(image)
-            except ValueError:
-                raise DataError(f"{rel} does not decode as an image") from None
-            if size is not None and pixels.shape[1::-1] != tuple(size):
-                raise DataError(f"{rel} is {pixels.shape[1]} x {pixels.shape[0]} pixels; "
-                                f"{COMPLETE_MARKER} says {size[0]} x {size[1]}")
+                raise DataError(f"{image.relative_to(folder).as_posix()} is not a complete JPEG file")
+        try:
+            pixels = dataset.images(condition)  # decodes every image; a failure names the file
+        except ValueError as exc:
+            raise DataError(f"an image does not decode ({hide(exc)})") from None
+        if size is not None and pixels.shape[2:0:-1] != tuple(size):
+            raise DataError(f"the images of {condition} are {pixels.shape[2]} x {pixels.shape[1]} pixels; "
+                            f"{COMPLETE_MARKER} says {size[0]} x {size[1]}")
 
 
 def _place(staged: Path, path: Path, kind: str) -> None:
