@@ -569,3 +569,18 @@ def test_a_cache_folder_that_is_a_file_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "file"))
     with pytest.raises(OSError, match=r"cannot use the cache folder .*file.*\$HOPSLITE_CACHE"):
         cache_dir("descriptors")
+
+
+def test_landmark_labels_in_other_digits_are_not_merged_with_ascii_ones(tmp_path, _no_user_roots):
+    import json
+
+    for name, names in (("a", ("3", "\u0663")), ("b", ("3", "\u00b2"))):  # Arabic-Indic three, superscript two
+        folder = tmp_path / name
+        for label in names:
+            (folder / "references" / label).mkdir(parents=True)
+            _png(folder / "references" / label / "x.png")
+        (folder / "dataset.json").write_text(json.dumps(
+            {"name": name, "kind": "landmarks", "conditions": ["references"], "tolerance": 0}))
+        ds = hl.load_dataset(folder)  # "\u00b2" once failed in int(); int("\u0663") == 3 merged two
+        assert len(set(ds.labels("references").tolist())) == 2
+        assert sorted(ds.label_names) == sorted(names)
