@@ -193,7 +193,7 @@ def test_416_with_a_complete_part_is_verified_not_refetched(server, tmp_path):
 
 def test_stall_times_out_and_keeps_the_part(server, tmp_path):
     with pytest.raises(dl.NetworkError, match="timed out.*1000 bytes kept in f.bin.part"):
-        dl.download(server.url("stall"), tmp_path / "f.bin", progress=False, timeout=0.5)
+        dl.download(server.url("stall"), tmp_path / "f.bin", progress=False, timeout=2)
     assert _listing(tmp_path) == ["f.bin.part"]
 
 

@@ -15,7 +15,8 @@ Everything before the method: images and the descriptor arrays made from them.
   atomically;
 - :mod:`~hopslite.data.mirror`: the published copy of a filled cache, which a cold
   machine downloads entry by entry on a miss (``$HOPSLITE_CACHE_URL``);
-- :mod:`~hopslite.data.download`: resumable, verified downloads and safe extraction.
+- :mod:`~hopslite.data.download`: resumable, verified downloads and safe extraction,
+  each bounded in time by :mod:`~hopslite.data.deadline`.
 
 Image decoding and the CNN need the ``features`` extra (OpenCV, PyTorch).
 """

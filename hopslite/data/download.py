@@ -16,7 +16,8 @@ helper follows:
 - A body is never written past the expected ``size`` (or ``max_bytes``): an answer
   that announces more is refused before its body is read, one that sends more is cut
   off there and removed. ``deadline`` bounds the whole call, not only each read: a
-  server that trickles its answer is disconnected when the time is up.
+  server that trickles its answer is disconnected when the time is up
+  (:mod:`hopslite.data.deadline`).
 - Where no checksum is published, the SHA-256 of the first complete download is
   recorded in a sidecar ``<dest>.sha256`` and every later use is checked against it.
 - Archives are extracted into a temporary folder beside the target and renamed into
@@ -35,14 +36,13 @@ import shutil
 import socket
 import sys
 import tarfile
-import threading
-import time
 import urllib.error
-import urllib.parse
 import urllib.request
 import zipfile
 from pathlib import Path
 from typing import Mapping
+
+from .deadline import Watchdog, watched_opener
 
 __all__ = [
     "DataError",
@@ -121,106 +121,11 @@ def _explain_network(url: str, reason, hint: str) -> str:
     return f"cannot download {url}: {why} (host {host}). {hint}"
 
 
-class _Watchdog:
-    """Shuts the sockets of one download when its deadline passes (None: never).
-
-    A per-read timeout does not bound a download: a server that sends one byte every
-    few seconds never trips it. The watchdog's timer shuts every socket the download
-    opened, which wakes the blocked read; the reader then sees :attr:`expired`.
-    """
-
-    def __init__(self, seconds: float | None):
-        self.seconds = seconds
-        self.end = None if seconds is None else time.monotonic() + seconds
-        self.expired = False
-        self._sockets: list = []
-        self._lock = threading.Lock()
-        self._timer = None
-        if seconds is not None:
-            self._timer = threading.Timer(max(seconds, 0.0), self._expire)
-            self._timer.daemon = True
-            self._timer.start()
-
-    def remaining(self, timeout: float) -> float:
-        """``timeout``, or less when the deadline is nearer (at least 1 ms)."""
-        return timeout if self.end is None else max(min(timeout, self.end - time.monotonic()), 1e-3)
-
-    def track(self, sock):
-        with self._lock:
-            self._sockets.append(sock)
-            if self.expired:
-                self._shut(sock)
-        return sock
-
-    @staticmethod
-    def _shut(sock) -> None:
-        try:
-            sock.shutdown(socket.SHUT_RDWR)
-        except OSError:
-            pass  # already closed, or detached into an SSL socket (tracked too)
-
-    def _expire(self) -> None:
-        with self._lock:
-            self.expired = True
-            for sock in self._sockets:
-                self._shut(sock)
-
-    def reason(self) -> Exception:
-        return Exception(f"the download did not finish within its deadline of {self.seconds:g} s")
-
-    def cancel(self) -> None:
-        if self._timer is not None:
-            self._timer.cancel()
-
-
-def _opener(watchdog: _Watchdog):
-    """A urllib opener whose HTTP(S) connections register their sockets with ``watchdog``."""
-
-    def watched(base):
-        class Connection(base):
-            def __init__(self, *args, **kwargs):
-                super().__init__(*args, **kwargs)
-                create = self._create_connection
-                self._create_connection = lambda *a, **k: watchdog.track(create(*a, **k))
-
-            def connect(self):
-                super().connect()
-                watchdog.track(self.sock)  # the SSL socket, for HTTPS
-
-        return Connection
-
-    http_connection = watched(http.client.HTTPConnection)
-
-    class HTTPHandler(urllib.request.HTTPHandler):
-        def http_open(self, req):
-            return self.do_open(http_connection, req)
-
-    handlers = [HTTPHandler]
-    if hasattr(http.client, "HTTPSConnection"):  # Python built with ssl
-        https_connection = watched(http.client.HTTPSConnection)
-
-        class HTTPSHandler(urllib.request.HTTPSHandler):
-            def https_open(self, req):
-                return self.do_open(https_connection, req, context=self._context)
-
-        handlers.append(HTTPSHandler)
-
-    class RedirectHandler(urllib.request.HTTPRedirectHandler):
-        def redirect_request(self, req, fp, code, msg, headers, newurl):
-            # urllib would also follow a redirect to ftp://, which no deadline watches
-            if urllib.parse.urlsplit(newurl).scheme not in ("http", "https"):
-                why = f"redirect to {newurl!r} refused (not http or https)"
-                raise urllib.error.HTTPError(newurl, code, why, headers, fp)
-            return super().redirect_request(req, fp, code, msg, headers, newurl)
-
-    return urllib.request.build_opener(*handlers, RedirectHandler)
-
-
-def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str, watchdog: _Watchdog | None = None):
-    watchdog = watchdog or _Watchdog(None)
+def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str, watchdog: Watchdog | None = None):
+    watchdog = watchdog or Watchdog(None)
     try:
         request = urllib.request.Request(url, headers={"User-Agent": USER_AGENT, **headers})
-        return _opener(watchdog).open(request, timeout=watchdog.remaining(timeout))
+        return watched_opener(watchdog).open(request, timeout=watchdog.remaining(timeout))
     except urllib.error.HTTPError as exc:
         if exc.code == 416:  # range not satisfiable: handled by the caller
             return exc
@@ -333,7 +238,7 @@ def download(
         Size or SHA-256 mismatch, or more bytes than ``size`` / ``max_bytes``; the bad
         file is removed and no final file is left.
     """
-    watchdog = _Watchdog(deadline)
+    watchdog = Watchdog(deadline)
     try:
         return _download(url, Path(dest), sha256, size, headers, progress, timeout, watchdog,
                          size if size is not None else max_bytes, record_checksum, network_hint)
