@@ -174,11 +174,58 @@ def test_default_threads_share_the_cpus_among_workers(monkeypatch):
             features.default_threads()
 
 
-def test_descriptors_do_not_depend_on_the_thread_count(default):
-    ims = _images(6)
+#: How far descriptors computed with different torch thread counts may differ: the
+#: convolutions sum in another order (oneDNN/MKL split the reductions per thread), so
+#: each element may move by a few float32 roundings of the values it is built from.
+#: 128 float32 epsilons (1.5e-5) of the largest element; measured on AMD EPYC: 2e-7
+#: absolute on elements up to about 0.1, i.e. about 17 epsilons.
+THREAD_RTOL = 128 * float(np.finfo(np.float32).eps)
+
+
+def _scenes(n, seed):
+    """n smooth RGB scenes (random low-frequency patterns, 48 x 96) and, per scene, a
+    brighter noisy view of it: references and queries whose matches are clear."""
+    import cv2
+
+    rng = np.random.default_rng(seed)
+    coarse = rng.integers(0, 256, size=(n, 6, 12, 3)).astype(np.float32)
+    scenes = np.stack([cv2.resize(c, (96, 48), interpolation=cv2.INTER_CUBIC) for c in coarse])
+    views = 0.8 * scenes + 30 + rng.normal(0, 12, size=scenes.shape)
+    return tuple(np.clip(x, 0, 255).astype(np.uint8) for x in (scenes, views))
+
+
+def test_descriptors_agree_across_thread_counts_to_float32_rounding(default):
+    """1 and 2 torch threads: equal within THREAD_RTOL of the descriptor scale (not bit
+    for bit: the order of the sums may differ), and the same matches."""
+    refs, queries = _scenes(12, seed=4)
+    ims = np.concatenate([refs, queries])
     one = EfficientNetLite0Extractor(num_threads=1)(ims)
     two = EfficientNetLite0Extractor(num_threads=2)(ims)
-    assert np.array_equal(one, two)
+    assert one.dtype == two.dtype == np.float32 and one.shape == two.shape
+    scale = np.abs(one).max()
+    assert np.abs(one - two).max() <= THREAD_RTOL * scale
+    from hopslite import SingleReference, recall_at_n
+
+    truth = np.arange(len(refs))
+    ranked = [SingleReference(d[: len(refs)]).rank(d[len(refs):], k=3) for d in (one, two)]
+    np.testing.assert_array_equal(ranked[0], ranked[1])
+    assert recall_at_n(ranked[0], truth, n=1) == recall_at_n(ranked[1], truth, n=1)
+    assert recall_at_n(ranked[0], truth, n=1)[1] >= 0.5  # a sample with real matches
+
+
+def test_cache_keys_do_not_depend_on_the_thread_count(monkeypatch, tmp_path):
+    """Describing with HOPSLITE_THREADS=1 then 2 (or num_threads=1 then 2) reads one
+    entry: the thread count is not part of the key."""
+    ims = _images(2)
+    monkeypatch.setenv("HOPSLITE_THREADS", "1")
+    one = EfficientNetLite0Extractor(num_threads=1)
+    first = describe(ims, one, cache=True)
+    assert one.cache_parts() == EfficientNetLite0Extractor(num_threads=2).cache_parts()
+    monkeypatch.setenv("HOPSLITE_THREADS", "2")
+    for ex in (EfficientNetLite0Extractor(), EfficientNetLite0Extractor(num_threads=2)):
+        monkeypatch.setattr(ex, "_forward", lambda x: pytest.fail("the entry was not read"))
+        np.testing.assert_array_equal(describe(ims, ex, cache=True), first)
+    assert len(_cache_files(tmp_path / "cache" / "descriptors")) == 1
 
 
 def test_progress_bar_can_be_disabled(default, capsys, monkeypatch):
@@ -411,3 +458,90 @@ def test_as_image_list_accepts_batches_and_lists_and_names_bad_input():
         as_image_list(batch[0])
     with pytest.raises(ValueError, match="is empty"):
         as_image_list([])
+
+
+# ------------------------------------------------- cache hits checked against the call
+
+
+def _entry(folder) -> Path:
+    (path,) = Path(folder).glob("*.npy")
+    return path
+
+
+@pytest.mark.parametrize("stored", [np.ones((2, 5), np.float32), np.ones((2, 7), np.float32),
+                                    np.ones((3, 4), np.float32), np.ones((2, 4), np.float64)])
+def test_a_hit_of_another_shape_or_dtype_is_a_miss_and_replaced(tmp_path, stored):
+    from hopslite.data.cache import CacheWarning
+
+    ex, ims = Counting(), _images(2)
+    expected = describe(ims, ex, cache=True)
+    np.save(_entry(tmp_path / "cache" / "descriptors"), stored)
+    with pytest.warns(CacheWarning, match="columns|rows|dtype"):
+        got = describe(ims, ex, cache=True)
+    assert ex.calls == 2 and np.array_equal(got, expected)
+    assert np.array_equal(np.load(_entry(tmp_path / "cache" / "descriptors")), expected)  # replaced
+
+
+def test_describe_cached_checks_the_row_count(tmp_path):
+    from hopslite.data.cache import CacheWarning
+
+    ex, ims = Counting(), _images(3)
+    expected = describe_cached(ims, ex, key_parts="three")
+    np.save(_entry(tmp_path / "cache" / "descriptors"), expected[:2])
+    with pytest.warns(CacheWarning, match="has 2 rows, not 3"):
+        assert np.array_equal(describe_cached(ims, ex, key_parts="three"), expected)
+    np.save(_entry(tmp_path / "cache" / "descriptors"), expected[:2])
+    with pytest.warns(CacheWarning, match="has 2 rows, not 3"):  # a callable with its count
+        assert np.array_equal(describe_cached(lambda: ims, ex, key_parts="three", n_images=3), expected)
+    assert ex.calls == 3
+    with pytest.raises(ValueError, match="n_images is 2, but 3 images"):
+        describe_cached(ims, ex, key_parts="three", n_images=2)
+
+
+def test_a_header_claiming_a_huge_shape_allocates_nothing_and_is_replaced(tmp_path):
+    from hopslite.data.cache import CacheWarning
+
+    ex, ims = Counting(), _images(2)
+    expected = describe(ims, ex, cache=True)
+    path = _entry(tmp_path / "cache" / "descriptors")
+    with open(path, "wb") as f:  # a valid header for (1e6, 1e6) float32 and no data
+        np.lib.format.write_array_header_1_0(f, {"descr": "<f4", "fortran_order": False, "shape": (10**6, 10**6)})
+    with pytest.warns(CacheWarning, match=r"header says \(1000000, 1000000\)"):
+        got = describe(ims, ex, cache=True)
+    assert np.array_equal(got, expected) and np.array_equal(np.load(path), expected)
+
+
+def test_a_symlinked_entry_is_not_read_and_is_replaced(tmp_path):
+    from hopslite.data.cache import CacheWarning
+
+    ex, ims = Counting(), _images(2)
+    expected = describe(ims, ex, cache=True)
+    path = _entry(tmp_path / "cache" / "descriptors")
+    outside = tmp_path / "outside.npy"
+    np.save(outside, np.zeros_like(expected))
+    path.unlink()
+    path.symlink_to(outside)
+    with pytest.warns(CacheWarning, match="symbolic link"):
+        got = describe(ims, ex, cache=True)
+    assert np.array_equal(got, expected) and not path.is_symlink()
+    assert np.array_equal(np.load(outside), np.zeros_like(expected))  # the target is left alone
+
+
+@pytest.mark.parametrize("wrong", [lambda x: x[:-1], lambda x: x[:, :3], lambda x: x * np.nan])
+def test_a_wrong_extractor_result_is_neither_returned_nor_cached(tmp_path, wrong):
+    class Wrong(Counting):
+        def __call__(self, images):
+            return wrong(super().__call__(images))
+
+    for cache in (None, True):
+        with pytest.raises(ValueError, match="the extractor .* returned"):
+            describe(_images(3), Wrong(), cache=cache)
+    with pytest.raises(ValueError, match="the extractor .* returned"):
+        describe_cached(_images(3), Wrong(), key_parts="wrong")
+    assert not list((tmp_path / "cache").rglob("*.npy"))
+
+
+def test_a_cache_folder_that_is_a_file_is_named(tmp_path):
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ValueError, match="cache must be True or a folder; .*file is a file"):
+        describe(_images(1), Counting(), cache=tmp_path / "file")

@@ -20,7 +20,13 @@ import pytest
 
 import hopslite as hl
 from hopslite.__main__ import main as cli_main
-from hopslite.data.cache import CacheWarning, atomic_dir, load_npy_entry, remove_stale_temporaries, save_npy_atomic
+from hopslite.data.cache import (
+    CacheWarning,
+    atomic_dir,
+    load_npy_entry,
+    remove_stale_temporaries,
+    save_npy_atomic,
+)
 from hopslite.data.features import describe
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -204,8 +210,10 @@ def test_table_decimals_are_checked():
     rng = np.random.default_rng(0)
     sets = {c: rng.standard_normal((10, 4)).astype(np.float32) for c in "abc"}
     table = hl.multi_reference_table(sets, 0)
-    with pytest.raises(ValueError, match="decimals must be an integer >= 0; got -1"):
+    with pytest.raises(ValueError, match="decimals must be an integer from 0 to 15; got -1"):
         hl.report.to_markdown(table, -1)
+    with pytest.raises(ValueError, match="decimals must be an integer from 0 to 15; got 1000000000000"):
+        hl.report.to_markdown(table, 10**12)
     with pytest.raises(ValueError, match="decimals"):
         hl.report.to_latex(table, 1.5)
 
@@ -473,3 +481,106 @@ def test_extractor_names_cannot_leave_the_cache_folder(tmp_path):
     ex.name = "../../escaped"
     describe(_images(), ex, cache=tmp_path / "c")
     assert [p.parent for p in tmp_path.rglob("*.npy")] == [tmp_path / "c"]
+
+
+# -- arguments checked where they are given ---------------------------------------------
+
+@pytest.mark.parametrize("bad, exc", [(0, ValueError), (-1, ValueError), (1.5, TypeError), ("x", TypeError)])
+def test_pooling_block_bytes_are_checked_at_construction(bad, exc):
+    _, a, b = _data()
+    with pytest.raises(exc, match="block_bytes"):
+        hl.Pooling([a, b], block_bytes=bad)
+
+
+def test_bind_and_permute_refuse_what_they_cannot_compute():
+    big = np.full(4, 1e30, np.float32)
+    with pytest.raises(ValueError, match="bind overflows float32"):
+        hl.bind(big, big)
+    with pytest.raises(ValueError, match="a holds NaN or inf"):
+        hl.bind([np.nan, 1.0], [1.0, 1.0])
+    with pytest.raises(ValueError, match="b holds values beyond the float32 range"):
+        hl.bind([1.0, 1.0], [1e300, 1.0])
+    with pytest.raises(TypeError, match="shifts must be an integer number of positions; got 1.7"):
+        hl.permute([1.0, 2.0, 3.0], 1.7)
+    with pytest.raises(TypeError, match="shifts"):
+        hl.permute([1.0, 2.0, 3.0], True)
+    assert np.array_equal(hl.permute([1, 2, 3], np.int64(1)), hl.permute([1, 2, 3], 1))
+    assert np.array_equal(hl.bind([2.0, -1.0], [3.0, 4.0]), np.float32([6.0, -4.0]))
+
+
+def test_identification_seeds_and_signature_overflow_are_checked():
+    from hopslite.experiments.identification import (
+        dataset_signature,
+        identification_accuracy,
+    )
+
+    rng = np.random.default_rng(0)
+    datasets = {n: {c: rng.standard_normal((6, 4)).astype(np.float32) for c in "xy"} for n in "ab"}
+    with pytest.raises(TypeError, match=r"seeds\[0\] must be a non-negative integer; got 1.7"):
+        identification_accuracy(datasets, seeds=[1.7])
+    with pytest.raises(ValueError, match=r"seeds\[1\]"):
+        identification_accuracy(datasets, seeds=[0, -2])
+    huge = np.full((3, 2), 3e38, np.float32)
+    with pytest.raises(ValueError, match=r"descriptor_sets\[0\] overflows the float32 dataset signature"):
+        dataset_signature(huge)
+    with pytest.raises(ValueError, match="overflows"):  # as bundle does
+        hl.bundle([huge[:1], huge[:1]])
+
+
+def test_cli_decimals_and_max_mb_are_bounded(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    for c in "ab":
+        np.save(tmp_path / f"{c}.npy", rng.standard_normal((10, 4)).astype(np.float32))
+    files = [str(tmp_path / "a.npy"), str(tmp_path / "b.npy")]
+    for argv, why in [(["table", "--npy", *files, "--decimals", str(10**12)], "from 0 to 15; got 1000000000000"),
+                      (["publish-cache", str(tmp_path / "p"), "--max-mb", "nan"], "finite number of megabytes"),
+                      (["publish-cache", str(tmp_path / "p"), "--max-mb", "-1"], "finite number of megabytes")]:
+        with pytest.raises(SystemExit) as exc:
+            cli_main(argv)
+        err = capsys.readouterr().err
+        assert exc.value.code == 2 and why in err and err.count("\n") == 1 and "usage" not in err, err
+    assert cli_main(["table", "--npy", *files, "--decimals", "15"]) == 0
+
+
+def test_publish_cache_into_a_file_or_unwritable_folder_is_one_line(tmp_path, capsys, monkeypatch):
+    cache = tmp_path / "cache"
+    (cache / "descriptors").mkdir(parents=True)
+    np.save(cache / "descriptors" / "x-0.npy", np.ones((2, 3), np.float32))
+    (tmp_path / "file").write_text("x")
+    for dest, why in [(tmp_path / "file", "is a file, not a folder"),
+                      (tmp_path / "file" / "below", "cannot publish into")]:
+        assert cli_main(["publish-cache", str(dest), "--cache", str(cache)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("python -m hopslite publish-cache: error: ") and why in err
+        assert err.count("\n") == 1
+
+
+def test_non_ascii_digits_in_image_names_are_an_error_naming_the_file(tmp_path, _no_user_roots):
+    folder = _sequence(tmp_path / "data", conditions=("a",), n=1)
+    _png(folder / "a" / "\u00b2.png", 1)  # superscript two: str.isdigit() but not int()
+    with pytest.raises(ValueError, match="\u00b2.png: sequence images must be named <index>"):
+        hl.load_dataset(folder)
+
+
+def test_a_cache_folder_that_is_a_file_is_a_clear_error(tmp_path, monkeypatch):
+    from hopslite.data.cache import cache_dir
+
+    (tmp_path / "file").write_text("x")
+    monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "file"))
+    with pytest.raises(OSError, match=r"cannot use the cache folder .*file.*\$HOPSLITE_CACHE"):
+        cache_dir("descriptors")
+
+
+def test_landmark_labels_in_other_digits_are_not_merged_with_ascii_ones(tmp_path, _no_user_roots):
+    import json
+
+    for name, names in (("a", ("3", "\u0663")), ("b", ("3", "\u00b2"))):  # Arabic-Indic three, superscript two
+        folder = tmp_path / name
+        for label in names:
+            (folder / "references" / label).mkdir(parents=True)
+            _png(folder / "references" / label / "x.png")
+        (folder / "dataset.json").write_text(json.dumps(
+            {"name": name, "kind": "landmarks", "conditions": ["references"], "tolerance": 0}))
+        ds = hl.load_dataset(folder)  # "\u00b2" once failed in int(); int("\u0663") == 3 merged two
+        assert len(set(ds.labels("references").tolist())) == 2
+        assert sorted(ds.label_names) == sorted(names)

@@ -13,6 +13,11 @@ helper follows:
 - A body shorter than its ``Content-Length`` / ``Content-Range`` (a connection closed
   early) is never promoted: it stays in ``.part`` for a resume and the call raises
   :class:`NetworkError`; a longer one is removed (:class:`ChecksumError`).
+- A body is never written past the expected ``size`` (or ``max_bytes``): an answer
+  that announces more is refused before its body is read, one that sends more is cut
+  off there and removed. ``deadline`` bounds the whole call, not only each read: a
+  server that trickles its answer is disconnected when the time is up
+  (:mod:`hopslite.data.deadline`).
 - Where no checksum is published, the SHA-256 of the first complete download is
   recorded in a sidecar ``<dest>.sha256`` and every later use is checked against it.
 - Archives are extracted into a temporary folder beside the target and renamed into
@@ -25,6 +30,7 @@ from __future__ import annotations
 
 import errno
 import hashlib
+import http.client
 import os
 import shutil
 import socket
@@ -35,6 +41,8 @@ import urllib.request
 import zipfile
 from pathlib import Path
 from typing import Mapping
+
+from .deadline import Watchdog, watched_opener
 
 __all__ = [
     "DataError",
@@ -93,7 +101,10 @@ def _sidecar(dest: Path) -> Path:
 
 
 def _explain_network(url: str, reason, hint: str) -> str:
-    host = urllib.request.urlparse(url).netloc or url
+    try:
+        host = urllib.request.urlparse(url).netloc or url
+    except ValueError:
+        host = url
     if isinstance(reason, socket.gaierror):
         why = "the host name could not be resolved (no network or DNS failure)"
     elif isinstance(reason, ConnectionRefusedError) or getattr(reason, "errno", None) == errno.ECONNREFUSED:
@@ -106,14 +117,15 @@ def _explain_network(url: str, reason, hint: str) -> str:
     ):
         why = "the network is unreachable"
     else:
-        why = str(reason) or type(reason).__name__
+        why = " ".join(str(reason).split()) or type(reason).__name__  # one line, whatever came
     return f"cannot download {url}: {why} (host {host}). {hint}"
 
 
-def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str):
-    request = urllib.request.Request(url, headers={"User-Agent": USER_AGENT, **headers})
+def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str, watchdog: Watchdog | None = None):
+    watchdog = watchdog or Watchdog(None)
     try:
-        return urllib.request.urlopen(request, timeout=timeout)
+        request = urllib.request.Request(url, headers={"User-Agent": USER_AGENT, **headers})
+        return watched_opener(watchdog).open(request, timeout=watchdog.remaining(timeout))
     except urllib.error.HTTPError as exc:
         if exc.code == 416:  # range not satisfiable: handled by the caller
             return exc
@@ -121,8 +133,12 @@ def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str):
         raise DownloadError(f"cannot download {url}: HTTP {exc.code} {exc.reason}") from None
     except urllib.error.URLError as exc:
         raise NetworkError(_explain_network(url, exc.reason, hint)) from None
-    except (ConnectionError, socket.timeout, TimeoutError, OSError) as exc:
+    except (ConnectionError, socket.timeout, TimeoutError, OSError, http.client.HTTPException) as exc:
+        if watchdog.expired:
+            raise NetworkError(_explain_network(url, watchdog.reason(), hint)) from None
         raise NetworkError(_explain_network(url, exc, hint)) from None
+    except ValueError as exc:  # a malformed address (e.g. "http://[::1")
+        raise NetworkError(f"cannot download {url}: not a valid address ({exc})") from None
 
 
 def _content_range_start(value: str | None) -> int | None:
@@ -171,6 +187,8 @@ def download(
     headers: Mapping[str, str] | None = None,
     progress: bool = True,
     timeout: float = 60.0,
+    deadline: float | None = None,
+    max_bytes: int | None = None,
     record_checksum: bool = True,
     network_hint: str = NETWORK_HINT,
 ) -> Path:
@@ -187,13 +205,20 @@ def download(
         is recorded in ``<dest>.sha256`` (when ``record_checksum``) and later runs
         verify the existing file against that sidecar.
     size : int, optional
-        Expected size in bytes.
+        Expected size in bytes. No more than this is ever written: an answer announcing
+        more is refused unread, one sending more is cut off and removed.
     headers : mapping, optional
         Extra request headers (e.g. ``Authorization`` for Kaggle).
     progress : bool
         Show a tqdm progress bar on stderr.
     timeout : float
-        Socket timeout in seconds.
+        Socket timeout in seconds: the longest wait for the connection or for any byte.
+    deadline : float, optional
+        Seconds the whole call may take (connection, every read, both attempts); when
+        they are up the connection is shut and :class:`NetworkError` raised, the bytes
+        received staying in ``.part``. Default: no bound beyond ``timeout`` per read.
+    max_bytes : int, optional
+        Refuse a file larger than this (when ``size`` is not given), as for ``size``.
     record_checksum : bool
         Write the sidecar when no ``sha256`` is given.
     network_hint : str
@@ -210,9 +235,28 @@ def download(
     DownloadError
         The server answered with an HTTP error (404, 403, ...).
     ChecksumError
-        Size or SHA-256 mismatch; the bad file is removed and no final file is left.
+        Size or SHA-256 mismatch, or more bytes than ``size`` / ``max_bytes``; the bad
+        file is removed and no final file is left.
     """
-    dest = Path(dest)
+    watchdog = Watchdog(deadline)
+    try:
+        return _download(url, Path(dest), sha256, size, headers, progress, timeout, watchdog,
+                         size if size is not None else max_bytes, record_checksum, network_hint)
+    finally:
+        watchdog.cancel()
+
+
+def _too_long(url: str, limit: int, part: Path) -> ChecksumError:
+    part.unlink(missing_ok=True)
+    return ChecksumError(
+        f"{url}: the server sends more than the {limit} bytes expected; "
+        "the partial file was removed"
+    )
+
+
+def _download(url, dest, sha256, size, headers, progress, timeout, watchdog, limit, record_checksum,
+              network_hint) -> Path:
+    """:func:`download`'s body; ``limit`` is the most bytes the file may have."""
     dest.parent.mkdir(parents=True, exist_ok=True)
     expected = sha256
     sidecar = _sidecar(dest)
@@ -238,7 +282,7 @@ def download(
         request_headers = dict(headers)
         if offset:
             request_headers["Range"] = f"bytes={offset}-"
-        response = _open(url, request_headers, timeout, network_hint)
+        response = _open(url, request_headers, timeout, network_hint, watchdog)
         if isinstance(response, urllib.error.HTTPError):  # 416
             remote = _content_range_total(response.headers.get("Content-Range"))
             response.close()
@@ -286,6 +330,8 @@ def download(
                     )
                 mode, offset = "wb", 0
                 total = length
+            if limit is not None and total is not None and total > limit:
+                raise _too_long(url, limit, part)
             bar = None
             if progress:
                 from tqdm.auto import tqdm
@@ -297,18 +343,29 @@ def download(
             try:
                 # read1: what has arrived, so that a stall keeps every byte received
                 read = getattr(response, "read1", response.read)
+                written = offset
                 with open(part, mode) as f:
                     while True:
                         try:
                             chunk = read(_CHUNK)
-                        except (ConnectionError, socket.timeout, TimeoutError, OSError) as exc:
+                        except (ConnectionError, socket.timeout, TimeoutError, OSError,
+                                http.client.HTTPException) as exc:
+                            chunk, error = b"", exc
+                        else:
+                            error = None
+                        if watchdog.expired or error is not None:
                             f.flush()
+                            why = watchdog.reason() if watchdog.expired else error
                             raise NetworkError(
-                                _explain_network(url, exc, network_hint)
+                                _explain_network(url, why, network_hint)
                                 + f"; {part.stat().st_size if part.exists() else 0} bytes kept in {part.name} for a resume"
                             ) from None
                         if not chunk:
                             break
+                        if limit is not None and written + len(chunk) > limit:
+                            f.close()
+                            raise _too_long(url, limit, part)
+                        written += len(chunk)
                         f.write(chunk)
                         if bar is not None:
                             bar.update(len(chunk))
@@ -373,8 +430,9 @@ def extract_members(archive: str | os.PathLike, folder: str | os.PathLike, *, li
     """Unpack a zip or tar(.gz/.bz2/.xz) archive into the existing folder ``folder``.
 
     Every member is checked before anything is written: a member with an absolute
-    path or a ``..`` component, a device file, a link pointing outside ``folder`` and,
-    with ``links=False``, any symbolic or hard link, is refused with a one-line
+    path or a ``..`` component, a device file, a link pointing outside ``folder``, a
+    zip member that is a symbolic link (zipfile cannot create one) and, with
+    ``links=False``, any symbolic or hard link, is refused with a one-line
     :class:`DataError`, as is an unreadable archive. Use it inside a temporary folder
     that is renamed into place afterwards (as :func:`extract` does), so that a refused
     or broken archive leaves nothing behind.
@@ -395,6 +453,9 @@ def extract_members(archive: str | os.PathLike, folder: str | os.PathLike, *, li
             with zipfile.ZipFile(archive) as zf:
                 for member in zf.infolist():
                     _check_member_name(archive, member.filename, folder)
+                    if (member.external_attr >> 16) & 0o170000 == 0o120000:
+                        # zipfile would write the link's target path as the file's content
+                        raise DataError(f"{archive}: refusing member {member.filename!r}: a symbolic link")
                 zf.extractall(folder)
             return
         with tarfile.open(archive) as tf:

@@ -16,7 +16,9 @@ Two extractors turn images into one row vector each:
 
 Every descriptor depends on its own image only (no statistics of the set being
 described enter it), so describing images one at a time, in batches of any size, or
-references and queries separately gives the same rows.
+references and queries separately gives the same rows up to float32 rounding (the batch
+size and the torch thread count change the order of some sums: about 1e-6 of the
+largest element, not bit for bit).
 
 :func:`describe` runs an extractor on a set of images and, with ``cache=True``, keeps
 the result on disk under ``cache_dir("descriptors")``, keyed by the images' bytes, the
@@ -219,7 +221,10 @@ def default_threads() -> int:
     ``benchmarks/extractor_speed.py`` on this project's quiet 2-CPU machine: two threads
     describe 1.45 times more images per second than one, and two processes of two
     threads each wait for each other (one thread was 1.9 to 2.6 times faster there under
-    load). The descriptors are bit-identical for any thread count.
+    load). The thread count changes the order of the convolutions' sums, so descriptors
+    computed with different counts agree to float32 rounding (within 128 float32
+    epsilons of the largest element; tested with 1 and 2 threads), not bit for bit; it
+    is not part of the cache key, so every count reads the same entry.
     """
     explicit = os.environ.get("HOPSLITE_THREADS", "").strip()
     if explicit:
@@ -679,6 +684,8 @@ def _extractor_parts(extractor) -> tuple:
 
 def _cache_file(key: str, extractor, cache) -> Path:
     folder = cache_dir("descriptors") if cache is True else Path(cache)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"cache must be True or a folder; {folder} is a file")
     folder.mkdir(parents=True, exist_ok=True)
     name = str(getattr(extractor, "name", type(extractor).__name__))
     # the name becomes part of a file name: keep it inside the cache folder
@@ -698,6 +705,18 @@ def _accepts_progress(extractor) -> bool:
     )
 
 
+def _checked_output(out: np.ndarray, n: int | None, extractor) -> np.ndarray:
+    """``out`` if it is (n, dim) (each when known) and finite, else a ValueError naming
+    the extractor: a wrong result is neither returned nor cached."""
+    dim = _dim(extractor)
+    if out.ndim != 2 or (n is not None and out.shape[0] != n) or (dim is not None and out.shape[1] != dim):
+        expected = f"({'N' if n is None else n}, {'D' if dim is None else dim})"
+        raise ValueError(f"the extractor {extractor!r} returned shape {out.shape}; expected {expected}")
+    if not np.isfinite(out).all():
+        raise ValueError(f"the extractor {extractor!r} returned NaN or inf")
+    return out
+
+
 def _call(extractor, images, batch_size, progress) -> np.ndarray:
     if batch_size is not None and hasattr(extractor, "batch_size"):
         batch_size = check_positive_int(batch_size, "batch_size")
@@ -711,20 +730,27 @@ def _call(extractor, images, batch_size, progress) -> np.ndarray:
     return np.asarray(extractor(images), dtype=np.float32)
 
 
-def _load(path: Path, n: int | None) -> np.ndarray | None:
+def _dim(extractor) -> int | None:
+    """The extractor's descriptor length when it states one (``.dim``), else None."""
+    dim = getattr(extractor, "dim", None)
+    return int(dim) if isinstance(dim, (int, np.integer)) and not isinstance(dim, bool) and dim > 0 else None
+
+
+def _load(path: Path, n: int | None, dim: int | None) -> np.ndarray | None:
     from .cache import load_npy_entry
 
-    return load_npy_entry(path, n_rows=n)  # a bad entry is a miss, with a warning
+    # an entry of another shape than the caller needs is a miss, with a warning
+    return load_npy_entry(path, n_rows=n, n_cols=dim)
 
 
-def _describe_once(path: Path, n_images: int | None, compute) -> np.ndarray:
+def _describe_once(path: Path, n_images: int | None, dim: int | None, compute) -> np.ndarray:
     """The entry at ``path`` after a miss: computed by ``compute()`` and saved, unless
     another process wrote it while this one waited for the entry's lock or the
     published cache provides it (:func:`hopslite.data.mirror.fetch_entry`)."""
     with entry_lock(path):
-        cached = _load(path, n_images)
+        cached = _load(path, n_images, dim)
         if cached is None and fetch_entry(path, "npy"):  # the published cache ($HOPSLITE_CACHE_URL)
-            cached = _load(path, n_images)  # read back like any entry: a bad copy is a miss
+            cached = _load(path, n_images, dim)  # read back like any entry: a bad copy is a miss
         if cached is not None:
             return cached
         out = compute()
@@ -768,15 +794,17 @@ def describe(
     """
     extractor = _resolve(extractor)
     if cache is None or cache is False:
-        return _call(extractor, images, batch_size, progress)
+        out = _call(extractor, images, batch_size, progress)
+        return _checked_output(out, len(images) if hasattr(images, "__len__") else None, extractor)
     imgs = as_image_list(images)
     # Keyed image by image, so a batch array and a list of the same images share an entry.
     key = content_key("descriptors", VERSION, *_extractor_parts(extractor), len(imgs), *imgs)
     path = _cache_file(key, extractor, cache)
-    cached = _load(path, len(imgs))
+    cached = _load(path, len(imgs), _dim(extractor))
     if cached is not None:
         return cached
-    return _describe_once(path, len(imgs), lambda: _call(extractor, imgs, batch_size, progress))
+    return _describe_once(path, len(imgs), _dim(extractor),
+                          lambda: _checked_output(_call(extractor, imgs, batch_size, progress), len(imgs), extractor))
 
 
 def describe_cached(
@@ -785,6 +813,7 @@ def describe_cached(
     *,
     key_parts,
     cache=True,
+    n_images: int | None = None,
     batch_size: int | None = None,
     progress: bool | None = None,
 ) -> np.ndarray:
@@ -804,6 +833,10 @@ def describe_cached(
         ``key_parts`` would share a cache entry.
     cache : True or path
         Cache folder (``True``: ``cache_dir("descriptors")``).
+    n_images : int, optional
+        How many images ``images`` holds, when a callable gives them; a cache entry
+        with another row count is a miss. For images given directly it is their count.
+        A hit is also checked against the extractor's ``dim`` when it has one.
     batch_size, progress
         As for :func:`describe`.
 
@@ -814,14 +847,23 @@ def describe_cached(
     extractor = _resolve(extractor)
     if cache is None or cache is False:
         raise ValueError("describe_cached needs cache=True or a folder; use describe otherwise")
+    lazy = callable(images) and not isinstance(images, np.ndarray)
+    if not lazy:
+        images = as_image_list(images)
+        if n_images is not None and check_positive_int(n_images, "n_images") != len(images):
+            raise ValueError(f"n_images is {n_images}, but {len(images)} images were given")
+        n_images = len(images)
+    elif n_images is not None:
+        n_images = check_positive_int(n_images, "n_images")
     parts = key_parts if isinstance(key_parts, tuple) else (key_parts,)
     key = content_key("descriptors-by-key", VERSION, *_extractor_parts(extractor), *parts)
     path = _cache_file(key, extractor, cache)
-    cached = _load(path, None)
+    cached = _load(path, n_images, _dim(extractor))
     if cached is not None:
         return cached
-    def compute():
-        source = images() if callable(images) and not isinstance(images, np.ndarray) else images
-        return _call(extractor, source, batch_size, progress)
 
-    return _describe_once(path, None, compute)
+    def compute():
+        source = images() if lazy else images
+        return _checked_output(_call(extractor, source, batch_size, progress), n_images, extractor)
+
+    return _describe_once(path, n_images, _dim(extractor), compute)
