@@ -125,3 +125,22 @@ def test_paper_query_sets_are_table_9s():
         paper_query_sets(worlds, {"urban": "kitti"})
     with pytest.raises(TypeError, match="datasets must be a mapping"):
         paper_query_sets(["urban"])
+
+
+def test_accuracy_summary_weights_queries_and_averages_seeds():
+    import pandas as pd
+
+    from hopslite.experiments.identification import accuracy_summary
+
+    results = pd.DataFrame([
+        {"dataset": "a", "condition": "x", "method": "HOPS signature", "seed": -1, "accuracy": 1.0, "n_queries": 30},
+        {"dataset": "b", "condition": "y", "method": "HOPS signature", "seed": -1, "accuracy": 0.5, "n_queries": 10},
+        {"dataset": "a", "condition": "x", "method": "1 random", "seed": 0, "accuracy": 0.2, "n_queries": 30},
+        {"dataset": "a", "condition": "x", "method": "1 random", "seed": 1, "accuracy": 0.4, "n_queries": 30},
+    ])
+    out = accuracy_summary(results)
+    assert out == {"pooled": pytest.approx(87.5), "per query set": pytest.approx(75.0), "queries": 40}
+    baseline = accuracy_summary(results, "1 random")
+    assert baseline["pooled"] == pytest.approx(30.0) and baseline["queries"] == 30
+    with pytest.raises(ValueError, match="'10 random' is not in results"):
+        accuracy_summary(results, "10 random")

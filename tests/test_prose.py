@@ -65,3 +65,25 @@ def test_compare_with_a_tie_band():
         prose.compare(1, 0, tie=-1)
     with pytest.raises(ValueError, match="NaN"):
         prose.compare(float("nan"), 0)
+
+
+def test_prediction_box_is_an_admonition_with_both_parts():
+    box = prose.prediction_box("HOPS >= best single.", "It was 2 points above.", source="[file](x), item 7")
+    lines = box.splitlines()
+    assert lines[0] == ":::{admonition} Prediction, written before the computation"
+    assert lines[1] == ":class: note" and lines[-1] == ":::"
+    assert "*Prediction* ([file](x), item 7): HOPS >= best single." in box
+    assert "*Outcome*: It was 2 points above." in box
+    assert prose.prediction_box("a", "b", source="s", title="Before").startswith(":::{admonition} Before\n")
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"prediction": " "}, "prediction must be a non-empty string"),
+    ({"outcome": None}, "outcome must be a non-empty string"),
+    ({"source": "a\nb"}, "source must be one line"),
+    ({"outcome": "closes ::: early"}, "must not contain ':::'"),
+])
+def test_prediction_box_refuses_bad_text(kwargs, match):
+    args = {"prediction": "p", "outcome": "o", "source": "s", **kwargs}
+    with pytest.raises(ValueError, match=match):
+        prose.prediction_box(args.pop("prediction"), args.pop("outcome"), **args)

@@ -4,6 +4,7 @@ import pytest
 
 import hopslite as hl
 from hopslite.experiments.reduction import (best_single_reference, dims_between, fit_pca, pca_project,
+                                            reference_margins,
                                             pool_grid_cells, projection_sweep, refined_sweep,
                                             smallest_matching_dim)
 
@@ -197,3 +198,44 @@ def test_pool_grid_cells_by_hand():
         pool_grid_cells(np.ones((1, 10)), (2, 4), (1, 2))
     with pytest.raises(ValueError, match="all zero"):
         pool_grid_cells(np.array([[1, -1, 1, -1.0]]), (1, 4), (1, 1))
+
+
+def test_reference_margins_hand_computed():
+    # place i of every set points along axis i; the query set blurs places 0 and 1 together
+    eye = np.eye(4, dtype=np.float32)
+    query = eye.copy()
+    query[0] = [1.0, 0.9, 0.0, 0.0]
+    a = eye.copy()
+    b = eye.copy()
+    b[1] = [0.0, 1.0, 0.0, 1.0]  # set b's places 1 and 2 lean toward place 3
+    b[2] = [0.0, 0.0, 1.0, 0.5]
+    out = reference_margins({"q": query, "a": a, "b": b}, "q").iloc[0]
+    assert out["best single"] == "a"  # both find every place; the first of equal recalls
+    cos_q0 = 1.0 / np.sqrt(1.81)
+    single = [cos_q0 - 0.9 * cos_q0, 1.0, 1.0, 1.0]  # margins of the four queries against a
+    signatures = a + b
+    s = signatures / np.linalg.norm(signatures, axis=1, keepdims=True)
+    qn = query / np.linalg.norm(query, axis=1, keepdims=True)
+    sims = qn @ s.T
+    fused = [sims[i, i] - np.delete(sims[i], i).max() for i in range(4)]
+    assert out["median margin: best single"] == pytest.approx(np.median(single), abs=1e-6)
+    assert out["median margin: HOPS"] == pytest.approx(np.median(fused), abs=1e-6)
+    assert np.array(fused) - np.array(single) == pytest.approx([0.0703, -0.1056, -0.0299, -0.4472], abs=1e-3)
+    assert out["HOPS margin larger (%)"] == 25.0  # only query 0's margin grows
+
+
+def test_reference_margins_fusion_widens_independent_noise(rng):
+    places = rng.standard_normal((200, 64))
+    sets = {c: places + 1.2 * rng.standard_normal((200, 64)) for c in ["q", "a", "b", "c"]}
+    out = reference_margins(sets, "q", tolerance=1, dataset="toy").iloc[0]
+    assert out["dataset"] == "toy" and out["query"] == "q"
+    assert out["median margin: HOPS"] > out["median margin: best single"]
+    assert out["HOPS margin larger (%)"] > 50
+
+
+def test_reference_margins_needs_three_conditions(rng):
+    x = rng.standard_normal((10, 8))
+    with pytest.raises(ValueError, match="two references"):
+        reference_margins({"q": x, "a": x})
+    with pytest.raises(ValueError):
+        reference_margins({"q": x, "a": x, "b": x}, "nope")

@@ -21,6 +21,7 @@ from ..similarity import cosine_similarity, top_k
 from .paper import IDENTIFICATION
 
 __all__ = [
+    "accuracy_summary",
     "dataset_signature",
     "identify_dataset",
     "leave_one_out_signatures",
@@ -355,3 +356,28 @@ def identification_table(results) -> "pandas.DataFrame":
     table = table.reindex(index=order, columns=pd.MultiIndex.from_product([methods, ["mean", "std"]]))
     table.index.name = "query set"
     return table
+
+
+def accuracy_summary(results, method: str = "HOPS signature") -> dict[str, float]:
+    """One method's accuracy over all the query sets of :func:`identification_accuracy`.
+
+    Parameters
+    ----------
+    results : DataFrame from :func:`identification_accuracy`
+    method : str
+        A value of its ``method`` column; a random baseline is averaged over its seeds.
+
+    Returns
+    -------
+    dict with ``"pooled"`` (% of all queries, each query counted once), ``"per query set"``
+    (mean of the query sets' accuracies, in %) and ``"queries"`` (how many queries a seed
+    classifies).
+    """
+    rows = results[results["method"] == method]
+    if rows.empty:
+        raise ValueError(f"method {method!r} is not in results (methods: {sorted(set(results['method']))})")
+    per_set = rows.groupby(["dataset", "condition"], sort=False).agg(
+        accuracy=("accuracy", "mean"), n_queries=("n_queries", "first"))
+    n = int(per_set["n_queries"].sum())
+    return {"pooled": 100 * float((per_set["accuracy"] * per_set["n_queries"]).sum() / n),
+            "per query set": 100 * float(per_set["accuracy"].mean()), "queries": n}

@@ -30,7 +30,7 @@ from ..maps import BEST_SINGLE, HOPS, METHOD_LABELS, SingleReference
 from ..metrics import recall_at_n
 
 __all__ = ["best_single_reference", "fit_pca", "pca_project", "projection_sweep", "smallest_matching_dim",
-           "dims_between", "refined_sweep", "pool_grid_cells"]
+           "dims_between", "refined_sweep", "pool_grid_cells", "reference_margins"]
 
 
 _HOPS = METHOD_LABELS["hops"]  # the method column holds the printed labels
@@ -388,3 +388,51 @@ def pool_grid_cells(descriptors, grid: tuple[int, int], into: tuple[int, int]) -
     if np.any(norms == 0):
         raise ValueError("a pooled descriptor is all zero; it has no direction to normalise")
     return (pooled / norms).astype(np.float32)
+
+
+def reference_margins(descriptors, queries=None, *, tolerance: int = 0, dataset: str = "") -> pd.DataFrame:
+    """How far the true place lies above the best wrong place: best single set against HOPS.
+
+    For every query condition, the references are all the other conditions; the best
+    single set is the one :func:`best_single_reference` picks at full dimension. A
+    query's margin is its cosine to the true place minus its cosine to the best wrong
+    place (:func:`hopslite.experiments.regimes.margins`), against the single set's
+    descriptors or against the HOPS signatures of all the others.
+
+    Parameters
+    ----------
+    descriptors : mapping {condition: (M, D) array}
+        One sequence dataset; row i is place i in every condition (three or more
+        conditions, so that HOPS fuses two sets or more).
+    queries : str or sequence of str, optional
+        Query conditions (default: all).
+    tolerance : int
+        Places ``|j - i| <= tolerance`` count as the true place.
+    dataset : str
+        Written to the ``dataset`` column.
+
+    Returns
+    -------
+    pandas.DataFrame, one row per query condition, columns ``dataset``, ``query``,
+    ``best single`` (its name), ``median margin: best single``, ``median margin: HOPS``
+    and ``HOPS margin larger (%)``, the share of queries whose margin is larger with HOPS.
+    """
+    from ..similarity import cosine_similarity
+    from .regimes import margins
+
+    pd = optional_import("pandas")
+    sets = check_condition_sets(descriptors)
+    if len(sets) < 3:
+        raise ValueError(f"descriptors has {len(sets)} conditions; HOPS needs two references besides the query")
+    queries = _check_queries(queries, sets)
+    rows = []
+    for q in queries:
+        best, _ = best_single_reference(sets, q, tolerance=tolerance)
+        others = [c for c in sets if c != q]
+        single = margins(cosine_similarity(sets[q], sets[best]), tolerance)
+        fused = margins(cosine_similarity(sets[q], HOPS([sets[c] for c in others]).references), tolerance)
+        rows.append({"dataset": dataset, "query": q, "best single": best,
+                     "median margin: best single": float(np.median(single)),
+                     "median margin: HOPS": float(np.median(fused)),
+                     "HOPS margin larger (%)": 100 * float(np.mean(fused > single))})
+    return pd.DataFrame(rows)

@@ -4,7 +4,8 @@ A chapter states its results in plain sentences whose numbers come from the comp
 on the same page. These helpers turn numbers and lists into the words around them, so
 that no chapter defines its own: :func:`listed` ("a, b and c"), :func:`span` ("13 to
 23"), :func:`plural` ("1 query", "3 queries"), :func:`signed` ("+2.5"), :func:`count_of`
-("4 of 6") and :func:`compare` ("above", "below", "level with").
+("4 of 6") and :func:`compare` ("above", "below", "level with"); :func:`prediction_box`
+sets a prediction written before a computation beside its outcome.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
-__all__ = ["listed", "span", "plural", "signed", "count_of", "compare"]
+__all__ = ["listed", "span", "plural", "signed", "count_of", "compare", "prediction_box"]
 
 
 def listed(items: Iterable, *, conjunction: str = "and") -> str:
@@ -130,3 +131,45 @@ def compare(value: float, other: float, *, tie: float = 0.0,
         raise ValueError("value or other is NaN")
     above, below, level = words
     return level if abs(diff) <= tie else (above if diff > 0 else below)
+
+
+def prediction_box(prediction: str, outcome: str, *, source: str,
+                   title: str = "Prediction, written before the computation") -> str:
+    """A MyST admonition that sets a committed prediction beside what was measured.
+
+    Parameters
+    ----------
+    prediction : str
+        The prediction, quoted as it was committed (one paragraph).
+    outcome : str
+        What the computation gave, with its numbers.
+    source : str
+        Where the prediction is committed: a link in Markdown, e.g.
+        ``"[gardens_point.md](https://...), item 7"``.
+    title : str
+        The box's title.
+
+    Returns
+    -------
+    str: Markdown for a chapter cell's ``Markdown(...)`` output.
+
+    Examples
+    --------
+    >>> print(prediction_box("HOPS gains.", "It gains 2 points.", source="the file, item 1"))
+    :::{admonition} Prediction, written before the computation
+    :class: note
+    *Prediction* (the file, item 1): HOPS gains.
+    <BLANKLINE>
+    *Outcome*: It gains 2 points.
+    :::
+    """
+    parts = {"prediction": prediction, "outcome": outcome, "source": source, "title": title}
+    for name, text in parts.items():
+        if not isinstance(text, str) or not text.strip():
+            raise ValueError(f"{name} must be a non-empty string; got {text!r}")
+        if name != "prediction" and name != "outcome" and "\n" in text:
+            raise ValueError(f"{name} must be one line; got {text!r}")
+        if ":::" in text:
+            raise ValueError(f"{name} must not contain ':::', which would close the box")
+    return (f":::{{admonition}} {title.strip()}\n:class: note\n*Prediction* ({source.strip()}): "
+            f"{prediction.strip()}\n\n*Outcome*: {outcome.strip()}\n:::")
