@@ -118,3 +118,32 @@ def test_figures_shown_in_ipython_are_checked(monkeypatch):
         warnings.simplefilter("error")
         png.lookup_by_type(Figure)(fig)
     plt.close(fig)
+
+
+def test_plot_projection_sweep_draws_mean_band_and_full_size_line():
+    import pytest
+
+    import matplotlib
+    import pandas as pd
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hopslite.report.plotting import HOPS_COLOR, plot_projection_sweep
+
+    rows = [{"dataset": "d", "query": "q", "method": m, "dim": o, "seed": s, "recall": r, "full_dim": 64}
+            for m, base in (("HOPS", 0.5), ("best single", 0.4)) for o in (16, 32, 64) for s, r in
+            ((0, base + o / 640), (1, base + o / 640 + 0.1))]
+    fig, ax = plt.subplots()
+    stats = plot_projection_sweep(ax, pd.DataFrame(rows), ticks=[16, 64])
+    assert stats["HOPS"].loc[64, "mean"] == pytest.approx(65.0)
+    assert stats["best single"].loc[16, "min"] == pytest.approx(42.5)
+    assert ax.get_lines()[0].get_color() == HOPS_COLOR
+    dashed = [line for line in ax.get_lines() if line.get_linestyle() == "--"]
+    assert len(dashed) == 1 and dashed[0].get_ydata()[0] == pytest.approx(55.0)  # best single at 64
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["16", "64"]
+    with pytest.raises(ValueError, match="one \\(dataset, query\\)"):
+        plot_projection_sweep(ax, pd.DataFrame(rows).assign(query=["a", "b"] * 6))
+    with pytest.raises(ValueError, match="no 'best single' rows"):
+        plot_projection_sweep(ax, pd.DataFrame(rows[:6]))
+    plt.close(fig)

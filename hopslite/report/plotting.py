@@ -21,7 +21,7 @@ from ..maps import BEST_SINGLE, METHOD_LABELS
 
 __all__ = ["METHOD_COLORS", "HOPS_COLOR", "CORRECT_COLOR", "WRONG_COLOR", "PALETTE", "COLUMN_PX",
            "COLUMN_IN", "MIN_TEXT_PX", "IllegibleFigureWarning", "use_book_style", "palette",
-           "illegible_text", "heatmap", "show_matches"]
+           "illegible_text", "heatmap", "show_matches", "plot_projection_sweep"]
 
 #: The paper's HOPS colour, RGB(31, 119, 180).
 HOPS_COLOR = "#1f77b4"
@@ -249,3 +249,53 @@ def show_matches(queries, matches, truths, correct, *, titles=("query", "best ma
             axes[i, 0].set_ylabel(row_labels[i], fontsize="small")
     fig.tight_layout()
     return fig
+
+
+def plot_projection_sweep(ax, sweep, *, ticks=None, full_label: str = "best single, full size"):
+    """Recall@1 against the projected dimension for one query set of a projection sweep.
+
+    Draws, for each method of ``sweep`` ("HOPS" in :data:`HOPS_COLOR`, "best single" in
+    grey), the mean over seeds (line and markers) and the range (band), and a dashed line
+    at the best single set's recall at full dimension.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    sweep : DataFrame
+        Rows of :func:`hopslite.experiments.reduction.projection_sweep` (or
+        ``refined_sweep``) for one (dataset, query); columns ``method``, ``dim``,
+        ``seed``, ``recall`` (fraction) and ``full_dim``.
+    ticks : sequence of int, optional
+        Dimensions labelled on the log-2 x axis (default: those of the sweep).
+    full_label : str
+        Legend label of the dashed line.
+
+    Returns
+    -------
+    dict method -> (M, 3) DataFrame of the mean, min and max recall in % per dimension.
+    """
+    if len(sweep) == 0:
+        raise ValueError("sweep is empty: select the rows of one (dataset, query)")
+    keys = [c for c in ("dataset", "query") if c in sweep]
+    if keys and len(sweep[keys].drop_duplicates()) > 1:
+        raise ValueError("sweep must hold the rows of one (dataset, query); select them first")
+    styles = {"HOPS": (HOPS_COLOR, "o"), BEST_SINGLE: (METHOD_COLORS["single"], "s")}
+    stats = {}
+    for method, (color, marker) in styles.items():
+        part = sweep[sweep["method"] == method]
+        if part.empty:
+            continue
+        s = 100 * part.groupby("dim")["recall"].agg(["mean", "min", "max"])
+        ax.plot(s.index, s["mean"], "-", color=color, label=method)
+        ax.plot(s.index, s["mean"], marker, color=color, ms=4)
+        ax.fill_between(s.index, s["min"], s["max"], color=color, alpha=0.2)
+        stats[method] = s
+    if BEST_SINGLE not in stats:
+        raise ValueError("sweep has no 'best single' rows: the dashed full-size line needs them")
+    full = int(sweep["full_dim"].iloc[0])
+    ax.axhline(stats[BEST_SINGLE].loc[full, "mean"], ls="--", color="0.3", lw=1, label=full_label)
+    ax.set_xscale("log", base=2)
+    ticks = sorted(set(sweep["dim"])) if ticks is None else list(ticks)
+    ax.set_xticks(ticks, [str(t) for t in ticks])
+    ax.minorticks_off()
+    return stats
