@@ -34,10 +34,10 @@ def test_gardens_point_outcomes_read_the_tables():
     d = {c: place + s * rng.standard_normal((200, 32)) for c, s in
          zip(["day_left", "day_right", "night_right"], [1.0, 1.3, 2.0])}
     t = hl.multi_reference_table(d, 2, methods=["single", "dmat mean", "pooling", "hops"])
-    out = fusion.gardens_point_outcomes({"a": t, "b": t})
+    out = fusion.gardens_point_outcomes({"default": t, "hdc-delf": t})
     assert set(out) == set(fusion.PREDICTIONS)
-    hops, pool = t.recall.loc["HOPS"], t.recall.loc["Pooling"]
-    assert out[2] == f"HOPS >= pooling in {2 * int((hops >= pool).sum())} of 6"
+    hops, pool = t.recall.loc["HOPS"].round(1), t.recall.loc["Pooling"].round(1)
+    assert out[2] == f"HOPS >= pooling in {2 * int((hops >= pool).sum())} of 6 cells"
 
 
 def test_factor_effects_flags_moves_and_flips():

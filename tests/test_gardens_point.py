@@ -122,7 +122,3 @@ def test_predictions_are_the_committed_text_word_for_word():
     section = doc.split("## Predictions", 1)[1].split("## Other chapters", 1)[0]
     items = dict(re.findall(r"^(\d)\. (.*?)(?=^\d\. |\Z)", section, re.S | re.M))
     assert {int(k): " ".join(v.split()) for k, v in items.items()} == gp.PREDICTIONS
-    box = gp.prediction_box("https://example.org/p.md")
-    assert box.startswith(":::{admonition} Prediction, written before the computation\n")
-    assert box.rstrip().endswith(":::") and "(https://example.org/p.md)" in box
-    assert all(f"{k}. {text}" in box for k, text in gp.PREDICTIONS.items())

@@ -19,7 +19,9 @@ from typing import Mapping
 
 import numpy as np
 
-from ..metrics import holm, mcnemar
+from ..metrics import holm
+from .gardens_point import PREDICTIONS, PREREGISTRATION, prediction_outcomes
+from .preregistration import GARDENS_POINT_URL as PREREGISTRATION_URL
 
 __all__ = ["curve_summary", "holm_counts", "gardens_point_outcomes", "PREDICTIONS", "PREREGISTRATION",
            "PREREGISTRATION_URL", "factor_effects"]
@@ -73,56 +75,21 @@ def holm_counts(table, key: str = "hops_vs_best_single", alpha: float = 0.05) ->
 
 
 #: Where the predictions are published, and the file's path in the repository.
-PREREGISTRATION = "docs/preregistration/gardens_point.md"
-PREREGISTRATION_URL = "https://github.com/hopslite/hops-book/blob/main/" + PREREGISTRATION
-
-#: The multi-reference predictions of docs/preregistration/gardens_point.md, word for word.
-PREDICTIONS = {
-    1: "**HOPS against the best single reference**: HOPS >= best single in all 6 cells, strictly "
-       "higher in at least 4. The largest gain is on the `day_left` queries, for both descriptors "
-       "(the lowest best single, the most room).",
-    2: "**HOPS against pooling**: HOPS >= pooling in at least 4 of the 6 cells.",
-    3: "**HOPS against dMat mean**: within 3 points in every cell.",
-    4: "**Pooling is the weakest multi-reference method** (below HOPS and dMat mean) in at least "
-       "4 of the 6 cells.",
-    5: "**Significance**: of the 6 McNemar tests of HOPS against pooling, with Holm's correction "
-       "over the 6, at least 1 is significant at 0.05 in favour of HOPS; none in favour of pooling.",
-    6: "**Oracle** (per query, the better of the two single sets): above HOPS in at least 4 of 6.",
-}
-
-
 def gardens_point_outcomes(tables: Mapping[str, object], alpha: float = 0.05) -> dict[int, str]:
     """The measured outcome of each prediction of :data:`PREDICTIONS`, as a short phrase.
 
+    The phrases of :func:`hopslite.experiments.gardens_point.prediction_outcomes` (its
+    ``"what came"`` column), which measures them once for every chapter that shows them.
+
     Parameters
     ----------
-    tables : {descriptor: MultiReferenceTable} with rows HOPS, Pooling and dMat mean and
-        per-query hits (Gardens Point, every condition a query, the others the references)
+    tables : {descriptor: MultiReferenceTable} for ``"default"`` and ``"hdc-delf"``, with
+        rows HOPS, Pooling and dMat mean and per-query hits (Gardens Point, every condition
+        a query, the others the references)
+    alpha : float
+        Family-wise level of the significance prediction (Holm).
     """
-    from .._optional import optional_import
-
-    pd = optional_import("pandas")
-    r = pd.concat({d: t.recall for d, t in tables.items()}, axis=1)
-    best = pd.concat({d: t.best_single for d, t in tables.items()})
-    oracle = pd.concat({d: t.oracle for d, t in tables.items()})
-    hops, pool, dmat = r.loc["HOPS"], r.loc["Pooling"], r.loc["dMat mean"]
-    cells = len(hops)
-    gain = hops - best
-    largest = {d: gain[d].idxmax() for d in tables}
-    p = np.array([mcnemar(t.hits["HOPS"][q], t.hits["Pooling"][q]).pvalue
-                  for t in tables.values() for q in t.recall.columns])
-    adjusted = holm(p)
-    diff = (hops - pool).to_numpy()
-    return {
-        1: f"HOPS >= best single in {int((gain >= 0).sum())} of {cells}, strictly higher in "
-           f"{int((gain > 0).sum())}; largest gain on " + ", ".join(f"{q} ({d})" for d, q in largest.items()),
-        2: f"HOPS >= pooling in {int((hops >= pool).sum())} of {cells}",
-        3: f"largest gap between HOPS and dMat mean: {float((hops - dmat).abs().max()):.1f} points",
-        4: f"pooling below both in {int(((pool < hops) & (pool < dmat)).sum())} of {cells}",
-        5: f"significant after Holm: {int(((diff > 0) & (adjusted < alpha)).sum())} for HOPS, "
-           f"{int(((diff < 0) & (adjusted < alpha)).sum())} for pooling",
-        6: f"oracle above HOPS in {int((oracle > hops).sum())} of {cells}",
-    }
+    return prediction_outcomes(tables, alpha=alpha)["what came"].to_dict()
 
 
 def factor_effects(model, spread, values: Mapping[str, list], gap: str = "hops - pooling"):
