@@ -105,6 +105,7 @@ _LAZY_MODULES = {
     "scaling": "hopslite.experiments.scaling",
     "theory": "hopslite.experiments.theory",
     "variants": "hopslite.experiments.variants",
+    "index": "hopslite.index",
 }
 
 __all__ = _CORE + list(_LAZY) + list(_LAZY_MODULES)

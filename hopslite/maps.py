@@ -288,6 +288,19 @@ class Pooling(ReferenceMap):
         self._block_bytes = block_bytes
         super().__init__(n_places, dim)
 
+    @property
+    def n_sets(self) -> int:
+        """K, the number of reference sets pooled."""
+        return self._n_sets
+
+    @property
+    def pooled_references(self) -> np.ndarray:
+        """(K * M, D) float32 stored descriptors (read-only), place-major: row
+        ``i * K + k`` is place i under condition k."""
+        view = self._pooled.view()
+        view.flags.writeable = False
+        return view
+
     @staticmethod
     def scores_from_similarities(similarities) -> np.ndarray:
         """Pooling scores: a place scores its best match over the K reference sets.
