@@ -133,3 +133,19 @@ def test_chapter_times_mirror_runs_cold_against_a_served_published_cache(tmp_pat
     with pytest.raises(SystemExit):
         module["main"](["--book", str(tmp_path), "--mirror", str(tmp_path / "nothing"), "tiny"])
     assert "no manifest.json" in capsys.readouterr().err
+
+
+def test_bench_index_writes_ratios_for_every_map_and_index(tmp_path, capsys):
+    pytest.importorskip("faiss")
+    module = runpy.run_path(str(BENCH / "bench_index.py"), run_name="bench")
+    out_file = tmp_path / "index.json"
+    result = module["main"](["--places", "600", "--dim", "64", "--queries", "50", "--out", str(out_file)])
+    assert "time/exact" in capsys.readouterr().out
+    import json
+
+    stored = json.loads(out_file.read_text())
+    assert stored["records"] == result["records"] and stored["model"]["n_places"] == 600
+    pairs = {(r["method"], r["index"]) for r in stored["records"]}
+    assert pairs == {(m, s[0]) for m in stored["methods"] for s in stored["settings"]}
+    exact_single = next(r for r in stored["records"] if (r["method"], r["index"]) == ("single", "exact"))
+    assert exact_single["memory_ratio"] == exact_single["time_ratio"] == 1.0

@@ -5,9 +5,9 @@ HOPS signatures) into each index setting of :data:`INDEX_SETTINGS` (exact flat s
 IVF-Flat, IVF-PQ at several code sizes, 8-bit scalar quantisation, HNSW) through
 :class:`hopslite.index.IndexedMap`, and measures in one run Recall@1, the bytes per
 place of the serialised index and the query time, with memory and time as ratios to
-exact search of one reference set. :func:`cached_model_comparison` does it on the
-descriptor model of the scaling chapter and keeps the result on disk, keyed by every
-argument and the faiss version. :func:`margins_under_compression` and
+exact search of one reference set. :func:`cached_comparison` keeps its result on
+disk, keyed by the data, every argument and the faiss version; :func:`model_comparison`
+runs it on the descriptor model of the scaling chapter. :func:`margins_under_compression` and
 :func:`equal_memory_crossover` answer the chapter's two questions from a result.
 """
 
@@ -26,7 +26,7 @@ from ..maps import build_map
 from ..metrics import recall_at_n
 from .scaling import sample_descriptor_model
 
-__all__ = ["INDEX_SETTINGS", "METHODS", "compare_indexes", "cached_model_comparison",
+__all__ = ["INDEX_SETTINGS", "METHODS", "compare_indexes", "cached_comparison", "model_comparison",
            "margins_under_compression", "equal_memory_crossover"]
 
 #: (label, kind, parameters) of every index compared, exact search first.
@@ -52,7 +52,8 @@ def _settings(settings) -> list[tuple[str, str, dict]]:
     return settings
 
 
-def compare_indexes(references, queries, true_places, *, settings=INDEX_SETTINGS, methods=METHODS,
+def compare_indexes(references, queries, true_places, *, tolerance: int = 0, settings=INDEX_SETTINGS,
+                    methods=METHODS,
                     nprobe: int = 16, ef_search: int = 64, seed: int = 0) -> list[dict]:
     """Recall@1, memory and query time of each map in each index, measured in one run.
 
@@ -61,6 +62,7 @@ def compare_indexes(references, queries, true_places, *, settings=INDEX_SETTINGS
     references : (K, M, D) array, the K reference sets (``"single"`` uses set 0)
     queries : (Q, D) array
     true_places : (Q,) int array, the true place of every query
+    tolerance : int, frames of slack of Recall@1 (:func:`hopslite.recall_at_n`)
     settings : sequence of (label, kind, parameters), the first of kind ``"flat"``
     methods : sequence of ``"single"``, ``"pooling"``, ``"hops"``
     nprobe, ef_search : int, search parameters of the IVF and HNSW indexes
@@ -91,7 +93,7 @@ def compare_indexes(references, queries, true_places, *, settings=INDEX_SETTINGS
             seconds = time.perf_counter() - start
             records.append({
                 "method": method, "index": label, "factory": indexed.factory,
-                "recall": recall_at_n(ranked, true, n=1)[1],
+                "recall": recall_at_n(ranked, true, n=1, tolerance=tolerance)[1],
                 "bytes_per_place": indexed.bytes_per_place,
                 "code_bytes_per_place": indexed.code_bytes * indexed.n_stored_vectors / indexed.n_places,
                 "seconds": seconds,
@@ -103,28 +105,22 @@ def compare_indexes(references, queries, true_places, *, settings=INDEX_SETTINGS
     return records
 
 
-def cached_model_comparison(n_places: int, *, n_sets: int = 4, dim: int = 128, sigma_noise: float = 1.4,
-                            n_queries: int = 1000, settings=INDEX_SETTINGS, methods=METHODS,
-                            nprobe: int = 16, ef_search: int = 64, seed: int = 0) -> list[dict]:
-    """:func:`compare_indexes` on the descriptor model, cached on disk.
+def cached_comparison(references, queries, true_places, *, tolerance: int = 0, settings=INDEX_SETTINGS,
+                      methods=METHODS, nprobe: int = 16, ef_search: int = 64, seed: int = 0) -> list[dict]:
+    """:func:`compare_indexes`, cached on disk.
 
-    The model is :func:`hopslite.experiments.scaling.sample_descriptor_model` with
-    ``sigma_place = 1``, no condition shift and independent noise of ``sigma_noise``
-    (the case whose HOPS recall :func:`hopslite.experiments.theory.predicted_recall_at_1`
-    predicts); the queries are ``n_queries`` places drawn without replacement.
-
-    The result is stored as JSON under ``<cache>/index``, keyed by every argument, the
-    faiss version and the layout of the records, and read back on the next call (its
-    times are those of the run that computed it).
+    The records are stored as JSON under ``<cache>/index``, keyed by the arrays'
+    contents, every argument, the faiss version and the layout of the records, and read
+    back on the next call (their times are those of the run that computed them).
     """
     faiss = optional_import("faiss")
-    m = check_positive_int(n_places, "n_places")
-    n_q = check_positive_int(n_queries, "n_queries", maximum=m)
+    sets = check_reference_sets(references)
+    q = check_matrix(queries, "queries", nonzero_rows=True)
+    true = np.ascontiguousarray(true_places, dtype=np.int64)
     settings = _settings(settings)
-    args = dict(n_places=m, n_sets=n_sets, dim=dim, sigma_noise=float(sigma_noise), n_queries=n_q,
-                settings=[list(s) for s in settings], methods=list(methods), nprobe=nprobe,
-                ef_search=ef_search, seed=seed)
-    key = content_key("index-comparison", _SCHEMA, faiss.__version__, args)
+    args = dict(tolerance=tolerance, settings=[list(s) for s in settings], methods=list(methods),
+                nprobe=nprobe, ef_search=ef_search, seed=seed)
+    key = content_key("index-comparison", _SCHEMA, faiss.__version__, sets, q, true, args)
     path = cache_dir("index") / f"{key}.json"
     with entry_lock(path):
         if path.is_file():
@@ -132,13 +128,29 @@ def cached_model_comparison(n_places: int, *, n_sets: int = 4, dim: int = 128, s
                 return json.loads(path.read_text())["records"]
             except (ValueError, KeyError):
                 pass  # unreadable: recomputed and replaced below
-        references, queries = sample_descriptor_model(m, n_sets, dim, sigma_noise=sigma_noise, seed=seed)
-        chosen = np.sort(np.random.default_rng(seed).choice(m, n_q, replace=False))
-        records = compare_indexes(references, queries[chosen], chosen, settings=settings, methods=methods,
+        records = compare_indexes(sets, q, true, tolerance=tolerance, settings=settings, methods=methods,
                                   nprobe=nprobe, ef_search=ef_search, seed=seed)
         with atomic_path(path) as tmp:
             tmp.write_text(json.dumps({"arguments": args, "records": records}))
     return records
+
+
+def model_comparison(n_places: int, *, n_sets: int = 4, dim: int = 128, sigma_noise: float = 1.4,
+                     n_queries: int = 1000, seed: int = 0, cache: bool = True, **kwargs) -> list[dict]:
+    """:func:`compare_indexes` on the descriptor model (cached by :func:`cached_comparison`).
+
+    The model is :func:`hopslite.experiments.scaling.sample_descriptor_model` with
+    ``sigma_place = 1``, no condition shift and independent noise of ``sigma_noise``
+    (the case whose HOPS recall :func:`hopslite.experiments.theory.predicted_recall_at_1`
+    predicts); the queries are ``n_queries`` places drawn without replacement with
+    ``seed``. Other keyword arguments go to :func:`compare_indexes`.
+    """
+    m = check_positive_int(n_places, "n_places")
+    n_q = check_positive_int(n_queries, "n_queries", maximum=m)
+    references, queries = sample_descriptor_model(m, n_sets, dim, sigma_noise=sigma_noise, seed=seed)
+    chosen = np.sort(np.random.default_rng(seed).choice(m, n_q, replace=False))
+    run = cached_comparison if cache else compare_indexes
+    return run(references, queries[chosen], chosen, seed=seed, **kwargs)
 
 
 def margins_under_compression(records, *, better: str = "hops", worse: str = "pooling") -> dict[str, float]:
