@@ -15,6 +15,7 @@ parts:
       - file: book/hops_regimes
       - file: book/scaling
       - file: book/scaling_cost
+      - file: book/scaling_index
   - caption: Applications
     numbered: true
     chapters:

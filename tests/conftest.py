@@ -40,7 +40,7 @@ def _private_cache(tmp_path_factory, monkeypatch):
 # after the first worker's chapters, in collection order. Without xdist (one process)
 # the same order just runs the long chapters first.
 FIRST_WORKER = ("hops_fusion", "hops", "beyond", "projection", "synthetic", "identification", "scaling",
-                "hops_regimes", "vpr_retrieval", "findings")
+                "scaling_index", "hops_regimes", "vpr_retrieval", "findings")
 SECOND_WORKER = ("landmarks", "hdc_basics")
 
 

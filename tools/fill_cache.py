@@ -12,7 +12,9 @@ order the chapters need it, with a progress bar per step:
   datasets found in ``$HOPSLITE_DATA`` (nordland-mini here);
 * the synthetic reference sets of the synthetic chapter (the urban world's sunny
   traverse and both nordland-mini seasons, each with its three augmentations, and the
-  exercise's darkened copies of the first 300 sunny places at three exposures).
+  exercise's darkened copies of the first 300 sunny places at three exposures);
+* the index comparisons of the vector-index chapter (descriptor model at 10,000 places,
+  each book world), when faiss is installed.
 
 The calls are the chapters' own (same functions, same arguments), so every entry is
 exactly the one a chapter then reads. ``tests/test_fill_cache.py`` reads the chapters'
@@ -25,6 +27,7 @@ Usage: python tools/fill_cache.py [--quiet]
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import sys
 import time
@@ -35,6 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import hopslite as hl  # noqa: E402
 from hopslite.data import synthetic  # noqa: E402
 from hopslite.data.world import render_landmarks, render_world  # noqa: E402
+from hopslite.experiments import index_recall  # noqa: E402
 
 #: World seeds of the book: 0 everywhere, 1 and 2 for the hops_fusion chapter's spread over seeds.
 WORLD_SEEDS = (0, 1, 2)
@@ -79,6 +83,12 @@ def plan() -> list[tuple[str, object]]:
         steps.append((f"exercise: darken sunny, exposure {exposure}", lambda e=exposure: synthetic.describe_augmented(
             worlds["urban"].images("sunny")[EXERCISE_SUBSET], ("darken",), original="sunny",
             params={"darken": {"exposure": e}}, progress=True)))
+    if importlib.util.find_spec("faiss") is not None:  # the vector-index chapter's comparisons
+        steps.append(("index comparison, descriptor model (10,000 places)",
+                      lambda: index_recall.model_comparison(10**4)))
+        for name in hl.BOOK_WORLDS:
+            steps.append((f"index comparison, {name}", lambda n=name: index_recall.world_comparison(
+                worlds[n], hl.dataset_descriptors(worlds[n]))))
     for seed in WORLD_SEEDS[1:]:  # only the hops_fusion chapter's spread over seeds reads these: last
         for preset, n in hl.BOOK_WORLDS.items():
             steps.append((f"render {preset} world ({n} places), seed {seed}", render(preset, n, seed)))

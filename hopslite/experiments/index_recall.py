@@ -26,7 +26,8 @@ from ..maps import build_map
 from ..metrics import recall_at_n
 from .scaling import sample_descriptor_model
 
-__all__ = ["INDEX_SETTINGS", "METHODS", "compare_indexes", "cached_comparison", "model_comparison",
+__all__ = ["INDEX_SETTINGS", "WORLD_SETTINGS", "METHODS", "compare_indexes", "cached_comparison",
+           "model_comparison", "world_comparison",
            "margins_under_compression", "equal_memory_crossover"]
 
 #: (label, kind, parameters) of every index compared, exact search first.
@@ -37,6 +38,10 @@ INDEX_SETTINGS = (
     ("SQ8", "sq8", {}),
     ("HNSW", "hnsw", {"hnsw_m": 16}),
 )
+
+#: The indexes of the worlds' comparison (:func:`world_comparison`): two code sizes.
+WORLD_SETTINGS = tuple(s for s in INDEX_SETTINGS
+                       if s[0] in ("exact", "IVF-Flat", "IVF-PQ 16 B", "IVF-PQ 64 B", "SQ8", "HNSW"))
 
 #: The maps compared, keys of :data:`hopslite.maps.METHOD_LABELS`.
 METHODS = ("single", "pooling", "hops")
@@ -151,6 +156,22 @@ def model_comparison(n_places: int, *, n_sets: int = 4, dim: int = 128, sigma_no
     chosen = np.sort(np.random.default_rng(seed).choice(m, n_q, replace=False))
     run = cached_comparison if cache else compare_indexes
     return run(references, queries[chosen], chosen, seed=seed, **kwargs)
+
+
+def world_comparison(dataset, descriptors, *, settings=WORLD_SETTINGS, **kwargs) -> list[dict]:
+    """:func:`cached_comparison` on a dataset: its last condition as queries, the others as
+    the reference sets (``"single"`` is the first of them), Recall@1 with its tolerance.
+
+    Parameters
+    ----------
+    dataset : hopslite.data.datasets.Dataset
+    descriptors : dict condition -> (M, D) array (:func:`hopslite.dataset_descriptors`)
+    """
+    query = dataset.conditions[-1]
+    sets = np.stack([descriptors[c] for c in dataset.conditions if c != query])
+    q = descriptors[query]
+    return cached_comparison(sets, q, np.arange(len(q)), tolerance=dataset.tolerance, settings=settings,
+                             **kwargs)
 
 
 def margins_under_compression(records, *, better: str = "hops", worse: str = "pooling") -> dict[str, float]:
