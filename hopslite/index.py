@@ -184,6 +184,9 @@ class IndexedMap:
         times faster for nearly the same codes).
     seed : int
         Seed of faiss's k-means (IVF, PQ); the same seed and data give the same index.
+        faiss's warning for fewer than 39 training vectors per centroid is silenced: a
+        small map (a few hundred places) trains on what it has, and its measured recall
+        shows the cost.
 
     Attributes
     ----------
@@ -249,13 +252,16 @@ class IndexedMap:
         of product quantisers (a reordering of the codes for Hamming pre-filtering, which
         this adapter does not use and which takes minutes)."""
         ivf = faiss.try_extract_index_ivf(index)
-        if ivf is not None:
-            ivf.cp.seed = seed
-            ivf.cp.max_points_per_centroid = per_centroid
+        parameters = [] if ivf is None else [ivf.cp]
         coded = faiss.downcast_index(index if ivf is None else ivf)  # IndexPQ, IndexIVFPQ, ...
         if getattr(coded, "pq", None) is not None:
-            coded.pq.cp.seed = seed
-            coded.pq.cp.max_points_per_centroid = per_centroid
+            parameters.append(coded.pq.cp)
+        for cp in parameters:
+            cp.seed = seed
+            cp.max_points_per_centroid = per_centroid
+            # faiss prints a warning on stderr below 39 vectors per centroid; the hard
+            # minimum is checked by factory_string, and a small map trains on what it has
+            cp.min_points_per_centroid = 1
         if getattr(coded, "do_polysemous_training", False):
             coded.do_polysemous_training = False
 

@@ -185,3 +185,52 @@ def test_pooled_references_are_place_major_and_read_only():
     np.testing.assert_array_equal(pooled[7 * 3 + 2], sets[2, 7])  # row i * K + k: place i, set k
     with pytest.raises(ValueError):
         pooled[0, 0] = 1.0
+
+
+# -- hopslite.experiments.index_recall -------------------------------------------------
+from hopslite.experiments import index_recall  # noqa: E402
+
+
+def _record(method, index, recall, nbytes):
+    return {"method": method, "index": index, "recall": recall, "bytes_per_place": nbytes}
+
+
+def test_margins_and_equal_memory_crossover_from_records():
+    records = [_record("hops", "exact", 0.9, 512), _record("pooling", "exact", 0.8, 2048),
+               _record("hops", "PQ 8", 0.7, 16), _record("pooling", "PQ 8", 0.65, 64),
+               _record("hops", "PQ 2", 0.3, 10), _record("pooling", "PQ 2", 0.4, 16)]
+    margins = index_recall.margins_under_compression(records)
+    assert margins == pytest.approx({"exact": 0.1, "PQ 8": 0.05, "PQ 2": -0.1})
+    result = index_recall.equal_memory_crossover(records)
+    by_index = {p["index"]: p for p in result["points"]}
+    assert by_index["PQ 2"]["best_worse_index"] is None and by_index["PQ 2"]["beats"]  # nothing fits 10 B
+    assert by_index["PQ 8"]["best_worse_index"] == "PQ 2" and by_index["PQ 8"]["beats"]  # 0.7 > 0.4 at 16 B
+    assert by_index["exact"]["best_worse_index"] == "PQ 8" and by_index["exact"]["beats"]
+    assert result["smallest_beating_bytes"] == 10
+    records[0]["recall"] = 0.6  # HOPS exact below pooling's PQ 8 at 64 <= 512 bytes
+    assert not {p["index"]: p for p in index_recall.equal_memory_crossover(records)["points"]}["exact"]["beats"]
+
+
+def test_compare_indexes_measures_every_pair_and_caches_the_result():
+    settings = [("exact", "flat", {}), ("SQ8", "sq8", {}), ("IVF-PQ 8 B", "ivf-pq", {"code_bytes": 8})]
+    sets, queries = _model(n_places=600, n_sets=3, dim=32, noise=0.6)
+    first = index_recall.cached_comparison(sets, queries[:100], np.arange(100), settings=settings)
+    assert {(r["method"], r["index"]) for r in first} == {(m, s[0]) for m in index_recall.METHODS for s in settings}
+    exact = {r["method"]: r for r in first if r["index"] == "exact"}
+    for method, r in exact.items():
+        want = hl.recall_at_n(hl.build_map(method, sets).rank(queries[:100]), np.arange(100), n=1)[1]
+        assert r["recall"] == pytest.approx(want, abs=0.011)  # a near-tie may flip one query
+    assert exact["single"]["memory_ratio"] == 1.0 and exact["pooling"]["memory_ratio"] == pytest.approx(3, rel=0.01)
+    again = index_recall.cached_comparison(sets, queries[:100], np.arange(100), settings=settings)
+    assert again == first  # read back, times included
+    with pytest.raises(ValueError, match="start with exact search"):
+        index_recall.compare_indexes(sets, queries, np.arange(600), settings=settings[1:])
+    with pytest.raises(ValueError, match="true_places"):
+        index_recall.compare_indexes(sets, queries, np.arange(5), settings=settings)
+
+
+def test_training_on_a_small_map_prints_nothing(capfd):
+    sets, queries = _model(n_places=400, dim=32)
+    IndexedMap(hl.HOPS(sets), "ivf-pq", code_bytes=8).rank(queries)
+    out, err = capfd.readouterr()
+    assert err == "" and out == ""
