@@ -174,8 +174,17 @@ def world_comparison(dataset, descriptors, *, settings=WORLD_SETTINGS, **kwargs)
                              **kwargs)
 
 
+def _records(records) -> list[dict]:
+    """The records of :func:`compare_indexes`, from a list of dicts or a DataFrame of them."""
+    return records.to_dict("records") if hasattr(records, "to_dict") else list(records)
+
+
 def margins_under_compression(records, *, better: str = "hops", worse: str = "pooling") -> dict[str, float]:
-    """Recall@1 of ``better`` minus ``worse`` in each index (a fraction), by index label."""
+    """Recall@1 of ``better`` minus ``worse`` in each index (a fraction), by index label.
+
+    ``records`` is a result of :func:`compare_indexes` (a list of dicts, or a DataFrame).
+    """
+    records = _records(records)
     recall = {(r["method"], r["index"]): r["recall"] for r in records}
     labels = dict.fromkeys(r["index"] for r in records)
     return {label: recall[better, label] - recall[worse, label] for label in labels
@@ -195,8 +204,9 @@ def equal_memory_crossover(records, *, better: str = "hops", worse: str = "pooli
     dict with ``points`` (a list of dicts: ``index``, ``bytes``, ``recall``,
     ``best_worse_recall``, ``best_worse_index``, ``beats``) sorted by bytes, and
     ``smallest_beating_bytes`` (the fewest bytes per place at which ``better`` beats,
-    or None).
+    or None). ``records`` as for :func:`margins_under_compression`.
     """
+    records = _records(records)
     mine = sorted((r for r in records if r["method"] == better), key=lambda r: r[size])
     theirs = [r for r in records if r["method"] == worse]
     points = []
