@@ -162,8 +162,11 @@ def _unit_rows(x: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(x / np.linalg.norm(x, axis=1, keepdims=True), dtype=np.float32)
 
 
-class IndexedMap:
+class IndexedMap(ReferenceMap):
     """A reference map's vectors in a faiss index, ranked like the map.
+
+    A :class:`~hopslite.maps.ReferenceMap` itself: ``rank``, ``n_places``, ``dim`` and
+    ``n_stored_vectors`` as for the maps; ``memory_bytes`` is the serialised index.
 
     Parameters
     ----------
@@ -213,7 +216,7 @@ class IndexedMap:
                  nprobe: int = 16, ef_search: int = 64, training_per_centroid: int = 64, seed: int = 0):
         faiss = _faiss()
         vectors, self._rows_per_place = map_vectors(reference_map)
-        self._n_places, self._dim = reference_map.n_places, reference_map.dim
+        super().__init__(reference_map.n_places, reference_map.dim)
         n = vectors.shape[0]
         if factory is None:
             factory = factory_string(kind, self._dim, n, nlist=nlist, code_bytes=code_bytes, hnsw_m=hnsw_m)
@@ -271,19 +274,14 @@ class IndexedMap:
         return self._index
 
     @property
-    def n_places(self) -> int:
-        """M, the number of places."""
-        return self._n_places
-
-    @property
-    def dim(self) -> int:
-        """D, the vectors' dimension."""
-        return self._dim
-
-    @property
     def n_stored_vectors(self) -> int:
         """Vectors in the index: M, or K * M for pooling."""
         return int(self._index.ntotal)
+
+    @property
+    def dot_products_per_query(self) -> int:
+        """Vectors stored (an upper bound: an approximate index compares fewer)."""
+        return self.n_stored_vectors
 
     @property
     def memory_bytes(self) -> int:
@@ -318,7 +316,8 @@ class IndexedMap:
         Returns
         -------
         (Q, k) int64 array of distinct place indices, best first. Pooling asks the
-        index for k * K vectors and keeps each place's first (best) hit.
+        index for k * K vectors (more where vectors tie) and keeps each place's first
+        (best) hit.
 
         Raises
         ------
@@ -326,10 +325,9 @@ class IndexedMap:
             An approximate index found fewer than k distinct places for a query (too
             few vectors in the probed cells): raise ``nprobe`` or ``ef_search``.
         """
-        q = check_matrix(queries, "queries", nonzero_rows=True, scaled=True)
-        if q.shape[1] != self._dim:
-            raise ValueError(f"queries have {q.shape[1]} dimensions but the index holds {self._dim}")
-        k = check_positive_int(k, "k", maximum=self._n_places)
+        return super().rank(queries, k)
+
+    def _rank(self, q: np.ndarray, k: int) -> np.ndarray:
         unit = _unit_rows(q)
         places = np.full((len(q), k), -1, dtype=np.int64)
         todo = np.arange(len(q))
