@@ -108,6 +108,7 @@ _LAZY_MODULES = {
     "variants": "hopslite.experiments.variants",
     "diagnostics": "hopslite.experiments.diagnostics",
     "chapters": "hopslite.experiments.chapters",
+    "index": "hopslite.index",
 }
 
 __all__ = _CORE + list(_LAZY) + list(_LAZY_MODULES)
