@@ -1,0 +1,124 @@
+"""The paper's gains of HOPS per descriptor, and whether they follow the dimension.
+
+Everything here is computed from the paper's published cells
+(:data:`hopslite.experiments.paper.MULTI_REFERENCE`, its Tables 1-3): for each dataset
+and descriptor, the mean Recall@1 gain of HOPS over the best single reference, and the
+comparison of the smallest descriptors (512-D) with the larger ones that the chapter on
+random vectors uses to ask whether bundling capacity limits small descriptors.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import pandas as pd
+
+from . import paper
+
+__all__ = ["DATASET_NAMES", "hops_gains", "GainsByDimension", "gains_by_dimension"]
+
+#: How the book names the paper's three multi-reference datasets.
+DATASET_NAMES = {"robotcar": "RobotCar", "nordland": "Nordland", "sfu": "SFU-Mountain"}
+
+
+def hops_gains() -> pd.DataFrame:
+    """One row per dataset and descriptor of the paper's Tables 1-3.
+
+    Returns
+    -------
+    DataFrame with columns
+        ``dataset`` (key of :data:`paper.MULTI_REFERENCE`), ``descriptor``, ``dim``
+        (its dimension), ``K`` (the largest number of reference sets fused for one query
+        condition), ``gain`` (mean over the query conditions of HOPS's Recall@1 minus the
+        best single reference's, in points) and ``best_single`` (mean best single-reference
+        Recall@1, %).
+
+    Examples
+    --------
+    >>> g = hops_gains()
+    >>> row = g[(g.dataset == "robotcar") & (g.descriptor == "NetVLAD")].iloc[0]
+    >>> int(row.dim), int(row.K), round(float(row.gain), 1)
+    (4096, 5, 10.9)
+    """
+    rows = []
+    for dataset, published in paper.MULTI_REFERENCE.items():
+        for descriptor, dim in published["descriptors"].items():
+            references, queries, single = paper.single_reference_matrix(dataset, descriptor)
+            best = np.nanmax(single, axis=0)  # best single reference per query condition
+            hops = np.array([published["recall"][descriptor]["hops"][q] for q in queries])
+            rows.append(
+                {
+                    "dataset": dataset,
+                    "descriptor": descriptor,
+                    "dim": int(dim),
+                    "K": max(len(set(references) - {q}) for q in queries),
+                    "gain": float((hops - best).mean()),
+                    "best_single": float(best.mean()),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+class GainsByDimension(NamedTuple):
+    """Whether the smallest descriptors gain least from HOPS, per dataset (see
+    :func:`gains_by_dimension`)."""
+
+    smallest_dim: int
+    #: dataset -> (pairs where the smallest-dimension descriptor gains more, pairs compared)
+    wins: dict
+    #: dataset -> the descriptor with the largest gain
+    largest_gain: dict
+    #: True when, on every dataset, the largest gain is that of the descriptor with the
+    #: lowest best-single-reference recall
+    largest_gain_has_most_headroom: bool
+
+    @property
+    def total(self) -> tuple[int, int]:
+        """(wins, pairs) summed over the datasets."""
+        return (sum(w for w, _ in self.wins.values()), sum(p for _, p in self.wins.values()))
+
+
+def gains_by_dimension(gains: pd.DataFrame) -> GainsByDimension:
+    """Compare every smallest-dimension descriptor with every larger one, per dataset.
+
+    Parameters
+    ----------
+    gains : DataFrame
+        As returned by :func:`hops_gains` (columns dataset, descriptor, dim, gain,
+        best_single).
+
+    Returns
+    -------
+    GainsByDimension
+
+    Raises
+    ------
+    ValueError
+        When a column is missing, or no dataset has descriptors of two dimensions.
+
+    Examples
+    --------
+    >>> v = gains_by_dimension(hops_gains())
+    >>> v.smallest_dim, v.wins["robotcar"]
+    (512, (0, 8))
+    """
+    missing = {"dataset", "descriptor", "dim", "gain", "best_single"} - set(gains.columns)
+    if missing:
+        raise ValueError(f"gains lacks the columns {sorted(missing)}")
+    smallest = int(gains["dim"].min())
+    wins, largest = {}, {}
+    for dataset, group in gains.groupby("dataset", sort=False):
+        small = group.loc[group["dim"] == smallest, "gain"].to_numpy()
+        large = group.loc[group["dim"] > smallest, "gain"].to_numpy()
+        if small.size and large.size:
+            wins[dataset] = (int((small[:, None] > large[None, :]).sum()), small.size * large.size)
+        largest[dataset] = group.loc[group["gain"].idxmax(), "descriptor"]
+    if not wins:
+        raise ValueError("no dataset has descriptors of two dimensions: nothing to compare")
+    headroom = all(
+        gains.loc[(gains.dataset == d) & (gains.descriptor == top), "best_single"].iloc[0]
+        == gains.loc[gains.dataset == d, "best_single"].min()
+        for d, top in largest.items()
+    )
+    return GainsByDimension(smallest, wins, largest, bool(headroom))
