@@ -114,3 +114,72 @@ def test_pick_examples_errors():
         pick_examples(RANKED, TRUE, -1, 1, 1, seed=0)
     with pytest.raises(ValueError, match="true_places has 3 entries; expected 4"):
         pick_examples(RANKED, TRUE[:3], 1, 1, 1, seed=0)
+
+
+def _matrix(values, names):
+    import pandas as pd
+
+    return pd.DataFrame(values, index=names, columns=names, dtype=float)
+
+
+def test_matrix_cells_skip_the_diagonal_and_refuse_unknown_conditions():
+    from hopslite.experiments.retrieval import matrix_cells
+
+    m = _matrix([[np.nan, 1, 2], [3, np.nan, 4], [5, 6, np.nan]], ["a", "b", "c"])
+    assert matrix_cells(m, ["a"], ["a", "b", "c"]) == [1.0, 2.0]
+    assert matrix_cells(m, ["a", "b"], ["c"]) == [2.0, 4.0]
+    with pytest.raises(ValueError, match="not in the matrix"):
+        matrix_cells(m, ["z"], ["a"])
+
+
+def test_world_matrix_findings_reads_night_seasons_and_the_weakest_forest_condition():
+    from hopslite.experiments.retrieval import world_matrix_findings
+
+    names = ["sunny", "overcast", "overcast2", "rain", "dusk", "night"]
+    urban = _matrix(np.full((6, 6), 70.0), names)
+    urban.loc["night", :] = 10.0
+    urban.loc[:, "night"] = 12.0
+    urban.loc["dusk", ["sunny", "rain"]] = 25.0
+    for c in names:
+        urban.loc[c, c] = np.nan
+    railway = _matrix([[np.nan, 50, 20], [48, np.nan, 14], [22, 30, np.nan]],
+                      ["summer", "fall", "winter"])
+    forest = _matrix([[np.nan, 40, 60, 5], [20, np.nan, 25, 6], [55, 30, np.nan, 7],
+                      [4, 7, 8, np.nan]], ["dry", "jan", "wet", "night"])
+    f = world_matrix_findings(urban, railway, forest)
+    assert f["night_hardest"]
+    assert sorted(set(f["night_urban"])) == [10.0, 12.0]
+    assert min(f["dusk_urban"]) == 25.0
+    assert f["best_seasons"] in {("summer", "fall"), ("fall", "summer")}
+    assert f["worst_seasons"] == ("fall", "winter")
+    assert sorted(f["winter"]) == [14.0, 20.0, 22.0, 30.0]
+    assert f["weakest_forest"] == "jan"  # its row and column among the daytime: 20, 25, 40, 30
+    assert sorted(f["weakest_forest_cells"]) == [20.0, 25.0, 30.0, 40.0]
+    urban.loc["night", "sunny"] = 90.0
+    assert not world_matrix_findings(urban, railway, forest)["night_hardest"]
+    with pytest.raises(ValueError, match="lacks the conditions"):
+        world_matrix_findings(urban.drop(index="dusk"), railway, forest)
+
+
+def test_paper_agreement_positions_the_book_between_or_beside_the_networks():
+    import pandas as pd
+
+    from hopslite.experiments.retrieval import paper_agreement
+
+    cells = [("sunny", "overcast2"), ("sunny", "dusk"), ("sunny", "night"), ("spring", "summer"),
+             ("summer", "fall"), ("summer", "winter"), ("winter", "summer"), ("dry", "dusk"),
+             ("dry", "jan")]
+    net = [70, 20, 10, 30, 60, 15, 10, 40, 20]
+    sal = [90, 70, 70, 80, 80, 70, 70, 99, 90]
+    book = [80, 10, 60, 40, 50, 20, 30, 50, 30]
+    t = pd.DataFrame({"paper NetVLAD": net, "paper SALAD": sal, "this book": book},
+                     index=pd.MultiIndex.from_tuples(cells))
+    a = paper_agreement(t)
+    assert a["night_closer_to"] == "SALAD"
+    assert (a["day_between"], a["day_cells"]) == (1, 2)
+    assert a["winter_weakest"] and a["winter_above_netvlad"] and a["fall_below_netvlad"]
+    assert a["forest_position"] == "between NetVLAD and SALAD"
+    t.loc[("dry", "jan"), "this book"] = 5
+    assert paper_agreement(t)["forest_position"] == "not consistently between the two networks"
+    with pytest.raises(ValueError, match="lacks the columns"):
+        paper_agreement(t.drop(columns="paper SALAD"))

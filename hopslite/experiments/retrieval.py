@@ -10,17 +10,23 @@ frame tolerance. Ranking lives in :mod:`hopslite.maps` and Recall@N in
 - :func:`offset_profile` - mean similarity between a query and the references a
   given number of frames away (the band around the diagonal of a similarity matrix);
 - :func:`pick_examples` - seeded choice of correctly and wrongly matched queries for
-  a qualitative figure.
+  a qualitative figure;
+- :func:`matrix_cells` and :func:`world_matrix_findings` - what the single-reference
+  matrices of the three procedural worlds say (night, seasons, asymmetry);
+- :func:`paper_agreement` - where the worlds' single-reference cells sit against the
+  paper's NetVLAD and SALAD cells.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from .._validation import check_matrix, check_positive_int, check_seed
 from ..metrics import match_errors, recall_at_n
 
-__all__ = ["recall_curve", "recall_vs_tolerance", "offset_profile", "pick_examples"]
+__all__ = ["recall_curve", "recall_vs_tolerance", "offset_profile", "pick_examples",
+           "matrix_cells", "world_matrix_findings", "paper_agreement"]
 
 
 def _int_list(values, name: str, *, minimum: int) -> list[int]:
@@ -189,3 +195,134 @@ def pick_examples(
         chosen.append(np.sort(rng.choice(pool, size=want, replace=False)).astype(np.int64))
     indices = np.concatenate(chosen)
     return indices, is_correct[indices]
+
+
+def matrix_cells(matrix: pd.DataFrame, rows, cols) -> list[float]:
+    """The defined cells ``matrix.loc[r, c]`` for r in ``rows``, c in ``cols``, r != c.
+
+    Examples
+    --------
+    >>> m = pd.DataFrame([[np.nan, 1.0], [2.0, np.nan]], index=["a", "b"], columns=["a", "b"])
+    >>> matrix_cells(m, ["a", "b"], ["a", "b"])
+    [1.0, 2.0]
+    """
+    missing = [x for x in [*rows, *cols] if x not in matrix.index and x not in matrix.columns]
+    if missing:
+        raise ValueError(f"conditions {missing} are not in the matrix ({list(matrix.index)})")
+    return [float(matrix.loc[a, b]) for a in rows for b in cols
+            if a != b and not np.isnan(matrix.loc[a, b])]
+
+
+def world_matrix_findings(urban: pd.DataFrame, railway: pd.DataFrame, forest: pd.DataFrame,
+                          *, daylight=("sunny", "overcast", "overcast2", "rain")) -> dict:
+    """What the single-reference Recall@1 matrices of the three worlds show.
+
+    Parameters
+    ----------
+    urban, railway, forest : DataFrame
+        Recall@1 (%) with reference conditions as rows and query conditions as columns
+        (``hl.multi_reference_table(..., methods=("single",)).recall``); urban and forest
+        have a ``night`` condition, urban a ``dusk`` one.
+    daylight : sequence of str
+        The urban daytime conditions.
+
+    Returns
+    -------
+    dict
+        ``night_urban``, ``day_urban``, ``dusk_urban`` (urban cells with night, among the
+        daylight conditions, with dusk but not night), ``night_forest``;
+        ``night_hardest`` (every urban night cell below every daylight one);
+        ``weakest_forest`` (the daytime forest condition with the lowest mean cell) and
+        ``weakest_forest_cells``; ``best_seasons`` (the railway pair with the highest sum of
+        both directions), ``worst_seasons`` (the lowest single cell, as (reference, query)),
+        ``winter`` (every railway cell with winter) and ``seasons`` (every railway cell).
+    """
+    needs = [("urban", urban, ["night", "dusk", *daylight]), ("forest", forest, ["night"])]
+    for name, m, needed in needs:
+        absent = [c for c in needed if c not in m.index]
+        if absent:
+            raise ValueError(f"the {name} matrix lacks the conditions {absent}")
+    night_urban = (matrix_cells(urban, ["night"], urban.columns)
+                   + matrix_cells(urban, urban.index, ["night"]))
+    day_urban = matrix_cells(urban, daylight, daylight)
+    no_night = urban.columns.drop("night")
+    dusk_urban = matrix_cells(urban, ["dusk"], no_night) + matrix_cells(urban, no_night, ["dusk"])
+    night_forest = (matrix_cells(forest, ["night"], forest.columns)
+                    + matrix_cells(forest, forest.index, ["night"]))
+    day_f = [x for x in forest.index if x != "night"]
+
+    def both(x):
+        return matrix_cells(forest, [x], day_f) + matrix_cells(forest, day_f, [x])
+
+    weakest = min(day_f, key=lambda x: np.mean(both(x)))
+    seasons = {(a, b): float(railway.loc[a, b])
+               for a in railway.index for b in railway.columns if a != b}
+    return {
+        "night_urban": night_urban, "day_urban": day_urban, "dusk_urban": dusk_urban,
+        "night_forest": night_forest, "night_hardest": bool(max(night_urban) < min(day_urban)),
+        "weakest_forest": weakest, "weakest_forest_cells": both(weakest),
+        "best_seasons": max(seasons, key=lambda k: seasons[k] + seasons[k[::-1]]),
+        "worst_seasons": min(seasons, key=seasons.get),
+        "winter": [v for k, v in seasons.items() if "winter" in k], "seasons": seasons,
+    }
+
+
+def paper_agreement(table: pd.DataFrame, *, book: str = "this book", low: str = "paper NetVLAD",
+                    high: str = "paper SALAD") -> dict:
+    """Where the book's single-reference cells sit against the paper's two networks.
+
+    Parameters
+    ----------
+    table : DataFrame
+        Indexed by (reference, query) with the columns ``book``, ``low`` and ``high``
+        (Recall@1, %), and the cells (sunny, overcast2), (sunny, dusk), (sunny, night),
+        (spring, summer), (summer, fall), (summer, winter), (winter, summer), (dry, dusk)
+        and (dry, jan).
+
+    Returns
+    -------
+    dict
+        ``night_closer_to`` ("NetVLAD" or "SALAD": which network the book's sunny-night cell
+        is nearer), ``day_between`` (how many of the two urban daytime cells lie between the
+        networks) and ``day_cells`` (2), ``winter_weakest`` (True when both summer-winter
+        pairs are below spring-summer and summer-fall in the book), ``winter_above_netvlad``
+        (both winter pairs above NetVLAD), ``fall_below_netvlad`` and ``forest_position`` (a
+        phrase: between NetVLAD and SALAD, below NetVLAD, above SALAD or not consistently
+        between the two networks).
+
+    Examples
+    --------
+    >>> t = pd.DataFrame({"paper NetVLAD": [79.1, 25.5, 9.8, 35.2, 61.1, 15.5, 11.9, 43.9, 25.5],
+    ...                   "paper SALAD": [88.6, 73.6, 70.5, 76.8, 80.0, 71.1, 69.3, 99.0, 92.5],
+    ...                   "this book": [72.1, 21.4, 10.7, 32.8, 49.9, 14.5, 24.5, 36.9, 25.2]},
+    ...                  index=pd.MultiIndex.from_tuples([("sunny", "overcast2"), ("sunny", "dusk"), ("sunny", "night"),
+    ...                         ("spring", "summer"), ("summer", "fall"), ("summer", "winter"),
+    ...                         ("winter", "summer"), ("dry", "dusk"), ("dry", "jan")]))
+    >>> a = paper_agreement(t)
+    >>> a["night_closer_to"], a["day_between"], a["forest_position"]
+    ('NetVLAD', 0, 'below NetVLAD')
+    """
+    missing = {book, low, high} - set(table.columns)
+    if missing:
+        raise ValueError(f"table lacks the columns {sorted(missing)}")
+    b, net, sal = table[book], table[low], table[high]
+    day = [("sunny", "overcast2"), ("sunny", "dusk")]
+    winter = [("summer", "winter"), ("winter", "summer")]
+    forest = [("dry", "dusk"), ("dry", "jan")]
+    night = ("sunny", "night")
+    position = ("between NetVLAD and SALAD" if all(net[k] < b[k] < sal[k] for k in forest) else
+                "below NetVLAD" if all(b[k] < net[k] for k in forest) else
+                "above SALAD" if all(b[k] > sal[k] for k in forest) else
+                "not consistently between the two networks")
+    return {
+        "night_closer_to": ("NetVLAD" if abs(b[night] - net[night]) < abs(b[night] - sal[night])
+                            else "SALAD"),
+        "day_between": int(sum(bool(min(net[k], sal[k]) <= b[k] <= max(net[k], sal[k]))
+                               for k in day)),
+        "day_cells": len(day),
+        "winter_weakest": bool(max(b[k] for k in winter)
+                               < min(b[("spring", "summer")], b[("summer", "fall")])),
+        "winter_above_netvlad": bool(all(b[k] > net[k] for k in winter)),
+        "fall_below_netvlad": bool(b[("summer", "fall")] < net[("summer", "fall")]),
+        "forest_position": position,
+    }
