@@ -63,3 +63,35 @@ def test_the_papers_verdict():
     assert v.smallest_dim == 512
     assert set(v.wins) == {"robotcar", "nordland", "sfu"}
     assert all(p == 8 for _, p in v.wins.values())  # 2 small x 4 large descriptors
+
+
+def test_dimension_and_baseline_reading_of_a_hand_made_table():
+    from hopslite.experiments.paper_gains import gains_against_dimension_and_baseline
+
+    g = _frame(
+        [
+            ("a", "s1", 8, 1.0, 60.0),
+            ("a", "s2", 8, 2.0, 65.0),
+            ("a", "L1", 64, 5.0, 50.0),
+            ("a", "L2", 64, 4.0, 70.0),
+            ("a", "L3", 64, 0.5, 90.0),
+        ]
+    )
+    t = gains_against_dimension_and_baseline(g)
+    row = t.loc["a"]
+    assert (row.more_than_both, row.less_than_both, row.larger) == (2, 1, 3)
+    assert not row.least and row.baselines_inside
+    assert row.counterexample == "L2"  # starts above 65 and gains more than 2
+    assert row.rank_correlation == pytest.approx(-0.6)
+    assert not row.falls_with_baseline
+    with pytest.raises(ValueError, match="two dimensions"):
+        gains_against_dimension_and_baseline(_frame([("a", "s", 8, 1.0, 70.0)]))
+
+
+def test_dimension_and_baseline_reading_matches_the_papers_tables():
+    from hopslite.experiments.paper_gains import gains_against_dimension_and_baseline
+
+    t = gains_against_dimension_and_baseline(hops_gains())
+    assert list(t.index) == ["robotcar", "nordland", "sfu"]
+    assert t.loc["robotcar", "least"] and not t.loc["sfu", "least"]
+    assert t.loc["sfu", "falls_with_baseline"]

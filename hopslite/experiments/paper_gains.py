@@ -14,9 +14,15 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
-from . import paper
+from . import paper, scaling
 
-__all__ = ["DATASET_NAMES", "hops_gains", "GainsByDimension", "gains_by_dimension"]
+__all__ = [
+    "DATASET_NAMES",
+    "hops_gains",
+    "GainsByDimension",
+    "gains_by_dimension",
+    "gains_against_dimension_and_baseline",
+]
 
 #: How the book names the paper's three multi-reference datasets.
 DATASET_NAMES = {"robotcar": "RobotCar", "nordland": "Nordland", "sfu": "SFU-Mountain"}
@@ -25,11 +31,14 @@ DATASET_NAMES = {"robotcar": "RobotCar", "nordland": "Nordland", "sfu": "SFU-Mou
 def hops_gains() -> pd.DataFrame:
     """One row per dataset and descriptor of the paper's Tables 1-3.
 
+    The gains of :func:`hopslite.experiments.scaling.paper_hops_gains`, as columns, with
+    the number of reference sets fused.
+
     Returns
     -------
     DataFrame with columns
-        ``dataset`` (key of :data:`paper.MULTI_REFERENCE`), ``descriptor``, ``dim``
-        (its dimension), ``K`` (the largest number of reference sets fused for one query
+        ``dataset`` (key of :data:`paper.MULTI_REFERENCE`), ``descriptor``, ``dim`` (its
+        dimension), ``K`` (the largest number of reference sets fused for one query
         condition), ``gain`` (mean over the query conditions of HOPS's Recall@1 minus the
         best single reference's, in points) and ``best_single`` (mean best single-reference
         Recall@1, %).
@@ -41,23 +50,12 @@ def hops_gains() -> pd.DataFrame:
     >>> int(row.dim), int(row.K), round(float(row.gain), 1)
     (4096, 5, 10.9)
     """
-    rows = []
-    for dataset, published in paper.MULTI_REFERENCE.items():
-        for descriptor, dim in published["descriptors"].items():
-            references, queries, single = paper.single_reference_matrix(dataset, descriptor)
-            best = np.nanmax(single, axis=0)  # best single reference per query condition
-            hops = np.array([published["recall"][descriptor]["hops"][q] for q in queries])
-            rows.append(
-                {
-                    "dataset": dataset,
-                    "descriptor": descriptor,
-                    "dim": int(dim),
-                    "K": max(len(set(references) - {q}) for q in queries),
-                    "gain": float((hops - best).mean()),
-                    "best_single": float(best.mean()),
-                }
-            )
-    return pd.DataFrame(rows)
+    gains = scaling.paper_hops_gains().reset_index()
+    fused = []
+    for dataset, descriptor in zip(gains.dataset, gains.descriptor):
+        references, queries, _ = paper.single_reference_matrix(dataset, descriptor)
+        fused.append(max(len(set(references) - {q}) for q in queries))
+    return gains.assign(K=fused)
 
 
 class GainsByDimension(NamedTuple):
@@ -122,3 +120,62 @@ def gains_by_dimension(gains: pd.DataFrame) -> GainsByDimension:
         for d, top in largest.items()
     )
     return GainsByDimension(smallest, wins, largest, bool(headroom))
+
+
+def gains_against_dimension_and_baseline(gains: pd.DataFrame) -> pd.DataFrame:
+    """Per dataset: do the smallest descriptors gain least, and does the baseline order the gains?
+
+    Parameters
+    ----------
+    gains : DataFrame
+        As returned by :func:`hops_gains` (columns dataset, descriptor, dim, gain,
+        best_single).
+
+    Returns
+    -------
+    DataFrame indexed by dataset, with columns
+        ``more_than_both`` and ``less_than_both`` (how many larger descriptors gain more,
+        or less, than every smallest-dimension one), ``larger`` (how many larger
+        descriptors there are), ``least`` (the smallest ones gain least of all),
+        ``baselines_inside`` (and their baselines lie strictly inside the larger ones'
+        range), ``rank_correlation`` (Spearman, gain against best single recall),
+        ``falls_with_baseline`` (that correlation is -1), and ``counterexample``: the
+        descriptor with the largest gain among those that start higher *and* gain more than
+        every smallest one ("" when there is none).
+
+    Examples
+    --------
+    >>> t = gains_against_dimension_and_baseline(hops_gains())
+    >>> int(t.loc["robotcar", "more_than_both"]), t.loc["robotcar", "counterexample"]
+    (4, 'SALAD')
+    """
+    missing = {"dataset", "descriptor", "dim", "gain", "best_single"} - set(gains.columns)
+    if missing:
+        raise ValueError(f"gains lacks the columns {sorted(missing)}")
+    smallest = gains["dim"].min()
+    rows = {}
+    for dataset, t in gains.groupby("dataset", sort=False):
+        low, high = t[t["dim"] == smallest], t[t["dim"] > smallest]
+        if low.empty or high.empty:
+            raise ValueError(f"{dataset} lacks descriptors of two dimensions")
+        more = int((high["gain"].to_numpy()[:, None] > low["gain"].to_numpy()).all(axis=1).sum())
+        less = int((high["gain"].to_numpy()[:, None] < low["gain"].to_numpy()).all(axis=1).sum())
+        inside = bool(
+            high["best_single"].min() < low["best_single"].min()
+            and low["best_single"].max() < high["best_single"].max()
+        )
+        rank = float(t["gain"].corr(t["best_single"], method="spearman"))
+        above = t[(t["best_single"] > low["best_single"].max()) & (t["gain"] > low["gain"].max())]
+        rows[dataset] = {
+            "more_than_both": more,
+            "less_than_both": less,
+            "larger": len(high),
+            "least": more == len(high),
+            "baselines_inside": inside,
+            "rank_correlation": rank,
+            "falls_with_baseline": bool(np.isclose(rank, -1)),
+            "counterexample": above.loc[above["gain"].idxmax(), "descriptor"]
+            if len(above)
+            else "",
+        }
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("dataset")
