@@ -26,8 +26,7 @@ IDIOM = "import hopslite as hl"
 
 #: Imports of hopslite that are not the idiom, per chapter, as written today (to remove).
 EXCEPTIONS = {
-    "beyond": ["from hopslite.experiments import variants as hv",
-               "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style"],
+    "beyond": [],
     "findings": ["from hopslite.data.corpus import book_worlds, dataset_descriptors",
                  "from hopslite.experiments import paper",
                  "from hopslite.experiments.tables import multi_reference_table",

@@ -4,8 +4,12 @@ What is general (tables, retrieval, reduction, diagnostics, theory, ...) sits in
 :mod:`hopslite.experiments`; what only one chapter asks, with the settings and the
 sentences of its answer, sits here, in the module of that chapter (``book/<name>.ipynb``):
 
+- :mod:`~hopslite.experiments.chapters.beyond`: the verdicts of the chapter beyond the
+  paper (variants of the bundle, compressed signatures, superposed maps, forgetting);
 - :mod:`~hopslite.experiments.chapters.hops_regimes`: when HOPS beats pooling, one
   factor at a time (an extended descriptor model and the worlds' measured diagnostics);
+- :mod:`~hopslite.experiments.chapters.scaling_cost`: the verdicts of the cost chapter
+  (dataset signature, slopes of query time, time and memory against HOPS);
 - :mod:`~hopslite.experiments.chapters.synthetic`: augmented copies of one traverse as
   references (paper Sec. 4.6): subsets of copies, their error correlation, the factor
   behind each disagreement with the paper's Table 4;
@@ -18,6 +22,6 @@ A chapter reaches them as ``chapters.<chapter>.<name>`` after
 ``from hopslite.experiments import chapters`` (``docs/writing_chapters.md``).
 """
 
-from . import findings, hops_regimes, landmarks, synthetic
+from . import beyond, findings, hops_regimes, landmarks, scaling_cost, synthetic
 
-__all__ = ["findings", "hops_regimes", "landmarks", "synthetic"]
+__all__ = ["beyond", "findings", "hops_regimes", "landmarks", "scaling_cost", "synthetic"]
