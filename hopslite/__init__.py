@@ -27,11 +27,14 @@ from .hdc import PlaceSignatures, bind, bundle, gaussian_projection, permute, pr
 from .maps import (
     HOPS,
     METHOD_LABELS,
+    METHODS,
     DistanceMatrixAggregation,
     Pooling,
     ReferenceMap,
     SingleReference,
     build_map,
+    register_method,
+    unregister_method,
 )
 from .metrics import holm, match_errors, mcnemar, recall_at_n
 from .similarity import cosine_similarity, l2_normalize, paired_cosine, top_k
@@ -56,6 +59,9 @@ _CORE = [
     "Pooling",
     "DistanceMatrixAggregation",
     "METHOD_LABELS",
+    "METHODS",
+    "register_method",
+    "unregister_method",
     "build_map",
     "recall_at_n",
     "match_errors",

@@ -50,6 +50,13 @@ def _non_negative_int(text: str) -> int:
 
 
 def _build_parser() -> argparse.ArgumentParser:
+    from .experiments.tables import DEFAULT_METHODS
+    from .maps import METHODS
+
+    def dashed(keys) -> str:
+        return " ".join(k.replace(" ", "-") for k in keys)
+
+    table_rows = ["single"] + [k for k, m in METHODS.items() if m.multi_reference]
     parser = argparse.ArgumentParser(prog="python -m hopslite", description="hopslite command line tools")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     table = sub.add_parser(
@@ -76,8 +83,7 @@ def _build_parser() -> argparse.ArgumentParser:
     table.add_argument("--tolerance", type=int, default=None,
                        help="frames of slack (default: the dataset's; 0 for --npy)")
     table.add_argument("--methods", nargs="+", metavar="M", default=None,
-                       help="rows: single, dmat-mean, dmat-min, dmat-max, dmat-median, pooling, hops "
-                            "(default: single dmat-mean pooling hops)")
+                       help=f"rows: {dashed(table_rows)} (default: {dashed(DEFAULT_METHODS)})")
     table.add_argument("--queries", nargs="+", metavar="C", help="query conditions (default all)")
     table.add_argument("--references", nargs="+", metavar="C", help="reference conditions (default all)")
     table.add_argument("--decimals", type=_non_negative_int, default=1, help="digits after the point (default 1)")

@@ -24,7 +24,8 @@ import numpy as np
 
 from .._optional import optional_import
 from .._validation import check_matrix, check_positive_int, check_seed
-from ..maps import build_map, memory_bytes, method_key, vectors_per_place
+from .. import maps
+from ..maps import DistanceMatrixAggregation, build_map, memory_bytes, method_key, vectors_per_place
 from ..metrics import recall_at_n
 from ..similarity import cosine_similarity
 
@@ -330,7 +331,7 @@ def query_flops(n_places, n_sets, dim, method: str) -> np.ndarray:
     d = np.asarray(dim, dtype=np.float64)
     k = np.asarray(n_sets, dtype=np.float64)
     flops = 2.0 * d * m * vectors_per_place(method, k)
-    if method_key(method).startswith("dmat "):
+    if issubclass(maps.METHODS[method_key(method)].cls, DistanceMatrixAggregation):
         flops = flops + k * m
     return flops
 

@@ -23,9 +23,10 @@ single-reference rows and by every multi-reference method, and by both direction
 the pair (``cos(a, b) = cos(b, a).T``), so a K-condition table costs K (K - 1) / 2
 matrix products of (M, D) by (D, M). HOPS scores follow from the same matrices,
 because ``cos(q, sum_k r_k) = sum_k |r_k| cos(q, r_k) / |sum_k r_k|``. The scores are
-computed by the maps' own code, ``scores_from_similarities`` of
-:class:`~hopslite.maps.HOPS`, :class:`~hopslite.maps.Pooling` and
-:class:`~hopslite.maps.DistanceMatrixAggregation`, on these shared matrices; the
+computed by the maps' own code, ``scores_from_similarities`` of every registered
+method (:data:`hopslite.maps.METHODS`: :class:`~hopslite.maps.HOPS`,
+:class:`~hopslite.maps.Pooling`, :class:`~hopslite.maps.DistanceMatrixAggregation`
+and any added with :func:`~hopslite.maps.register_method`), on these shared matrices; the
 rankings equal the maps' ``rank`` (the tests check it) up to float32 rounding in
 near-exact ties (the maps compute their similarities block by block).
 """
@@ -39,7 +40,7 @@ import numpy as np
 
 from .._optional import optional_import
 from .._validation import check_condition_sets, check_nonzero_norms, check_positive_int, check_tolerance
-from ..maps import HOPS, METHOD_LABELS, DistanceMatrixAggregation, Pooling, method_key, method_label
+from ..maps import HOPS, METHODS, method_key, method_label
 from ..metrics import recall_at_n
 from ..similarity import DEFAULT_BLOCK_BYTES, block_rows, iter_blocks, select_top_k
 
@@ -77,11 +78,13 @@ def _parse_methods(methods) -> list[str]:
         if not isinstance(m, str):
             raise TypeError(f"methods must be strings; got {m!r}")
         key = method_key(m)
+        if key != "single" and not METHODS[key].multi_reference:
+            raise ValueError(f"method {m!r} has no scores_from_similarities, so a table cannot show it")
         if key in out:
             raise ValueError(f"method {m!r} is listed twice in {list(methods)}")
         out.append(key)
     if not out:
-        raise ValueError(f"methods is empty; choose from {list(METHOD_LABELS)}")
+        raise ValueError(f"methods is empty; choose from {list(METHODS)}")
     return out
 
 
@@ -126,27 +129,23 @@ def _recall(ranked: np.ndarray, tolerance: int, n: int) -> tuple[float, np.ndarr
 def _multi_scores(sims: _Similarities, query: str, refs: list[str], multi: list[str], n: int):
     """Top-n places of ``query`` for each multi-reference method: {method: (M, n)}."""
     m = sims.raw[query].shape[0]
-    ref_norms = np.stack([sims.norms[r] for r in refs])  # (K', M)
-    signature_norms = None
-    if "hops" in multi:
+    methods = {key: METHODS[key] for key in multi}
+    shared = {"reference_norms": np.stack([sims.norms[r] for r in refs])}  # (K', M)
+    if any("signature_norms" in meth.score_arguments for meth in methods.values()):
         total = np.zeros_like(sims.raw[refs[0]])  # float32, as PlaceSignatures sums
         for r in refs:
             total += sims.raw[r]
-        signature_norms = np.linalg.norm(total, axis=1)
-        check_nonzero_norms(signature_norms, f"the HOPS signatures of {refs} (the reference sets cancel out)")
-    ranked = {meth: np.empty((m, n), dtype=np.int64) for meth in multi}
+        shared["signature_norms"] = np.linalg.norm(total, axis=1)
+        check_nonzero_norms(shared["signature_norms"],
+                            f"the HOPS signatures of {refs} (the reference sets cancel out)")
+    ranked = {key: np.empty((m, n), dtype=np.int64) for key in multi}
     matrices = [sims.cos(query, r) for r in refs]
     rows = block_rows(m, 4 * (3 * len(refs) + 2), DEFAULT_BLOCK_BYTES)  # stack, dists, sort
     for block in iter_blocks(m, rows):
         stack = np.stack([c[block] for c in matrices])  # (K', B, M)
-        for meth in multi:  # the maps' own scoring, on the shared similarity matrices
-            if meth == "pooling":
-                scores = Pooling.scores_from_similarities(stack)
-            elif meth == "hops":
-                scores = HOPS.scores_from_similarities(stack, ref_norms, signature_norms)
-            else:
-                scores = DistanceMatrixAggregation.scores_from_similarities(stack, meth[5:])
-            ranked[meth][block] = select_top_k(np.ascontiguousarray(scores), n)[0]
+        for key, meth in methods.items():  # the maps' own scoring, on the shared similarity matrices
+            scores = meth.scores(stack, **shared)
+            ranked[key][block] = select_top_k(np.ascontiguousarray(scores), n)[0]
     return ranked
 
 
@@ -173,10 +172,12 @@ def multi_reference_table(
     n : int
         Recall@n, 1 <= n <= M.
     methods : sequence of str
-        Rows, in order: ``"single"`` (one row per reference condition),
-        ``"dmat mean"``, ``"dmat min"``, ``"dmat max"``, ``"dmat median"``,
-        ``"pooling"``, ``"hops"``. Case, ``-`` and ``_`` are ignored
-        (``"dmat-mean"`` works); ``"dmat"`` means ``"dmat mean"``.
+        Rows, in order: ``"single"`` (one row per reference condition) and any
+        multi-reference method of :data:`hopslite.maps.METHODS` (``"dmat mean"``,
+        ``"dmat min"``, ``"dmat max"``, ``"dmat median"``, ``"pooling"``, ``"hops"``
+        and those added with :func:`hopslite.maps.register_method`), by key or label.
+        Case, ``-`` and ``_`` are ignored (``"dmat-mean"`` works); ``"dmat"`` means
+        ``"dmat mean"``.
     queries : sequence of str, optional
         Query conditions (columns); default all, in the mapping's order.
     references : sequence of str, optional

@@ -15,41 +15,55 @@ a :class:`IllegibleFigureWarning` names the culprits (the book's tests fail on i
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
 
 from .._optional import optional_import
-from ..maps import BEST_SINGLE, METHOD_LABELS
+from ..maps import BEST_SINGLE, METHODS
 
 __all__ = ["METHOD_COLORS", "HOPS_COLOR", "CORRECT_COLOR", "WRONG_COLOR", "PALETTE", "COLUMN_PX",
            "COLUMN_IN", "MIN_TEXT_PX", "IllegibleFigureWarning", "use_book_style", "palette",
            "illegible_text", "heatmap", "show_matches"]
 
-#: The paper's HOPS colour, RGB(31, 119, 180).
-HOPS_COLOR = "#1f77b4"
+#: The paper's HOPS colour, RGB(31, 119, 180) (its entry in :data:`hopslite.maps.METHODS`).
+HOPS_COLOR = METHODS["hops"].color
 
 #: Distinguishable colours for the lines of one figure, HOPS's first: Okabe-Ito's orange,
 #: bluish green, vermillion, reddish purple, sky blue, yellow-brown, black and grey.
 PALETTE = [HOPS_COLOR, "#e69f00", "#009e73", "#d55e00", "#cc79a7", "#56b4e9", "#a08000", "#000000",
            "#999999"]
 
-_KEY_COLORS = {
-    "hops": HOPS_COLOR,
-    "single": "#999999",  # grey
-    "pooling": "#e69f00",  # orange
-    "dmat mean": "#009e73",  # bluish green
-    "dmat min": "#cc79a7",  # reddish purple
-    "dmat max": "#56b4e9",  # sky blue
-    "dmat median": "#a08000",  # dark yellow
-}
-
-#: Colour per method, shared by every figure of the book: by the method's key and by
-#: its label in :data:`hopslite.maps.METHOD_LABELS` (``"hops"`` and ``"HOPS"``), plus
-#: the best single reference and theory curves.
-METHOD_COLORS = {
-    **_KEY_COLORS,
-    **{METHOD_LABELS[k]: c for k, c in _KEY_COLORS.items()},
+#: Colours of the lines that are no method.
+_OTHER_COLORS = {
     BEST_SINGLE: "#000000",
     "theory": "#d55e00",  # vermillion
 }
+
+
+class _MethodColors(Mapping):
+    """The live view of every method's colour (:data:`hopslite.maps.METHODS`), by key and label."""
+
+    def _table(self) -> dict[str, str]:
+        by_key = {key: m.color for key, m in METHODS.items()}
+        return {**by_key, **{m.label: m.color for m in METHODS.values()}, **_OTHER_COLORS}
+
+    def __getitem__(self, name: str) -> str:
+        return self._table()[name]
+
+    def __iter__(self):
+        return iter(self._table())
+
+    def __len__(self) -> int:
+        return len(self._table())
+
+    def __repr__(self) -> str:
+        return repr(self._table())
+
+
+#: Colour per method, shared by every figure of the book: by the method's key and by
+#: its label (``"hops"`` and ``"HOPS"``), as registered in :data:`hopslite.maps.METHODS`
+#: (:func:`hopslite.maps.register_method` gives a new method its colour), plus the best
+#: single reference and theory curves.
+METHOD_COLORS: Mapping[str, str] = _MethodColors()
 
 #: Width of the book's text column in CSS pixels, and the smallest text height wanted there.
 COLUMN_PX = 690
