@@ -6,7 +6,10 @@ every error, so that a caller sees what was expected and what came.
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+import contextlib
+import contextvars
+import numbers
+from typing import Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -115,6 +118,41 @@ def scale_rows(x: np.ndarray, source: np.ndarray | None = None) -> np.ndarray:
     return out
 
 
+_ASSUME_CHECKED = contextvars.ContextVar("hopslite_assume_checked", default=False)
+
+
+@contextlib.contextmanager
+def assume_checked() -> Iterator[None]:
+    """Within the block, :func:`check_matrix` trusts the values of the arrays it gets.
+
+    The checked-array path of the internal calls (scikit-learn's ``assume_finite``):
+    a public function checks its arguments once, then calls other functions on arrays
+    that have passed those checks (or that it made, with the same guarantees) inside
+    this block, so that each array is scanned once. Inside, :func:`check_matrix` still
+    converts the type, checks the shape and rescales rows (``scaled``), but skips the
+    scans of the values: NaN and inf, values beyond the dtype's range, rows that
+    underflow to zero and all-zero rows. Never wrap a call on a caller's unchecked
+    array in it; the public functions check as before outside it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> bad = np.array([[np.nan, 1.0]])
+    >>> with assume_checked():
+    ...     check_matrix(bad, "x").shape  # trusted: the caller promised checked values
+    (1, 2)
+    >>> check_matrix(bad, "x")
+    Traceback (most recent call last):
+    ...
+    ValueError: x contains 1 non-finite values (NaN or inf), the first at row 0, column 0
+    """
+    token = _ASSUME_CHECKED.set(True)
+    try:
+        yield
+    finally:
+        _ASSUME_CHECKED.reset(token)
+
+
 def check_matrix(
     x,
     name: str,
@@ -178,6 +216,8 @@ def check_matrix(
     source = arr
     with np.errstate(over="ignore"):
         arr = np.ascontiguousarray(arr, dtype=dtype)
+    if _ASSUME_CHECKED.get():  # the values were checked by the caller (assume_checked)
+        return scale_rows(arr, source if arr is not source else None) if scaled else arr
     first = _first_nonfinite(source)
     if first is not None:
         n_bad = int(np.count_nonzero(~np.isfinite(source)))
@@ -240,6 +280,20 @@ def check_reference_sets(
     ``reference_sets`` is a sequence of K arrays (M, D) or one array (K, M, D). Every
     set must describe the same M places in the same D dimensions.
     """
+    sets = check_reference_list(reference_sets, name, dtype=dtype, min_sets=min_sets)
+    out = np.empty((len(sets),) + sets[0].shape, dtype=dtype)
+    for k, arr in enumerate(sets):
+        out[k] = arr
+    return out
+
+
+def check_reference_list(
+    reference_sets, name: str = "reference_sets", *, dtype=np.float32, min_sets: int = 1
+) -> list[np.ndarray]:
+    """The checks of :func:`check_reference_sets`, returning the K (M, D) arrays as a list.
+
+    For the callers that use one set at a time (the HOPS sums): no (K, M, D) copy.
+    """
     if isinstance(reference_sets, np.ndarray):
         if reference_sets.ndim != 3:
             raise ValueError(
@@ -258,16 +312,14 @@ def check_reference_sets(
         sets = list(reference_sets)
     if len(sets) < min_sets:
         raise ValueError(f"{name} holds {len(sets)} sets; at least {min_sets} needed")
-    first = check_matrix(sets[0], f"{name}[0]", dtype=dtype)
-    out = np.empty((len(sets),) + first.shape, dtype=dtype)
-    out[0] = first
+    out = [check_matrix(sets[0], f"{name}[0]", dtype=dtype)]
     for k in range(1, len(sets)):
         arr = check_matrix(sets[k], f"{name}[{k}]", dtype=dtype)
-        if arr.shape != first.shape:
+        if arr.shape != out[0].shape:
             raise ValueError(
-                f"{name}[{k}] has shape {arr.shape}; expected {first.shape} like {name}[0]"
+                f"{name}[{k}] has shape {arr.shape}; expected {out[0].shape} like {name}[0]"
             )
-        out[k] = arr
+        out.append(arr)
     return out
 
 
@@ -278,26 +330,92 @@ def _as_int_scalar(value):
     return value
 
 
-def check_positive_int(value, name: str, *, maximum: int | None = None) -> int:
-    """Return ``value`` as an int in [1, maximum], or raise naming ``name``."""
+def check_int(value, name: str, *, minimum: int | None = None, maximum: int | None = None) -> int:
+    """Return ``value`` as an int in [minimum, maximum] (either bound optional), or raise naming ``name``.
+
+    Booleans and floats are not integers (a TypeError); a 0-d integer array is.
+
+    Examples
+    --------
+    >>> check_int(3, "n_wrong", minimum=0)
+    3
+    >>> check_int(-1, "n_wrong", minimum=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: n_wrong must be >= 0; got -1
+    """
     value = _as_int_scalar(value)
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"{name} must be an integer; got {value!r}")
     value = int(value)
-    if value < 1:
-        raise ValueError(f"{name} must be >= 1; got {value}")
+    if minimum is not None and value < minimum:
+        raise ValueError(f"{name} must be >= {minimum}; got {value}")
     if maximum is not None and value > maximum:
         raise ValueError(f"{name} must be <= {maximum}; got {value}")
     return value
 
 
-def check_seed(seed, name: str = "seed"):
+def check_positive_int(value, name: str, *, maximum: int | None = None) -> int:
+    """Return ``value`` as an int in [1, maximum], or raise naming ``name``."""
+    return check_int(value, name, minimum=1, maximum=maximum)
+
+
+def _interval(low, high, low_open: bool, high_open: bool) -> str:
+    """How :func:`check_real` names its interval: "a number in [0, 1]", "a finite number > 0"."""
+    if low is not None and high is not None:
+        return f"a number in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+    if low is not None:
+        return f"a finite number {'>' if low_open else '>='} {low:g}"
+    if high is not None:
+        return f"a finite number {'<' if high_open else '<='} {high:g}"
+    return "a finite number"
+
+
+def check_real(value, name: str, *, low: float | None = None, high: float | None = None,
+               low_open: bool = False, high_open: bool = False) -> float:
+    """Return ``value`` as a finite float in the interval from ``low`` to ``high``, or raise naming ``name``.
+
+    The one check of a real-valued argument (scikit-learn's ``Interval``): either
+    bound may be None, and ``low_open`` / ``high_open`` exclude it. A non-number
+    (a string, a bool, an array of more than one value) is a TypeError; NaN, inf and
+    values outside the interval are ValueErrors. Both say what was expected:
+
+    Examples
+    --------
+    >>> check_real(0.25, "rho", low=0, high=1)
+    0.25
+    >>> check_real(-1, "noise_spread", low=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: noise_spread must be a finite number >= 0; got -1
+    >>> check_real(True, "alpha", low=0, high=1, low_open=True, high_open=True)
+    Traceback (most recent call last):
+    ...
+    TypeError: alpha must be a number in (0, 1); got True
+    """
+    what = _interval(low, high, low_open, high_open)
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.integer, np.floating)):
+        raise TypeError(f"{name} must be {what}; got {value!r}")
+    number = float(value)
+    if (not np.isfinite(number)
+            or (low is not None and (number < low or (low_open and number == low)))
+            or (high is not None and (number > high or (high_open and number == high)))):
+        raise ValueError(f"{name} must be {what}; got {value}")
+    return number
+
+
+def check_seed(seed, name: str = "seed", *, allow_sequence: bool = True):
     """Return a random seed as a non-negative int, or raise naming ``name``.
 
-    A ``numpy.random.SeedSequence`` is returned as it is.
+    A ``numpy.random.SeedSequence`` is returned as it is when ``allow_sequence``, and
+    rejected otherwise (where the seed is part of a cache key or a file name).
     """
     if isinstance(seed, np.random.SeedSequence):
-        return seed
+        if allow_sequence:
+            return seed
+        raise TypeError(f"{name} must be a non-negative integer; got {seed!r}")
     seed = _as_int_scalar(seed)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise TypeError(f"{name} must be a non-negative integer; got {seed!r}")

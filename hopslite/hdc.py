@@ -13,7 +13,7 @@ import numpy as np
 from ._validation import (
     check_matrix,
     check_positive_int,
-    check_reference_sets,
+    check_reference_list,
     check_seed,
     scale_rows,
     zero_rows,
@@ -149,8 +149,8 @@ class PlaceSignatures:
     @classmethod
     def from_sets(cls, reference_sets, *, normalize_inputs: bool = False) -> "PlaceSignatures":
         """Stack K aligned reference sets (a sequence of K (M, D) arrays or (K, M, D))."""
-        sets = check_reference_sets(reference_sets)
-        sig = cls(sets.shape[1], sets.shape[2], normalize_inputs=normalize_inputs)
+        sets = check_reference_list(reference_sets)
+        sig = cls(*sets[0].shape, normalize_inputs=normalize_inputs)
         for k, descriptors in enumerate(sets):
             sig._add_checked(descriptors, f"reference_sets[{k}]")
         return sig

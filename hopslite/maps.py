@@ -30,6 +30,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ._validation import (
+    assume_checked,
     check_matrix,
     check_nonzero_norms,
     check_positive_int,
@@ -163,7 +164,8 @@ class SingleReference(ReferenceMap):
         return self._references
 
     def _rank(self, q: np.ndarray, k: int) -> np.ndarray:
-        return top_k(q, self._references, k)[0]
+        with assume_checked():  # q and the references passed check_matrix (rank, __init__)
+            return top_k(q, self._references, k)[0]
 
 
 class HOPS(SingleReference):

@@ -103,6 +103,6 @@ def test_image_validation(fn, bad, exc):
 def test_parameter_validation(fn, kwargs, name):
     with pytest.raises(ValueError, match=name):
         fn(_image(), **kwargs)
-    expected = "must be a string" if name == "cast" else "must be a real number"
+    expected = "must be a string" if name == "cast" else "must be a (finite )?number"
     with pytest.raises(TypeError, match=f"{name} {expected}"):
         fn(_image(), **{next(iter(kwargs)): "x"} if name != "cast" else {"cast": 3})

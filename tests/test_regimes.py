@@ -16,13 +16,40 @@ def _corr(a, b):
 
 
 # -- the model ------------------------------------------------------------------------
-def test_neutral_factors_reproduce_the_base_model_exactly():
-    ours = R.sample_regime_model(40, 3, 16, seed=7, **SIG)
-    base = sample_descriptor_model(40, 3, 16, seed=7, **SIG)
-    for a, b in zip(ours, base):
-        assert a.dtype == np.float32 and np.array_equal(a, b)
-    ours = R.sample_regime_model(40, 3, 16, seed=7, query_shift=False, rho=0.0, duplicate=0.0, **SIG)
-    assert np.array_equal(ours[1], sample_descriptor_model(40, 3, 16, seed=7, query_shift=False, **SIG)[1])
+def _base_model_draws(m, k, n, seed, sigma_place, sigma_shift, sigma_noise, query_shift=True):
+    """The descriptor model's draws written out: places, K + 1 shifts, K noises, the query noise."""
+    rng = np.random.default_rng(seed)
+    scale = np.float32(1 / np.sqrt(n))
+
+    def gauss(shape, sigma):
+        return rng.standard_normal(shape, dtype=np.float32) * np.float32(sigma) * scale
+
+    places = gauss((m, n), sigma_place)
+    shifts = gauss((k + 1, 1, n), sigma_shift)
+    refs = places[None] + shifts[:k] + gauss((k, m, n), sigma_noise)
+    queries = places + gauss((m, n), sigma_noise)
+    return refs, queries + shifts[k] if query_shift else queries
+
+
+@pytest.mark.parametrize("query_shift", [True, False])
+def test_neutral_factors_draw_the_base_model_and_scaling_calls_it(query_shift):
+    expected = _base_model_draws(40, 3, 16, 7, **SIG, query_shift=query_shift)
+    ours = R.sample_regime_model(40, 3, 16, seed=7, query_shift=query_shift, rho=0.0, duplicate=0.0, **SIG)
+    base = sample_descriptor_model(40, 3, 16, seed=7, query_shift=query_shift, **SIG)
+    for a, b, c in zip(ours, base, expected):
+        assert a.dtype == np.float32 and np.array_equal(a, c) and np.array_equal(b, c)
+
+
+def test_each_factor_keeps_the_base_draws_before_its_own():
+    # the factors' draws come after the base ones: the shifts (drawn second) never change
+    base_refs, _ = _base_model_draws(30, 3, 8, 2, **SIG)
+    for factor in (dict(rho=0.5), dict(duplicate=0.5), dict(difficulty=0.5), dict(d_eff=4)):
+        refs, _ = R.sample_regime_model(30, 3, 8, seed=2, **SIG, **factor)
+        assert not np.array_equal(refs, base_refs), factor
+    # difficulty's draw follows rho's and duplicate's: with rho and duplicate neutral it is unchanged
+    a = R.sample_regime_model(30, 3, 8, seed=2, difficulty=0.5, **SIG)
+    b = R.sample_regime_model(30, 3, 8, seed=2, difficulty=0.5, rho=0.0, duplicate=0.0, **SIG)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
 
 
 def test_shapes():

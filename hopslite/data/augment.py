@@ -11,12 +11,10 @@ generator: image i of a batch is not bit-identical to image i degraded alone.
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
 from .._optional import optional_import
-from .._validation import check_seed
+from .._validation import check_real, check_seed
 
 __all__ = ["darken", "poisson_noise", "down_up"]
 
@@ -55,18 +53,6 @@ def _check_image(image, name: str = "image") -> np.ndarray:
         raise ValueError(f"{name} is empty: shape {image.shape}")
     return image
 
-
-def _check_number(value, name: str, *, low=None, high=None, low_open=False) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number; got {value!r}")
-    value = float(value)
-    if not np.isfinite(value):
-        raise ValueError(f"{name} must be finite; got {value}")
-    if low is not None and (value < low or (low_open and value == low)):
-        raise ValueError(f"{name} must be {'>' if low_open else '>='} {low}; got {value}")
-    if high is not None and value > high:
-        raise ValueError(f"{name} must be <= {high}; got {value}")
-    return value
 
 
 def _srgb_to_linear(x: np.ndarray) -> np.ndarray:
@@ -136,15 +122,15 @@ def darken(
     uint8 array of the same shape as ``image``.
     """
     image = _check_image(image)
-    exposure = _check_number(exposure, "exposure", low=0.0, high=1.0, low_open=True)
-    gamma = _check_number(gamma, "gamma", low=0.0, low_open=True)
+    exposure = check_real(exposure, "exposure", low=0.0, high=1.0, low_open=True)
+    gamma = check_real(gamma, "gamma", low=0.0, low_open=True)
     if not isinstance(cast, str):
         raise TypeError(f"cast must be a string; got {cast!r}")
     if cast not in _CASTS:
         raise ValueError(f"cast must be one of {sorted(_CASTS)}; got {cast!r}")
-    cast_strength = _check_number(cast_strength, "cast_strength", low=0.0, high=1.0)
-    peak_photons = _check_number(peak_photons, "peak_photons", low=0.0, low_open=True)
-    read_noise = _check_number(read_noise, "read_noise", low=0.0)
+    cast_strength = check_real(cast_strength, "cast_strength", low=0.0, high=1.0)
+    peak_photons = check_real(peak_photons, "peak_photons", low=0.0, low_open=True)
+    read_noise = check_real(read_noise, "read_noise", low=0.0)
     rng = np.random.default_rng(check_seed(seed))
 
     linear = _srgb_to_linear(image.astype(np.float64) / 255.0)
@@ -180,7 +166,7 @@ def poisson_noise(image, *, seed=0, peak: float = 30.0) -> np.ndarray:
     uint8 array of the same shape (values clipped to 0-255 after rounding).
     """
     image = _check_image(image)
-    peak = _check_number(peak, "peak", low=0.0, low_open=True)
+    peak = check_real(peak, "peak", low=0.0, low_open=True)
     rng = np.random.default_rng(check_seed(seed))
     counts = rng.poisson(image.astype(np.float64) * (peak / 255.0))
     return _to_uint8(counts / peak)
@@ -203,7 +189,7 @@ def down_up(image, factor: float = 4.0) -> np.ndarray:
     cv2 = optional_import("cv2")
 
     image = _check_image(image)
-    factor = _check_number(factor, "factor", low=1.0)
+    factor = check_real(factor, "factor", low=1.0)
     if image.ndim == 4:
         return np.stack([down_up(im, factor) for im in image])
     h, w = image.shape[:2]

@@ -23,6 +23,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from .._validation import check_seed
 from . import augment
 from .cache import content_key
 from .features import as_image_list, describe, describe_cached
@@ -89,13 +90,6 @@ def _image_seed(seed: int, name: str, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence([int(seed), zlib.crc32(name.encode()), int(index)])
 
 
-def _check_seed(seed) -> int:
-    from .._validation import check_seed
-
-    if isinstance(seed, np.random.SeedSequence):
-        raise TypeError(f"seed must be a non-negative integer; got {seed!r}")
-    return check_seed(seed)
-
 
 def augment_images(images, name: str, *, seed: int = 0, params: Mapping | None = None) -> np.ndarray:
     """Apply augmentation ``name`` to every image, each with its own seed.
@@ -115,7 +109,7 @@ def augment_images(images, name: str, *, seed: int = 0, params: Mapping | None =
     -------
     uint8 array (N, H, W, 3).
     """
-    seed = _check_seed(seed)
+    seed = check_seed(seed, allow_sequence=False)
     kwargs = augmentation_params(name, params)
     imgs = as_image_list(images)
     fn = AUGMENTATIONS[name]
@@ -220,7 +214,7 @@ def describe_augmented(
     """
     names = _check_augmentations(augmentations)
     params = _check_params(params, names)
-    seed = _check_seed(seed)
+    seed = check_seed(seed, allow_sequence=False)
     if original is not None and original in names:
         raise ValueError(f"original={original!r} clashes with an augmentation name")
     imgs = as_image_list(images)

@@ -24,7 +24,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .._optional import optional_import
-from .._validation import check_condition_sets, check_matrix, check_positive_int
+from .._validation import assume_checked, check_condition_sets, check_matrix, check_positive_int
 from ..hdc import gaussian_projection, project
 from ..maps import BEST_SINGLE, HOPS, METHOD_LABELS, SingleReference
 from ..metrics import recall_at_n
@@ -104,8 +104,29 @@ def _check_queries(queries, known) -> list[str]:
 
 
 def _recall(ref_map, queries: np.ndarray, n: int, tolerance: int) -> float:
-    ranked = ref_map.rank(queries, k=n)
+    """Recall@n of a map on queries checked by the caller (finite, nonzero rows)."""
+    with assume_checked():
+        ranked = ref_map.rank(queries, k=n)
     return recall_at_n(ranked, np.arange(queries.shape[0]), n=n, tolerance=tolerance)[n]
+
+
+#: The widest Gaussian projection drawn so far per (dim_in, seed): the matrix of any
+#: smaller dim_out is its first rows (the generator fills the matrix row by row), so a
+#: sweep draws each seed's matrix once instead of once per call.
+_WIDEST_PROJECTIONS: dict[tuple[int, int], np.ndarray] = {}
+
+
+def _gaussian_rows(dim_in: int, dim_out: int, seed: int) -> np.ndarray:
+    """``gaussian_projection(dim_in, dim_out, seed)``, equal to the entry, from a kept wider draw."""
+    key = (dim_in, seed)
+    widest = _WIDEST_PROJECTIONS.pop(key, None)
+    if widest is None or widest.shape[0] < dim_out:
+        widest = gaussian_projection(dim_in, dim_out, seed=seed)
+        widest.flags.writeable = False
+    _WIDEST_PROJECTIONS[key] = widest  # the most recent last
+    while len(_WIDEST_PROJECTIONS) > 4:  # a few seeds' matrices, not every one ever drawn
+        del _WIDEST_PROJECTIONS[next(iter(_WIDEST_PROJECTIONS))]
+    return widest[:dim_out]
 
 
 def best_single_reference(descriptors, query: str, *, tolerance: int = 0, n: int = 1) -> tuple[str, float]:
@@ -129,7 +150,9 @@ def best_single_reference(descriptors, query: str, *, tolerance: int = 0, n: int
     sets = check_condition_sets(descriptors)
     (query,) = _check_queries(query, sets)
     n = check_positive_int(n, "n")
-    scores = {c: _recall(SingleReference(x), sets[query], n, tolerance) for c, x in sets.items() if c != query}
+    with assume_checked():  # every set passed check_condition_sets
+        singles = {c: SingleReference(x) for c, x in sets.items() if c != query}
+    scores = {c: _recall(single, sets[query], n, tolerance) for c, single in singles.items()}
     best = max(scores, key=scores.get)  # max keeps the first of equal values
     return best, scores[best]
 
@@ -202,19 +225,25 @@ def projection_sweep(
     rows = []
     for seed in seeds:
         if largest:
-            g = gaussian_projection(full, largest, seed=seed)
-            widest = {c: project(x, g) for c, x in sets.items()}
+            g = _gaussian_rows(full, largest, seed)
+            with assume_checked():  # the sets passed check_condition_sets, g is finite
+                widest = {c: project(x, g) for c, x in sets.items()}
         for o in dims:
-            projected = sets if o == full else {c: np.ascontiguousarray(x[:, :o]) for c, x in widest.items()}
+            if o == full:
+                projected = sets
+            else:  # finite (project checks the range); every row is checked for zeros once, here
+                projected = {c: check_matrix(np.ascontiguousarray(x[:, :o]), f"{c!r} projected to {o} dimensions",
+                                             nonzero_rows=True) for c, x in widest.items()}
             for q in queries:
                 others = [c for c in sets if c != q]
                 maps = {}
-                if need_best:
-                    maps[BEST_SINGLE] = (best[q], SingleReference(projected[best[q]]))
-                if _HOPS in methods:
-                    maps[_HOPS] = ("all others", HOPS([projected[c] for c in others]))
-                if all_singles:
-                    maps.update({f"single: {c}": (c, SingleReference(projected[c])) for c in others})
+                with assume_checked():  # the maps are built on the checked arrays above
+                    if need_best:
+                        maps[BEST_SINGLE] = (best[q], SingleReference(projected[best[q]]))
+                    if _HOPS in methods:
+                        maps[_HOPS] = ("all others", HOPS([projected[c] for c in others]))
+                    if all_singles:
+                        maps.update({f"single: {c}": (c, SingleReference(projected[c])) for c in others})
                 for method, (reference, ref_map) in maps.items():
                     if o == full and seed != seeds[0]:  # no projection: every seed gives the same recall
                         recall = next(r["recall"] for r in rows if r["dim"] == o and r["query"] == q

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_matrix, check_positive_int, check_seed
+from .._validation import check_int, check_matrix, check_positive_int, check_seed
 from ..metrics import match_errors, recall_at_n
 
 __all__ = ["recall_curve", "recall_vs_tolerance", "offset_profile", "pick_examples"]
@@ -125,13 +125,6 @@ def offset_profile(similarity, offsets) -> np.ndarray:
     return np.array([np.diagonal(s, offset=o).mean() for o in offsets], dtype=np.float64)
 
 
-def _check_count(value, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} must be an integer; got {value!r}")
-    if value < 0:
-        raise ValueError(f"{name} must be >= 0; got {int(value)}")
-    return int(value)
-
 
 def pick_examples(
     ranked_places, true_places, tolerance: int, n_correct: int, n_wrong: int, seed: int
@@ -172,8 +165,8 @@ def pick_examples(
         raise TypeError(f"tolerance must be an integer number of frames; got {tolerance!r}")
     if tolerance < 0:
         raise ValueError(f"tolerance must be >= 0; got {tolerance}")
-    n_correct = _check_count(n_correct, "n_correct")
-    n_wrong = _check_count(n_wrong, "n_wrong")
+    n_correct = check_int(n_correct, "n_correct", minimum=0)
+    n_wrong = check_int(n_wrong, "n_wrong", minimum=0)
     if n_correct + n_wrong == 0:
         raise ValueError("n_correct and n_wrong are both 0; ask for at least one example")
     is_correct = np.abs(errors) <= tolerance

@@ -23,7 +23,7 @@ from typing import Sequence
 import numpy as np
 
 from .._optional import optional_import
-from .._validation import check_matrix, check_positive_int, check_seed
+from .._validation import check_matrix, check_positive_int, check_real, check_seed
 from .. import maps
 from ..maps import DistanceMatrixAggregation, build_map, memory_bytes, method_key, vectors_per_place
 from ..metrics import recall_at_n
@@ -31,6 +31,8 @@ from ..similarity import cosine_similarity
 
 __all__ = [
     "METHODS",
+    "noise_scales",
+    "sample_regime_model",
     "sample_descriptor_model",
     "simulated_recall_at_1",
     "empirical_snr",
@@ -61,10 +63,139 @@ def _check_methods(methods) -> list[str]:
     return methods
 
 
-def _check_sigma(value, name: str) -> float:
-    if isinstance(value, bool) or not np.isscalar(value) or not np.isfinite(value) or value < 0:
-        raise ValueError(f"{name} must be a finite number >= 0; got {value!r}")
-    return float(value)
+
+def noise_scales(n_sets: int, noise_spread: float) -> np.ndarray:
+    """Relative noise scales w_k of K reference sets (sigma_k = sigma_noise * w_k).
+
+    ``log w_k`` is evenly spaced over ``[-noise_spread, +noise_spread]`` (set 0 the
+    least noisy), then w is rescaled so that ``mean(w_k^2) = 1``: the total noise
+    energy of the K sets stays that of the base model.
+
+    Returns
+    -------
+    (K,) float64 array; all ones when ``noise_spread = 0`` or K = 1.
+    """
+    k = check_positive_int(n_sets, "n_sets")
+    spread = check_real(noise_spread, "noise_spread", low=0)
+    w = np.exp(np.linspace(-spread, spread, k)) if k > 1 else np.ones(1)
+    return w / np.sqrt(np.mean(w**2))
+
+
+def sample_regime_model(
+    n_places: int,
+    n_sets: int,
+    dim: int,
+    *,
+    sigma_place: float = 1.0,
+    sigma_shift: float = 0.0,
+    sigma_noise: float = 1.0,
+    query_shift: bool = True,
+    duplicate: float = 0.0,
+    n_duplicates: int = 2,
+    difficulty: float = 0.0,
+    rho: float = 0.0,
+    d_eff: int | None = None,
+    noise_spread: float = 0.0,
+    query_rho: float = 0.0,
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Draw K reference sets and one query set from the extended descriptor model.
+
+    Place i under reference condition k is
+
+    ``x_ik = a_i p_i + s_k + sigma_k e_ik``,
+
+    every part with per-coordinate variance sigma^2 / n, in float32. With every factor
+    at its neutral value this is the descriptor model of the scaling chapter
+    (:func:`sample_descriptor_model` calls this function); the regimes chapter varies
+    the factors (:mod:`hopslite.experiments.chapters.hops_regimes`).
+    The factors:
+
+    - ``d_eff``: ``p_i`` lives in the first d_eff coordinates, with variance
+      ``sigma_place^2 / d_eff`` there (same energy, fewer dimensions);
+    - ``difficulty`` h: ``a_i = exp(h z_i - h^2)``, z_i ~ N(0, 1), so E[a_i^2] = 1;
+      a hard place is hard under every condition and for the query too;
+    - ``rho``: ``e_ik = sqrt(rho) c_i + sqrt(1 - rho) u_ik`` with c_i common to all K
+      reference sets (the query's noise stays independent);
+    - ``duplicate`` delta: the first ``n_duplicates`` sets also share
+      ``sqrt(delta) g_i`` of their ``u_ik`` (``sqrt(1 - delta)`` stays their own):
+      near-duplicate traverses;
+    - ``noise_spread``: ``sigma_k = sigma_noise w_k`` with w from :func:`noise_scales`
+      (set 0 the cleanest, mean w^2 = 1);
+    - ``query_rho``: the query's noise is ``sqrt(query_rho) e_i0 + sqrt(1 - query_rho)
+      u_iq``: the query condition resembles reference condition 0.
+
+    Parameters
+    ----------
+    n_places, n_sets, dim : int
+        M, K and n.
+    sigma_place, sigma_shift, sigma_noise : float >= 0
+    query_shift : bool
+        Give the query condition its own shift s_q (True), or none (False).
+    duplicate, rho, query_rho : float in [0, 1]
+    n_duplicates : int in [2, K] when ``duplicate > 0``
+    difficulty, noise_spread : float >= 0
+    d_eff : int in [1, n], optional
+    seed : int
+
+    Returns
+    -------
+    references : (K, M, n) float32 array; ``references[k, i]`` is place i under k.
+    queries : (M, n) float32 array; row i is place i.
+    """
+    m = check_positive_int(n_places, "n_places")
+    k = check_positive_int(n_sets, "n_sets")
+    n = check_positive_int(dim, "dim")
+    delta = check_real(duplicate, "duplicate", low=0, high=1)
+    rho = check_real(rho, "rho", low=0, high=1)
+    query_rho = check_real(query_rho, "query_rho", low=0, high=1)
+    h = check_real(difficulty, "difficulty", low=0)
+    w = noise_scales(k, noise_spread)
+    if delta > 0:
+        n_dup = check_positive_int(n_duplicates, "n_duplicates", maximum=k)
+        if n_dup < 2:
+            raise ValueError(f"n_duplicates must be >= 2 when duplicate > 0; got {n_dup}")
+    d_eff = n if d_eff is None else check_positive_int(d_eff, "d_eff", maximum=n)
+    sp = check_real(sigma_place, "sigma_place", low=0)
+    ss = check_real(sigma_shift, "sigma_shift", low=0)
+    se = check_real(sigma_noise, "sigma_noise", low=0)
+    rng = np.random.default_rng(check_seed(seed))
+    scale = np.float32(1 / np.sqrt(n))
+
+    def gauss(shape, sigma):
+        return rng.standard_normal(shape, dtype=np.float32) * np.float32(sigma) * scale
+
+    places = gauss((m, n), sp)
+    shifts = gauss((k + 1, 1, n), ss)
+    noise = gauss((k, m, n), se)
+    query_noise = gauss((m, n), se)
+    # the factors' own draws come after, so that neutral factors leave the base arrays;
+    # each is drawn only when a factor needs it or a later draw (same stream order)
+    common = gauss((m, n), se) if rho > 0 or delta > 0 or h > 0 else None
+    group = gauss((m, n), se) if delta > 0 or h > 0 else None
+    z = rng.standard_normal(m) if h > 0 else None
+    if d_eff < n:
+        places[:, d_eff:] = 0
+        places *= np.float32(np.sqrt(n / d_eff))
+    if h > 0:
+        places *= np.exp(h * z - h * h).astype(np.float32)[:, None]
+    if delta > 0:
+        noise[:n_dup] = np.float32(np.sqrt(delta)) * group + np.float32(np.sqrt(1 - delta)) * noise[:n_dup]
+    if rho > 0:
+        noise = np.float32(np.sqrt(rho)) * common + np.float32(np.sqrt(1 - rho)) * noise
+    if np.any(w != 1):
+        noise *= w.astype(np.float32)[:, None, None]
+    if query_rho > 0:
+        query_noise = (np.float32(np.sqrt(query_rho)) * noise[0] / np.float32(w[0])
+                       + np.float32(np.sqrt(1 - query_rho)) * query_noise)
+    references = places[None] + shifts[:k] + noise
+    queries = places + query_noise
+    if query_shift:
+        queries += shifts[k]
+    return references, queries
+
+
+# -- one query set against K references -------------------------------------------------
 
 
 def sample_descriptor_model(
@@ -100,25 +231,8 @@ def sample_descriptor_model(
     references : (K, M, n) float32 array; ``references[k, i]`` is place i under k.
     queries : (M, n) float32 array; row i is place i.
     """
-    m = check_positive_int(n_places, "n_places")
-    k = check_positive_int(n_sets, "n_sets")
-    n = check_positive_int(dim, "dim")
-    sp = _check_sigma(sigma_place, "sigma_place")
-    ss = _check_sigma(sigma_shift, "sigma_shift")
-    se = _check_sigma(sigma_noise, "sigma_noise")
-    rng = np.random.default_rng(check_seed(seed))
-    scale = np.float32(1 / np.sqrt(n))
-
-    def gauss(shape, sigma):
-        return rng.standard_normal(shape, dtype=np.float32) * np.float32(sigma) * scale
-
-    places = gauss((m, n), sp)
-    shifts = gauss((k + 1, 1, n), ss)
-    references = places[None] + shifts[:k] + gauss((k, m, n), se)
-    queries = places + gauss((m, n), se)
-    if query_shift:
-        queries += shifts[k]
-    return references, queries
+    return sample_regime_model(n_places, n_sets, dim, sigma_place=sigma_place, sigma_shift=sigma_shift,
+                               sigma_noise=sigma_noise, query_shift=query_shift, seed=seed)
 
 
 def simulated_recall_at_1(

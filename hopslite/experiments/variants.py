@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_matrix, check_positive_int, check_reference_sets, check_seed
+from .._validation import check_matrix, check_positive_int, check_real, check_reference_sets, check_seed
 from ..hdc import PlaceSignatures, normalize_rows, bind, bundle
 from ..maps import ReferenceMap
 from .tables import multi_reference_table
@@ -150,14 +150,6 @@ def center_sets(reference_sets) -> tuple[np.ndarray, np.ndarray]:
     return sets - means[:, None, :], means
 
 
-def _check_decay(decay) -> float:
-    if isinstance(decay, bool) or not np.isscalar(decay):
-        raise TypeError(f"decay must be a number in [0, 1]; got {decay!r}")
-    decay = float(decay)
-    if not 0.0 <= decay <= 1.0:
-        raise ValueError(f"decay must be in [0, 1]; got {decay}")
-    return decay
-
 
 def decayed_bundle(reference_sets, decay: float, *, normalize_inputs: bool = False) -> np.ndarray:
     """HOPS with exponential forgetting: ``sum_k decay**(K-1-k) r_i^k``.
@@ -178,7 +170,7 @@ def decayed_bundle(reference_sets, decay: float, *, normalize_inputs: bool = Fal
     -------
     (M, D) float32 array.
     """
-    decay = _check_decay(decay)
+    decay = check_real(decay, "decay", low=0, high=1)
     sets = check_reference_sets(reference_sets)
     powers = np.arange(sets.shape[0] - 1, -1, -1)
     return weighted_bundle(sets, decay**powers, normalize_inputs=normalize_inputs)
@@ -207,7 +199,7 @@ class ForgettingSignatures(PlaceSignatures):
 
     def __init__(self, n_places: int, dim: int, *, decay: float, normalize_inputs: bool = False):
         super().__init__(n_places, dim, normalize_inputs=normalize_inputs)
-        self.decay = _check_decay(decay)
+        self.decay = check_real(decay, "decay", low=0, high=1)
 
     @classmethod
     def from_sets(cls, reference_sets, *, decay: float, normalize_inputs: bool = False):
@@ -372,8 +364,11 @@ def hamming_similarity(a, b, dim: int) -> np.ndarray:
 def hamming_top_k(queries, references, k: int = 1, *, block_bytes: int = DEFAULT_BLOCK_BYTES):
     """The k references at the smallest Hamming distance from each query, best first.
 
-    Computed in blocks of queries (no Q x M x B array beyond ``block_bytes``); ties go
-    to the lower reference index, as everywhere in hopslite.
+    Computed in blocks of queries (no Q x M array beyond ``block_bytes``) by a matrix
+    product of the bits as signs +-1: the dot product of two sign rows is
+    ``8 B - 2 * Hamming``, exact in float32 (the references are unpacked once, as an
+    (M, 8 B) float32 array). Ties go to the lower reference index, as everywhere in
+    hopslite.
 
     Parameters
     ----------
@@ -388,12 +383,33 @@ def hamming_top_k(queries, references, k: int = 1, *, block_bytes: int = DEFAULT
     """
     q, r = _check_pair(queries, references)
     k = check_positive_int(k, "k", maximum=r.shape[0])
-    use_lut = not hasattr(np, "bitwise_count")
-    idx, neg = blocked_top_k(
-        q.shape[0], r.shape[0], lambda rows: -_popcount_xor(q[rows], r, use_lut), k,
-        block_bytes=block_bytes, itemsize=8 * (r.shape[1] // 8 + 1), dtype=np.int32,
-    )
+    n_bits = 8 * r.shape[1]
+    if n_bits > 2**24:  # beyond the integers float32 holds exactly: count the bits
+        use_lut = not hasattr(np, "bitwise_count")
+        idx, neg = blocked_top_k(
+            q.shape[0], r.shape[0], lambda rows: -_popcount_xor(q[rows], r, use_lut), k,
+            block_bytes=block_bytes, itemsize=8 * (r.shape[1] // 8 + 1), dtype=np.int32,
+        )
+        return idx, -neg
+    # The same distances from one matrix product: with bits as signs +-1, the dot product
+    # of two rows is n_bits - 2 * Hamming, an integer float32 computes exactly.
+    r_signs = _signs(r)
+
+    def score(rows: slice) -> np.ndarray:
+        dots = _signs(q[rows]) @ r_signs.T
+        return -((n_bits - dots) * 0.5).astype(np.int32)
+
+    idx, neg = blocked_top_k(q.shape[0], r.shape[0], score, k, block_bytes=block_bytes, itemsize=8,
+                             dtype=np.int32)
     return idx, -neg
+
+
+def _signs(packed: np.ndarray) -> np.ndarray:
+    """(N, 8 B) float32 array of +1 (bit set) and -1 (bit clear) from packed bits (N, B)."""
+    signs = np.unpackbits(packed, axis=1).astype(np.float32)
+    signs *= 2
+    signs -= 1
+    return signs
 
 
 def majority_bundle(reference_sets, *, seed: int = 0) -> np.ndarray:

@@ -12,13 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..._validation import check_positive_int
+from ..._validation import check_positive_int, check_seed
 from ..cache import atomic_dir, content_key
 from ..datasets import Dataset
 from .canvas import _W, IMAGE_SIZE
 from .presets import PRESETS
 from .render import (
-    GENERATOR_VERSION, _check_seed, _render_once, _Renderer, _run_parallel, _target, _write_image,
+    GENERATOR_VERSION, _render_once, _Renderer, _run_parallel, _target, _write_image,
     _write_meta,
 )
 from .scenes import _Scene, _seed
@@ -94,7 +94,7 @@ def landmark_views(n_landmarks: int, seed: int = 0) -> dict[str, dict[str, np.nd
     ``scale`` and ``roll`` (degrees) (float64).
     """
     n_landmarks = check_positive_int(n_landmarks, "n_landmarks")
-    seed = _check_seed(seed)
+    seed = check_seed(seed, allow_sequence=False)
     rows = {"references": [], "queries": []}
     for lab in range(n_landmarks):
         plan = _landmark_plan(seed, lab)
@@ -156,7 +156,7 @@ def render_landmarks(n_landmarks: int, seed: int = 0, root=None) -> Dataset:
         ``<condition>/<label:05d>/<view:02d>.jpg``; labels are 0..n_landmarks-1.
     """
     n_landmarks = check_positive_int(n_landmarks, "n_landmarks")
-    seed = _check_seed(seed)
+    seed = check_seed(seed, allow_sequence=False)
     name = f"landmarks-{n_landmarks}-s{seed}"
     key = content_key("landmarks", GENERATOR_VERSION, LANDMARK_VERSION, n_landmarks, seed, IMAGE_SIZE,
                       {p: PRESETS[p]["params"] for p in PRESETS})

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..._optional import optional_import
-from ..._validation import check_positive_int
+from ..._validation import check_positive_int, check_seed
 from ..cache import atomic_dir, cache_dir, content_key, entry_lock
 from ..datasets import Dataset
 from ..mirror import fetch_entry
@@ -274,14 +274,6 @@ def _check_preset(preset) -> str:
     return preset
 
 
-def _check_seed(seed) -> int:
-    from ..._validation import check_seed
-
-    if isinstance(seed, np.random.SeedSequence):
-        raise TypeError(f"seed must be a non-negative integer; got {seed!r}")
-    return check_seed(seed)
-
-
 _JPEG_QUALITY = 92
 
 
@@ -400,7 +392,7 @@ def render_world(preset: str, n_places: int, seed: int = 0, root=None) -> Datase
     """
     preset = _check_preset(preset)
     n_places = check_positive_int(n_places, "n_places")
-    seed = _check_seed(seed)
+    seed = check_seed(seed, allow_sequence=False)
     spec = PRESETS[preset]
     name = f"{preset}-{n_places}-s{seed}"
     key = content_key("world", GENERATOR_VERSION, preset, n_places, seed, IMAGE_SIZE,

@@ -28,11 +28,13 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..._optional import optional_import
-from ..._validation import check_condition_sets, check_matrix, check_positive_int, check_seed, check_tolerance
+from ..._validation import (check_condition_sets, check_matrix, check_positive_int, check_real, check_seed,
+                            check_tolerance)
 from ...maps import HOPS, DistanceMatrixAggregation, Pooling
 from ...metrics import recall_at_n
 from ...similarity import cosine_similarity
 from ..diagnostics import duplicate_level, margin_correlation, margins, participation_ratio
+from ..scaling import noise_scales, sample_regime_model  # the descriptor model, re-exported here
 
 __all__ = [
     "FACTORS",
@@ -67,148 +69,8 @@ QUANTITIES = ("best single", "pooling", "hops", "dmat mean", "hops - pooling", "
               "duplicate level", "participation ratio", "single spread")
 
 
-def _check_fraction(value, name: str) -> float:
-    if isinstance(value, bool) or not np.isscalar(value) or not np.isfinite(value) or not 0 <= value <= 1:
-        raise ValueError(f"{name} must be a number in [0, 1]; got {value!r}")
-    return float(value)
 
 
-def _check_nonnegative(value, name: str) -> float:
-    if isinstance(value, bool) or not np.isscalar(value) or not np.isfinite(value) or value < 0:
-        raise ValueError(f"{name} must be a finite number >= 0; got {value!r}")
-    return float(value)
-
-
-def noise_scales(n_sets: int, noise_spread: float) -> np.ndarray:
-    """Relative noise scales w_k of K reference sets (sigma_k = sigma_noise * w_k).
-
-    ``log w_k`` is evenly spaced over ``[-noise_spread, +noise_spread]`` (set 0 the
-    least noisy), then w is rescaled so that ``mean(w_k^2) = 1``: the total noise
-    energy of the K sets stays that of the base model.
-
-    Returns
-    -------
-    (K,) float64 array; all ones when ``noise_spread = 0`` or K = 1.
-    """
-    k = check_positive_int(n_sets, "n_sets")
-    spread = _check_nonnegative(noise_spread, "noise_spread")
-    w = np.exp(np.linspace(-spread, spread, k)) if k > 1 else np.ones(1)
-    return w / np.sqrt(np.mean(w**2))
-
-
-def sample_regime_model(
-    n_places: int,
-    n_sets: int,
-    dim: int,
-    *,
-    sigma_place: float = 1.0,
-    sigma_shift: float = 0.0,
-    sigma_noise: float = 1.0,
-    query_shift: bool = True,
-    duplicate: float = 0.0,
-    n_duplicates: int = 2,
-    difficulty: float = 0.0,
-    rho: float = 0.0,
-    d_eff: int | None = None,
-    noise_spread: float = 0.0,
-    query_rho: float = 0.0,
-    seed: int = 0,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Draw K reference sets and one query set from the extended descriptor model.
-
-    Place i under reference condition k is
-
-    ``x_ik = a_i p_i + s_k + sigma_k e_ik``,
-
-    with the conventions of :func:`hopslite.experiments.scaling.sample_descriptor_model`
-    (every part has per-coordinate variance sigma^2 / n, float32, the same random draws
-    first, so that with every factor at its neutral value the two functions return the
-    same arrays). The factors:
-
-    - ``d_eff``: ``p_i`` lives in the first d_eff coordinates, with variance
-      ``sigma_place^2 / d_eff`` there (same energy, fewer dimensions);
-    - ``difficulty`` h: ``a_i = exp(h z_i - h^2)``, z_i ~ N(0, 1), so E[a_i^2] = 1;
-      a hard place is hard under every condition and for the query too;
-    - ``rho``: ``e_ik = sqrt(rho) c_i + sqrt(1 - rho) u_ik`` with c_i common to all K
-      reference sets (the query's noise stays independent);
-    - ``duplicate`` delta: the first ``n_duplicates`` sets also share
-      ``sqrt(delta) g_i`` of their ``u_ik`` (``sqrt(1 - delta)`` stays their own):
-      near-duplicate traverses;
-    - ``noise_spread``: ``sigma_k = sigma_noise w_k`` with w from :func:`noise_scales`
-      (set 0 the cleanest, mean w^2 = 1);
-    - ``query_rho``: the query's noise is ``sqrt(query_rho) e_i0 + sqrt(1 - query_rho)
-      u_iq``: the query condition resembles reference condition 0.
-
-    Parameters
-    ----------
-    n_places, n_sets, dim : int
-        M, K and n.
-    sigma_place, sigma_shift, sigma_noise : float >= 0
-    query_shift : bool
-        Give the query condition its own shift s_q (True), or none (False).
-    duplicate, rho, query_rho : float in [0, 1]
-    n_duplicates : int in [2, K] when ``duplicate > 0``
-    difficulty, noise_spread : float >= 0
-    d_eff : int in [1, n], optional
-    seed : int
-
-    Returns
-    -------
-    references : (K, M, n) float32 array; ``references[k, i]`` is place i under k.
-    queries : (M, n) float32 array; row i is place i.
-    """
-    m = check_positive_int(n_places, "n_places")
-    k = check_positive_int(n_sets, "n_sets")
-    n = check_positive_int(dim, "dim")
-    delta = _check_fraction(duplicate, "duplicate")
-    rho = _check_fraction(rho, "rho")
-    query_rho = _check_fraction(query_rho, "query_rho")
-    h = _check_nonnegative(difficulty, "difficulty")
-    w = noise_scales(k, noise_spread)
-    if delta > 0:
-        n_dup = check_positive_int(n_duplicates, "n_duplicates", maximum=k)
-        if n_dup < 2:
-            raise ValueError(f"n_duplicates must be >= 2 when duplicate > 0; got {n_dup}")
-    d_eff = n if d_eff is None else check_positive_int(d_eff, "d_eff", maximum=n)
-    sp = _check_nonnegative(sigma_place, "sigma_place")
-    ss = _check_nonnegative(sigma_shift, "sigma_shift")
-    se = _check_nonnegative(sigma_noise, "sigma_noise")
-    rng = np.random.default_rng(check_seed(seed))
-    scale = np.float32(1 / np.sqrt(n))
-
-    def gauss(shape, sigma):  # sample_descriptor_model's draws, in its order (tests compare)
-        return rng.standard_normal(shape, dtype=np.float32) * np.float32(sigma) * scale
-
-    places = gauss((m, n), sp)
-    shifts = gauss((k + 1, 1, n), ss)
-    noise = gauss((k, m, n), se)
-    query_noise = gauss((m, n), se)
-    # the factors' own draws come after, so that neutral factors leave the base arrays
-    common = gauss((m, n), se)
-    group = gauss((m, n), se)
-    z = rng.standard_normal(m)
-    if d_eff < n:
-        places[:, d_eff:] = 0
-        places *= np.float32(np.sqrt(n / d_eff))
-    if h > 0:
-        places *= np.exp(h * z - h * h).astype(np.float32)[:, None]
-    if delta > 0:
-        noise[:n_dup] = np.float32(np.sqrt(delta)) * group + np.float32(np.sqrt(1 - delta)) * noise[:n_dup]
-    if rho > 0:
-        noise = np.float32(np.sqrt(rho)) * common + np.float32(np.sqrt(1 - rho)) * noise
-    if np.any(w != 1):
-        noise *= w.astype(np.float32)[:, None, None]
-    if query_rho > 0:
-        query_noise = (np.float32(np.sqrt(query_rho)) * noise[0] / np.float32(w[0])
-                       + np.float32(np.sqrt(1 - query_rho)) * query_noise)
-    references = places[None] + shifts[:k] + noise
-    queries = places + query_noise
-    if query_shift:
-        queries += shifts[k]
-    return references, queries
-
-
-# -- one query set against K references -------------------------------------------------
 def evaluate_references(references, queries, tolerance: int = 0) -> dict[str, float]:
     """Recall@1 of the best single set, pooling, HOPS and dMat mean, and diagnostics.
 

@@ -23,7 +23,7 @@ from typing import Mapping
 import numpy as np
 
 from ..._optional import optional_import
-from ..._validation import check_condition_sets, check_matrix, check_tolerance
+from ..._validation import check_condition_sets, check_matrix, check_real, check_tolerance
 from ...maps import HOPS
 from ...metrics import recall_at_n
 from ...similarity import cosine_similarity
@@ -205,10 +205,8 @@ def disagreement_factors(table, paper_gain: Mapping[str, float], *, original: st
     first whose rule holds, where the verdicts differ; None where they agree.
     """
     pd = optional_import("pandas")
-    if not (isinstance(alpha, (int, float)) and not isinstance(alpha, bool) and 0 < alpha < 1):
-        raise ValueError(f"alpha must be a number in (0, 1); got {alpha!r}")
-    if not (isinstance(resolution, (int, float)) and not isinstance(resolution, bool) and resolution > 0):
-        raise ValueError(f"resolution must be a positive number of points; got {resolution!r}")
+    alpha = check_real(alpha, "alpha", low=0, high=1, low_open=True, high_open=True)
+    resolution = check_real(resolution, "resolution", low=0, low_open=True)
     if original not in table.single_rows:
         raise ValueError(f"original={original!r} is not a single row of the table {table.single_rows}")
     if not isinstance(paper_gain, Mapping):
