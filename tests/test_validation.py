@@ -4,6 +4,7 @@ import warnings
 import numpy as np
 import pytest
 
+import hopslite as hl
 from hopslite import cosine_similarity
 from hopslite._validation import (check_descriptors_labels, check_index_array, check_labels, check_matrix,
                                   check_positive_int, check_reference_sets, check_seed, check_tolerance)
@@ -321,3 +322,139 @@ def test_check_descriptors_labels_pairs_a_matrix_with_one_label_per_row():
         check_descriptors_labels([[1, 0], [0, 1]], [0], "refs")
     with pytest.raises(TypeError, match="labels of refs must hold integers"):
         check_descriptors_labels([[1, 0]], [0.5], "refs")
+
+
+# -- the shared checks of scalar arguments ----------------------------------------------
+@pytest.mark.parametrize("kwargs, good, bad, message", [
+    (dict(low=0), 0, -1, "x must be a finite number >= 0; got -1"),
+    (dict(low=0, low_open=True), 1e-9, 0, "x must be a finite number > 0; got 0"),
+    (dict(high=2), 2, 2.5, "x must be a finite number <= 2; got 2.5"),
+    (dict(high=2, high_open=True), 1.5, 2, "x must be a finite number < 2; got 2"),
+    (dict(low=0, high=1), 1, 1.5, "x must be a number in [0, 1]; got 1.5"),
+    (dict(low=0, high=1, low_open=True, high_open=True), 0.5, 1, "x must be a number in (0, 1); got 1"),
+    (dict(), -1e300, np.inf, "x must be a finite number; got inf"),
+    (dict(low=0), np.float32(2), np.nan, "x must be a finite number >= 0; got nan"),
+])
+def test_check_real_bounds_and_messages(kwargs, good, bad, message):
+    from hopslite._validation import check_real
+
+    assert check_real(good, "x", **kwargs) == float(good) and type(check_real(good, "x", **kwargs)) is float
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
+        check_real(bad, "x", **kwargs)
+
+
+@pytest.mark.parametrize("bad", [True, np.bool_(False), "1", None, [1.0], np.array([1.0, 2.0]), 1j])
+def test_check_real_type_errors_name_the_argument(bad):
+    from hopslite._validation import check_real
+
+    with pytest.raises(TypeError, match=r"^rho must be a number in \[0, 1\]; got "):
+        check_real(bad, "rho", low=0, high=1)
+    assert check_real(np.array(0.5), "rho", low=0, high=1) == 0.5  # a 0-d array is a number
+
+
+def test_check_int_bounds_and_check_seed_sequences():
+    from hopslite._validation import check_int, check_seed
+
+    assert check_int(0, "n", minimum=0) == 0 and check_int(np.int8(5), "n", maximum=5) == 5
+    with pytest.raises(ValueError, match="^n must be <= 5; got 6$"):
+        check_int(6, "n", maximum=5)
+    with pytest.raises(TypeError, match="^n must be an integer; got 1.0$"):
+        check_int(1.0, "n")
+    seq = np.random.SeedSequence(3)
+    assert check_seed(seq) is seq
+    with pytest.raises(TypeError, match="^seed must be a non-negative integer; got SeedSequence"):
+        check_seed(seq, allow_sequence=False)
+
+
+# -- the checked-array path ---------------------------------------------------------------
+def test_assume_checked_skips_the_value_scans_only_inside_the_block():
+    from hopslite._validation import assume_checked, check_matrix
+
+    bad = np.array([[np.nan, 1.0], [0.0, 0.0]])
+    with assume_checked():
+        out = check_matrix(bad, "x", nonzero_rows=True)
+        assert out.dtype == np.float32 and out.flags.c_contiguous
+        with pytest.raises(ValueError, match="must be 2-D"):  # shapes are still checked
+            check_matrix(np.ones(3), "x")
+        with pytest.raises(TypeError, match="must hold real numbers"):
+            check_matrix(np.array([["a"]]), "x")
+    with pytest.raises(ValueError, match="non-finite"):
+        check_matrix(bad, "x")
+    with pytest.raises(ValueError, match="all-zero rows"):
+        check_matrix(bad[1:], "x", nonzero_rows=True)
+
+
+def test_assume_checked_is_reset_after_an_error():
+    from hopslite._validation import assume_checked, check_matrix
+
+    with pytest.raises(RuntimeError):
+        with assume_checked():
+            raise RuntimeError
+    with pytest.raises(ValueError, match="non-finite"):
+        check_matrix([[np.inf]], "x")
+
+
+def test_assume_checked_still_rescales_extreme_rows():
+    from hopslite._validation import assume_checked, check_matrix
+
+    huge = np.full((1, 4), 1e30, dtype=np.float32)
+    with assume_checked():
+        scaled = check_matrix(huge, "x", scaled=True)
+    np.testing.assert_array_equal(scaled, check_matrix(huge, "x", scaled=True))
+    assert float(scaled.max()) < 1
+
+
+def test_the_maps_and_the_sweeps_reject_bad_input_after_using_the_checked_path():
+    from hopslite.experiments.reduction import best_single_reference, projection_sweep
+
+    rng = np.random.default_rng(0)
+    sets = rng.standard_normal((3, 20, 8)).astype(np.float32)
+    hops = hl.HOPS(sets)
+    hops.rank(sets[0])  # the checked path runs inside rank
+    single = hl.SingleReference(sets[1])
+    single.rank(sets[0])
+    for ref_map in (hops, single):
+        bad = sets[0].copy()
+        bad[3, 2] = np.nan
+        with pytest.raises(ValueError, match="^queries contains 1 non-finite values"):
+            ref_map.rank(bad)
+        bad[3] = 0
+        with pytest.raises(ValueError, match="^queries has 1 all-zero rows"):
+            ref_map.rank(bad)
+    descs = {c: x for c, x in zip("abc", sets)}
+    assert projection_sweep(descs, ["a"], dims=[4, 8], seeds=[0]).shape[0] == 4
+    for value, message in ((np.nan, "non-finite"), (0.0, "all-zero")):
+        bad = {**descs, "b": descs["b"].copy()}
+        bad["b"][5] = value
+        with pytest.raises(ValueError, match=message):
+            projection_sweep(bad, ["a"], dims=[4], seeds=[0])
+        with pytest.raises(ValueError, match=message):
+            best_single_reference(bad, "a")
+    with pytest.raises(ValueError, match="non-finite"):
+        hl.top_k([[np.nan, 1.0]], [[1.0, 0.0]])
+
+
+def test_a_projected_zero_row_is_named_not_ranked(monkeypatch):
+    from hopslite.experiments import reduction
+
+    def project_with_a_zero_row(x, g):
+        out = hl.project(x, g)
+        if x[0, 0] == descs["b"][0, 0]:
+            out[2] = 0  # as if place 2 of b fell into the null space of the projection
+        return out
+
+    descs = {c: np.random.default_rng(i).standard_normal((6, 8)).astype(np.float32) for i, c in enumerate("ab")}
+    monkeypatch.setattr(reduction, "project", project_with_a_zero_row)
+    with pytest.raises(ValueError, match=r"^'b' projected to 2 dimensions has 1 all-zero rows"):
+        reduction.projection_sweep(descs, ["a"], dims=[2, 8], seeds=[0], methods=["HOPS"])
+
+
+def test_check_reference_list_checks_like_check_reference_sets():
+    from hopslite._validation import check_reference_list
+
+    sets = [np.ones((3, 2)), np.ones((3, 2), dtype=np.float32)]
+    out = check_reference_list(sets)
+    assert [a.dtype for a in out] == [np.float32, np.float32] and out[1] is sets[1]
+    np.testing.assert_array_equal(np.stack(out), check_reference_sets(sets))
+    with pytest.raises(ValueError, match=r"reference_sets\[1\] has shape \(2, 2\); expected \(3, 2\)"):
+        check_reference_list([np.ones((3, 2)), np.ones((2, 2))])

@@ -194,3 +194,18 @@ def test_binding_removes_cross_map_interference(rng):
     ranked = SingleReference(stacked).rank(sig_a * keys[0], 1)[:, 0]
     assert (ranked == np.arange(40)).mean() == 1.0
     assert HOPS([stacked]).n_places == 40
+
+
+@pytest.mark.parametrize("dim, k", [(9, 3), (64, 1), (2560, 5)])
+def test_hamming_top_k_equals_the_counted_distances_with_ties_to_the_lower_index(dim, k):
+    rng = np.random.default_rng(dim)
+    refs = binarize(rng.standard_normal((40, dim)))
+    refs[7] = refs[3]  # equal rows: equal distances, the lower index first
+    queries = binarize(rng.standard_normal((25, dim)))
+    queries[0] = refs[7]
+    dist = hamming_distance(queries, refs)
+    order = np.lexsort((np.broadcast_to(np.arange(40), dist.shape), dist), axis=1)[:, :k]
+    idx, d = hamming_top_k(queries, refs, k, block_bytes=64)  # several blocks
+    np.testing.assert_array_equal(idx, order)
+    np.testing.assert_array_equal(d, np.take_along_axis(dist, order, axis=1))
+    assert d.dtype == np.int32 and idx[0, 0] == 3 and d[0, 0] == 0
