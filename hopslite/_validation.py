@@ -513,6 +513,32 @@ def check_condition_sets(descriptors, name: str = "descriptors") -> dict[str, np
     return out
 
 
+def check_condition_names(names, known, name: str) -> list[str]:
+    """Return ``names`` (one name or a sequence) as a list of distinct conditions of ``known``.
+
+    Raises a ValueError naming the argument ``name`` when the list is empty, names a
+    condition not in ``known`` or lists one twice.
+
+    Examples
+    --------
+    >>> check_condition_names("dusk", ["sunny", "dusk"], "queries")
+    ['dusk']
+    >>> check_condition_names(["fog"], ["sunny", "dusk"], "queries")
+    Traceback (most recent call last):
+    ...
+    ValueError: queries must name conditions of ['sunny', 'dusk']; got unknown condition(s) ['fog']
+    """
+    names = [names] if isinstance(names, str) else list(names)
+    if not names:
+        raise ValueError(f"{name} is empty; give at least one condition of {list(known)}")
+    unknown = [c for c in names if c not in known]
+    if unknown:
+        raise ValueError(f"{name} must name conditions of {list(known)}; got unknown condition(s) {unknown}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"{name} lists a condition twice: {names}")
+    return names
+
+
 def check_tolerance(tolerance) -> int:
     """Return a frame tolerance as a non-negative int, or raise naming ``tolerance``."""
     tolerance = _as_int_scalar(tolerance)

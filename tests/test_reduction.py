@@ -19,7 +19,7 @@ def test_best_single_hand_computed():
     desc = {"q": q, "bad": np.roll(q, 1, axis=0), "good": q + 0.01}
     assert best_single_reference(desc, "q") == ("good", 1.0)
     assert best_single_reference(desc, "q", tolerance=1)[1] == 1.0
-    with pytest.raises(ValueError, match="queries must name conditions"):
+    with pytest.raises(ValueError, match="query must name conditions"):
         best_single_reference(desc, "nope")
 
 

@@ -24,7 +24,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .._optional import optional_import
-from .._validation import assume_checked, check_condition_sets, check_matrix, check_positive_int
+from .._validation import assume_checked, check_condition_names, check_condition_sets, check_matrix, check_positive_int
 from ..hdc import gaussian_projection, project
 from ..maps import BEST_SINGLE, HOPS, METHOD_LABELS, SingleReference
 from ..metrics import recall_at_n
@@ -95,14 +95,6 @@ def pca_project(descriptors, mean, components) -> np.ndarray:
     return (x - mean) @ components.T
 
 
-def _check_queries(queries, known) -> list[str]:
-    queries = [queries] if isinstance(queries, str) else list(known if queries is None else queries)
-    unknown = [q for q in queries if q not in known]
-    if unknown or not queries:
-        raise ValueError(f"queries must name conditions of {list(known)}; got {queries}")
-    return queries
-
-
 def _recall(ref_map, queries: np.ndarray, n: int, tolerance: int) -> float:
     """Recall@n of a map on queries checked by the caller (finite, nonzero rows)."""
     with assume_checked():
@@ -148,7 +140,7 @@ def best_single_reference(descriptors, query: str, *, tolerance: int = 0, n: int
     ``descriptors`` order) and its Recall@n as a fraction.
     """
     sets = check_condition_sets(descriptors)
-    (query,) = _check_queries(query, sets)
+    (query,) = check_condition_names(query, sets, "query")
     n = check_positive_int(n, "n")
     with assume_checked():  # every set passed check_condition_sets
         singles = {c: SingleReference(x) for c, x in sets.items() if c != query}
@@ -205,7 +197,7 @@ def projection_sweep(
     """
     pd = optional_import("pandas")
     sets = check_condition_sets(descriptors)
-    queries = _check_queries(queries, sets)
+    queries = check_condition_names(list(sets) if queries is None else queries, sets, "queries")
     n = check_positive_int(n, "n")
     full = next(iter(sets.values())).shape[1]
     dims = [check_positive_int(o, "dims") for o in dims]

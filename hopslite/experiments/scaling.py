@@ -63,7 +63,6 @@ def _check_methods(methods) -> list[str]:
     return methods
 
 
-
 def noise_scales(n_sets: int, noise_spread: float) -> np.ndarray:
     """Relative noise scales w_k of K reference sets (sigma_k = sigma_noise * w_k).
 

@@ -39,7 +39,8 @@ from typing import Iterable, Mapping, Sequence
 import numpy as np
 
 from .._optional import optional_import
-from .._validation import check_condition_sets, check_nonzero_norms, check_positive_int, check_tolerance
+from .._validation import (check_condition_names, check_condition_sets, check_nonzero_norms, check_positive_int,
+                           check_tolerance)
 from ..maps import HOPS, METHODS, method_key, method_label
 from ..metrics import recall_at_n
 from ..similarity import DEFAULT_BLOCK_BYTES, block_rows, iter_blocks, select_top_k
@@ -56,20 +57,6 @@ ORACLE_ROW = "oracle (any single)"
 
 
 # -- input checks ---------------------------------------------------------------------
-def _check_conditions(names, known: Sequence[str], what: str) -> list[str]:
-    if isinstance(names, str):
-        names = [names]
-    names = list(names)
-    if not names:
-        raise ValueError(f"{what} is empty; give at least one condition of {list(known)}")
-    unknown = [c for c in names if c not in known]
-    if unknown:
-        raise ValueError(f"{what} names unknown condition(s) {unknown}; known: {list(known)}")
-    if len(set(names)) != len(names):
-        raise ValueError(f"{what} lists a condition twice: {names}")
-    return names
-
-
 def _parse_methods(methods) -> list[str]:
     if isinstance(methods, str):
         methods = [methods]
@@ -217,8 +204,8 @@ def multi_reference_table(
     n_places = next(iter(descs.values())).shape[0]
     n = check_positive_int(n, "n", maximum=n_places)
     methods = _parse_methods(methods)
-    query_conds = conds if queries is None else _check_conditions(queries, conds, "queries")
-    ref_conds = conds if references is None else _check_conditions(references, conds, "references")
+    query_conds = conds if queries is None else check_condition_names(queries, conds, "queries")
+    ref_conds = conds if references is None else check_condition_names(references, conds, "references")
     multi = [m for m in methods if m != "single"]
     labels = {m: method_label(m) for m in multi}
     clash = set(conds).intersection(labels.values()) if "single" in methods else set()
@@ -331,7 +318,7 @@ class MultiReferenceTable:
             raise ValueError(f"the table has no row(s) {missing}; its multi-reference rows are {self.multi_rows}")
         columns = list(self.recall.columns)
         if queries is not None:
-            columns = _check_conditions(queries, columns, "queries")
+            columns = check_condition_names(queries, columns, "queries")
         rows = self.single_rows + wanted
         hits = {r: {q: v for q, v in self.hits[r].items() if q in columns} for r in rows if r in self.hits}
         return MultiReferenceTable(self.recall.loc[rows, columns].copy(), single_rows=self.single_rows,
@@ -609,7 +596,7 @@ def fusion_progression(
     if order is None:
         order = [c for c in conds if c != query]
     else:
-        order = _check_conditions(order, conds, "order")
+        order = check_condition_names(order, conds, "order")
         if query in order:
             raise ValueError(f"order must not contain the query condition {query!r}; got {order}")
 
@@ -693,7 +680,7 @@ def from_stored(dataset, method: str, *, root=None, **kwargs) -> MultiReferenceT
     needed = set()
     for key in ("queries", "references"):
         value = kwargs.get(key)
-        needed.update(conds if value is None else _check_conditions(value, conds, key))
+        needed.update(conds if value is None else check_condition_names(value, conds, key))
     descs = _stored_descriptors(dataset, method, [c for c in conds if c in needed])
     kwargs.setdefault("tolerance", dataset.tolerance)
     return multi_reference_table(descs, **kwargs)
