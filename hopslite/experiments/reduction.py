@@ -208,7 +208,8 @@ def projection_sweep(
     if not set(methods) <= {BEST_SINGLE, _HOPS} or len(set(methods)) != len(methods):
         raise ValueError(f"methods must be distinct names from ['best single', 'HOPS']; got {methods}")
     need_best = BEST_SINGLE in methods
-    best = {q: best_single_reference(sets, q, tolerance=tolerance, n=n)[0] for q in queries} if need_best else {}
+    chosen = {q: best_single_reference(sets, q, tolerance=tolerance, n=n) for q in queries} if need_best else {}
+    best = {q: reference for q, (reference, _) in chosen.items()}
 
     # gaussian_projection(D, o, seed) is the first o rows of gaussian_projection(D, O, seed)
     # for O >= o (the generator fills the matrix row by row), so one projection per seed to
@@ -240,6 +241,8 @@ def projection_sweep(
                     if o == full and seed != seeds[0]:  # no projection: every seed gives the same recall
                         recall = next(r["recall"] for r in rows if r["dim"] == o and r["query"] == q
                                       and r["method"] == method)
+                    elif o == full and method == BEST_SINGLE:  # measured when it was chosen
+                        recall = chosen[q][1]
                     else:
                         recall = _recall(ref_map, projected[q], n, tolerance)
                     rows.append({
@@ -363,6 +366,7 @@ def refined_sweep(
     coarse = projection_sweep(descriptors, queries, dims, seeds, tolerance=tolerance, n=n, dataset=dataset)
     parts = [coarse.assign(refined=False)]
     found = smallest_matching_dim(coarse)
+    fines: dict[str, tuple[int, ...]] = {}
     for (_, q), r in found.iterrows():
         hi = r["smallest_dim"]
         if np.isnan(hi):
@@ -370,11 +374,17 @@ def refined_sweep(
         below = [o for o in coarse["dim"].unique() if o < hi]
         lo = max(below) if below else hi / 2
         fine = dims_between(lo, hi, per_octave) + ([] if below or hi < 2 else [int(round(lo))])
-        fine = sorted(set(fine))
         if fine:
-            part = projection_sweep(descriptors, [q], fine, seeds, tolerance=tolerance, n=n,
-                                    methods=[_HOPS], dataset=dataset)
-            parts.append(part.assign(refined=True))
+            fines[q] = tuple(sorted(set(fine)))
+    # queries refined at the same dimensions share one sweep (each condition projected once
+    # per seed); a query's rows are those its own sweep would give, in the same order
+    refined = {}
+    for fine in dict.fromkeys(fines.values()):
+        group = [q for q in fines if fines[q] == fine]
+        part = projection_sweep(descriptors, group, list(fine), seeds, tolerance=tolerance, n=n,
+                                methods=[_HOPS], dataset=dataset)
+        refined.update({q: part[part["query"] == q] for q in group})
+    parts += [refined[q].assign(refined=True) for q in fines]
     return pd.concat(parts, ignore_index=True)
 
 
