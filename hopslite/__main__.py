@@ -83,6 +83,13 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _build_parser() -> argparse.ArgumentParser:
+    from .experiments.tables import DEFAULT_METHODS
+    from .maps import METHODS
+
+    def dashed(keys) -> str:
+        return " ".join(k.replace(" ", "-") for k in keys)
+
+    table_rows = ["single"] + [k for k, m in METHODS.items() if m.multi_reference]
     parser = _Parser(prog="python -m hopslite", description="hopslite command line tools")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     table = sub.add_parser(
@@ -109,8 +116,7 @@ def _build_parser() -> argparse.ArgumentParser:
     table.add_argument("--tolerance", type=int, default=None,
                        help="frames of slack (default: the dataset's; 0 for --npy)")
     table.add_argument("--methods", nargs="+", metavar="M", default=None,
-                       help="rows: single, dmat-mean, dmat-min, dmat-max, dmat-median, pooling, hops "
-                            "(default: single dmat-mean pooling hops)")
+                       help=f"rows: {dashed(table_rows)} (default: {dashed(DEFAULT_METHODS)})")
     table.add_argument("--queries", nargs="+", metavar="C", help="query conditions (default all)")
     table.add_argument("--references", nargs="+", metavar="C", help="reference conditions (default all)")
     table.add_argument("--decimals", type=_decimals, default=1, help="digits after the point, 0-15 (default 1)")

@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._validation import (
+    assume_checked,
     check_matrix,
     check_nonzero_norms,
     check_positive_int,
@@ -33,11 +34,14 @@ from ._validation import (
     zero_rows,
 )
 from .hdc import PlaceSignatures
+from .methods import (BEST_SINGLE, METHOD_LABELS, METHODS, SHARED_SCORE_ARGUMENTS, Method, method_key,
+                      method_label, register_method, unregister_method)
 from .similarity import DEFAULT_BLOCK_BYTES, blocked_top_k, inverse_norms, top_k
 
 __all__ = ["ReferenceMap", "SingleReference", "HOPS", "Pooling", "DistanceMatrixAggregation",
-           "REDUCTIONS", "reduce_distances", "METHOD_LABELS", "BEST_SINGLE", "method_key",
-           "method_label", "build_map", "vectors_per_place", "memory_bytes"]
+           "REDUCTIONS", "reduce_distances", "Method", "METHODS", "METHOD_LABELS", "SHARED_SCORE_ARGUMENTS",
+           "register_method", "unregister_method", "BEST_SINGLE", "method_key", "method_label", "build_map",
+           "vectors_per_place", "memory_bytes"]
 
 
 def _check_nonzero(x: np.ndarray, name: str) -> None:
@@ -157,7 +161,8 @@ class SingleReference(ReferenceMap):
         return self._references
 
     def _rank(self, q: np.ndarray, k: int) -> np.ndarray:
-        return top_k(q, self._references, k)[0]
+        with assume_checked():  # q and the references passed check_matrix (rank, __init__)
+            return top_k(q, self._references, k)[0]
 
 
 class HOPS(SingleReference):
@@ -473,64 +478,17 @@ class DistanceMatrixAggregation(ReferenceMap):
         return super().__repr__()[:-1] + f", reduce={self.reduce!r})"
 
 
-# -- the one registry of method names -------------------------------------------------
-#: Every method's key (what functions accept) and label (what tables and figures
-#: print), in the paper's order. ``"single"`` is one reference set; the table rows
-#: of single sets carry their condition names instead.
-METHOD_LABELS = {
-    "single": "single",
-    "dmat mean": "dMat mean",
-    "dmat min": "dMat min",
-    "dmat max": "dMat max",
-    "dmat median": "dMat median",
-    "pooling": "Pooling",
-    "hops": "HOPS",
-}
-
-#: Label of the best single reference set per query (chosen with the query's ground
-#: truth: an upper bound for choosing one set, as in the paper's tables).
-BEST_SINGLE = "best single"
-
-_MAP_CLASSES = {"single": SingleReference, "pooling": Pooling, "hops": HOPS,
-                **{f"dmat {r}": DistanceMatrixAggregation for r in REDUCTIONS}}
-
-
-def method_key(name: str) -> str:
-    """The registry key of a method name: case, ``-`` and ``_`` ignored, ``"dmat"`` = ``"dmat mean"``.
-
-    Parameters
-    ----------
-    name : str
-        A key or a label of :data:`METHOD_LABELS` (``"HOPS"``, ``"dMat-mean"``, ...).
-
-    Returns
-    -------
-    str, a key of :data:`METHOD_LABELS`.
-
-    Examples
-    --------
-    >>> method_key("dMat-mean"), method_key("HOPS"), method_key("dmat")
-    ('dmat mean', 'hops', 'dmat mean')
-    """
-    if not isinstance(name, str):
-        raise TypeError(f"a method name must be a string; got {name!r}")
-    key = " ".join(name.lower().replace("-", " ").replace("_", " ").split())
-    if key == "dmat":
-        key = "dmat mean"
-    if key not in METHOD_LABELS:
-        raise ValueError(f"unknown method {name!r}; choose from {list(METHOD_LABELS)}")
-    return key
-
-
-def method_label(name: str) -> str:
-    """The printed label of a method (``"hops"`` -> ``"HOPS"``, ``"dmat min"`` -> ``"dMat min"``).
-
-    Examples
-    --------
-    >>> method_label("dmat min"), method_label("pooling")
-    ('dMat min', 'Pooling')
-    """
-    return METHOD_LABELS[method_key(name)]
+# -- the built-in methods of the registry (hopslite.methods) ------------------------
+# The book's colours: the paper's HOPS blue, and for the other methods the
+# colour-blind-safe palette of Okabe and Ito (hopslite.report.plotting).
+register_method("single", "single", SingleReference, color="#999999")  # grey
+for _reduce, _color in zip(REDUCTIONS, ["#009e73", "#cc79a7", "#56b4e9", "#a08000"]):
+    # bluish green, reddish purple, sky blue, dark yellow
+    register_method(f"dmat {_reduce}", f"dMat {_reduce}", DistanceMatrixAggregation, color=_color,
+                    options={"reduce": _reduce})
+register_method("pooling", "Pooling", Pooling, color="#e69f00")  # orange
+register_method("hops", "HOPS", HOPS, color="#1f77b4")  # RGB(31, 119, 180), matplotlib's tab:blue
+del _reduce, _color
 
 
 def build_map(method: str, reference_sets) -> ReferenceMap:
@@ -553,12 +511,7 @@ def build_map(method: str, reference_sets) -> ReferenceMap:
     >>> build_map("dmat median", sets)
     DistanceMatrixAggregation(n_places=10, dim=4, n_stored_vectors=30, reduce='median')
     """
-    key = method_key(method)
-    if key == "single":
-        return SingleReference(check_reference_sets(reference_sets)[0])
-    if key.startswith("dmat "):
-        return DistanceMatrixAggregation(reference_sets, key[5:])
-    return _MAP_CLASSES[key](reference_sets)
+    return METHODS[method_key(method)].build(reference_sets)
 
 
 def vectors_per_place(method: str, n_sets) -> np.ndarray:
@@ -571,7 +524,7 @@ def vectors_per_place(method: str, n_sets) -> np.ndarray:
     >>> vectors_per_place("hops", 10), vectors_per_place("pooling", 10)
     (array(1.), array(10.))
     """
-    cls = _MAP_CLASSES[method_key(method)]
+    cls = METHODS[method_key(method)].cls
     k = np.asarray(n_sets, dtype=np.float64)
     if np.any(k < 1):
         raise ValueError(f"n_sets must be >= 1; got {k}")
