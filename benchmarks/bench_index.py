@@ -30,7 +30,9 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 
 def main(argv=None) -> dict:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--places", type=int, default=1_000_000)
     p.add_argument("--sets", type=int, default=4)
     p.add_argument("--dim", type=int, default=128)
@@ -38,26 +40,44 @@ def main(argv=None) -> dict:
     p.add_argument("--queries", type=int, default=1000)
     p.add_argument("--threads", type=int, default=1, help="faiss (OpenMP) threads")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", type=Path, default=None,
-                   help="JSON to write (default benchmarks/results/index_<places>.json)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="JSON to write (default benchmarks/results/index_<places>.json)",
+    )
     args = p.parse_args(argv)
 
     import faiss
 
     faiss.omp_set_num_threads(args.threads)
     start = time.perf_counter()
-    records = model_comparison(args.places, n_sets=args.sets, dim=args.dim, sigma_noise=args.sigma_noise,
-                               n_queries=args.queries, seed=args.seed, cache=False)
+    records = model_comparison(
+        args.places,
+        n_sets=args.sets,
+        dim=args.dim,
+        sigma_noise=args.sigma_noise,
+        n_queries=args.queries,
+        seed=args.seed,
+        cache=False,
+    )
     wall = time.perf_counter() - start
     result = {
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "machine": f"{platform.machine()}, {os.cpu_count()} logical CPUs, {platform.system()}, "
-                   f"Python {platform.python_version()}, faiss {faiss.__version__}",
-        "command": "python benchmarks/bench_index.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+        f"Python {platform.python_version()}, faiss {faiss.__version__}",
+        "command": "python benchmarks/bench_index.py "
+        + " ".join(argv if argv is not None else sys.argv[1:]),
         "threads": args.threads,
         "wall_seconds": wall,
-        "model": {"n_places": args.places, "n_sets": args.sets, "dim": args.dim,
-                  "sigma_noise": args.sigma_noise, "n_queries": args.queries, "seed": args.seed},
+        "model": {
+            "n_places": args.places,
+            "n_sets": args.sets,
+            "dim": args.dim,
+            "sigma_noise": args.sigma_noise,
+            "n_queries": args.queries,
+            "seed": args.seed,
+        },
         "settings": [list(s) for s in INDEX_SETTINGS],
         "methods": list(METHODS),
         "records": records,
@@ -66,13 +86,19 @@ def main(argv=None) -> dict:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1) + "\n")
     width = max(len(r["index"]) for r in records)
-    print(f"M = {args.places:,} places, K = {args.sets}, D = {args.dim}, {args.queries} queries, "
-          f"{args.threads} thread(s); {wall:.0f} s in all")
-    print(f"{'method':8s} {'index':{width}s} {'R@1 %':>6s} {'B/place':>8s} {'memory/exact':>12s} "
-          f"{'time/exact':>10s}")
+    print(
+        f"M = {args.places:,} places, K = {args.sets}, D = {args.dim}, {args.queries} queries, "
+        f"{args.threads} thread(s); {wall:.0f} s in all"
+    )
+    print(
+        f"{'method':8s} {'index':{width}s} {'R@1 %':>6s} {'B/place':>8s} {'memory/exact':>12s} "
+        f"{'time/exact':>10s}"
+    )
     for r in records:
-        print(f"{r['method']:8s} {r['index']:{width}s} {100 * r['recall']:6.1f} {r['bytes_per_place']:8.0f} "
-              f"{r['memory_ratio']:12.3f} {r['time_ratio']:10.2f}")
+        print(
+            f"{r['method']:8s} {r['index']:{width}s} {100 * r['recall']:6.1f} {r['bytes_per_place']:8.0f} "
+            f"{r['memory_ratio']:12.3f} {r['time_ratio']:10.2f}"
+        )
     print(f"written to {out}")
     return result
 

@@ -30,7 +30,6 @@ import hopslite as hl
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _results  # noqa: E402
 
-
 #: Every method of the multi-reference table.
 METHODS = ["single", "dmat mean", "dmat min", "dmat max", "dmat median", "pooling", "hops"]
 
@@ -53,7 +52,10 @@ def bench_cache(n_images: int) -> dict[str, float]:
 def bench_table(n_places: int, n_conditions: int) -> dict[str, float]:
     rng = np.random.default_rng(0)
     base = rng.standard_normal((n_places, 128), dtype=np.float32)
-    descs = {f"c{k}": base + rng.standard_normal((n_places, 128), dtype=np.float32) for k in range(n_conditions)}
+    descs = {
+        f"c{k}": base + rng.standard_normal((n_places, 128), dtype=np.float32)
+        for k in range(n_conditions)
+    }
 
     def bare():
         for a in descs.values():
@@ -63,7 +65,9 @@ def bench_table(n_places: int, n_conditions: int) -> dict[str, float]:
 
     return {
         "bare similarity matrices": _seconds(bare),
-        "multi_reference_table": _seconds(lambda: hl.multi_reference_table(descs, methods=METHODS)),
+        "multi_reference_table": _seconds(
+            lambda: hl.multi_reference_table(descs, methods=METHODS)
+        ),
     }
 
 
@@ -105,19 +109,34 @@ def main(argv=None) -> dict:
     for name, ratio in ratios.items():
         print(f"{name}: {ratio:.3f}")
     _results.write(
-        args.json, benchmark="bench_timings", title="Timings the tests do not assert, as ratios",
-        script="bench_timings.py", argv=argv,
+        args.json,
+        benchmark="bench_timings",
+        title="Timings the tests do not assert, as ratios",
+        script="bench_timings.py",
+        argv=argv,
         description="Each ratio is against a baseline measured in the same process on the same "
-                    "data: a descriptor-cache hit against the miss that filled it (PatchNorm), the "
-                    "multi-reference table against the bare similarity matrices it needs, and "
-                    "reading nordland-mini through the loader against reading its bytes.",
-        settings={"images (cache)": args.images, "places (table)": args.places,
-                  "conditions (table)": args.conditions,
-                  "image loading": "nordland-mini" if images else "skipped (no nordland-mini)"},
-        tables=[{"caption": "Seconds", "columns": ["measurement", "s"],
-                 "rows": [[name, round(s, 4)] for name, s in times.items()]},
-                {"caption": "Ratios", "columns": ["ratio", "value"],
-                 "rows": [[name, round(r, 4)] for name, r in ratios.items()]}])
+        "data: a descriptor-cache hit against the miss that filled it (PatchNorm), the "
+        "multi-reference table against the bare similarity matrices it needs, and "
+        "reading nordland-mini through the loader against reading its bytes.",
+        settings={
+            "images (cache)": args.images,
+            "places (table)": args.places,
+            "conditions (table)": args.conditions,
+            "image loading": "nordland-mini" if images else "skipped (no nordland-mini)",
+        },
+        tables=[
+            {
+                "caption": "Seconds",
+                "columns": ["measurement", "s"],
+                "rows": [[name, round(s, 4)] for name, s in times.items()],
+            },
+            {
+                "caption": "Ratios",
+                "columns": ["ratio", "value"],
+                "rows": [[name, round(r, 4)] for name, r in ratios.items()],
+            },
+        ],
+    )
     return {"times": times, "ratios": ratios}
 
 

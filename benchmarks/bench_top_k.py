@@ -56,7 +56,9 @@ def timed(fn, repeats: int):
 
 
 def main(argv=None) -> dict:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--queries", type=int, default=20_000)
     p.add_argument("--refs", type=int, default=20_000)
     p.add_argument("--dim", type=int, default=4096)
@@ -65,8 +67,11 @@ def main(argv=None) -> dict:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--skip-baseline", action="store_true", help="skip the full-matrix argsort")
     p.add_argument("--skip-faiss", action="store_true", help="skip faiss even when installed")
-    p.add_argument("--quick", action="store_true",
-                   help=f"Q = {QUICK['queries']:,}, M = {QUICK['refs']:,} (overrides --queries and --refs)")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"Q = {QUICK['queries']:,}, M = {QUICK['refs']:,} (overrides --queries and --refs)",
+    )
     _results.add_json_argument(p)
     args = p.parse_args(argv)
     if args.quick:
@@ -84,21 +89,26 @@ def main(argv=None) -> dict:
 
     def bare():
         for start in range(0, args.queries, rows):
-            queries[start:start + rows] @ refs_t
+            queries[start : start + rows] @ refs_t
         return None
 
     times, peaks = {}, {}
     times["bare products"], _, peaks["bare products"] = timed(bare, args.repeats)
-    times["top_k"], (idx, _), peaks["top_k"] = timed(lambda: hl.top_k(queries, refs, args.k), args.repeats)
+    times["top_k"], (idx, _), peaks["top_k"] = timed(
+        lambda: hl.top_k(queries, refs, args.k), args.repeats
+    )
 
     if not args.skip_baseline:
+
         def full_argsort():
             qn = queries / np.linalg.norm(queries, axis=1, keepdims=True)
             rn = refs / np.linalg.norm(refs, axis=1, keepdims=True)
             dist = 1 - rn @ qn.T  # (M, Q), as in the authors' evaluation
             return np.argsort(dist, axis=0)[: args.k].T
 
-        times["full-matrix argsort"], base_idx, peaks["full-matrix argsort"] = timed(full_argsort, args.repeats)
+        times["full-matrix argsort"], base_idx, peaks["full-matrix argsort"] = timed(
+            full_argsort, args.repeats
+        )
         agree = float((base_idx[:, 0] == idx[:, 0]).mean())
         print(f"top-1 agreement between top_k and the full argsort: {agree:.4%}")
 
@@ -110,6 +120,7 @@ def main(argv=None) -> dict:
         faiss = None
         print("faiss-cpu not installed: pip install faiss-cpu to compare with IndexFlatIP")
     if faiss is not None:
+
         def faiss_search():
             qn = queries / np.linalg.norm(queries, axis=1, keepdims=True)
             rn = refs / np.linalg.norm(refs, axis=1, keepdims=True)
@@ -117,7 +128,9 @@ def main(argv=None) -> dict:
             index.add(rn)
             return index.search(qn, args.k)[1]
 
-        times["faiss IndexFlatIP"], _, peaks["faiss IndexFlatIP"] = timed(faiss_search, args.repeats)
+        times["faiss IndexFlatIP"], _, peaks["faiss IndexFlatIP"] = timed(
+            faiss_search, args.repeats
+        )
 
     print(f"\n{'method':<24}{'time (s)':>10}{'extra peak (MiB)':>18}")
     for name, t in times.items():
@@ -128,27 +141,49 @@ def main(argv=None) -> dict:
         ratios["full-matrix argsort / top_k"] = times["full-matrix argsort"] / times["top_k"]
     if "faiss IndexFlatIP" in times:
         ratios["top_k / faiss IndexFlatIP"] = times["top_k"] / times["faiss IndexFlatIP"]
-    goals = {"top_k / bare products": "<= 1.1", "full-matrix argsort / top_k": ">= 4",
-             "top_k / faiss IndexFlatIP": "<= 1.1"}
+    goals = {
+        "top_k / bare products": "<= 1.1",
+        "full-matrix argsort / top_k": ">= 4",
+        "top_k / faiss IndexFlatIP": "<= 1.1",
+    }
     print()
     for name, value in ratios.items():
         print(f"{name:<32}{value:>8.2f}   goal {goals[name]}")
     print(f"{'top_k extra peak memory (MiB)':<32}{peaks['top_k'] / 2**20:>8.0f}   goal < 1024")
     _results.write(
-        args.json, benchmark="bench_top_k", title="hopslite.top_k against the alternatives",
-        script="bench_top_k.py", argv=argv,
+        args.json,
+        benchmark="bench_top_k",
+        title="hopslite.top_k against the alternatives",
+        script="bench_top_k.py",
+        argv=argv,
         description="Exact top-k search on random float32 descriptors, in one process on the "
-                    "same data: the bare matrix products top_k needs (the BLAS limit), top_k "
-                    "itself, the full distance matrix and argsort of the paper authors' "
-                    "evaluation, and faiss IndexFlatIP when faiss-cpu is installed. Extra peak "
-                    "memory is traced with tracemalloc (faiss's own buffers are not traced).",
-        settings={"queries Q": args.queries, "references M": args.refs, "dimensions D": args.dim,
-                  "k": args.k, "best of": args.repeats, "size": "quick" if args.quick else "as given"},
-        tables=[{"caption": "Seconds and extra peak memory",
-                 "columns": ["method", "s", "extra peak (MiB)"],
-                 "rows": [[name, round(t, 3), round(peaks[name] / 2**20, 1)] for name, t in times.items()]},
-                {"caption": "Ratios", "columns": ["ratio", "value", "goal"],
-                 "rows": [[name, round(value, 3), goals[name]] for name, value in ratios.items()]}])
+        "same data: the bare matrix products top_k needs (the BLAS limit), top_k "
+        "itself, the full distance matrix and argsort of the paper authors' "
+        "evaluation, and faiss IndexFlatIP when faiss-cpu is installed. Extra peak "
+        "memory is traced with tracemalloc (faiss's own buffers are not traced).",
+        settings={
+            "queries Q": args.queries,
+            "references M": args.refs,
+            "dimensions D": args.dim,
+            "k": args.k,
+            "best of": args.repeats,
+            "size": "quick" if args.quick else "as given",
+        },
+        tables=[
+            {
+                "caption": "Seconds and extra peak memory",
+                "columns": ["method", "s", "extra peak (MiB)"],
+                "rows": [
+                    [name, round(t, 3), round(peaks[name] / 2**20, 1)] for name, t in times.items()
+                ],
+            },
+            {
+                "caption": "Ratios",
+                "columns": ["ratio", "value", "goal"],
+                "rows": [[name, round(value, 3), goals[name]] for name, value in ratios.items()],
+            },
+        ],
+    )
     return {"times": times, "peaks": peaks, "ratios": ratios}
 
 

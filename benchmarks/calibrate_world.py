@@ -77,8 +77,10 @@ def get_describer(kind: str):
             if kind == "default":
                 raise
             print(f"[hopslite.data.features unavailable ({exc!r}); using the patchnorm stand-in]")
-    return ("patch-normalised 32x24 greyscale stand-in",
-            lambda ds, conditions: {c: patchnorm_standin(ds.images(c)) for c in conditions})
+    return (
+        "patch-normalised 32x24 greyscale stand-in",
+        lambda ds, conditions: {c: patchnorm_standin(ds.images(c)) for c in conditions},
+    )
 
 
 def recall_at_1(ref: np.ndarray, qry: np.ndarray, tolerance: int) -> float:
@@ -89,14 +91,29 @@ def recall_at_1(ref: np.ndarray, qry: np.ndarray, tolerance: int) -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--places", type=int, default=None,
-                    help="places per route (default: urban 1000, railway 1000, forest 385)")
-    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 0],
-                    help="world seeds (default: 1, the calibration seed, then 0, the book's)")
+    ap.add_argument(
+        "--places",
+        type=int,
+        default=None,
+        help="places per route (default: urban 1000, railway 1000, forest 385)",
+    )
+    ap.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        default=[1, 0],
+        help="world seeds (default: 1, the calibration seed, then 0, the book's)",
+    )
     ap.add_argument("--presets", nargs="+", default=list(PRESETS))
-    ap.add_argument("--conditions", nargs="+", default=None,
-                    help="only these conditions (a quick look at a few pairs)")
-    ap.add_argument("--descriptor", default="auto", choices=["auto", "default", "patchnorm-standin"])
+    ap.add_argument(
+        "--conditions",
+        nargs="+",
+        default=None,
+        help="only these conditions (a quick look at a few pairs)",
+    )
+    ap.add_argument(
+        "--descriptor", default="auto", choices=["auto", "default", "patchnorm-standin"]
+    )
     args = ap.parse_args(argv)
     name, describe = get_describer(args.descriptor)
     print(f"descriptor: {name}")
@@ -107,14 +124,18 @@ def main(argv=None) -> int:
     print("\nRMSE against the paper's NetVLAD (points of Recall@1; cells)")
     for (preset, seed), (rmse, cells) in summary.items():
         print(f"  {preset:<8} seed {seed}: {rmse:5.1f} ({cells} cells)")
-    if len(args.seeds) > 1:  # what the same settings give on another seed: the floor of a held-out fit
-        print(f"RMSE between seeds {args.seeds[0]} and {args.seeds[1]}, same cells (seed-to-seed spread)")
+    if (
+        len(args.seeds) > 1
+    ):  # what the same settings give on another seed: the floor of a held-out fit
+        print(
+            f"RMSE between seeds {args.seeds[0]} and {args.seeds[1]}, same cells (seed-to-seed spread)"
+        )
         for preset in args.presets:
             a, b = measured[preset, args.seeds[0]], measured[preset, args.seeds[1]]
             cells = paper_cells(preset, a)
             if cells:
                 diff = np.array([a[k] - b[k] for k in cells])
-                print(f"  {preset:<8} {np.sqrt(np.mean(diff ** 2)):5.1f} ({len(cells)} cells)")
+                print(f"  {preset:<8} {np.sqrt(np.mean(diff**2)):5.1f} ({len(cells)} cells)")
     return 0
 
 
@@ -124,8 +145,11 @@ def paper_cells(preset: str, measured: dict) -> list:
     if dataset is None:
         return []
     refs, queries, table = paper.single_reference_matrix(dataset, PAPER_DESCRIPTOR)
-    return [(r, q) for r, q in measured if r in refs and q in queries
-            and not np.isnan(table[refs.index(r), queries.index(q)])]
+    return [
+        (r, q)
+        for r, q in measured
+        if r in refs and q in queries and not np.isnan(table[refs.index(r), queries.index(q)])
+    ]
 
 
 def report(preset: str, seed: int, args, describe) -> tuple[tuple[float, int], dict]:
@@ -139,8 +163,10 @@ def report(preset: str, seed: int, args, describe) -> tuple[tuple[float, int], d
     conds = tuple(c for c in ds.conditions if args.conditions is None or c in args.conditions)
     desc = {c: np.asarray(d, np.float32) for c, d in describe(ds, conds).items()}
     t2 = time.time()
-    print(f"\n{preset}, seed {seed}: {ds.n_places} places, tolerance {ds.tolerance}, "
-          f"render/load {t1 - t0:.1f} s, describe {t2 - t1:.1f} s ({desc[conds[0]].shape[1]} dims)")
+    print(
+        f"\n{preset}, seed {seed}: {ds.n_places} places, tolerance {ds.tolerance}, "
+        f"render/load {t1 - t0:.1f} s, describe {t2 - t1:.1f} s ({desc[conds[0]].shape[1]} dims)"
+    )
     print("Recall@1 (%)  rows: reference, columns: query")
     width = max(len(c) for c in conds) + 1
     print(" " * width + "".join(f"{c:>{width}}" for c in conds))
@@ -149,12 +175,21 @@ def report(preset: str, seed: int, args, describe) -> tuple[tuple[float, int], d
         for j, qc in enumerate(conds):
             if i != j:
                 matrix[i, j] = 100 * recall_at_1(desc[rc], desc[qc], ds.tolerance)
-        print(f"{rc:<{width}}" + "".join(
-            f"{'-':>{width}}" if i == j else f"{matrix[i, j]:>{width}.1f}" for j in range(len(conds))))
+        print(
+            f"{rc:<{width}}"
+            + "".join(
+                f"{'-':>{width}}" if i == j else f"{matrix[i, j]:>{width}.1f}"
+                for j in range(len(conds))
+            )
+        )
     best = np.nanmax(matrix, axis=0)
     print(f"{'best ref':<{width}}" + "".join(f"{b:>{width}.1f}" for b in best))
-    measured = {(rc, qc): matrix[i, j] for i, rc in enumerate(conds)
-                for j, qc in enumerate(conds) if i != j}
+    measured = {
+        (rc, qc): matrix[i, j]
+        for i, rc in enumerate(conds)
+        for j, qc in enumerate(conds)
+        if i != j
+    }
     return print_paper(preset, measured), measured
 
 
@@ -169,8 +204,10 @@ def print_paper(preset: str, measured: dict) -> tuple[float, int]:
     print(f"paper, {which} {PAPER_DESCRIPTOR} (rows: reference, columns: query)")
     print(" " * width + "".join(f"{q:>{width}}" for q in queries))
     for i, r in enumerate(refs):
-        print(f"{r:<{width}}" + "".join(
-            f"{'-':>{width}}" if np.isnan(v) else f"{v:>{width}.1f}" for v in table[i]))
+        print(
+            f"{r:<{width}}"
+            + "".join(f"{'-':>{width}}" if np.isnan(v) else f"{v:>{width}.1f}" for v in table[i])
+        )
     rmse, cells = paper.single_reference_rmse(measured, dataset, PAPER_DESCRIPTOR)
     print(f"RMSE against the paper's {PAPER_DESCRIPTOR}: {rmse:.1f} points over {cells} cells")
     return rmse, cells

@@ -48,15 +48,24 @@ import _results  # noqa: E402
 
 #: What each run mode measures: the result file's suffix and its description.
 MODES = {
-    "cold": ("", "Each chapter executed alone in a fresh kernel, first in its own empty cache "
-                 "(computing every world and descriptor it needs), then warm on what that run "
-                 "filled."),
-    "warm": ("_warm", "Each chapter executed alone in a fresh kernel against the filled cache "
-                      "of the environment (e.g. after `make cache`)."),
-    "mirror": ("_mirror", "Each chapter executed alone in a fresh kernel in its own empty cache, "
-                          "with HOPSLITE_CACHE_URL pointing at a loopback server of a published "
-                          "cache: a cache miss downloads the entry instead of computing it. Over "
-                          "a real link add the megabytes divided by the bandwidth."),
+    "cold": (
+        "",
+        "Each chapter executed alone in a fresh kernel, first in its own empty cache "
+        "(computing every world and descriptor it needs), then warm on what that run "
+        "filled.",
+    ),
+    "warm": (
+        "_warm",
+        "Each chapter executed alone in a fresh kernel against the filled cache "
+        "of the environment (e.g. after `make cache`).",
+    ),
+    "mirror": (
+        "_mirror",
+        "Each chapter executed alone in a fresh kernel in its own empty cache, "
+        "with HOPSLITE_CACHE_URL pointing at a loopback server of a published "
+        "cache: a cache miss downloads the entry instead of computing it. Over "
+        "a real link add the megabytes divided by the bandwidth.",
+    ),
 }
 
 
@@ -83,7 +92,9 @@ def _environment(values: dict[str, str | None]):
                 os.environ[name] = value
 
 
-def run_chapter(path: Path, cache: Path | None, timeout: int = 1800, mirror_url: str | None = None) -> float:
+def run_chapter(
+    path: Path, cache: Path | None, timeout: int = 1800, mirror_url: str | None = None
+) -> float:
     """Execute the notebook at ``path`` in a fresh kernel; return the wall seconds.
 
     The kernel inherits the environment: ``HOPSLITE_CACHE`` is ``cache`` (when given)
@@ -97,8 +108,12 @@ def run_chapter(path: Path, cache: Path | None, timeout: int = 1800, mirror_url:
     if cache is not None:
         values["HOPSLITE_CACHE"] = str(cache)
     with _environment(values):
-        client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
-                                resources={"metadata": {"path": str(path.parent)}})
+        client = NotebookClient(
+            nb,
+            timeout=timeout,
+            kernel_name="python3",
+            resources={"metadata": {"path": str(path.parent)}},
+        )
         start = time.perf_counter()
         client.execute()
         return time.perf_counter() - start
@@ -129,7 +144,9 @@ def serve_folder(folder: Path):
                 sent.append(len(chunk))
 
     httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
-    thread = threading.Thread(target=httpd.serve_forever, kwargs={"poll_interval": 0.1}, daemon=True)
+    thread = threading.Thread(
+        target=httpd.serve_forever, kwargs={"poll_interval": 0.1}, daemon=True
+    )
     thread.start()
     try:
         yield f"http://127.0.0.1:{httpd.server_address[1]}/", sent
@@ -147,7 +164,9 @@ def merge_cache(source: Path, target: Path) -> int:
     from hopslite.data.cache import atomic_path
 
     copied = 0
-    files = sorted((p for p in source.rglob("*") if p.is_file()), key=lambda p: (p.name == "dataset.json", p))
+    files = sorted(
+        (p for p in source.rglob("*") if p.is_file()), key=lambda p: (p.name == "dataset.json", p)
+    )
     for path in files:
         dest = target / path.relative_to(source)
         if dest.exists():
@@ -162,16 +181,27 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", help="chapter names (default: every chapter)")
     parser.add_argument("--book", type=Path, default=REPO / "book", help="folder of the chapters")
-    parser.add_argument("--warm-only", action="store_true", help="time against the current cache only")
-    parser.add_argument("--keep-cache", action="store_true",
-                        help="merge what the cold runs filled into the environment's cache")
-    parser.add_argument("--mirror", type=Path, metavar="DIR",
-                        help="serve the published cache DIR on loopback and run each chapter cold "
-                             "with HOPSLITE_CACHE_URL pointing at it; print the MB downloaded")
+    parser.add_argument(
+        "--warm-only", action="store_true", help="time against the current cache only"
+    )
+    parser.add_argument(
+        "--keep-cache",
+        action="store_true",
+        help="merge what the cold runs filled into the environment's cache",
+    )
+    parser.add_argument(
+        "--mirror",
+        type=Path,
+        metavar="DIR",
+        help="serve the published cache DIR on loopback and run each chapter cold "
+        "with HOPSLITE_CACHE_URL pointing at it; print the MB downloaded",
+    )
     _results.add_json_argument(parser)
     args = parser.parse_args(argv)
     if args.mirror is not None and not (args.mirror / "manifest.json").is_file():
-        parser.error(f"--mirror {args.mirror}: no manifest.json there (python -m hopslite publish-cache DIR)")
+        parser.error(
+            f"--mirror {args.mirror}: no manifest.json there (python -m hopslite publish-cache DIR)"
+        )
     if args.mirror is not None and args.warm_only:
         parser.error("--mirror runs cold; it cannot be combined with --warm-only")
     found = {p.stem: p for p in chapters(args.book)}
@@ -182,8 +212,11 @@ def main(argv=None) -> dict:
 
     times: dict[str, dict[str, float]] = {}
     start = time.perf_counter()
-    print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at the start; "
-          f"HOPSLITE_DATA={os.environ.get('HOPSLITE_DATA', '(unset)')}", flush=True)
+    print(
+        f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at the start; "
+        f"HOPSLITE_DATA={os.environ.get('HOPSLITE_DATA', '(unset)')}",
+        flush=True,
+    )
     with contextlib.ExitStack() as stack:
         url, sent = stack.enter_context(serve_folder(args.mirror)) if args.mirror else (None, [])
         for path in selected:
@@ -207,24 +240,48 @@ def main(argv=None) -> dict:
                 finally:
                     shutil.rmtree(cold, ignore_errors=True)
             times[path.stem] = row
-            print(f"{path.stem:16s} " + "  ".join(f"{v:6.1f} MB downloaded" if k == "MB" else f"{k} {v:6.1f} s"
-                                                  for k, v in row.items())
-                  + f"  (load {os.getloadavg()[0]:.1f})", flush=True)
+            print(
+                f"{path.stem:16s} "
+                + "  ".join(
+                    f"{v:6.1f} MB downloaded" if k == "MB" else f"{k} {v:6.1f} s"
+                    for k, v in row.items()
+                )
+                + f"  (load {os.getloadavg()[0]:.1f})",
+                flush=True,
+            )
     mode = "mirror" if args.mirror is not None else "warm" if args.warm_only else "cold"
-    columns = {"cold": "cold (s)", "warm": "warm (s)", "mirror": "published cache (s)",
-               "MB": "downloaded (MB)"}
+    columns = {
+        "cold": "cold (s)",
+        "warm": "warm (s)",
+        "mirror": "published cache (s)",
+        "MB": "downloaded (MB)",
+    }
     keys = list(next(iter(times.values()), {}))
     suffix, description = MODES[mode]
     _results.write(
-        args.json, benchmark="chapter_times" + suffix, script="chapter_times.py", argv=argv,
-        title={"cold": "Chapter times, cold and warm", "warm": "Chapter times, warm cache",
-               "mirror": "Chapter times with the published cache"}[mode],
+        args.json,
+        benchmark="chapter_times" + suffix,
+        script="chapter_times.py",
+        argv=argv,
+        title={
+            "cold": "Chapter times, cold and warm",
+            "warm": "Chapter times, warm cache",
+            "mirror": "Chapter times with the published cache",
+        }[mode],
         description=description,
-        settings={"chapters": len(times), "real data (HOPSLITE_DATA)": "HOPSLITE_DATA" in os.environ,
-                  "wall time of the whole run (s)": round(time.perf_counter() - start, 1)},
-        tables=[{"caption": "Seconds per chapter, each executed alone",
-                 "columns": ["chapter", *(columns[k] for k in keys)],
-                 "rows": [[name, *(round(row[k], 1) for k in keys)] for name, row in times.items()]}])
+        settings={
+            "chapters": len(times),
+            "real data (HOPSLITE_DATA)": "HOPSLITE_DATA" in os.environ,
+            "wall time of the whole run (s)": round(time.perf_counter() - start, 1),
+        },
+        tables=[
+            {
+                "caption": "Seconds per chapter, each executed alone",
+                "columns": ["chapter", *(columns[k] for k in keys)],
+                "rows": [[name, *(round(row[k], 1) for k in keys)] for name, row in times.items()],
+            }
+        ],
+    )
     return times
 
 

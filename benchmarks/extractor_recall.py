@@ -80,8 +80,14 @@ def configurations(quick: bool):
     ref = dict(block=10, pooling="grid", grid=(4, 8), input_size=(224, 112))
     small = dict(pooling="grid", grid=(4, 8), input_size=(128, 64))
     reference = [
-        ("reference recipe, ImageNet input norm", EfficientNetLite0Extractor(**ref, normalization="imagenet", standardize=False)),
-        ("reference recipe, Lite input norm", EfficientNetLite0Extractor(**ref, standardize=False)),
+        (
+            "reference recipe, ImageNet input norm",
+            EfficientNetLite0Extractor(**ref, normalization="imagenet", standardize=False),
+        ),
+        (
+            "reference recipe, Lite input norm",
+            EfficientNetLite0Extractor(**ref, standardize=False),
+        ),
         ("reference recipe + per-image channel std.", EfficientNetLite0Extractor(**ref)),
     ]
     out = [("DEFAULT", EfficientNetLite0Extractor(**DEFAULT_CONFIG))]
@@ -95,15 +101,31 @@ def configurations(quick: bool):
         ("b8 128x64 4x8 std.", EfficientNetLite0Extractor(block=8, **small)),
         ("b10 128x64 4x8 std.", EfficientNetLite0Extractor(block=10, **small)),
         ("b6 128x64 4x8 no std.", EfficientNetLite0Extractor(block=6, **small, standardize=False)),
-        ("b6 128x64 2x4 std.", EfficientNetLite0Extractor(block=6, pooling="grid", grid=(2, 4), input_size=(128, 64))),
-        ("b12 128x64 2x4 std.", EfficientNetLite0Extractor(block=12, pooling="grid", grid=(2, 4), input_size=(128, 64))),
+        (
+            "b6 128x64 2x4 std.",
+            EfficientNetLite0Extractor(block=6, pooling="grid", grid=(2, 4), input_size=(128, 64)),
+        ),
+        (
+            "b12 128x64 2x4 std.",
+            EfficientNetLite0Extractor(
+                block=12, pooling="grid", grid=(2, 4), input_size=(128, 64)
+            ),
+        ),
         ("patchnorm 32x16 patch 8", PatchNormExtractor(size=(32, 16), patch=8)),
         ("patchnorm 64x32 patch 8", PatchNormExtractor(size=(64, 32), patch=8)),
     ]
     out += reference
     out += [
-        ("b6 224x112 4x8 std.", EfficientNetLite0Extractor(block=6, pooling="grid", grid=(4, 8), input_size=(224, 112))),
-        ("head GeM 224x112", EfficientNetLite0Extractor(block="head", pooling="gem", input_size=(224, 112))),
+        (
+            "b6 224x112 4x8 std.",
+            EfficientNetLite0Extractor(
+                block=6, pooling="grid", grid=(4, 8), input_size=(224, 112)
+            ),
+        ),
+        (
+            "head GeM 224x112",
+            EfficientNetLite0Extractor(block="head", pooling="gem", input_size=(224, 112)),
+        ),
     ]
     return out
 
@@ -123,7 +145,13 @@ def main(argv=None) -> int:
             continue
         meta = json.loads(meta_path.read_text())
         a, b = meta["conditions"][:2]
-        sets[name] = (a, b, load_condition(root / name / a), load_condition(root / name / b), meta["tolerance"])
+        sets[name] = (
+            a,
+            b,
+            load_condition(root / name / a),
+            load_condition(root / name / b),
+            meta["tolerance"],
+        )
     if "nordland-mini" not in sets:
         print(f"nordland-mini not found under {root}; set HOPSLITE_DATA", file=sys.stderr)
         return 1

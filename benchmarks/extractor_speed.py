@@ -53,9 +53,13 @@ def sample_images(n: int) -> tuple[list[np.ndarray], str]:
     if len(files) == n:
         import cv2
 
-        return [cv2.imread(str(f))[:, :, ::-1].copy() for f in files], f"nordland-mini summer, {n} frames"
+        return [
+            cv2.imread(str(f))[:, :, ::-1].copy() for f in files
+        ], f"nordland-mini summer, {n} frames"
     rng = np.random.default_rng(0)
-    return list(rng.integers(0, 256, (n, 120, 160, 3), dtype=np.uint8)), f"{n} random 160x120 images"
+    return list(
+        rng.integers(0, 256, (n, 120, 160, 3), dtype=np.uint8)
+    ), f"{n} random 160x120 images"
 
 
 def best_of(fn, repeats: int) -> float:
@@ -90,7 +94,10 @@ def main(argv=None) -> dict:
 
     images, source = sample_images(args.images)
     ex = features.get_extractor("default", batch_size=args.batch_size, progress=False)
-    batches = [ex._prepare(images[s : s + args.batch_size]) for s in range(0, len(images), args.batch_size)]
+    batches = [
+        ex._prepare(images[s : s + args.batch_size])
+        for s in range(0, len(images), args.batch_size)
+    ]
     reference, fused = features._network(), features._fused_network()
     block = ex.block
 
@@ -113,39 +120,57 @@ def main(argv=None) -> dict:
         for threads in (1, 2):
             torch.set_num_threads(threads)
             rates[f"bare forward, reference, {threads} thread(s)"] = len(images) / best_of(
-                lambda: bare_forward(reference, batches, block), args.repeats)
+                lambda: bare_forward(reference, batches, block), args.repeats
+            )
             rates[f"bare forward, fused, {threads} thread(s)"] = len(images) / best_of(
-                lambda: bare_forward(fused, batches, block), args.repeats)
+                lambda: bare_forward(fused, batches, block), args.repeats
+            )
         torch.set_num_threads(1)
         rates["bare forward, fused, 2 Python threads x 1"] = len(images) / best_of(
-            lambda: pooled(fused), args.repeats)
+            lambda: pooled(fused), args.repeats
+        )
     finally:
         torch.set_num_threads(threads_before)
         torch.set_flush_denormal(False)
     rates["describe (hopslite, default settings)"] = len(images) / best_of(
-        lambda: features.describe(images, ex), args.repeats)
+        lambda: features.describe(images, ex), args.repeats
+    )
 
-    print(f"{source}; batch {args.batch_size}; best of {args.repeats}; "
-          f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at the end")
+    print(
+        f"{source}; batch {args.batch_size}; best of {args.repeats}; "
+        f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at the end"
+    )
     for name, rate in rates.items():
         print(f"{name:48s} {rate:8.1f} images/s")
     base = rates["bare forward, reference, 2 thread(s)"]
-    print(f"describe / bare reference forward (2 threads): {rates['describe (hopslite, default settings)'] / base:.2f}")
+    print(
+        f"describe / bare reference forward (2 threads): {rates['describe (hopslite, default settings)'] / base:.2f}"
+    )
     print(f"largest relative difference fused vs reference descriptors: {rel:.1e}")
     _results.write(
-        args.json, benchmark="extractor_speed", title=__doc__.splitlines()[0].rstrip("."),
-        script="extractor_speed.py", argv=argv,
+        args.json,
+        benchmark="extractor_speed",
+        title=__doc__.splitlines()[0].rstrip("."),
+        script="extractor_speed.py",
+        argv=argv,
         description="Everything in one process on the same images; `describe` includes "
-                    "validation, resizing and pooling, the bare forward passes only the network "
-                    "(reference: the published EfficientNet-Lite0; fused: batch norms folded into "
-                    "the convolutions, what the extractor runs).",
+        "validation, resizing and pooling, the bare forward passes only the network "
+        "(reference: the published EfficientNet-Lite0; fused: batch norms folded into "
+        "the convolutions, what the extractor runs).",
         settings={"images": source, "batch size": args.batch_size, "best of": args.repeats},
-        tables=[{"caption": "Images per second (higher is faster)",
-                 "columns": ["configuration", "images/s"],
-                 "rows": [[name, round(rate, 1)] for name, rate in rates.items()]}],
-        notes=[f"describe / bare reference forward (2 threads): "
-               f"{rates['describe (hopslite, default settings)'] / base:.2f}",
-               f"largest relative difference, fused against reference descriptors: {rel:.1e}"])
+        tables=[
+            {
+                "caption": "Images per second (higher is faster)",
+                "columns": ["configuration", "images/s"],
+                "rows": [[name, round(rate, 1)] for name, rate in rates.items()],
+            }
+        ],
+        notes=[
+            f"describe / bare reference forward (2 threads): "
+            f"{rates['describe (hopslite, default settings)'] / base:.2f}",
+            f"largest relative difference, fused against reference descriptors: {rel:.1e}",
+        ],
+    )
     return {"rates": rates, "relative_difference": rel}
 
 

@@ -21,8 +21,8 @@ import json
 import os
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from hopslite.data import download as _core
 from hopslite.data.download import (  # noqa: F401 - re-exported for the scripts
@@ -106,7 +106,9 @@ def writable_folder(path: str | os.PathLike, what: str) -> Path:
         with tempfile.TemporaryFile(dir=path):
             pass
     except OSError as exc:
-        raise ArgumentError(f"{what} {path} cannot be written to ({exc.strerror or exc})") from None
+        raise ArgumentError(
+            f"{what} {path} cannot be written to ({exc.strerror or exc})"
+        ) from None
     return path
 
 
@@ -133,7 +135,6 @@ def data_root(root: str | os.PathLike | None = None) -> Path:
     if first:
         return Path(first.strip()).expanduser()
     return Path.home() / ".local" / "share" / "hopslite"
-
 
 
 # ------------------------------------------------------------------ credentials
@@ -197,5 +198,8 @@ def run_cli(main: Callable[[list[str] | None], int], argv: list[str] | None = No
         print(f"error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("interrupted; a partial download is kept as .part and resumed next time", file=sys.stderr)
+        print(
+            "interrupted; a partial download is kept as .part and resumed next time",
+            file=sys.stderr,
+        )
         return 130

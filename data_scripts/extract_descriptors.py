@@ -195,7 +195,10 @@ def _load_batch(paths, size, multiple, mean, std):
 
     h, w = size
     if multiple > 1:
-        h, w = max(multiple, round(h / multiple) * multiple), max(multiple, round(w / multiple) * multiple)
+        h, w = (
+            max(multiple, round(h / multiple) * multiple),
+            max(multiple, round(w / multiple) * multiple),
+        )
     batch = np.empty((len(paths), 3, h, w), dtype=np.float32)
     for i, p in enumerate(paths):
         try:
@@ -203,16 +206,24 @@ def _load_batch(paths, size, multiple, mean, std):
                 im = im.convert("RGB").resize((w, h), Image.BILINEAR)
                 arr = np.asarray(im, dtype=np.float32) / 255.0
         except (OSError, ValueError, SyntaxError, Image.DecompressionBombError) as exc:
-            raise DataScriptError(f"{p}: cannot decode the image ({type(exc).__name__}: {exc})") from None
-        batch[i] = ((arr - np.asarray(mean, np.float32)) / np.asarray(std, np.float32)).transpose(2, 0, 1)
+            raise DataScriptError(
+                f"{p}: cannot decode the image ({type(exc).__name__}: {exc})"
+            ) from None
+        batch[i] = ((arr - np.asarray(mean, np.float32)) / np.asarray(std, np.float32)).transpose(
+            2, 0, 1
+        )
     return batch
 
 
-def _load_hub_model(method: dict, hub_source: str, hub_repo: str | None, entry: str, kwargs: dict, device: str):
+def _load_hub_model(
+    method: dict, hub_source: str, hub_repo: str | None, entry: str, kwargs: dict, device: str
+):
     try:
         import torch
     except ImportError:
-        raise DataScriptError("torch is not installed; see data_scripts/README.md for the extra install") from None
+        raise DataScriptError(
+            "torch is not installed; see data_scripts/README.md for the extra install"
+        ) from None
     repo = hub_repo or method.get("hub_repo")
     if repo is None:
         raise DataScriptError(
@@ -251,7 +262,15 @@ def _hub_describe(model, paths, method, size, batch_size, device, progress):
         starts = tqdm(starts, desc="batches", file=sys.stderr, leave=False)
     with torch.inference_mode():
         for s in starts:
-            x = torch.from_numpy(_load_batch(paths[s : s + batch_size], size, method["multiple"], method["mean"], method["std"]))
+            x = torch.from_numpy(
+                _load_batch(
+                    paths[s : s + batch_size],
+                    size,
+                    method["multiple"],
+                    method["mean"],
+                    method["std"],
+                )
+            )
             y = model(x.to(device))
             if isinstance(y, (tuple, list)):
                 y = y[0]
@@ -338,10 +357,25 @@ def extract(
 
     dl.plain_name(method, "--method")  # it names a folder under descriptors/: nothing outside it
     if method not in METHODS and not hub_repo:
-        raise ArgumentError(f"unknown method {method!r}; choose one of {sorted(METHODS)} or pass --hub-repo")
-    spec = dict(METHODS.get(method, {"kind": "hub", "dim": None, "mean": IMAGENET_MEAN, "std": IMAGENET_STD,
-                                      "multiple": 1, "image_size": (224, 224), "kwargs": {}, "entry": None,
-                                      "confirmed": "custom"}))
+        raise ArgumentError(
+            f"unknown method {method!r}; choose one of {sorted(METHODS)} or pass --hub-repo"
+        )
+    spec = dict(
+        METHODS.get(
+            method,
+            {
+                "kind": "hub",
+                "dim": None,
+                "mean": IMAGENET_MEAN,
+                "std": IMAGENET_STD,
+                "multiple": 1,
+                "image_size": (224, 224),
+                "kwargs": {},
+                "entry": None,
+                "confirmed": "custom",
+            },
+        )
+    )
     spec["name"] = method
     if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
         raise ArgumentError(f"--batch-size must be a positive integer; got {batch_size!r}")
@@ -366,7 +400,9 @@ def extract(
     if conditions:
         missing = [c for c in conditions if c not in images]
         if missing:
-            raise ArgumentError(f"{dataset_dir.name} has no condition(s) {missing}; it has {list(images)}")
+            raise ArgumentError(
+                f"{dataset_dir.name} has no condition(s) {missing}; it has {list(images)}"
+            )
         images = {c: images[c] for c in conditions}
 
     out_dir = dataset_dir / "descriptors" / method
@@ -383,16 +419,18 @@ def extract(
         if not entry:
             raise DataScriptError("--hub-entry is needed for a custom hub model")
         kwargs = {**spec.get("kwargs", {}), **(hub_kwargs or {})}
-        args.update({
-            "hub_source": hub_source,
-            "hub_repo": str(hub_repo or spec.get("hub_repo")),
-            "hub_entry": entry,
-            "hub_kwargs": kwargs,
-            "image_size": list(size),
-            "size_multiple": spec["multiple"],
-            "mean": list(spec["mean"]),
-            "std": list(spec["std"]),
-        })
+        args.update(
+            {
+                "hub_source": hub_source,
+                "hub_repo": str(hub_repo or spec.get("hub_repo")),
+                "hub_entry": entry,
+                "hub_kwargs": kwargs,
+                "image_size": list(size),
+                "size_multiple": spec["multiple"],
+                "mean": list(spec["mean"]),
+                "std": list(spec["std"]),
+            }
+        )
         model = _load_hub_model(spec, hub_source, hub_repo, entry, kwargs, device)
 
     shapes: dict[str, list[int]] = {}
@@ -401,13 +439,18 @@ def extract(
     try:
         for condition, paths in images.items():
             if progress:
-                print(f"{dataset_dir.name}/{condition}: {len(paths)} images with {method}", file=sys.stderr)
+                print(
+                    f"{dataset_dir.name}/{condition}: {len(paths)} images with {method}",
+                    file=sys.stderr,
+                )
             if model is None:
                 desc = _bundled_describe(dataset_dir, condition, paths)
             else:
                 desc = _hub_describe(model, paths, spec, size, batch_size, device, progress)
             if desc.ndim != 2 or desc.shape[0] != len(paths):
-                raise DataScriptError(f"{method} returned shape {desc.shape} for {len(paths)} images of {condition}")
+                raise DataScriptError(
+                    f"{method} returned shape {desc.shape} for {len(paths)} images of {condition}"
+                )
             if not np.isfinite(desc).all():
                 raise DataScriptError(f"{method} returned non-finite values for {condition}")
             save_npy_atomic(staging / f"{condition}.npy", desc)
@@ -441,7 +484,10 @@ def extract(
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)
     if progress:
-        print(f"{method}: {meta['dim']}-D descriptors for {list(shapes)} written to {out_dir}", file=sys.stderr)
+        print(
+            f"{method}: {meta['dim']}-D descriptors for {list(shapes)} written to {out_dir}",
+            file=sys.stderr,
+        )
     return out_dir
 
 
@@ -452,14 +498,30 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("dataset", nargs="?", help="data set name under the root, or a data set folder")
     p.add_argument("--method", help=f"one of: {', '.join(METHODS)}")
-    p.add_argument("--root", help="data root (default: $HOPSLITE_DATA's first entry, else ~/.local/share/hopslite)")
+    p.add_argument(
+        "--root",
+        help="data root (default: $HOPSLITE_DATA's first entry, else ~/.local/share/hopslite)",
+    )
     p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
     p.add_argument("--batch-size", type=int, default=16)
-    p.add_argument("--image-size", type=int, nargs=2, metavar=("H", "W"), help="input size (default: the method's)")
+    p.add_argument(
+        "--image-size",
+        type=int,
+        nargs=2,
+        metavar=("H", "W"),
+        help="input size (default: the method's)",
+    )
     p.add_argument("--hub-source", choices=["github", "local"], default="github")
-    p.add_argument("--hub-repo", help="torch.hub repository (owner/name) or, with --hub-source local, a folder")
+    p.add_argument(
+        "--hub-repo",
+        help="torch.hub repository (owner/name) or, with --hub-source local, a folder",
+    )
     p.add_argument("--hub-entry", help="entry point in hubconf.py (default: the method's)")
-    p.add_argument("--hub-kwargs", default="{}", help='JSON keyword arguments for the entry point, e.g. \'{"domain": "indoor"}\'')
+    p.add_argument(
+        "--hub-kwargs",
+        default="{}",
+        help='JSON keyword arguments for the entry point, e.g. \'{"domain": "indoor"}\'',
+    )
     p.add_argument("--conditions", nargs="+", help="only these conditions")
     p.add_argument("--force", action="store_true", help="replace existing descriptors")
     p.add_argument("--no-progress", action="store_true")
@@ -472,7 +534,9 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.list or not args.dataset or not args.method:
         for name, m in METHODS.items():
-            repo = m.get("hub_repo") or ("bundled" if m["kind"] == "bundled" else "(no hub entry: --hub-repo)")
+            repo = m.get("hub_repo") or (
+                "bundled" if m["kind"] == "bundled" else "(no hub entry: --hub-repo)"
+            )
             print(f"{name:12s} dim={str(m['dim']):6s} {repo}:{m.get('entry') or ''}")
         return 0 if args.list else 2
     try:
@@ -481,10 +545,21 @@ def main(argv: list[str] | None = None) -> int:
         raise ArgumentError(f"--hub-kwargs is not valid JSON: {exc}") from None
     if not isinstance(hub_kwargs, dict):
         raise ArgumentError(f"--hub-kwargs must be a JSON object; got {args.hub_kwargs!r}")
-    extract(args.dataset, args.method, args.root, device=args.device, batch_size=args.batch_size,
-            image_size=tuple(args.image_size) if args.image_size else None, hub_source=args.hub_source,
-            hub_repo=args.hub_repo, hub_entry=args.hub_entry, hub_kwargs=hub_kwargs,
-            conditions=args.conditions, force=args.force, progress=not args.no_progress)
+    extract(
+        args.dataset,
+        args.method,
+        args.root,
+        device=args.device,
+        batch_size=args.batch_size,
+        image_size=tuple(args.image_size) if args.image_size else None,
+        hub_source=args.hub_source,
+        hub_repo=args.hub_repo,
+        hub_entry=args.hub_entry,
+        hub_kwargs=hub_kwargs,
+        conditions=args.conditions,
+        force=args.force,
+        progress=not args.no_progress,
+    )
     return 0
 
 

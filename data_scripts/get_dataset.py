@@ -30,7 +30,16 @@ import numpy as np
 from data_scripts import _download as dl
 from data_scripts._download import ArgumentError, DataScriptError
 
-__all__ = ["DATASETS", "DOWNLOADED", "get", "prepare", "record_downloads", "write_sequence", "write_landmarks", "main"]
+__all__ = [
+    "DATASETS",
+    "DOWNLOADED",
+    "get",
+    "prepare",
+    "record_downloads",
+    "write_sequence",
+    "write_landmarks",
+    "main",
+]
 
 IMAGE_EXTS = (".jpg", ".jpeg", ".png", ".ppm", ".bmp", ".tif", ".tiff")
 
@@ -45,7 +54,9 @@ def _natural_key(path: Path):
 
 def _images_in(folder: Path, recursive: bool = False) -> list[Path]:
     it = folder.rglob("*") if recursive else folder.iterdir()
-    return sorted((p for p in it if p.is_file() and p.suffix.lower() in IMAGE_EXTS), key=_natural_key)
+    return sorted(
+        (p for p in it if p.is_file() and p.suffix.lower() in IMAGE_EXTS), key=_natural_key
+    )
 
 
 def _find_dir(root: Path, name: str) -> Path:
@@ -70,7 +81,9 @@ def _check_decodes(src: Path) -> None:
         with Image.open(src) as im:
             im.load()
     except (OSError, ValueError, SyntaxError, Image.DecompressionBombError) as exc:
-        raise DataScriptError(f"{src}: cannot decode the image ({type(exc).__name__}: {exc})") from None
+        raise DataScriptError(
+            f"{src}: cannot decode the image ({type(exc).__name__}: {exc})"
+        ) from None
 
 
 def _claim(written: dict[Path, str], dst: Path, source: str) -> None:
@@ -87,7 +100,9 @@ def _destination(src: Path, dst_stem: Path) -> Path:
     """Where :func:`_copy_image` writes ``src``: ``dst_stem`` plus .jpg (for .jpg and
     .jpeg) or .png (everything else, converted). The suffix is appended, so a stem
     with a dot in it ("img.v2") keeps it."""
-    return dst_stem.with_name(dst_stem.name + (".jpg" if src.suffix.lower() in (".jpg", ".jpeg") else ".png"))
+    return dst_stem.with_name(
+        dst_stem.name + (".jpg" if src.suffix.lower() in (".jpg", ".jpeg") else ".png")
+    )
 
 
 def _copy_image(src: Path, dst_stem: Path) -> Path:
@@ -133,7 +148,9 @@ def write_sequence(out: Path, conditions: dict[str, list[Path]], meta: dict) -> 
     if not counts or min(counts.values()) == 0:
         raise DataScriptError(f"no images found for some conditions: {counts}")
     if len(set(counts.values())) != 1:
-        raise DataScriptError(f"conditions must hold the same number of images (1:1 places); got {counts}")
+        raise DataScriptError(
+            f"conditions must hold the same number of images (1:1 places); got {counts}"
+        )
     n = next(iter(counts.values()))
     width = max(5, len(str(n - 1)))
     for condition, paths in conditions.items():
@@ -216,7 +233,9 @@ def write_landmarks(out: Path, conditions: dict[str, list[tuple[str, Path]]], me
     return _write_dataset_json(out, info, meta)
 
 
-def _sequence_from_folders(src: Path, aliases: dict[str, tuple[str, ...]], recursive: bool = True) -> dict[str, list[Path]]:
+def _sequence_from_folders(
+    src: Path, aliases: dict[str, tuple[str, ...]], recursive: bool = True
+) -> dict[str, list[Path]]:
     """Map each condition to the images of the first folder matching one of its aliases."""
     folders = [p for p in [src, *src.rglob("*")] if p.is_dir()]
     out: dict[str, list[Path]] = {}
@@ -253,7 +272,9 @@ def _prepare_st_lucia(src: Path, out: Path, opts: dict, entry: dict) -> dict:
     if gt.shape == (len(qrys), len(refs)):
         gt = gt.T
     if gt.shape != (len(refs), len(qrys)):
-        raise DataScriptError(f"GT.npz GThard has shape {gt.shape}; expected ({len(refs)}, {len(qrys)})")
+        raise DataScriptError(
+            f"GT.npz GThard has shape {gt.shape}; expected ({len(refs)}, {len(qrys)})"
+        )
     # 1:1 places: each reference with a ground-truth match is paired with the middle
     # one of its matching queries, keeping the pairs whose query index increases.
     pairs, last_q = [], -1
@@ -269,7 +290,9 @@ def _prepare_st_lucia(src: Path, out: Path, opts: dict, entry: dict) -> dict:
         entry["conditions"][0]: [refs[i] for i, _ in pairs],
         entry["conditions"][1]: [qrys[j] for _, j in pairs],
     }
-    return write_sequence(out, conditions, _meta(entry, pairing="reference i paired with the median GThard query"))
+    return write_sequence(
+        out, conditions, _meta(entry, pairing="reference i paired with the median GThard query")
+    )
 
 
 def _prepare_nordland_partitioned(src: Path, out: Path, opts: dict, entry: dict) -> dict:
@@ -294,7 +317,9 @@ def _prepare_nordland_partitioned(src: Path, out: Path, opts: dict, entry: dict)
     conditions = {s: [p[k] for k in keep] for s, p in per_season.items()}
     info = write_sequence(out, conditions, _meta(entry, split=split, subsampled_from=n))
     first = per_season[entry["conditions"][0]]
-    lines = ["index,source_frame"] + [f"{i},{first[k].relative_to(src).as_posix()}" for i, k in enumerate(keep)]
+    lines = ["index,source_frame"] + [
+        f"{i},{first[k].relative_to(src).as_posix()}" for i, k in enumerate(keep)
+    ]
     (out / "frames.csv").write_text("\n".join(lines) + "\n")
     return info
 
@@ -332,7 +357,9 @@ def _prepare_folders(src: Path, out: Path, opts: dict, entry: dict) -> dict:
     """Any folder of condition sub-folders, each with equally many images in order."""
     subdirs = sorted(p for p in src.iterdir() if p.is_dir() and _images_in(p, recursive=True))
     if len(subdirs) < 2:
-        raise DataScriptError(f"{src}: expected one sub-folder of images per traverse; found {len(subdirs)}")
+        raise DataScriptError(
+            f"{src}: expected one sub-folder of images per traverse; found {len(subdirs)}"
+        )
     conditions: dict[str, list[Path]] = {}
     folder_of: dict[str, Path] = {}
     for p in subdirs:
@@ -390,8 +417,17 @@ def _prepare_landmarks(src: Path, out: Path, opts: dict, entry: dict) -> dict:
         if not rows:
             continue
         cols = {c.lower().strip(): c for c in rows[0]}
-        label_col = next((cols[c] for c in ("landmark_id", "landmark", "label", "class") if c in cols), None)
-        image_col = next((cols[c] for c in ("filename", "file", "image", "path", "id", "image_id") if c in cols), None)
+        label_col = next(
+            (cols[c] for c in ("landmark_id", "landmark", "label", "class") if c in cols), None
+        )
+        image_col = next(
+            (
+                cols[c]
+                for c in ("filename", "file", "image", "path", "id", "image_id")
+                if c in cols
+            ),
+            None,
+        )
         if label_col is None or image_col is None:
             continue
         for row in rows:
@@ -406,7 +442,9 @@ def _prepare_landmarks(src: Path, out: Path, opts: dict, entry: dict) -> dict:
             if split is None:
                 continue
             for label_dir in sorted(p for p in folder.iterdir() if p.is_dir()):
-                conditions[split].extend((label_dir.name, p) for p in _images_in(label_dir, recursive=True))
+                conditions[split].extend(
+                    (label_dir.name, p) for p in _images_in(label_dir, recursive=True)
+                )
     if not (conditions["references"] and conditions["queries"]):
         raise DataScriptError(
             f"{src}: could not tell reference from query images (expected train/val CSVs with a "
@@ -622,11 +660,23 @@ def _download_all(entry: dict, work: Path, progress: bool) -> list[dict]:
         headers = dl.basic_auth_header(*dl.kaggle_credentials())
     unpinned = []
     for spec in entry["files"]:
-        path = dl.download(spec["url"], work / spec["filename"], sha256=spec.get("sha256"),
-                           size=spec.get("size"), headers=headers, progress=progress)
+        path = dl.download(
+            spec["url"],
+            work / spec["filename"],
+            sha256=spec.get("sha256"),
+            size=spec.get("size"),
+            headers=headers,
+            progress=progress,
+        )
         if spec.get("sha256") is None or spec.get("size") is None:
-            unpinned.append({"url": spec["url"], "filename": spec["filename"],
-                             "size": Path(path).stat().st_size, "sha256": dl.sha256_file(path)})
+            unpinned.append(
+                {
+                    "url": spec["url"],
+                    "filename": spec["filename"],
+                    "size": Path(path).stat().st_size,
+                    "sha256": dl.sha256_file(path),
+                }
+            )
     return unpinned
 
 
@@ -640,9 +690,11 @@ def record_downloads(name: str, target: Path, unpinned: list[dict], file=None) -
         return
     file = file or sys.stderr
     for item in unpinned:
-        print(f"{name}: downloaded {item['filename']} without a pin: size {item['size']} bytes, "
-              f"sha256 {item['sha256']} (pin them as \"size\" and \"sha256\" of DATASETS[{name!r}])",
-              file=file)
+        print(
+            f"{name}: downloaded {item['filename']} without a pin: size {item['size']} bytes, "
+            f'sha256 {item["sha256"]} (pin them as "size" and "sha256" of DATASETS[{name!r}])',
+            file=file,
+        )
     (Path(target) / DOWNLOADED).write_text(json.dumps(unpinned, indent=2) + "\n", encoding="utf-8")
 
 
@@ -666,7 +718,11 @@ def _unpack(entry: dict, work: Path, source: Path | None) -> Path:
         if kind is None:  # a plain file (e.g. a file list): copy it beside the archives
             shutil.copyfile(path, extracted / spec["filename"])
         else:
-            dl.extract(path, extracted / spec.get("extract_to", _safe_name(Path(spec["filename"]).name.split(".")[0])))
+            dl.extract(
+                path,
+                extracted
+                / spec.get("extract_to", _safe_name(Path(spec["filename"]).name.split(".")[0])),
+            )
     return extracted
 
 
@@ -674,7 +730,9 @@ def print_instructions(entry: dict, file=None) -> None:
     """Print how to get a data set that cannot be downloaded automatically (to stderr)."""
     file = file or sys.stderr
     print(f"{entry['name']}: {entry['title']}", file=file)
-    print(f"This data set cannot be downloaded automatically ({entry['access']}). Steps:", file=file)
+    print(
+        f"This data set cannot be downloaded automatically ({entry['access']}). Steps:", file=file
+    )
     for i, step in enumerate(entry.get("instructions", []), 1):
         print(f"  {i}. {step}", file=file)
 
@@ -719,17 +777,28 @@ def get(
     root = dl.writable_folder(dl.data_root(root), "--root" if root else "the data root")
     target = root / name
     if (target / "dataset.json").is_file() and not force:
-        print(f"{name} is already prepared in {target} (use --force to prepare it again)", file=sys.stderr)
+        print(
+            f"{name} is already prepared in {target} (use --force to prepare it again)",
+            file=sys.stderr,
+        )
         return target
     if source is None and entry["access"] in ("manual", "registration"):
         print_instructions(entry)
-        raise DataScriptError(f"{name} needs a local copy: pass it with --from DIR (see the steps above)")
+        raise DataScriptError(
+            f"{name} needs a local copy: pass it with --from DIR (see the steps above)"
+        )
     work = root / ".downloads" / name
     work.mkdir(parents=True, exist_ok=True)
     unpinned = _download_all(entry, work, progress) if source is None else []
     src = _unpack(entry, work, source)
-    prepared = prepare(name, src, target, options=options, force=force,
-                       _cleanup=None if keep_downloads or source is not None else work)
+    prepared = prepare(
+        name,
+        src,
+        target,
+        options=options,
+        force=force,
+        _cleanup=None if keep_downloads or source is not None else work,
+    )
     record_downloads(name, prepared, unpinned)
     return prepared
 
@@ -808,13 +877,33 @@ def _parser() -> argparse.ArgumentParser:
         description="Download and prepare a data set of the HOPS paper into the hopslite layout.",
     )
     p.add_argument("name", nargs="?", help=f"one of: {', '.join(DATASETS)}")
-    p.add_argument("--root", help="data root (default: $HOPSLITE_DATA's first entry, else ~/.local/share/hopslite)")
-    p.add_argument("--from", dest="source", metavar="PATH", help="a local copy (archive or folder) instead of downloading")
-    p.add_argument("--force", action="store_true", help="prepare again even if the data set exists")
-    p.add_argument("--keep-downloads", action="store_true", help="keep the downloaded archives afterwards")
+    p.add_argument(
+        "--root",
+        help="data root (default: $HOPSLITE_DATA's first entry, else ~/.local/share/hopslite)",
+    )
+    p.add_argument(
+        "--from",
+        dest="source",
+        metavar="PATH",
+        help="a local copy (archive or folder) instead of downloading",
+    )
+    p.add_argument(
+        "--force", action="store_true", help="prepare again even if the data set exists"
+    )
+    p.add_argument(
+        "--keep-downloads", action="store_true", help="keep the downloaded archives afterwards"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
-    p.add_argument("--split", choices=["all", "train", "test"], help="Nordland partition(s) to use (default all)")
-    p.add_argument("--places", type=_positive_int, help="Nordland: number of evenly spaced places to keep (default 3975)")
+    p.add_argument(
+        "--split",
+        choices=["all", "train", "test"],
+        help="Nordland partition(s) to use (default all)",
+    )
+    p.add_argument(
+        "--places",
+        type=_positive_int,
+        help="Nordland: number of evenly spaced places to keep (default 3975)",
+    )
     p.add_argument("--list", action="store_true", help="list the data sets and exit")
     return p
 
@@ -827,8 +916,15 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name:24s} {entry['access']:12s} {entry['title']}")
         return 0 if args.list else 2
     options = {k: v for k, v in (("split", args.split), ("places", args.places)) if v is not None}
-    get(args.name, args.root, source=args.source, force=args.force, progress=not args.no_progress,
-        keep_downloads=args.keep_downloads, options=options)
+    get(
+        args.name,
+        args.root,
+        source=args.source,
+        force=args.force,
+        progress=not args.no_progress,
+        keep_downloads=args.keep_downloads,
+        options=options,
+    )
     return 0
 
 

@@ -23,7 +23,15 @@ need pandas, matplotlib, OpenCV or PyTorch say which extra to install
 import importlib as _importlib
 
 # -- the core: the method, numpy and scipy only ---------------------------------------
-from .hdc import PlaceSignatures, bind, bundle, gaussian_projection, permute, project, random_hypervectors
+from .hdc import (
+    PlaceSignatures,
+    bind,
+    bundle,
+    gaussian_projection,
+    permute,
+    project,
+    random_hypervectors,
+)
 from .maps import (
     HOPS,
     METHOD_LABELS,

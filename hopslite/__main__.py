@@ -60,7 +60,9 @@ def _decimals(text: str) -> int:
 
     value = _non_negative_int(text)
     if value > MAX_DECIMALS:
-        raise argparse.ArgumentTypeError(f"expected an integer from 0 to {MAX_DECIMALS}; got {value}")
+        raise argparse.ArgumentTypeError(
+            f"expected an integer from 0 to {MAX_DECIMALS}; got {value}"
+        )
     return value
 
 
@@ -68,9 +70,13 @@ def _megabytes(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of megabytes > 0; got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected a number of megabytes > 0; got {text!r}"
+        ) from None
     if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number of megabytes > 0; got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected a finite number of megabytes > 0; got {text!r}"
+        )
     return value
 
 
@@ -103,26 +109,57 @@ def _build_parser() -> argparse.ArgumentParser:
             "for --format csv, so that stdout stays valid CSV)."
         ),
     )
-    table.add_argument("dataset", nargs="?", metavar="DATASET",
-                       help="dataset name (searched in the data roots) or folder")
+    table.add_argument(
+        "dataset",
+        nargs="?",
+        metavar="DATASET",
+        help="dataset name (searched in the data roots) or folder",
+    )
     table.add_argument("--method", help="stored descriptor method (descriptors/<METHOD>/)")
     table.add_argument("--root", help="data root to search for DATASET")
-    table.add_argument("--npy", nargs="+", metavar="FILE", type=Path,
-                       help="one (M, D) .npy file per condition instead of a dataset")
-    table.add_argument("--names", nargs="+", metavar="NAME",
-                       help="condition names for --npy files (default: the file stems)")
-    table.add_argument("--format", choices=_FORMATS, default="markdown", help="output format (default markdown)")
+    table.add_argument(
+        "--npy",
+        nargs="+",
+        metavar="FILE",
+        type=Path,
+        help="one (M, D) .npy file per condition instead of a dataset",
+    )
+    table.add_argument(
+        "--names",
+        nargs="+",
+        metavar="NAME",
+        help="condition names for --npy files (default: the file stems)",
+    )
+    table.add_argument(
+        "--format", choices=_FORMATS, default="markdown", help="output format (default markdown)"
+    )
     table.add_argument("--n", type=int, default=1, help="Recall@N (default 1)")
-    table.add_argument("--tolerance", type=int, default=None,
-                       help="frames of slack (default: the dataset's; 0 for --npy)")
-    table.add_argument("--methods", nargs="+", metavar="M", default=None,
-                       help=f"rows: {dashed(table_rows)} (default: {dashed(DEFAULT_METHODS)})")
+    table.add_argument(
+        "--tolerance",
+        type=int,
+        default=None,
+        help="frames of slack (default: the dataset's; 0 for --npy)",
+    )
+    table.add_argument(
+        "--methods",
+        nargs="+",
+        metavar="M",
+        default=None,
+        help=f"rows: {dashed(table_rows)} (default: {dashed(DEFAULT_METHODS)})",
+    )
     table.add_argument("--queries", nargs="+", metavar="C", help="query conditions (default all)")
-    table.add_argument("--references", nargs="+", metavar="C", help="reference conditions (default all)")
-    table.add_argument("--decimals", type=_decimals, default=1, help="digits after the point, 0-15 (default 1)")
-    table.add_argument("--oracle", action="store_true",
-                       help="add the oracle row: the share of queries some single reference set "
-                            "answers correctly (markdown and csv)")
+    table.add_argument(
+        "--references", nargs="+", metavar="C", help="reference conditions (default all)"
+    )
+    table.add_argument(
+        "--decimals", type=_decimals, default=1, help="digits after the point, 0-15 (default 1)"
+    )
+    table.add_argument(
+        "--oracle",
+        action="store_true",
+        help="add the oracle row: the share of queries some single reference set "
+        "answers correctly (markdown and csv)",
+    )
     table.set_defaults(func=_table)
     key = sub.add_parser(
         "cache-key",
@@ -147,12 +184,23 @@ def _build_parser() -> argparse.ArgumentParser:
             "misses instead of computing it (hopslite.data.mirror)."
         ),
     )
-    publish.add_argument("dest", metavar="DEST", type=Path, help="folder to publish into (created)")
-    publish.add_argument("--cache", type=Path, default=None,
-                         help="the filled cache folder (default $HOPSLITE_CACHE or ~/.cache/hopslite)")
-    publish.add_argument("--max-mb", type=_megabytes, default=None, metavar="MB",
-                         help="fail (exit 2) when the published entries exceed MB megabytes "
-                              "(GitHub Pages sites must stay under 1 GB)")
+    publish.add_argument(
+        "dest", metavar="DEST", type=Path, help="folder to publish into (created)"
+    )
+    publish.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        help="the filled cache folder (default $HOPSLITE_CACHE or ~/.cache/hopslite)",
+    )
+    publish.add_argument(
+        "--max-mb",
+        type=_megabytes,
+        default=None,
+        metavar="MB",
+        help="fail (exit 2) when the published entries exceed MB megabytes "
+        "(GitHub Pages sites must stay under 1 GB)",
+    )
     publish.set_defaults(func=_publish_cache)
     return parser
 
@@ -166,7 +214,9 @@ def cache_key() -> str:
     """
     from .data import features, synthetic, world
 
-    return f"world{world.GENERATOR_VERSION}-features{features.VERSION}-synthetic{synthetic._VERSION}"
+    return (
+        f"world{world.GENERATOR_VERSION}-features{features.VERSION}-synthetic{synthetic._VERSION}"
+    )
 
 
 def _cache_key(args) -> str:
@@ -184,15 +234,21 @@ def _publish_cache(args) -> str:
     except (FileNotFoundError, ValueError):
         raise
     except OSError as exc:  # an unwritable folder, a full disk
-        raise _UsageError(f"cannot publish into {dest}: {exc.strerror or exc}"
-                          + (f" ({exc.filename})" if exc.filename else "")) from None
+        raise _UsageError(
+            f"cannot publish into {dest}: {exc.strerror or exc}"
+            + (f" ({exc.filename})" if exc.filename else "")
+        ) from None
     entries = json.loads(manifest.read_text())["entries"]
     mb = sum(e["size"] for e in entries.values()) / 1e6
     if args.max_mb is not None and mb > args.max_mb:
-        raise _UsageError(f"published {len(entries)} entries ({mb:.1f} MB) to {args.dest}: "
-                          f"over --max-mb {args.max_mb:g}")
-    return (f"published {len(entries)} entries ({mb:.1f} MB) to {args.dest}; serve that folder and "
-            "set HOPSLITE_CACHE_URL to its address\n")
+        raise _UsageError(
+            f"published {len(entries)} entries ({mb:.1f} MB) to {args.dest}: "
+            f"over --max-mb {args.max_mb:g}"
+        )
+    return (
+        f"published {len(entries)} entries ({mb:.1f} MB) to {args.dest}; serve that folder and "
+        "set HOPSLITE_CACHE_URL to its address\n"
+    )
 
 
 def _load_npy(files: list[Path], names: list[str] | None) -> dict[str, np.ndarray]:
@@ -224,8 +280,12 @@ def _table(args) -> str:
     from .experiments.tables import DEFAULT_METHODS, from_stored, multi_reference_table
     from .report.multi_reference import to_latex, to_markdown
 
-    kwargs = dict(n=args.n, methods=args.methods or DEFAULT_METHODS,
-                  queries=args.queries, references=args.references)
+    kwargs = dict(
+        n=args.n,
+        methods=args.methods or DEFAULT_METHODS,
+        queries=args.queries,
+        references=args.references,
+    )
     if args.npy:
         if args.dataset or args.method:
             raise _UsageError("give either DATASET --method METHOD or --npy FILES, not both")
@@ -244,7 +304,9 @@ def _table(args) -> str:
             kwargs["tolerance"] = args.tolerance
         table = from_stored(args.dataset, args.method, root=args.root, **kwargs)
     if args.format == "markdown":
-        return to_markdown(table, args.decimals, oracle=args.oracle) + "\n" + table.caption() + "\n"
+        return (
+            to_markdown(table, args.decimals, oracle=args.oracle) + "\n" + table.caption() + "\n"
+        )
     if args.format == "latex":
         if args.oracle:
             raise _UsageError("--oracle is available for --format markdown and csv")

@@ -58,7 +58,8 @@ def optional_import(module: str):
         extra, package = EXTRAS[top]
         raise ModuleNotFoundError(
             f"this part of hopslite needs {package!r}, which is not installed: "
-            f'pip install "hopslite[{extra}]"', name=exc.name
+            f'pip install "hopslite[{extra}]"',
+            name=exc.name,
         ) from exc
 
 

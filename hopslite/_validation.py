@@ -9,7 +9,7 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import numbers
-from typing import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -301,9 +301,7 @@ def check_reference_list(
                 f"got an array of shape {reference_sets.shape}"
             )
         sets: Sequence = list(reference_sets)
-    elif isinstance(reference_sets, (str, bytes, dict)) or not hasattr(
-        reference_sets, "__len__"
-    ):
+    elif isinstance(reference_sets, (str, bytes, dict)) or not hasattr(reference_sets, "__len__"):
         raise TypeError(
             f"{name} must be a sequence of (M, D) arrays or one (K, M, D) array; "
             f"got {_describe(reference_sets)}"
@@ -363,7 +361,9 @@ def check_positive_int(value, name: str, *, maximum: int | None = None) -> int:
 def _interval(low, high, low_open: bool, high_open: bool) -> str:
     """How :func:`check_real` names its interval: "a number in [0, 1]", "a finite number > 0"."""
     if low is not None and high is not None:
-        return f"a number in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+        return (
+            f"a number in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+        )
     if low is not None:
         return f"a finite number {'>' if low_open else '>='} {low:g}"
     if high is not None:
@@ -371,8 +371,15 @@ def _interval(low, high, low_open: bool, high_open: bool) -> str:
     return "a finite number"
 
 
-def check_real(value, name: str, *, low: float | None = None, high: float | None = None,
-               low_open: bool = False, high_open: bool = False) -> float:
+def check_real(
+    value,
+    name: str,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
     """Return ``value`` as a finite float in the interval from ``low`` to ``high``, or raise naming ``name``.
 
     The one check of a real-valued argument (scikit-learn's ``Interval``): either
@@ -396,12 +403,16 @@ def check_real(value, name: str, *, low: float | None = None, high: float | None
     what = _interval(low, high, low_open, high_open)
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value[()]
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.integer, np.floating)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (numbers.Real, np.integer, np.floating)
+    ):
         raise TypeError(f"{name} must be {what}; got {value!r}")
     number = float(value)
-    if (not np.isfinite(number)
-            or (low is not None and (number < low or (low_open and number == low)))
-            or (high is not None and (number > high or (high_open and number == high)))):
+    if (
+        not np.isfinite(number)
+        or (low is not None and (number < low or (low_open and number == low)))
+        or (high is not None and (number > high or (high_open and number == high)))
+    ):
         raise ValueError(f"{name} must be {what}; got {value}")
     return number
 
@@ -436,12 +447,18 @@ def check_index_array(x, name: str, *, ndim: int, allow_float: bool = False) -> 
     except (ValueError, TypeError) as exc:
         raise ValueError(f"{name} could not be read as an array (ragged rows?): {exc}") from None
     if arr.dtype == object:
-        raise ValueError(f"{name} could not be read as an integer array (ragged rows or mixed types?)")
+        raise ValueError(
+            f"{name} could not be read as an integer array (ragged rows or mixed types?)"
+        )
     if arr.ndim != ndim:
         raise ValueError(f"{name} must be {ndim}-D; got {arr.ndim}-D shape {arr.shape}")
     if arr.size and arr.dtype.kind not in "iu":
-        if (allow_float and arr.dtype.kind == "f" and np.all(np.isfinite(arr))
-                and np.all(arr == np.round(arr))):
+        if (
+            allow_float
+            and arr.dtype.kind == "f"
+            and np.all(np.isfinite(arr))
+            and np.all(arr == np.round(arr))
+        ):
             if np.any(np.abs(arr) >= 2.0**63):
                 raise ValueError(f"{name} holds values beyond the int64 range")
             arr = arr.astype(np.int64)
@@ -533,7 +550,9 @@ def check_condition_names(names, known, name: str) -> list[str]:
         raise ValueError(f"{name} is empty; give at least one condition of {list(known)}")
     unknown = [c for c in names if c not in known]
     if unknown:
-        raise ValueError(f"{name} must name conditions of {list(known)}; got unknown condition(s) {unknown}")
+        raise ValueError(
+            f"{name} must name conditions of {list(known)}; got unknown condition(s) {unknown}"
+        )
     if len(set(names)) != len(names):
         raise ValueError(f"{name} lists a condition twice: {names}")
     return names

@@ -59,8 +59,10 @@ def normalize_rows(x: np.ndarray, name: str = "x") -> np.ndarray:
     """
     zero = np.argwhere(zero_rows(x))  # exact: a norm can underflow to 0
     if zero.size:
-        raise ValueError(f"{name} has all-zero rows; they cannot be L2-normalised "
-                         f"(the first at index {tuple(int(i) for i in zero[0])})")
+        raise ValueError(
+            f"{name} has all-zero rows; they cannot be L2-normalised "
+            f"(the first at index {tuple(int(i) for i in zero[0])})"
+        )
     x = scale_rows(x)  # exact; only rows whose norm would overflow or underflow
     return x / np.linalg.norm(x, axis=-1, keepdims=True)
 
@@ -83,7 +85,9 @@ def _peak(x: np.ndarray) -> float:
     return float(max(x.max(), -x.min())) if x.size else 0.0
 
 
-def random_hypervectors(num: int, dim: int, *, kind: str = "gaussian", seed: int = 0) -> np.ndarray:
+def random_hypervectors(
+    num: int, dim: int, *, kind: str = "gaussian", seed: int = 0
+) -> np.ndarray:
     """Independent random hypervectors (torchhd: ``torchhd.random``).
 
     Parameters
@@ -162,7 +166,7 @@ class PlaceSignatures:
         self._bound = 0.0  # upper bound on the magnitude of any entry of the sums
 
     @classmethod
-    def from_sets(cls, reference_sets, *, normalize_inputs: bool = False) -> "PlaceSignatures":
+    def from_sets(cls, reference_sets, *, normalize_inputs: bool = False) -> PlaceSignatures:
         """Stack K aligned reference sets (a sequence of K (M, D) arrays or (K, M, D))."""
         sets = check_reference_list(reference_sets)
         sig = cls(*sets[0].shape, normalize_inputs=normalize_inputs)
@@ -170,17 +174,15 @@ class PlaceSignatures:
             sig._add_checked(descriptors, f"reference_sets[{k}]")
         return sig
 
-    def add(self, descriptors) -> "PlaceSignatures":
+    def add(self, descriptors) -> PlaceSignatures:
         """Stack one more traverse: ``descriptors`` (M, D), row i = place i. Returns self."""
         m, d = self._sum.shape
         x = check_matrix(descriptors, "descriptors", n_cols=d)
         if x.shape[0] != m:
-            raise ValueError(
-                f"descriptors has {x.shape[0]} rows; expected one per place ({m})"
-            )
+            raise ValueError(f"descriptors has {x.shape[0]} rows; expected one per place ({m})")
         return self._add_checked(x, "descriptors")
 
-    def _add_checked(self, x: np.ndarray, name: str) -> "PlaceSignatures":
+    def _add_checked(self, x: np.ndarray, name: str) -> PlaceSignatures:
         if self.normalize_inputs:
             x = normalize_rows(x, name)
         bound = self._bound + _peak(x)

@@ -43,8 +43,8 @@ from __future__ import annotations
 import numpy as np
 
 from ._optional import optional_import
-from ._validation import check_matrix, check_positive_int, check_seed
-from .maps import HOPS, Pooling, ReferenceMap, SingleReference
+from ._validation import check_positive_int, check_seed
+from .maps import Pooling, ReferenceMap, SingleReference
 
 __all__ = ["INDEX_KINDS", "factory_string", "map_vectors", "IndexedMap", "default_nlist"]
 
@@ -81,8 +81,15 @@ def default_nlist(n_vectors: int) -> int:
     return max(1, min(int(round(np.sqrt(n))), n // MIN_POINTS_PER_CENTROID))
 
 
-def factory_string(kind: str, dim: int, n_vectors: int, *, nlist: int | None = None,
-                   code_bytes: int = 16, hnsw_m: int = 32) -> str:
+def factory_string(
+    kind: str,
+    dim: int,
+    n_vectors: int,
+    *,
+    nlist: int | None = None,
+    code_bytes: int = 16,
+    hnsw_m: int = 32,
+) -> str:
     """The faiss factory string of a named kind, with its parameters checked.
 
     Parameters
@@ -106,23 +113,31 @@ def factory_string(kind: str, dim: int, n_vectors: int, *, nlist: int | None = N
     'HNSW32,Flat'
     """
     if kind not in INDEX_KINDS:
-        raise ValueError(f"unknown index kind {kind!r}; choose from {list(INDEX_KINDS)} "
-                         "or pass a faiss factory string as factory=")
+        raise ValueError(
+            f"unknown index kind {kind!r}; choose from {list(INDEX_KINDS)} "
+            "or pass a faiss factory string as factory="
+        )
     dim = check_positive_int(dim, "dim")
     n = check_positive_int(n_vectors, "n_vectors")
     if kind.startswith("ivf"):
         nlist = default_nlist(n) if nlist is None else check_positive_int(nlist, "nlist")
         if n < nlist:
-            raise ValueError(f"an IVF index of nlist={nlist} cells cannot be trained on {n} vectors; "
-                             f"it needs at least nlist vectors (lower nlist or add vectors)")
+            raise ValueError(
+                f"an IVF index of nlist={nlist} cells cannot be trained on {n} vectors; "
+                f"it needs at least nlist vectors (lower nlist or add vectors)"
+            )
     if kind == "ivf-pq":
         code_bytes = check_positive_int(code_bytes, "code_bytes")
         if dim % code_bytes:
-            raise ValueError(f"code_bytes={code_bytes} must divide the dimension {dim} "
-                             "(one 8-bit code per sub-vector of dim / code_bytes values)")
+            raise ValueError(
+                f"code_bytes={code_bytes} must divide the dimension {dim} "
+                "(one 8-bit code per sub-vector of dim / code_bytes values)"
+            )
         if n < PQ_CENTROIDS:
-            raise ValueError(f"an IVF-PQ index cannot be trained on {n} vectors: its 8-bit "
-                             f"quantisers need at least {PQ_CENTROIDS}")
+            raise ValueError(
+                f"an IVF-PQ index cannot be trained on {n} vectors: its 8-bit "
+                f"quantisers need at least {PQ_CENTROIDS}"
+            )
     if kind == "hnsw":
         hnsw_m = check_positive_int(hnsw_m, "hnsw_m")
     return INDEX_KINDS[kind].format(nlist=nlist, code_bytes=code_bytes, hnsw_m=hnsw_m)
@@ -155,7 +170,8 @@ def map_vectors(reference_map: ReferenceMap) -> tuple[np.ndarray, int]:
     raise TypeError(
         f"a {type(reference_map).__name__} cannot be searched in a vector index: only maps that "
         "rank by the best cosine to stored vectors can (SingleReference, HOPS, Pooling); "
-        "distance-matrix aggregation needs every set's cosine to every place")
+        "distance-matrix aggregation needs every set's cosine to every place"
+    )
 
 
 def _unit_rows(x: np.ndarray) -> np.ndarray:
@@ -211,15 +227,28 @@ class IndexedMap(ReferenceMap):
     ('IVF38,Flat', 1500)
     """
 
-    def __init__(self, reference_map: ReferenceMap, kind: str = "flat", *, factory: str | None = None,
-                 nlist: int | None = None, code_bytes: int = 16, hnsw_m: int = 32,
-                 nprobe: int = 16, ef_search: int = 64, training_per_centroid: int = 64, seed: int = 0):
+    def __init__(
+        self,
+        reference_map: ReferenceMap,
+        kind: str = "flat",
+        *,
+        factory: str | None = None,
+        nlist: int | None = None,
+        code_bytes: int = 16,
+        hnsw_m: int = 32,
+        nprobe: int = 16,
+        ef_search: int = 64,
+        training_per_centroid: int = 64,
+        seed: int = 0,
+    ):
         faiss = _faiss()
         vectors, self._rows_per_place = map_vectors(reference_map)
         super().__init__(reference_map.n_places, reference_map.dim)
         n = vectors.shape[0]
         if factory is None:
-            factory = factory_string(kind, self._dim, n, nlist=nlist, code_bytes=code_bytes, hnsw_m=hnsw_m)
+            factory = factory_string(
+                kind, self._dim, n, nlist=nlist, code_bytes=code_bytes, hnsw_m=hnsw_m
+            )
         elif not isinstance(factory, str) or not factory.strip():
             raise ValueError(f"factory must be a non-empty faiss factory string; got {factory!r}")
         else:
@@ -230,23 +259,33 @@ class IndexedMap(ReferenceMap):
         try:
             index = faiss.index_factory(self._dim, factory, faiss.METRIC_INNER_PRODUCT)
         except RuntimeError as exc:
-            raise ValueError(f"faiss cannot build the factory string {factory!r}: "
-                             f"{str(exc).strip().splitlines()[-1]}") from None
+            raise ValueError(
+                f"faiss cannot build the factory string {factory!r}: "
+                f"{str(exc).strip().splitlines()[-1]}"
+            ) from None
         unit = _unit_rows(vectors)
-        self._configure_training(faiss, index, check_seed(seed),
-                                 check_positive_int(training_per_centroid, "training_per_centroid"))
+        self._configure_training(
+            faiss,
+            index,
+            check_seed(seed),
+            check_positive_int(training_per_centroid, "training_per_centroid"),
+        )
         if not index.is_trained:
             try:
                 index.train(unit)
             except RuntimeError as exc:
-                raise ValueError(f"faiss could not train {factory!r} on {n} vectors: "
-                                 f"{str(exc).strip().splitlines()[-1]}") from None
+                raise ValueError(
+                    f"faiss could not train {factory!r} on {n} vectors: "
+                    f"{str(exc).strip().splitlines()[-1]}"
+                ) from None
         index.add(unit)
         params = faiss.ParameterSpace()
         if faiss.try_extract_index_ivf(index) is not None:
             params.set_index_parameter(index, "nprobe", check_positive_int(nprobe, "nprobe"))
         if "HNSW" in factory:
-            params.set_index_parameter(index, "efSearch", check_positive_int(ef_search, "ef_search"))
+            params.set_index_parameter(
+                index, "efSearch", check_positive_int(ef_search, "ef_search")
+            )
         self._index = index
 
     @staticmethod
@@ -334,7 +373,9 @@ class IndexedMap(ReferenceMap):
         width = min(k * self._rows_per_place + 1, self.n_stored_vectors)
         while len(todo):
             scores, ids = self._index.search(unit[todo], width)
-            done = self._select(scores, ids, k, places, todo, complete=width == self.n_stored_vectors)
+            done = self._select(
+                scores, ids, k, places, todo, complete=width == self.n_stored_vectors
+            )
             todo = todo[~done]
             width = min(2 * width, self.n_stored_vectors)
         found = (places >= 0).sum(axis=1)
@@ -342,7 +383,8 @@ class IndexedMap(ReferenceMap):
             worst = int(np.argmin(found))
             raise RuntimeError(
                 f"the {self.factory} index found {int(found[worst])} of the k={k} places asked for "
-                f"query {worst}: too few vectors in the searched part; raise nprobe or ef_search")
+                f"query {worst}: too few vectors in the searched part; raise nprobe or ef_search"
+            )
         return places
 
     def _select(self, scores, ids, k, places, rows, complete) -> np.ndarray:
@@ -362,11 +404,13 @@ class IndexedMap(ReferenceMap):
             row_places = np.where(valid, row_ids // per, -1)
             _, first = np.unique(row_places, return_index=True)
             first = np.sort(first[row_places[first] >= 0])[:k]
-            places[rows[j], :len(first)] = row_places[first]
+            places[rows[j], : len(first)] = row_places[first]
             exhausted = complete or not valid.all()
             done[j] = exhausted or (len(first) == k and row_scores[first[-1]] > row_scores[-1])
         return done
 
     def __repr__(self) -> str:
-        return (f"IndexedMap(factory={self.factory!r}, n_places={self.n_places}, dim={self.dim}, "
-                f"n_stored_vectors={self.n_stored_vectors})")
+        return (
+            f"IndexedMap(factory={self.factory!r}, n_places={self.n_places}, dim={self.dim}, "
+            f"n_stored_vectors={self.n_stored_vectors})"
+        )

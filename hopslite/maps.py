@@ -34,14 +34,40 @@ from ._validation import (
     zero_rows,
 )
 from .hdc import PlaceSignatures
-from .methods import (BEST_SINGLE, METHOD_LABELS, METHODS, SHARED_SCORE_ARGUMENTS, Method, method_key,
-                      method_label, register_method, unregister_method)
+from .methods import (
+    BEST_SINGLE,
+    METHOD_LABELS,
+    METHODS,
+    SHARED_SCORE_ARGUMENTS,
+    Method,
+    method_key,
+    method_label,
+    register_method,
+    unregister_method,
+)
 from .similarity import DEFAULT_BLOCK_BYTES, blocked_top_k, inverse_norms, top_k
 
-__all__ = ["ReferenceMap", "SingleReference", "HOPS", "Pooling", "DistanceMatrixAggregation",
-           "REDUCTIONS", "reduce_distances", "Method", "METHODS", "METHOD_LABELS", "SHARED_SCORE_ARGUMENTS",
-           "register_method", "unregister_method", "BEST_SINGLE", "method_key", "method_label", "build_map",
-           "vectors_per_place", "memory_bytes"]
+__all__ = [
+    "ReferenceMap",
+    "SingleReference",
+    "HOPS",
+    "Pooling",
+    "DistanceMatrixAggregation",
+    "REDUCTIONS",
+    "reduce_distances",
+    "Method",
+    "METHODS",
+    "METHOD_LABELS",
+    "SHARED_SCORE_ARGUMENTS",
+    "register_method",
+    "unregister_method",
+    "BEST_SINGLE",
+    "method_key",
+    "method_label",
+    "build_map",
+    "vectors_per_place",
+    "memory_bytes",
+]
 
 
 def _check_nonzero(x: np.ndarray, name: str) -> None:
@@ -98,8 +124,7 @@ class ReferenceMap:
         q = check_matrix(queries, "queries", nonzero_rows=True, scaled=True)
         if q.shape[1] != self._dim:
             raise ValueError(
-                f"queries have {q.shape[1]} dimensions but the map's references have "
-                f"{self._dim}"
+                f"queries have {q.shape[1]} dimensions but the map's references have {self._dim}"
             )
         return q, check_positive_int(k, "k", maximum=self._n_places)
 
@@ -203,7 +228,7 @@ class HOPS(SingleReference):
         self._references = sums
         ReferenceMap.__init__(self, *sums.shape)
 
-    def add(self, descriptors) -> "HOPS":
+    def add(self, descriptors) -> HOPS:
         """Stack one more traverse (M, D) into the signatures, in O(M * D). Returns self."""
         self._signatures.add(descriptors)
         self._set_references()
@@ -341,8 +366,9 @@ class Pooling(ReferenceMap):
             stack = sims.reshape(sims.shape[0], n_places, n_sets).transpose(2, 0, 1)  # (K, B, M)
             return self.scores_from_similarities(stack)
 
-        indices, _ = blocked_top_k(q.shape[0], n_places, score, k,
-                                   block_bytes=self._block_bytes, itemsize=4 * n_sets)
+        indices, _ = blocked_top_k(
+            q.shape[0], n_places, score, k, block_bytes=self._block_bytes, itemsize=4 * n_sets
+        )
         return indices
 
 
@@ -410,7 +436,9 @@ class DistanceMatrixAggregation(ReferenceMap):
 
     keeps_every_set = True
 
-    def __init__(self, reference_sets, reduce: str = "mean", *, block_bytes: int = DEFAULT_BLOCK_BYTES):
+    def __init__(
+        self, reference_sets, reduce: str = "mean", *, block_bytes: int = DEFAULT_BLOCK_BYTES
+    ):
         if reduce not in _REDUCERS:
             raise ValueError(f"reduce must be one of {sorted(_REDUCERS)}; got {reduce!r}")
         block_bytes = check_positive_int(block_bytes, "block_bytes")
@@ -484,8 +512,13 @@ class DistanceMatrixAggregation(ReferenceMap):
 register_method("single", "single", SingleReference, color="#999999")  # grey
 for _reduce, _color in zip(REDUCTIONS, ["#009e73", "#cc79a7", "#56b4e9", "#a08000"]):
     # bluish green, reddish purple, sky blue, dark yellow
-    register_method(f"dmat {_reduce}", f"dMat {_reduce}", DistanceMatrixAggregation, color=_color,
-                    options={"reduce": _reduce})
+    register_method(
+        f"dmat {_reduce}",
+        f"dMat {_reduce}",
+        DistanceMatrixAggregation,
+        color=_color,
+        options={"reduce": _reduce},
+    )
 register_method("pooling", "Pooling", Pooling, color="#e69f00")  # orange
 register_method("hops", "HOPS", HOPS, color="#1f77b4")  # RGB(31, 119, 180), matplotlib's tab:blue
 del _reduce, _color

@@ -21,8 +21,17 @@ import numpy as np
 
 from ._validation import check_reference_sets
 
-__all__ = ["Method", "METHODS", "METHOD_LABELS", "SHARED_SCORE_ARGUMENTS", "BEST_SINGLE", "register_method",
-           "unregister_method", "method_key", "method_label"]
+__all__ = [
+    "Method",
+    "METHODS",
+    "METHOD_LABELS",
+    "SHARED_SCORE_ARGUMENTS",
+    "BEST_SINGLE",
+    "register_method",
+    "unregister_method",
+    "method_key",
+    "method_label",
+]
 
 
 #: What a multi-reference table shares between its methods, for each query condition
@@ -92,8 +101,11 @@ class Method:
         ``shared`` holds the arguments of :data:`SHARED_SCORE_ARGUMENTS`; the class's
         ``scores_from_similarities`` gets those it names, and the method's options.
         """
-        kwargs = {name: shared[name] if name in shared else self.options[name]
-                  for name in self.score_arguments if name in shared or name in self.options}
+        kwargs = {
+            name: shared[name] if name in shared else self.options[name]
+            for name in self.score_arguments
+            if name in shared or name in self.options
+        }
         return self.cls.scores_from_similarities(similarities, **kwargs)
 
 
@@ -138,8 +150,9 @@ METHOD_LABELS: Mapping[str, str] = _Labels()
 BEST_SINGLE = "best single"
 
 
-def register_method(key: str, label: str, cls: type | None = None, *, color: str,
-                    options: Mapping | None = None):
+def register_method(
+    key: str, label: str, cls: type | None = None, *, color: str, options: Mapping | None = None
+):
     """Add a method to :data:`METHODS`: tables, figures and the command line then know it.
 
     Parameters
@@ -177,20 +190,28 @@ def register_method(key: str, label: str, cls: type | None = None, *, color: str
     'mean of the sets'
     """
     if cls is None:
+
         def decorate(klass: type) -> type:
             return register_method(key, label, klass, color=color, options=options)
+
         return decorate
     for value, what in ((key, "key"), (label, "label"), (color, "color")):
         if not isinstance(value, str) or not value.strip():
             raise TypeError(f"a method's {what} must be a non-empty string; got {value!r}")
     if _normalized(key) != key:
-        raise ValueError(f"a method's key must be lower case with single spaces, like {_normalized(key)!r}; "
-                         f"got {key!r}")
-    taken = {_normalized(n): k for k, m in _REGISTRY.items() for n in (k, m.label)} | dict.fromkeys(_ALIASES)
+        raise ValueError(
+            f"a method's key must be lower case with single spaces, like {_normalized(key)!r}; "
+            f"got {key!r}"
+        )
+    taken = {
+        _normalized(n): k for k, m in _REGISTRY.items() for n in (k, m.label)
+    } | dict.fromkeys(_ALIASES)
     for name in (key, label):
         if _normalized(name) in taken:
-            raise ValueError(f"method name {name!r} is taken (by {taken[_normalized(name)] or 'an alias'!r}); "
-                             "unregister that method first")
+            raise ValueError(
+                f"method name {name!r} is taken (by {taken[_normalized(name)] or 'an alias'!r}); "
+                "unregister that method first"
+            )
     if not (isinstance(cls, type) and callable(getattr(cls, "rank", None))):
         raise TypeError(f"a method's class must be a ReferenceMap subclass; got {cls!r}")
     method = Method(key, label, cls, color, dict(options or {}))
@@ -198,8 +219,10 @@ def register_method(key: str, label: str, cls: type | None = None, *, color: str
         known = set(SHARED_SCORE_ARGUMENTS) | set(method.options)
         unknown = [a for a in method.score_arguments if a not in known]
         if unknown:
-            raise TypeError(f"{cls.__name__}.scores_from_similarities asks for {unknown}; it may take "
-                            f"similarities, then {list(SHARED_SCORE_ARGUMENTS)} and the options {list(method.options)}")
+            raise TypeError(
+                f"{cls.__name__}.scores_from_similarities asks for {unknown}; it may take "
+                f"similarities, then {list(SHARED_SCORE_ARGUMENTS)} and the options {list(method.options)}"
+            )
     _REGISTRY[key] = method
     return cls
 

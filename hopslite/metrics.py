@@ -26,7 +26,9 @@ def _check_ranked(ranked_places, true_places) -> tuple[np.ndarray, np.ndarray]:
         )
     ranked = check_index_array(ranked_places, "ranked_places", ndim=2)
     if ranked.shape[0] == 0 or ranked.shape[1] == 0:
-        raise ValueError(f"ranked_places must be a non-empty (Q, k) array; got shape {ranked.shape}")
+        raise ValueError(
+            f"ranked_places must be a non-empty (Q, k) array; got shape {ranked.shape}"
+        )
     true = check_index_array(true_places, "true_places", ndim=1, allow_float=True)
     if true.shape[0] != ranked.shape[0]:
         raise ValueError(
@@ -125,7 +127,9 @@ class McNemarResult(NamedTuple):
 def _check_hits(x, name: str) -> np.ndarray:
     arr = np.asarray(x)
     if arr.ndim != 1:
-        raise ValueError(f"{name} must be a 1-D (Q,) vector of per-query hits; got shape {arr.shape}")
+        raise ValueError(
+            f"{name} must be a 1-D (Q,) vector of per-query hits; got shape {arr.shape}"
+        )
     if arr.shape[0] == 0:
         raise ValueError(f"{name} is empty; give one hit (True/False) per query")
     if arr.dtype == bool:
@@ -135,7 +139,9 @@ def _check_hits(x, name: str) -> np.ndarray:
     bad = ~np.isin(arr, (0, 1))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{name} must hold only 0/1 (or True/False); got {arr[i].item()!r} at index {i}")
+        raise ValueError(
+            f"{name} must hold only 0/1 (or True/False); got {arr[i].item()!r} at index {i}"
+        )
     return arr.astype(bool)
 
 
@@ -210,7 +216,9 @@ def holm(pvalues) -> np.ndarray:
     p = np.asarray(pvalues, dtype=float)
     ok = ~np.isnan(p)
     if np.any((p[ok] < 0) | (p[ok] > 1)):
-        raise ValueError(f"pvalues must lie in [0, 1]; got {p[ok][(p[ok] < 0) | (p[ok] > 1)][:3].tolist()}")
+        raise ValueError(
+            f"pvalues must lie in [0, 1]; got {p[ok][(p[ok] < 0) | (p[ok] > 1)][:3].tolist()}"
+        )
     out = np.full(p.shape, np.nan)
     values = p[ok]
     order = np.argsort(values, kind="stable")

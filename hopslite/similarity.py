@@ -19,14 +19,24 @@ would also merge genuinely different scores and change established rankings.
 
 from __future__ import annotations
 
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
 from ._validation import check_float_dtype, check_matrix, check_positive_int, squared_norms
 
-__all__ = ["l2_normalize", "cosine_similarity", "paired_cosine", "top_k", "select_top_k",
-           "blocked_top_k", "inverse_norms", "block_rows", "iter_blocks", "DEFAULT_BLOCK_BYTES"]
+__all__ = [
+    "l2_normalize",
+    "cosine_similarity",
+    "paired_cosine",
+    "top_k",
+    "select_top_k",
+    "blocked_top_k",
+    "inverse_norms",
+    "block_rows",
+    "iter_blocks",
+    "DEFAULT_BLOCK_BYTES",
+]
 
 #: Upper bound on the bytes of one block of scores held at once by ``top_k``.
 DEFAULT_BLOCK_BYTES = 128 * 2**20
@@ -233,12 +243,7 @@ def blocked_top_k(
 
 
 def top_k(
-    queries,
-    references,
-    k: int = 1,
-    *,
-    dtype=np.float32,
-    block_bytes: int = DEFAULT_BLOCK_BYTES,
+    queries, references, k: int = 1, *, dtype=np.float32, block_bytes: int = DEFAULT_BLOCK_BYTES
 ) -> tuple[np.ndarray, np.ndarray]:
     """The k references most similar (cosine) to each query, best first.
 
@@ -286,8 +291,13 @@ def top_k(
         return sims
 
     indices, sims = blocked_top_k(
-        q.shape[0], r.shape[0], score, k,
-        block_bytes=block_bytes, itemsize=np.dtype(dtype).itemsize, dtype=dtype,
+        q.shape[0],
+        r.shape[0],
+        score,
+        k,
+        block_bytes=block_bytes,
+        itemsize=np.dtype(dtype).itemsize,
+        dtype=dtype,
     )
     sims *= inverse_norms(q)[:, None]  # query norms do not change the ranking
     return indices, np.clip(sims, -1.0, 1.0, out=sims)

@@ -39,8 +39,19 @@ def _private_cache(tmp_path_factory, monkeypatch):
 # world), and the unit tests fill both halves. A chapter named in neither list runs
 # after the first worker's chapters, in collection order. Without xdist (one process)
 # the same order just runs the long chapters first.
-FIRST_WORKER = ("hops_fusion", "hops", "beyond", "projection", "synthetic", "identification", "scaling",
-                "scaling_index", "hops_regimes", "vpr_retrieval", "findings")
+FIRST_WORKER = (
+    "hops_fusion",
+    "hops",
+    "beyond",
+    "projection",
+    "synthetic",
+    "identification",
+    "scaling",
+    "scaling_index",
+    "hops_regimes",
+    "vpr_retrieval",
+    "findings",
+)
 SECOND_WORKER = ("landmarks", "hdc_basics")
 
 
@@ -73,7 +84,10 @@ def serialise_kernel_starts() -> None:
 
     from nbclient import NotebookClient
 
-    start, connect = NotebookClient.async_start_new_kernel, NotebookClient.async_start_new_kernel_client
+    start, connect = (
+        NotebookClient.async_start_new_kernel,
+        NotebookClient.async_start_new_kernel_client,
+    )
 
     def release(client):
         handle = client.__dict__.pop("_hops_start_lock", None)

@@ -37,11 +37,17 @@ def test_chapter_times_runs_cold_then_warm_in_a_fresh_cache(tmp_path, capsys, mo
     """A two-cell notebook that writes into the cache: the cold run must see an empty one."""
     import nbformat
 
-    nb = nbformat.v4.new_notebook(cells=[
-        nbformat.v4.new_code_cell("import os, pathlib\ncache = pathlib.Path(os.environ['HOPSLITE_CACHE'])"),
-        nbformat.v4.new_code_cell("marker = cache / 'seen'\n"
-                                  "open('runs.txt', 'a').write(f'{marker.exists()}\\n')\nmarker.touch()"),
-    ])
+    nb = nbformat.v4.new_notebook(
+        cells=[
+            nbformat.v4.new_code_cell(
+                "import os, pathlib\ncache = pathlib.Path(os.environ['HOPSLITE_CACHE'])"
+            ),
+            nbformat.v4.new_code_cell(
+                "marker = cache / 'seen'\n"
+                "open('runs.txt', 'a').write(f'{marker.exists()}\\n')\nmarker.touch()"
+            ),
+        ]
+    )
     nbformat.write(nb, tmp_path / "tiny.ipynb")
     monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "user-cache"))
     module = runpy.run_path(str(BENCH / "chapter_times.py"), run_name="bench")
@@ -64,13 +70,33 @@ def test_extractor_speed_runs_and_reports_the_ratio(capsys):
 def test_calibrate_world_prints_the_papers_matrix_and_the_rmse(capsys, monkeypatch, tmp_path):
     monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path))
     module = runpy.run_path(str(BENCH / "calibrate_world.py"), run_name="calibrate")
-    assert module["main"](["--presets", "railway", "--places", "24", "--seeds", "1", "0",
-                           "--descriptor", "patchnorm-standin"]) == 0
+    assert (
+        module["main"](
+            [
+                "--presets",
+                "railway",
+                "--places",
+                "24",
+                "--seeds",
+                "1",
+                "0",
+                "--descriptor",
+                "patchnorm-standin",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "paper, Table 2 NetVLAD" in out
-    rmse_line = [line for line in out.splitlines() if line.startswith("RMSE against the paper's NetVLAD:")]
+    rmse_line = [
+        line for line in out.splitlines() if line.startswith("RMSE against the paper's NetVLAD:")
+    ]
     assert len(rmse_line) == 2 and all(line.endswith("over 12 cells") for line in rmse_line)
-    summary = [line.split() for line in out.splitlines() if line.startswith("  railway  ") and " seed " in line]
+    summary = [
+        line.split()
+        for line in out.splitlines()
+        if line.startswith("  railway  ") and " seed " in line
+    ]
     assert [s[2] for s in summary] == ["1:", "0:"]
     assert [s[3] for s in summary] == [line.split()[5] for line in rmse_line]  # same RMSE
     spread = out.split("seed-to-seed spread)")[1].split()
@@ -83,11 +109,16 @@ def test_chapter_times_keep_cache_merges_what_the_cold_run_filled(tmp_path, monk
     """``--keep-cache``: entries the user's cache lacks are added; existing ones are kept."""
     import nbformat
 
-    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(
-        "import os, pathlib\ncache = pathlib.Path(os.environ['HOPSLITE_CACHE'])\n"
-        "(cache / 'worlds').mkdir(exist_ok=True)\n"
-        "(cache / 'worlds' / 'new.npz').write_text('filled')\n"
-        "(cache / 'old.npz').write_text('from the cold run')")])
+    nb = nbformat.v4.new_notebook(
+        cells=[
+            nbformat.v4.new_code_cell(
+                "import os, pathlib\ncache = pathlib.Path(os.environ['HOPSLITE_CACHE'])\n"
+                "(cache / 'worlds').mkdir(exist_ok=True)\n"
+                "(cache / 'worlds' / 'new.npz').write_text('filled')\n"
+                "(cache / 'old.npz').write_text('from the cold run')"
+            )
+        ]
+    )
     nbformat.write(nb, tmp_path / "tiny.ipynb")
     user = tmp_path / "user-cache"
     user.mkdir()
@@ -97,10 +128,16 @@ def test_chapter_times_keep_cache_merges_what_the_cold_run_filled(tmp_path, monk
     module["main"](["--book", str(tmp_path), "--keep-cache", "tiny"])
     assert (user / "worlds" / "new.npz").read_text() == "filled"
     assert (user / "old.npz").read_text() == "the user's"
-    assert sorted(p.name for p in user.rglob("*")) == ["new.npz", "old.npz", "worlds"]  # no partial files
+    assert sorted(p.name for p in user.rglob("*")) == [
+        "new.npz",
+        "old.npz",
+        "worlds",
+    ]  # no partial files
 
 
-def test_chapter_times_mirror_runs_cold_against_a_served_published_cache(tmp_path, capsys, monkeypatch):
+def test_chapter_times_mirror_runs_cold_against_a_served_published_cache(
+    tmp_path, capsys, monkeypatch
+):
     """``--mirror DIR``: the chapter's kernel sees an empty cache and HOPSLITE_CACHE_URL at a
     loopback server of DIR; the bytes it downloaded (manifest + entry) are reported."""
     import nbformat
@@ -113,18 +150,25 @@ def test_chapter_times_mirror_runs_cold_against_a_served_published_cache(tmp_pat
     np.save(source / "descriptors" / "fake-1.npy", np.ones((50, 40), np.float32))
     published = tmp_path / "published"
     publish(published, cache=source)
-    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(
-        "import os\nfrom hopslite.data import cache, mirror\n"
-        "assert os.environ['HOPSLITE_CACHE_URL'].startswith('http://127.0.0.1:')\n"
-        "path = cache.cache_dir('descriptors') / 'fake-1.npy'\n"
-        "assert not path.exists() and mirror.fetch_entry(path, 'npy')\n"
-        "assert cache.load_npy_entry(path).shape == (50, 40)")])
+    nb = nbformat.v4.new_notebook(
+        cells=[
+            nbformat.v4.new_code_cell(
+                "import os\nfrom hopslite.data import cache, mirror\n"
+                "assert os.environ['HOPSLITE_CACHE_URL'].startswith('http://127.0.0.1:')\n"
+                "path = cache.cache_dir('descriptors') / 'fake-1.npy'\n"
+                "assert not path.exists() and mirror.fetch_entry(path, 'npy')\n"
+                "assert cache.load_npy_entry(path).shape == (50, 40)"
+            )
+        ]
+    )
     nbformat.write(nb, tmp_path / "tiny.ipynb")
     monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "user-cache"))
     monkeypatch.setenv("HOPSLITE_CACHE_URL", "http://192.0.2.1/elsewhere/")  # replaced for the run
     module = runpy.run_path(str(BENCH / "chapter_times.py"), run_name="bench")
     times = module["main"](["--book", str(tmp_path), "--mirror", str(published), "tiny"])
-    served = (published / "manifest.json").stat().st_size + (published / "descriptors" / "fake-1.npy").stat().st_size
+    served = (published / "manifest.json").stat().st_size + (
+        published / "descriptors" / "fake-1.npy"
+    ).stat().st_size
     assert set(times["tiny"]) == {"mirror", "MB"} and times["tiny"]["mirror"] > 0
     assert times["tiny"]["MB"] == pytest.approx(served / 1e6)
     assert "MB downloaded" in capsys.readouterr().out
@@ -139,7 +183,9 @@ def test_bench_index_writes_ratios_for_every_map_and_index(tmp_path, capsys):
     pytest.importorskip("faiss")
     module = runpy.run_path(str(BENCH / "bench_index.py"), run_name="bench")
     out_file = tmp_path / "index.json"
-    result = module["main"](["--places", "600", "--dim", "64", "--queries", "50", "--out", str(out_file)])
+    result = module["main"](
+        ["--places", "600", "--dim", "64", "--queries", "50", "--out", str(out_file)]
+    )
     assert "time/exact" in capsys.readouterr().out
     import json
 
@@ -147,5 +193,7 @@ def test_bench_index_writes_ratios_for_every_map_and_index(tmp_path, capsys):
     assert stored["records"] == result["records"] and stored["model"]["n_places"] == 600
     pairs = {(r["method"], r["index"]) for r in stored["records"]}
     assert pairs == {(m, s[0]) for m in stored["methods"] for s in stored["settings"]}
-    exact_single = next(r for r in stored["records"] if (r["method"], r["index"]) == ("single", "exact"))
+    exact_single = next(
+        r for r in stored["records"] if (r["method"], r["index"]) == ("single", "exact")
+    )
     assert exact_single["memory_ratio"] == exact_single["time_ratio"] == 1.0

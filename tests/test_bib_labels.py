@@ -41,14 +41,20 @@ def test_labels_of_the_books_references():
 
 
 def test_one_author_and_clashing_labels_get_letters():
-    bib = parse_string("""
+    bib = parse_string(
+        """
         @article{a1, author = {Vershynin, Roman}, title = {One}, journal = {J}, year = {2018}}
         @article{a2, author = {Vershynin, Roman}, title = {Two}, journal = {J}, year = {2018}}
         @article{b, author = {van der Maaten, Laurens and Hinton, Geoffrey}, title = {T}, journal = {J}, year = {2008}}
-    """, "bibtex")
+    """,
+        "bibtex",
+    )
     labels = _labels(bib)
     assert sorted([labels["a1"], labels["a2"]]) == ["Vershynin, 2018a", "Vershynin, 2018b"]
     assert labels["b"] == "van der Maaten and Hinton, 2008"
-    accented = parse_string("@article{c, author = {Arandjelovi{\\'c}, Relja and Gronat, Petr and Sivic, Josef},"
-                            " title = {N}, journal = {J}, year = {2016}}", "bibtex")
+    accented = parse_string(
+        "@article{c, author = {Arandjelovi{\\'c}, Relja and Gronat, Petr and Sivic, Josef},"
+        " title = {N}, journal = {J}, year = {2016}}",
+        "bibtex",
+    )
     assert _labels(accented)["c"] == "Arandjelović et al., 2016"

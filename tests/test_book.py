@@ -11,9 +11,8 @@ import pytest
 REPO_ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO_ROOT / "tools"))
 
-from stage_book import chapter_notebooks, toc_files  # noqa: E402
-
 import yaml  # noqa: E402
+from stage_book import chapter_notebooks, toc_files  # noqa: E402
 
 NOTEBOOKS = sorted((REPO_ROOT / "book").rglob("*.ipynb"))
 
@@ -36,7 +35,9 @@ def test_notebook_committed_without_outputs(path):
     for i, cell in enumerate(nb["cells"]):
         if cell["cell_type"] == "code":
             assert not cell.get("outputs"), f"{path.name} cell {i} has outputs: strip them"
-            assert cell.get("execution_count") is None, f"{path.name} cell {i} has an execution count"
+            assert cell.get("execution_count") is None, (
+                f"{path.name} cell {i} has an execution count"
+            )
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
@@ -79,12 +80,17 @@ def _table_names(src: str) -> list[str]:
     tree = ast.parse(TransformerManager().transform_cell(src))  # %magics -> Python
     names = []
     for node in ast.walk(tree):
-        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
-                and node.func.attr == "table" and isinstance(node.func.value, ast.Attribute)
-                and node.func.value.attr == "report"):
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Attribute)
+            and node.func.attr == "table"
+            and isinstance(node.func.value, ast.Attribute)
+            and node.func.value.attr == "report"
+        ):
             name = [k.value for k in node.keywords if k.arg == "name"]
-            assert name and isinstance(name[0], ast.Constant), \
+            assert name and isinstance(name[0], ast.Constant), (
                 f"report.table needs a literal name=: {ast.unparse(node)[:80]}"
+            )
             names.append(name[0].value)
     return names
 
@@ -110,8 +116,10 @@ def _labels(path) -> dict[str, str]:
 
 def _book_text() -> str:
     sources = NOTEBOOKS + sorted((REPO_ROOT / "book").glob("*.md"))
-    return "\n".join("".join("".join(c["source"]) for c in _cells(p)) if p.suffix == ".ipynb"
-                     else p.read_text() for p in sources)
+    return "\n".join(
+        "".join("".join(c["source"]) for c in _cells(p)) if p.suffix == ".ipynb" else p.read_text()
+        for p in sources
+    )
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
@@ -121,11 +129,13 @@ def test_every_plot_is_a_numbered_figure_with_a_caption(path):
             continue
         fig = cell.get("metadata", {}).get("mystnb", {}).get("figure", {})
         assert fig.get("name") and fig.get("caption", "").strip(), (
-            f"{path.name} cell {i} draws a figure: give it mystnb.figure name and caption")
+            f"{path.name} cell {i} draws a figure: give it mystnb.figure name and caption"
+        )
         assert fig["name"].startswith("fig-") and LABEL.match(fig["name"]), fig["name"]
         src = "".join(cell["source"])
         assert len(re.findall(r"plt\.subplots\(|plt\.figure\(", src)) <= 1, (
-            f"{path.name} cell {i}: one figure per cell (its figure metadata wraps every output)")
+            f"{path.name} cell {i}: one figure per cell (its figure metadata wraps every output)"
+        )
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
@@ -135,9 +145,12 @@ def test_every_label_is_well_formed_and_cited(path):
         assert LABEL.match(label), f"{path.name}: {kind} label {label!r} is not fig-/tab-/eq-..."
         if "-real-" in label:
             assert label not in cited, (
-                f"{path.name}: {label} needs optional data; refer to it in words, not by number")
+                f"{path.name}: {label} needs optional data; refer to it in words, not by number"
+            )
         else:
-            assert label in cited, f"{path.name}: {kind} {label} is never cited ({{numref}} / {{eq}})"
+            assert label in cited, (
+                f"{path.name}: {kind} {label} is never cited ({{numref}} / {{eq}})"
+            )
 
 
 def test_labels_are_unique_across_the_book():
@@ -160,7 +173,9 @@ def test_chapters_that_draw_use_the_book_style(path):
     first_plot = next((i for i, src in enumerate(code) if DRAWS.search(src)), None)
     if first_plot is not None:
         styled = [i for i, src in enumerate(code) if "use_book_style()" in src]
-        assert styled and styled[0] < first_plot, f"{path.name}: call use_book_style() before the first plot"
+        assert styled and styled[0] < first_plot, (
+            f"{path.name}: call use_book_style() before the first plot"
+        )
 
 
 # -- MyST comments ---------------------------------------------------------------------
@@ -188,37 +203,50 @@ def test_comment_lines_found_outside_fences_only():
     assert _comment_lines(text) == ["% on dusk", "  %x"]
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS + sorted((REPO_ROOT / "book").glob("*.md")),
-                         ids=lambda p: p.name)
+@pytest.mark.parametrize(
+    "path", NOTEBOOKS + sorted((REPO_ROOT / "book").glob("*.md")), ids=lambda p: p.name
+)
 def test_no_markdown_line_starts_with_percent(path):
     if path.suffix == ".md":
         cells = [(0, path.read_text())]
     else:
-        cells = [(i, "".join(c["source"])) for i, c in enumerate(_cells(path))
-                 if c["cell_type"] == "markdown"]
+        cells = [
+            (i, "".join(c["source"]))
+            for i, c in enumerate(_cells(path))
+            if c["cell_type"] == "markdown"
+        ]
     bad = [(i, line) for i, text in cells for line in _comment_lines(text)]
-    assert not bad, (f"{path.name}: Markdown lines starting with % are MyST comments and "
-                     f"vanish from the book (rewrap them): {bad}")
+    assert not bad, (
+        f"{path.name}: Markdown lines starting with % are MyST comments and "
+        f"vanish from the book (rewrap them): {bad}"
+    )
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_plotting_cells_are_collapsed(path):
     """A figure's code folds away in the book (`hide-input`); the method code stays shown."""
     for i, cell in enumerate(_cells(path)):
-        if cell["cell_type"] == "code" and cell.get("metadata", {}).get("mystnb", {}).get("figure"):
-            assert "hide-input" in cell["metadata"].get("tags", []), \
+        if cell["cell_type"] == "code" and cell.get("metadata", {}).get("mystnb", {}).get(
+            "figure"
+        ):
+            assert "hide-input" in cell["metadata"].get("tags", []), (
                 f"{path.name} cell {i} draws a figure: tag it hide-input"
+            )
 
 
 def test_exercises_have_a_heading_that_jupyter_shows():
     """Jupyter cannot render the exercise directive: a line only Jupyter shows (the book's
     CSS hides .jupyter-only) numbers it as the book does, Exercise <chapter>.<k>."""
     for chapter, path in enumerate(chapter_notebooks(REPO_ROOT), start=1):
-        text = "\n".join("".join(c["source"]) for c in _cells(path) if c["cell_type"] == "markdown")
+        text = "\n".join(
+            "".join(c["source"]) for c in _cells(path) if c["cell_type"] == "markdown"
+        )
         blocks = re.findall(r"(?:^|\n)(.*)\n\n(?:`{3,}|:{3,})\{exercise\}", text)
         assert blocks, f"{path.name} has no exercise"
-        want = [f'<span class="jupyter-only">**Exercise {chapter}.{k}**</span>'
-                for k in range(1, len(blocks) + 1)]
+        want = [
+            f'<span class="jupyter-only">**Exercise {chapter}.{k}**</span>'
+            for k in range(1, len(blocks) + 1)
+        ]
         assert blocks == want, f"{path.name}: exercise headings {blocks}, expected {want}"
 
 
@@ -227,5 +255,6 @@ def test_landing_page_reading_times_are_the_estimates_of_the_chapters():
 
     intro = (REPO_ROOT / "book" / "intro.md").read_text()
     shown = dict(re.findall(r"\{doc\}`[^`<]*<(\w+)>` \| (\d+) min \|", intro))
-    assert shown == {stem: str(minutes) for stem, _, minutes in rows(REPO_ROOT)}, \
+    assert shown == {stem: str(minutes) for stem, _, minutes in rows(REPO_ROOT)}, (
         "book/intro.md's reading times differ from tools/reading_time.py: update the table"
+    )

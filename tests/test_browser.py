@@ -10,9 +10,19 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
 from browser import Browser, BrowserError  # noqa: E402
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install chromium)")
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+pytestmark = pytest.mark.skipif(
+    CHROMIUM is None, reason="chromium not installed (apt-get install chromium)"
+)
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 PAGE = """<!DOCTYPE html><html><head><style>
 body { margin: 0; background: rgb(0, 0, 255); }
@@ -42,7 +52,10 @@ def page(tmp_path_factory):
 
 def test_open_waits_for_the_typesetting_and_the_viewport_is_the_asked_size(browser, page):
     assert browser.version.startswith(("Chrome/", "HeadlessChrome/"))
-    for width, colour in ((1280, "rgb(0, 0, 255)"), (400, "rgb(255, 0, 0)")):  # 400 < headless's 500 px
+    for width, colour in (
+        (1280, "rgb(0, 0, 255)"),
+        (400, "rgb(255, 0, 0)"),
+    ):  # 400 < headless's 500 px
         with browser.tab(width, 700) as tab:
             tab.open(page)
             assert tab.evaluate("document.body.dataset.typeset") == "yes"
@@ -50,7 +63,10 @@ def test_open_waits_for_the_typesetting_and_the_viewport_is_the_asked_size(brows
             assert tab.evaluate("getComputedStyle(document.body).backgroundColor") == colour
             png = tab.screenshot()
         assert png[:8] == b"\x89PNG\r\n\x1a\n"
-        assert (int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")) == (width, 700)
+        assert (int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")) == (
+            width,
+            700,
+        )
 
 
 def test_tabs_share_no_storage(browser, page):

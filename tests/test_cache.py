@@ -1,11 +1,18 @@
-import numpy as np
-import pytest
-
 import subprocess
 import sys
 import time
 
-from hopslite.data.cache import atomic_dir, atomic_path, cache_dir, content_key, entry_lock, save_npy_atomic
+import numpy as np
+import pytest
+
+from hopslite.data.cache import (
+    atomic_dir,
+    atomic_path,
+    cache_dir,
+    content_key,
+    entry_lock,
+    save_npy_atomic,
+)
 
 
 def test_cache_dir_follows_env(tmp_path, monkeypatch):
@@ -69,21 +76,31 @@ with entry_lock(entry):
 
 def test_entry_lock_makes_another_process_wait_for_the_entry(tmp_path):
     entry, other, ready, release = (tmp_path / n for n in ("entry", "other", "ready", "release"))
-    holder = subprocess.Popen([sys.executable, "-c", _HOLDER, str(entry), str(ready), str(release)])
+    holder = subprocess.Popen(
+        [sys.executable, "-c", _HOLDER, str(entry), str(ready), str(release)]
+    )
     try:
         deadline = time.monotonic() + 60
         while not ready.exists():
-            assert time.monotonic() < deadline and holder.poll() is None, "the holder never took the lock"
+            assert time.monotonic() < deadline and holder.poll() is None, (
+                "the holder never took the lock"
+            )
             time.sleep(0.02)
         start = time.monotonic()
-        with entry_lock(other):  # another entry is not blocked (else it would wait the holder's 30 s)
+        with entry_lock(
+            other
+        ):  # another entry is not blocked (else it would wait the holder's 30 s)
             assert time.monotonic() - start < 20
         release.write_text("go")
         with entry_lock(entry):  # the same entry: waits until the holder has written it
             assert entry.read_text() == "written by the holder"
     finally:
         assert holder.wait(timeout=60) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["entry", "ready", "release"]  # no lock file here
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "entry",
+        "ready",
+        "release",
+    ]  # no lock file here
 
 
 def test_entry_lock_is_released_after_an_exception(tmp_path):

@@ -1,6 +1,5 @@
 """The verdicts of the chapter beyond the paper follow from the tables they read."""
 
-import numpy as np
 import pandas as pd
 import pytest
 
@@ -10,8 +9,10 @@ beyond = hl.chapters.beyond
 
 
 def test_normalisation_summary_counts_and_restores():
-    t = pd.DataFrame({"sunny": [80.0, 70.0, 80.0, 60.0], "dusk": [50.0, 52.0, 50.0, 40.0]},
-                     index=["HOPS", "raw", "normalised", "alone"])
+    t = pd.DataFrame(
+        {"sunny": [80.0, 70.0, 80.0, 60.0], "dusk": [50.0, 52.0, 50.0, 40.0]},
+        index=["HOPS", "raw", "normalised", "alone"],
+    )
     s = beyond.normalisation_summary(t)
     assert s["norm_shift"] == pytest.approx(10.0)
     assert (s["norm_towards"], s["norm_queries"]) == (1, 2)  # sunny moves towards 60, dusk away
@@ -23,37 +24,62 @@ def test_normalisation_summary_counts_and_restores():
 
 
 def _variants(hops, quality, consensus, centred, transductive, best=90.0):
-    return pd.DataFrame({q: {"best single": best, beyond.HOPS_ROW: h, "quality-weighted": a,
-                             "consensus-weighted": b, "centred": c, beyond.TRANSDUCTIVE_ROW: d}
-                         for q, h, a, b, c, d in zip(["q1", "q2"], hops, quality, consensus,
-                                                     centred, transductive)})
+    return pd.DataFrame(
+        {
+            q: {
+                "best single": best,
+                beyond.HOPS_ROW: h,
+                "quality-weighted": a,
+                "consensus-weighted": b,
+                "centred": c,
+                beyond.TRANSDUCTIVE_ROW: d,
+            }
+            for q, h, a, b, c, d in zip(
+                ["q1", "q2"], hops, quality, consensus, centred, transductive
+            )
+        }
+    )
 
 
 def test_weighting_summary_ranges_counts_and_verdict():
-    tables = {"w1": _variants([50, 80], [51, 80], [49, 80.2], [40, 80], [60, 80]),
-              "w2": _variants([70, 30], [70, 30], [70, 31], [70, 29], [70, 35])}
-    weights = pd.DataFrame({"quality": [1.0, 0.7, 1.1, 0.9], "consensus": [1.2, 0.8, 1.0, 1.0]},
-                           index=pd.MultiIndex.from_tuples([("w1", "a"), ("w1", "b"),
-                                                            ("w2", "a"), ("w2", "b")]))
+    tables = {
+        "w1": _variants([50, 80], [51, 80], [49, 80.2], [40, 80], [60, 80]),
+        "w2": _variants([70, 30], [70, 30], [70, 31], [70, 29], [70, 35]),
+    }
+    weights = pd.DataFrame(
+        {"quality": [1.0, 0.7, 1.1, 0.9], "consensus": [1.2, 0.8, 1.0, 1.0]},
+        index=pd.MultiIndex.from_tuples([("w1", "a"), ("w1", "b"), ("w2", "a"), ("w2", "b")]),
+    )
     s = beyond.weighting_summary(tables, weights)
     assert (s["rule_cases"], s["rule_wins"], s["rule_losses"]) == (8, 2, 1)
     assert s["rule_mean_lo"] == pytest.approx(-0.4) and s["rule_mean_hi"] == pytest.approx(0.5)
-    assert s["lowest_weight"] == pytest.approx(0.7) and s["lowest_weight_set"] == "b on w1, quality rule"
+    assert (
+        s["lowest_weight"] == pytest.approx(0.7)
+        and s["lowest_weight_set"] == "b on w1, quality rule"
+    )
     assert s["hardest_change"] == pytest.approx(1.0)  # w1 q1: +1 / -1, w2 q2: 0 / +1
     assert s["centre_worst"] == "w1 q1" and s["centre_worst_centred"] == 40.0
     assert (s["transductive_lo"], s["transductive_hi"]) == (5.0, 10.0)
     assert s["best_variant"] == "plain HOPS stays the best simple choice"
     tables["w2"].loc["centred"] = [75.0, 35.0]
-    assert beyond.weighting_summary(tables, weights)["best_variant"] == "centred is the variant to try (w2)"
+    assert (
+        beyond.weighting_summary(tables, weights)["best_variant"]
+        == "centred is the variant to try (w2)"
+    )
     with pytest.raises(ValueError, match="lacks the rows"):
         beyond.weighting_summary({"w1": tables["w1"].drop(index="centred")}, weights)
 
 
 def test_compression_summary():
-    idx = pd.MultiIndex.from_tuples([(f, m) for f in ("float32", "int8", "1 bit") for m in ("best single", "HOPS")]
-                                    + [("1 bit", "majority vote")])
-    c = pd.DataFrame({"u": [60, 70, 60, 70, 50, 62, 58], "r": [40, 50, 39.9, 50, 30, 38, 39]}, index=idx,
-                     dtype=float)
+    idx = pd.MultiIndex.from_tuples(
+        [(f, m) for f in ("float32", "int8", "1 bit") for m in ("best single", "HOPS")]
+        + [("1 bit", "majority vote")]
+    )
+    c = pd.DataFrame(
+        {"u": [60, 70, 60, 70, 50, 62, 58], "r": [40, 50, 39.9, 50, 30, 38, 39]},
+        index=idx,
+        dtype=float,
+    )
     s = beyond.compression_summary(c, ["u", "r"])
     assert s["int8_loss"] == pytest.approx(0.1)
     assert (s["bit_loss_lo"], s["bit_loss_hi"]) == (8.0, 12.0)
@@ -62,8 +88,12 @@ def test_compression_summary():
 
 
 def test_stacking_summary_signs_costs_negative():
-    t = pd.DataFrame([[80, 70, 60], [80, 79, 78], [50, 45, 40], [50, 50, 49]], columns=[1, 2, 3],
-                     index=pd.MultiIndex.from_product([["a", "b"], ["plain", "bound"]]), dtype=float)
+    t = pd.DataFrame(
+        [[80, 70, 60], [80, 79, 78], [50, 45, 40], [50, 50, 49]],
+        columns=[1, 2, 3],
+        index=pd.MultiIndex.from_product([["a", "b"], ["plain", "bound"]]),
+        dtype=float,
+    )
     cross = pd.DataFrame([[1.0, 0.3], [0.3, 1.0]])
     s = beyond.stacking_summary(t, cross)
     assert (s["plain_one_lo"], s["plain_one_hi"], s["plain_all_lo"]) == (-10.0, -5.0, -20.0)
@@ -72,14 +102,23 @@ def test_stacking_summary_signs_costs_negative():
 
 
 def test_forgetting_summary():
-    curves = pd.DataFrame([[60, 70, 65], [50, 55, 60], [40, 41, 40]], columns=[0.0, 0.5, 1.0],
-                          index=["A", "B", "forest"], dtype=float)
+    curves = pd.DataFrame(
+        [[60, 70, 65], [50, 55, 60], [40, 41, 40]],
+        columns=[0.0, 0.5, 1.0],
+        index=["A", "B", "forest"],
+        dtype=float,
+    )
     points = pd.DataFrame({"gain": [1.0, -2.0, 0.2]})
     s = beyond.forgetting_summary(curves, points, "gain")
     assert (s["a_best_lambda"], s["a_best"], s["a_hops"]) == (0.5, 70.0, 65.0)
     assert s["b_verdict"] == "loses at every" and s["b_best_gain"] == -5.0
     assert s["others_best_gain"] == 1.0
-    assert (s["fixed_wins"], s["fixed_losses"], s["fixed_pairs"], s["fixed_worst"]) == (1, 1, 3, 2.0)
+    assert (s["fixed_wins"], s["fixed_losses"], s["fixed_pairs"], s["fixed_worst"]) == (
+        1,
+        1,
+        3,
+        2.0,
+    )
     assert s["best_case"] == "A" and s["best_case_gain"] == 5.0
     with pytest.raises(ValueError, match="column 1.0"):
         beyond.forgetting_summary(curves.drop(columns=1.0), points, "gain")

@@ -27,40 +27,89 @@ IDIOM = "import hopslite as hl"
 #: Imports of hopslite that are not the idiom, per chapter, as written today (to remove).
 EXCEPTIONS = {
     "beyond": [],
-    "findings": ["from hopslite.data.corpus import book_worlds, dataset_descriptors",
-                 "from hopslite.experiments import paper",
-                 "from hopslite.experiments.tables import multi_reference_table",
-                 "from hopslite.report.plotting import HOPS_COLOR, PALETTE, use_book_style",
-                 "from hopslite.data import synthetic",
-                 "from hopslite.data.world import landmark_views"],
-    "hdc_basics": ["from hopslite.experiments import paper, theory",
-                   "from hopslite.report.plotting import METHOD_COLORS, palette, use_book_style"],
-    "hops": [],
-    "hops_fusion": ["from hopslite.experiments.frame_errors import error_histogram, error_summary, error_transitions",
-                    "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, PALETTE, use_book_style",
-                    "from hopslite.experiments import paper as published"],
-    "hops_regimes": ["from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, palette, use_book_style"],
-    "identification": ["from hopslite.experiments import paper",
-                       "from hopslite.experiments.identification import identification_accuracy, "
-                       "identification_table, leave_one_out_signatures, paper_query_sets",
-                       "from hopslite.report.plotting import use_book_style, METHOD_COLORS, HOPS_COLOR, heatmap"],
-    "landmarks": ["from hopslite.experiments import paper",
-                  "from hopslite.experiments.landmarks import compression_table, landmark_signatures",
-                  "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
-                  "from hopslite.data.world import landmark_views"],
-    "projection": ["from hopslite.experiments.reduction import pool_grid_cells, projection_sweep, refined_sweep, "
-                   "smallest_matching_dim",
-                   "from hopslite.report.plotting import use_book_style, METHOD_COLORS, HOPS_COLOR"],
-    "scaling": ["from hopslite.experiments import scaling, theory",
-                "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style"],
-    "scaling_cost": ["from hopslite.experiments import scaling, theory",
-                     "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style"],
-    "synthetic": ["from hopslite.data import synthetic",
-                  "from hopslite.experiments import paper",
-                  "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style"],
-    "vpr_retrieval": ["from hopslite.report.plotting import PALETTE, use_book_style, heatmap, show_matches",
-                      "from hopslite.experiments.retrieval import offset_profile, pick_examples, recall_curve, "
-                      "recall_vs_tolerance"],
+    "findings": [
+        "from hopslite.data.corpus import book_worlds, dataset_descriptors",
+        "from hopslite.experiments import gardens_point, paper, verdicts",
+        "from hopslite.experiments.chapters.findings import calibration_distance, paper_comparison, real_rows, win_summary",
+        "from hopslite.experiments.tables import multi_reference_table",
+        "from hopslite.report import glue",
+        "from hopslite.report.plotting import use_book_style",
+        "from hopslite.data import synthetic",
+        "from hopslite.data.world import landmark_views",
+    ],
+    "hdc_basics": [
+        "from hopslite.experiments import paper_gains, theory",
+        "from hopslite.report.plotting import METHOD_COLORS, palette, use_book_style",
+        "from hopslite.report.prose import compare, listed",
+    ],
+    "hops": [
+        "from hopslite.experiments import gardens_point, verdicts",
+        "from hopslite.report import glue",
+        "from hopslite.report.plotting import use_book_style",
+    ],
+    "hops_fusion": [
+        "from hopslite.experiments import fusion, identifiability",
+        "from hopslite.experiments.frame_errors import error_summary, error_transitions",
+        "from hopslite.report import fusion as figures",
+        "from hopslite.report.plotting import use_book_style",
+        "from hopslite.experiments import paper as published",
+    ],
+    "hops_regimes": [
+        "from hopslite.experiments import fusion, identifiability",
+        "from hopslite.experiments.chapters import hops_regimes as regimes",
+        "from hopslite.report import fusion as figures",
+        "from hopslite.report.plotting import use_book_style",
+    ],
+    "identification": [
+        "from hopslite.experiments import paper",
+        "from hopslite.experiments.identification import accuracy_summary, identification_accuracy, identification_table, leave_one_out_signatures, paper_query_sets",
+        "from hopslite.experiments.preregistration import gardens_point_prediction",
+        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, heatmap, use_book_style",
+        "from hopslite.report.prose import listed, prediction_box",
+    ],
+    "landmarks": [
+        "from hopslite.experiments import paper",
+        "from hopslite.experiments.landmarks import compression_table, landmark_signatures",
+        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
+        "from hopslite.report.prose import listed",
+        "from hopslite.data.world import landmark_views",
+        "from hopslite.experiments.chapters.landmarks import collection_factors, margin_effects, native_dimension_sweep, per_landmark_sweep",
+        "from hopslite.experiments.diagnostics import participation_ratio",
+    ],
+    "projection": [
+        "from hopslite.experiments.preregistration import gardens_point_prediction",
+        "from hopslite.experiments.reduction import pool_grid_cells, projection_sweep, reference_margins, refined_sweep, smallest_matching_dim",
+        "from hopslite.report.plotting import plot_projection_sweep, use_book_style",
+        "from hopslite.report.prose import listed, prediction_box",
+        "from hopslite.experiments.diagnostics import participation_ratio",
+    ],
+    "scaling": [
+        "from hopslite.experiments import paper_gains, scaling, theory",
+        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
+        "from hopslite.report.prose import count_of, listed, span",
+    ],
+    "scaling_cost": [
+        "from hopslite.experiments import scaling, theory",
+        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
+    ],
+    "scaling_index": [
+        "from hopslite.experiments import index_recall, theory",
+        "from hopslite.index import IndexedMap",
+        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
+    ],
+    "synthetic": [
+        "from hopslite.data import synthetic",
+        "from hopslite.experiments import paper",
+        "from hopslite.experiments.chapters import synthetic as copies",
+        "from hopslite.experiments.preregistration import gardens_point_prediction",
+        "from hopslite.report.plotting import use_book_style",
+        "from hopslite.report.prose import count_of, listed, prediction_box, signed",
+    ],
+    "vpr_retrieval": [
+        "from hopslite.experiments.retrieval import offset_profile, paper_agreement, pick_examples, recall_curve, recall_vs_tolerance, world_matrix_findings",
+        "from hopslite.report.plotting import PALETTE, heatmap, show_matches, use_book_style",
+        "from hopslite.report.prose import count_of, listed, span",
+    ],
 }
 
 
@@ -69,13 +118,17 @@ def _code_trees(path: Path):
 
     for cell in json.loads(path.read_text())["cells"]:
         if cell["cell_type"] == "code":
-            yield ast.parse(TransformerManager().transform_cell("".join(cell["source"])))  # %magics -> Python
+            yield ast.parse(
+                TransformerManager().transform_cell("".join(cell["source"]))
+            )  # %magics -> Python
 
 
 def _hopslite_imports(tree) -> list[str]:
     out = []
     for node in ast.walk(tree):
-        if isinstance(node, ast.Import) and any(a.name.split(".")[0] == "hopslite" for a in node.names):
+        if isinstance(node, ast.Import) and any(
+            a.name.split(".")[0] == "hopslite" for a in node.names
+        ):
             out.append(ast.unparse(node))
         elif isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "hopslite":
             out.append(ast.unparse(node))
@@ -91,7 +144,9 @@ def _is_module(dotted: str) -> bool:
 def shortest(chain: list[str]) -> list[str]:
     """The shortest spelling from ``hl`` of the attribute chain ``hl.<chain>``."""
     first = chain[0]
-    module = hl._LAZY_MODULES.get(first, f"hopslite.{first}" if _is_module(f"hopslite.{first}") else "hopslite")
+    module = hl._LAZY_MODULES.get(
+        first, f"hopslite.{first}" if _is_module(f"hopslite.{first}") else "hopslite"
+    )
     rest = chain[1:] if module != "hopslite" else chain
     while rest and _is_module(f"{module}.{rest[0]}"):
         module, rest = f"{module}.{rest[0]}", rest[1:]
@@ -124,8 +179,11 @@ def _hl_chains(tree):
 def test_shortest_spelling():
     assert shortest(["data", "corpus", "book_worlds"]) == ["book_worlds"]
     assert shortest(["experiments", "theory", "signature_snr"]) == ["theory", "signature_snr"]
-    assert shortest(["experiments", "chapters", "synthetic", "fusion_subsets"]) == \
-        ["chapters", "synthetic", "fusion_subsets"]
+    assert shortest(["experiments", "chapters", "synthetic", "fusion_subsets"]) == [
+        "chapters",
+        "synthetic",
+        "fusion_subsets",
+    ]
     assert shortest(["experiments", "paper", "LANDMARKS"]) == ["experiments", "paper", "LANDMARKS"]
     assert shortest(["report", "plotting", "HOPS_COLOR"]) == ["report", "plotting", "HOPS_COLOR"]
     assert shortest(["HOPS"]) == ["HOPS"] and shortest(["report", "table"]) == ["report", "table"]
@@ -145,17 +203,27 @@ def test_chapter_follows_the_import_idiom(path):
     assert not new, f"{path.name}: reach these through hl (docs/writing_chapters.md): {new}"
     gone = [s for s in EXCEPTIONS[path.stem] if s not in others]
     assert not gone, f"{path.name} no longer has {gone}: remove them from EXCEPTIONS"
-    longer = sorted({".".join(["hl", *c]) for tree in trees for c in _hl_chains(tree) if shortest(c) != c})
+    longer = sorted(
+        {".".join(["hl", *c]) for tree in trees for c in _hl_chains(tree) if shortest(c) != c}
+    )
     assert not longer, f"{path.name}: write these by the root's shorter path: {longer}"
 
 
 def test_the_checks_see_what_breaks_the_idiom():
-    tree = ast.parse("import hopslite as hl\nfrom hopslite.data.corpus import book_worlds\nimport hopslite.maps\n"
-                     "w = hl.data.corpus.book_worlds()\nt = hl.experiments.theory.signature_snr(1, 2)\n"
-                     "ok = hl.report.table(hl.chapters.synthetic.paper_gain(), 'c', name='tab-x')")
-    assert _hopslite_imports(tree) == [IDIOM, "from hopslite.data.corpus import book_worlds", "import hopslite.maps"]
+    tree = ast.parse(
+        "import hopslite as hl\nfrom hopslite.data.corpus import book_worlds\nimport hopslite.maps\n"
+        "w = hl.data.corpus.book_worlds()\nt = hl.experiments.theory.signature_snr(1, 2)\n"
+        "ok = hl.report.table(hl.chapters.synthetic.paper_gain(), 'c', name='tab-x')"
+    )
+    assert _hopslite_imports(tree) == [
+        IDIOM,
+        "from hopslite.data.corpus import book_worlds",
+        "import hopslite.maps",
+    ]
     chains = {".".join(c): shortest(c) for c in _hl_chains(tree)}
-    assert chains == {"data.corpus.book_worlds": ["book_worlds"],
-                      "experiments.theory.signature_snr": ["theory", "signature_snr"],
-                      "report.table": ["report", "table"],
-                      "chapters.synthetic.paper_gain": ["chapters", "synthetic", "paper_gain"]}
+    assert chains == {
+        "data.corpus.book_worlds": ["book_worlds"],
+        "experiments.theory.signature_snr": ["theory", "signature_snr"],
+        "report.table": ["report", "table"],
+        "chapters.synthetic.paper_gain": ["chapters", "synthetic", "paper_gain"],
+    }

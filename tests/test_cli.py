@@ -54,8 +54,24 @@ def test_npy_markdown(npy_files, capsys):
 
 
 def test_npy_names_methods_and_n(npy_files, capsys):
-    code, out, _ = run(["table", "--npy", *npy_files, "--names", "sun", "snow", "fog",
-                        "--methods", "single", "dmat-median", "hops", "--n", "4"], capsys)
+    code, out, _ = run(
+        [
+            "table",
+            "--npy",
+            *npy_files,
+            "--names",
+            "sun",
+            "snow",
+            "fog",
+            "--methods",
+            "single",
+            "dmat-median",
+            "hops",
+            "--n",
+            "4",
+        ],
+        capsys,
+    )
     assert code == 0
     assert "| references \\ queries | sun | snow | fog |" in out
     assert "| dMat median |" in out and "Pooling" not in out
@@ -96,15 +112,26 @@ def test_npy_errors_exit_2_without_traceback(npy_files, tmp_path, capsys, setup,
         argv = ["table"]
     code, out, err = run(argv, capsys)
     assert code == 2 and out == ""
-    assert message in err and "Traceback" not in err and err.startswith("python -m hopslite table: error:")
+    assert (
+        message in err
+        and "Traceback" not in err
+        and err.startswith("python -m hopslite table: error:")
+    )
 
 
 def _png_1x1() -> bytes:
     def chunk(kind, data):
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        return (
+            struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        )
 
     header = struct.pack(">IIBBBBB", 1, 1, 8, 0, 0, 0, 0)
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(b"\x00\x80")) + chunk(b"IEND", b"")
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(b"\x00\x80"))
+        + chunk(b"IEND", b"")
+    )
 
 
 @pytest.fixture
@@ -126,8 +153,9 @@ def stored(tmp_path):
 def test_stored_dataset(stored, capsys):
     code, out, _ = run(["table", "toy-set", "--method", "toy", "--root", str(stored)], capsys)
     assert code == 0 and "tolerance 1 frame." in out  # the dataset's tolerance
-    code, out, _ = run(["table", "toy-set", "--method", "toy", "--root", str(stored),
-                        "--tolerance", "0"], capsys)
+    code, out, _ = run(
+        ["table", "toy-set", "--method", "toy", "--root", str(stored), "--tolerance", "0"], capsys
+    )
     assert code == 0 and out.rstrip().endswith(CAPTION)
 
 
@@ -141,16 +169,26 @@ def test_stored_dataset_errors(stored, capsys):
 
 
 def test_python_dash_m(npy_files):
-    proc = subprocess.run([sys.executable, "-m", "hopslite", "table", "--npy", *npy_files[:1]],
-                          capture_output=True, text=True, cwd=REPO_ROOT)
+    proc = subprocess.run(
+        [sys.executable, "-m", "hopslite", "table", "--npy", *npy_files[:1]],
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+    )
     assert proc.returncode == 2 and "at least 2" in proc.stderr and "Traceback" not in proc.stderr
-    proc = subprocess.run([sys.executable, "-m", "hopslite", "table", "--npy", *npy_files],
-                          capture_output=True, text=True, cwd=REPO_ROOT)
+    proc = subprocess.run(
+        [sys.executable, "-m", "hopslite", "table", "--npy", *npy_files],
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+    )
     assert proc.returncode == 0 and CAPTION in proc.stdout
 
 
-@pytest.mark.parametrize("module, attr", [("world", "GENERATOR_VERSION"), ("features", "VERSION"),
-                                          ("synthetic", "_VERSION")])
+@pytest.mark.parametrize(
+    "module, attr",
+    [("world", "GENERATOR_VERSION"), ("features", "VERSION"), ("synthetic", "_VERSION")],
+)
 def test_cache_key_follows_every_version(module, attr, monkeypatch, capsys):
     """CI keys its saved cache on this line: bumping any version must change it."""
     import importlib

@@ -15,7 +15,10 @@ METHODS = ["single", "dmat mean", "pooling", "hops"]
 def _railway_table(seed=0, n=60):
     rng = np.random.default_rng(seed)
     places = rng.standard_normal((n, 32))
-    d = {c: places + 0.9 * rng.standard_normal((n, 32)) for c in ("spring", "summer", "fall", "winter")}
+    d = {
+        c: places + 0.9 * rng.standard_normal((n, 32))
+        for c in ("spring", "summer", "fall", "winter")
+    }
     return multi_reference_table(d, methods=METHODS)
 
 
@@ -50,13 +53,20 @@ def test_win_summary_counts_both_sides_and_both_tie_conventions():
     # the paper's NetVLAD on Nordland: HOPS beats the other multi-reference methods on
     # every query but ties none; recount from the paper's own numbers
     theirs = paper.MULTI_REFERENCE["nordland"]["recall"]["NetVLAD"]
-    beats = sum(theirs["hops"][q] > max(theirs["pooling"][q], theirs["dmat mean"][q])
-                for q in ("spring", "summer", "fall", "winter"))
+    beats = sum(
+        theirs["hops"][q] > max(theirs["pooling"][q], theirs["dmat mean"][q])
+        for q in ("spring", "summer", "fall", "winter")
+    )
     assert strict.loc["HOPS > other multi-reference", "paper"] == f"{beats}/4"
-    frame.loc[("railway", "winter"), ("book", "HOPS")] = frame.loc[("railway", "winter"), ("book", "best single")]
+    frame.loc[("railway", "winter"), ("book", "HOPS")] = frame.loc[
+        ("railway", "winter"), ("book", "best single")
+    ]
     tie_loss, tie_win = win_summary(frame), win_summary(frame, ties="win")
     won = lambda s: int(s.split("/")[0])  # noqa: E731
-    assert won(tie_win.loc["HOPS > best single", "book"]) == won(tie_loss.loc["HOPS > best single", "book"]) + 1
+    assert (
+        won(tie_win.loc["HOPS > best single", "book"])
+        == won(tie_loss.loc["HOPS > best single", "book"]) + 1
+    )
 
 
 def test_errors_name_the_problem():
@@ -72,13 +82,17 @@ def test_errors_name_the_problem():
 
 
 def test_real_rows_have_the_books_columns_per_descriptor_and_query():
-    from hopslite.experiments.chapters.findings import COMPARED_METHODS as METHODS, real_rows
+    from hopslite.experiments.chapters.findings import COMPARED_METHODS as METHODS
+    from hopslite.experiments.chapters.findings import real_rows
 
     table = _railway_table()
     rows = real_rows({"one": table, "two": table})
     assert list(rows.columns) == list(METHODS)
     assert list(rows.index.get_level_values(0).unique()) == ["one", "two"]
-    assert rows.loc[("one", table.recall.columns[0]), "HOPS"] == table.recall.loc["HOPS", table.recall.columns[0]]
+    assert (
+        rows.loc[("one", table.recall.columns[0]), "HOPS"]
+        == table.recall.loc["HOPS", table.recall.columns[0]]
+    )
     assert (rows.xs("two")["best single"] == table.best_single).all()
     with pytest.raises(ValueError, match="lacks"):
         real_rows({"x": table.subset(["hops"])})
@@ -91,8 +105,17 @@ def test_calibration_distance_is_zero_between_a_table_and_itself():
     table = _railway_table()
     out = calibration_distance({"railway": table}, {"railway": table})
     row = out.loc["railway"]
-    assert row["between the seeds"] == 0 and row["RMSE, calibration seed"] == row["RMSE, book's seed"]
-    cells = {(r, q): table.recall.loc[r, q] for r in table.single_rows for q in table.recall.columns if r != q}
-    assert (row["RMSE, book's seed"], row["cells"]) == paper.single_reference_rmse(cells, "nordland", "NetVLAD")
+    assert (
+        row["between the seeds"] == 0 and row["RMSE, calibration seed"] == row["RMSE, book's seed"]
+    )
+    cells = {
+        (r, q): table.recall.loc[r, q]
+        for r in table.single_rows
+        for q in table.recall.columns
+        if r != q
+    }
+    assert (row["RMSE, book's seed"], row["cells"]) == paper.single_reference_rmse(
+        cells, "nordland", "NetVLAD"
+    )
     with pytest.raises(ValueError, match="calibration"):
         calibration_distance({"railway": table}, {})

@@ -12,10 +12,14 @@ def _world(m=80, d=16, seed=0):
     rng = np.random.default_rng(seed)
     places = rng.standard_normal((m, d)).astype(np.float32)
     original = places + 0.9 * rng.standard_normal((m, d)).astype(np.float32)
-    refs = {"orig": original,
-            "copy1": original + 0.5 * rng.standard_normal((m, d)).astype(np.float32),
-            "copy2": original + 0.5 * rng.standard_normal((m, d)).astype(np.float32)}
-    queries = {q: places + 0.9 * rng.standard_normal((m, d)).astype(np.float32) for q in ("qa", "qb")}
+    refs = {
+        "orig": original,
+        "copy1": original + 0.5 * rng.standard_normal((m, d)).astype(np.float32),
+        "copy2": original + 0.5 * rng.standard_normal((m, d)).astype(np.float32),
+    }
+    queries = {
+        q: places + 0.9 * rng.standard_normal((m, d)).astype(np.float32) for q in ("qa", "qb")
+    }
     real = places + 0.9 * rng.standard_normal((m, d)).astype(np.float32)
     return refs, queries, real
 
@@ -24,14 +28,21 @@ def test_fusion_subsets_full_subset_is_the_tables_hops_row():
     refs, queries, _ = _world()
     frame = copies.fusion_subsets(refs, queries, 1, original="orig")
     assert len(frame) == 2 * 4  # every subset of the 2 copies, per query
-    table = hl.multi_reference_table({**refs, **queries}, 1, queries=list(queries),
-                                     references=list(refs), methods=("single", "hops"))
+    table = hl.multi_reference_table(
+        {**refs, **queries},
+        1,
+        queries=list(queries),
+        references=list(refs),
+        methods=("single", "hops"),
+    )
     full = frame[frame.k == 2].set_index("query")
     for q in queries:
         assert full.loc[q, "hops"] == pytest.approx(table.recall.loc["HOPS", q])
         assert full.loc[q, "best single"] == pytest.approx(table.best_single[q])
         alone = frame[(frame["query"] == q) & (frame.k == 0)].iloc[0]
-        assert alone["copies"] == "" and alone["hops"] == pytest.approx(table.recall.loc["orig", q])
+        assert alone["copies"] == "" and alone["hops"] == pytest.approx(
+            table.recall.loc["orig", q]
+        )
         one = frame[(frame["query"] == q) & (frame["copies"] == "copy1")].iloc[0]
         assert one["best single"] == pytest.approx(table.recall.loc[["orig", "copy1"], q].max())
         assert one["best set"] in ("orig", "copy1")
@@ -41,7 +52,9 @@ def test_fusion_of_exact_copies_changes_nothing():
     refs, queries, _ = _world()
     same = {"orig": refs["orig"], "twin": refs["orig"].copy(), "triplet": 2 * refs["orig"]}
     frame = copies.fusion_subsets(same, queries, 0, original="orig")
-    assert np.allclose(frame["hops"], frame["original"])  # a bundle of one direction is that direction
+    assert np.allclose(
+        frame["hops"], frame["original"]
+    )  # a bundle of one direction is that direction
 
 
 def test_fusion_subsets_bad_input():
@@ -66,7 +79,9 @@ def test_margin_correlations_rank_copies_above_an_unrelated_traverse():
     assert np.isnan(corr.loc["qb", "qb"])  # a condition is not its own reference
     for q in queries:
         assert corr.loc[q, ["copy1", "copy2"]].min() > corr.loc[q, "real"] + 0.2
-    twin = copies.margin_correlations({"orig": refs["orig"], "twin": refs["orig"] * 3}, queries, original="orig")
+    twin = copies.margin_correlations(
+        {"orig": refs["orig"], "twin": refs["orig"] * 3}, queries, original="orig"
+    )
     assert np.allclose(twin["twin"], 1.0)
     with pytest.raises(ValueError, match="both a query and a reference"):
         copies.margin_correlations(refs, {"orig": queries["qa"]}, original="orig")
@@ -74,11 +89,23 @@ def test_margin_correlations_rank_copies_above_an_unrelated_traverse():
 
 def _table(cases):
     """A hand-built table: rows orig, copy, HOPS; cases {query: (orig hits, copy hits, HOPS hits)}."""
-    recall = pd.DataFrame({q: [100 * np.mean(h) for h in hits] for q, hits in cases.items()},
-                          index=["orig", "copy", "HOPS"])
-    hits = {row: {q: np.asarray(cases[q][i], bool) for q in cases} for i, row in enumerate(recall.index)}
-    return MultiReferenceTable(recall, single_rows=["orig", "copy"], multi_rows=["HOPS"],
-                               oracle=recall.max(), n=1, tolerance=0, hits=hits)
+    recall = pd.DataFrame(
+        {q: [100 * np.mean(h) for h in hits] for q, hits in cases.items()},
+        index=["orig", "copy", "HOPS"],
+    )
+    hits = {
+        row: {q: np.asarray(cases[q][i], bool) for q in cases}
+        for i, row in enumerate(recall.index)
+    }
+    return MultiReferenceTable(
+        recall,
+        single_rows=["orig", "copy"],
+        multi_rows=["HOPS"],
+        oracle=recall.max(),
+        n=1,
+        tolerance=0,
+        hits=hits,
+    )
 
 
 def _hits(n_true, n=100):
@@ -86,18 +113,26 @@ def _hits(n_true, n=100):
 
 
 def test_disagreement_factors_follow_the_rule_in_order():
-    table = _table({
-        "small": (_hits(50), _hits(40), _hits(49)),    # HOPS 1 query below orig: not significant
-        "copy": (_hits(40), _hits(70), _hits(55)),     # the copy is best, HOPS above orig, below it
-        "dilute": (_hits(70), _hits(40), _hits(45)),   # HOPS far below the original
-        "agree": (_hits(50), _hits(40), _hits(60)),    # HOPS wins in both
-        "small_but_big_paper": (_hits(50), _hits(40), _hits(49)),
-    })
+    table = _table(
+        {
+            "small": (_hits(50), _hits(40), _hits(49)),  # HOPS 1 query below orig: not significant
+            "copy": (
+                _hits(40),
+                _hits(70),
+                _hits(55),
+            ),  # the copy is best, HOPS above orig, below it
+            "dilute": (_hits(70), _hits(40), _hits(45)),  # HOPS far below the original
+            "agree": (_hits(50), _hits(40), _hits(60)),  # HOPS wins in both
+            "small_but_big_paper": (_hits(50), _hits(40), _hits(49)),
+        }
+    )
     paper = {"small": 0.2, "copy": 2.5, "dilute": 2.2, "agree": 1.0, "small_but_big_paper": 2.0}
     f = copies.disagreement_factors(table, paper, original="orig")
     assert f.loc["small", "factor"] == "resolution" and f.loc["small", "p"] >= 0.05
     assert f.loc["copy", "factor"] == "a copy is the better reference"
-    assert f.loc["copy", "best single"] == "copy" and f.loc["copy", "book vs original"] == pytest.approx(15)
+    assert f.loc["copy", "best single"] == "copy" and f.loc[
+        "copy", "book vs original"
+    ] == pytest.approx(15)
     assert f.loc["dilute", "factor"] == "dilution"
     assert f.loc["agree", "factor"] is None and not f.loc["agree", "disagree"]
     # a paper gain of 2 points is not small: the same tie-like difference is then dilution
@@ -126,4 +161,10 @@ def test_disagreement_factors_bad_input():
 def test_paper_gain_is_table_4():
     gain = copies.paper_gain()
     assert list(gain.index) == ["dusk", "night", "overcast", "overcast2", "rain"]
-    assert gain.round(1).to_dict() == {"dusk": 2.5, "night": 2.2, "overcast": -0.6, "overcast2": 0.2, "rain": 0.4}
+    assert gain.round(1).to_dict() == {
+        "dusk": 2.5,
+        "night": 2.2,
+        "overcast": -0.6,
+        "overcast2": 0.2,
+        "rain": 0.4,
+    }

@@ -21,7 +21,9 @@ import hopslite as hl
 def ref_cosine(q, r):
     q = np.asarray(q, np.float64)
     r = np.asarray(r, np.float64)
-    return (q / np.linalg.norm(q, axis=1, keepdims=True)) @ (r / np.linalg.norm(r, axis=1, keepdims=True)).T
+    return (q / np.linalg.norm(q, axis=1, keepdims=True)) @ (
+        r / np.linalg.norm(r, axis=1, keepdims=True)
+    ).T
 
 
 def ref_scores(name, sets, q):
@@ -68,7 +70,9 @@ def assert_ranks_match(got, scores, k, *, exact, min_clear=0.8):
     expected = ref_rank(scores, k)
     assert got.shape == expected.shape and got.dtype == np.int64
     np.testing.assert_allclose(
-        np.take_along_axis(scores, got, axis=1), np.take_along_axis(scores, expected, axis=1), atol=1e-5
+        np.take_along_axis(scores, got, axis=1),
+        np.take_along_axis(scores, expected, axis=1),
+        atol=1e-5,
     )
     if exact:
         np.testing.assert_array_equal(got, expected)
@@ -119,7 +123,9 @@ def test_map_ranks_like_its_numpy_definition_on_exact_input(exact_case, name, k)
     got = make_map(name, sets).rank(queries, k)
     # HOPS sums have unequal norms, so their cosines are not exact: many near-ties
     exact = name != "hops"
-    assert_ranks_match(got, ref_scores(name, sets, queries), k, exact=exact, min_clear=0.8 if exact else 0.0)
+    assert_ranks_match(
+        got, ref_scores(name, sets, queries), k, exact=exact, min_clear=0.8 if exact else 0.0
+    )
     if name != "hops":
         # the duplicate (place 6) never ranks above its twin (place 2)
         for row in got.tolist():
@@ -211,7 +217,9 @@ def test_similarity_functions_against_numpy(random_case):
         assert got.dtype == dtype
         np.testing.assert_allclose(got, expected, atol=atol)
     q64 = queries.astype(np.float64)
-    np.testing.assert_allclose(hl.l2_normalize(queries), q64 / np.linalg.norm(q64, axis=1, keepdims=True), atol=1e-7)
+    np.testing.assert_allclose(
+        hl.l2_normalize(queries), q64 / np.linalg.norm(q64, axis=1, keepdims=True), atol=1e-7
+    )
     a, b = queries[:40], refs
     np.testing.assert_allclose(hl.paired_cosine(a, b), np.diag(ref_cosine(a, b)), atol=1e-6)
     for k in (1, 2, 7, 40):
@@ -222,8 +230,45 @@ def test_similarity_functions_against_numpy(random_case):
 
 #: Scores on which np.argpartition(-row, 2)[:3] picks columns 5, 6, 15 (numpy 2.4),
 #: while the three best with ties to the lower index are 5, 6 and 10.
-AMBIGUOUS_ROW = [1, 1, 0, 1, 1, 2, 2, 1, 1, 1, 2, 0, 1, 0, 1, 2, 1, 1, 2, 1, 2, 0, 1, 2, 2,
-                 1, 1, 1, 1, 0, 2, 0, 1, 0, 2, 2, 2]
+AMBIGUOUS_ROW = [
+    1,
+    1,
+    0,
+    1,
+    1,
+    2,
+    2,
+    1,
+    1,
+    1,
+    2,
+    0,
+    1,
+    0,
+    1,
+    2,
+    1,
+    1,
+    2,
+    1,
+    2,
+    0,
+    1,
+    2,
+    2,
+    1,
+    1,
+    1,
+    1,
+    0,
+    2,
+    0,
+    1,
+    0,
+    2,
+    2,
+    2,
+]
 
 
 def test_top_k_ties_with_an_ambiguous_partition():
@@ -264,7 +309,11 @@ def test_bundle_and_place_signatures_against_numpy(random_case):
     sig = hl.PlaceSignatures(sets.shape[1], sets.shape[2], normalize_inputs=True)
     for k, s in enumerate(sets, start=1):
         sig.add(s)
-        np.testing.assert_allclose(sig.signatures, (s64[:k] / np.linalg.norm(s64[:k], axis=2, keepdims=True)).sum(0), atol=1e-5)
+        np.testing.assert_allclose(
+            sig.signatures,
+            (s64[:k] / np.linalg.norm(s64[:k], axis=2, keepdims=True)).sum(0),
+            atol=1e-5,
+        )
     assert sig.n_traverses == len(sets) and (sig.n_places, sig.dim) == sets.shape[1:]
 
 
@@ -318,7 +367,9 @@ def test_random_hypervectors_exact_values():
 
 
 def ref_recall(ranked, true, n, tolerance):
-    hits = [any(abs(int(p) - int(t)) <= tolerance for p in row[:n]) for row, t in zip(ranked, true)]
+    hits = [
+        any(abs(int(p) - int(t)) <= tolerance for p in row[:n]) for row, t in zip(ranked, true)
+    ]
     return sum(hits) / len(hits)
 
 
@@ -331,7 +382,10 @@ def test_recall_and_match_errors_against_a_loop():
         assert list(got) == [1, 2, 5, 6]
         for n, value in got.items():
             assert isinstance(value, float)
-            assert value == pytest.approx(ref_recall(ranked, true, n, tolerance), abs=1e-12), (n, tolerance)
+            assert value == pytest.approx(ref_recall(ranked, true, n, tolerance), abs=1e-12), (
+                n,
+                tolerance,
+            )
     # the values differ between N and between tolerances: a mix-up would show
     assert len({ref_recall(ranked, true, n, t) for n in (1, 2, 5) for t in (0, 1, 2)}) == 9
     assert hl.recall_at_n(ranked, true, n=3) == {3: pytest.approx(ref_recall(ranked, true, 3, 0))}
@@ -377,7 +431,9 @@ def test_l2_normalize_names_and_dtype():
 
 
 def test_hdc_defaults_and_names():
-    np.testing.assert_array_equal(hl.random_hypervectors(3, 8), hl.random_hypervectors(3, 8, seed=0))
+    np.testing.assert_array_equal(
+        hl.random_hypervectors(3, 8), hl.random_hypervectors(3, 8, seed=0)
+    )
     x = np.arange(24, dtype=np.float32).reshape(2, 3, 4)  # (..., D): the last axis rolls
     np.testing.assert_array_equal(hl.permute(x), np.roll(x, 1, axis=2))
     np.testing.assert_array_equal(hl.permute(x, 2)[1, 2], [22, 23, 20, 21])

@@ -1,10 +1,9 @@
 import numpy as np
 import pytest
+from conftest import SHARED_DATA
 
 from hopslite.data.corpus import BOOK_WORLDS, dataset_descriptors, real_datasets
 from hopslite.data.world import render_world
-
-from conftest import SHARED_DATA
 
 
 def _spy_extraction(monkeypatch):

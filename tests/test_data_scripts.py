@@ -28,6 +28,7 @@ if _REPO not in sys.path:
     sys.path.insert(0, _REPO)
 
 from _loopback import LoopbackServer  # noqa: E402
+
 from data_scripts import _download as dl  # noqa: E402
 from data_scripts import extract_descriptors as ed  # noqa: E402
 from data_scripts import get_dataset as gd  # noqa: E402
@@ -72,7 +73,9 @@ def test_resume_fetches_only_the_rest(server, tmp_path):
     server.files["/big.bin"] = data
     half = len(data) // 2
     (tmp_path / "big.bin.part").write_bytes(data[:half])
-    dest = dl.download(server.url("/big.bin"), tmp_path / "big.bin", sha256=_sha(data), progress=False)
+    dest = dl.download(
+        server.url("/big.bin"), tmp_path / "big.bin", sha256=_sha(data), progress=False
+    )
     assert dest.read_bytes() == data
     assert server.log == [("/big.bin", f"bytes={half}-")]
 
@@ -101,7 +104,9 @@ def test_corrupted_file_is_rejected_and_removed(server, tmp_path):
     data = _payload()
     server.files["/bad.bin"] = data[:-1] + b"\x00"
     with pytest.raises(dl.ChecksumError, match="does not match"):
-        dl.download(server.url("/bad.bin"), tmp_path / "bad.bin", sha256=_sha(data), progress=False)
+        dl.download(
+            server.url("/bad.bin"), tmp_path / "bad.bin", sha256=_sha(data), progress=False
+        )
     assert not (tmp_path / "bad.bin").exists()
     assert not (tmp_path / "bad.bin.part").exists()
 
@@ -129,7 +134,9 @@ def _closed_port() -> int:
 
 def test_no_network_is_one_line_no_traceback(tmp_path, capsys):
     url = f"http://127.0.0.1:{_closed_port()}/f.zip"
-    with pytest.raises(dl.NetworkError, match="refused.*pass it with --from"):  # the scripts' advice
+    with pytest.raises(
+        dl.NetworkError, match="refused.*pass it with --from"
+    ):  # the scripts' advice
         dl.download(url, tmp_path / "f.zip", progress=False)
     assert list(tmp_path.iterdir()) == []
     # through the CLI wrapper: exit code 1 and one "error:" line
@@ -162,7 +169,9 @@ def _tar_bytes(files: dict[str, bytes], mode="w:gz") -> bytes:
 def test_extract_into_place(tmp_path, kind):
     files = {"top/a.txt": b"a", "top/sub/b.txt": b"bb"}
     archive = tmp_path / f"arch.{kind}"
-    archive.write_bytes(_zip_bytes(files) if kind == "zip" else _tar_bytes(files, "w:" + kind.split(".")[1]))
+    archive.write_bytes(
+        _zip_bytes(files) if kind == "zip" else _tar_bytes(files, "w:" + kind.split(".")[1])
+    )
     out = dl.extract(archive, tmp_path / "out")
     assert (out / "top" / "sub" / "b.txt").read_bytes() == b"bb"
     out2 = dl.extract(archive, tmp_path / "out2", strip_single_root=True)
@@ -207,13 +216,22 @@ def _greys(folder: Path) -> list[int]:
 
 def test_prepare_fake_gardens_point_end_to_end(server, tmp_path, monkeypatch):
     n = 5
-    files = {f"GP/{c}/Image{i:03d}.jpg": _png_bytes(10 * i + k) for k, c in enumerate(
-        ["day_left", "day_right", "night_right"]) for i in range(n)}
+    files = {
+        f"GP/{c}/Image{i:03d}.jpg": _png_bytes(10 * i + k)
+        for k, c in enumerate(["day_left", "day_right", "night_right"])
+        for i in range(n)
+    }
     archive = _zip_bytes(files)
     server.files["/GardensPoint_Walking.zip"] = archive
     entry = dict(gd.DATASETS["gardens-point"])
-    entry["files"] = [{"url": server.url("/GardensPoint_Walking.zip"), "filename": "GP.zip",
-                       "sha256": _sha(archive), "size": len(archive)}]
+    entry["files"] = [
+        {
+            "url": server.url("/GardensPoint_Walking.zip"),
+            "filename": "GP.zip",
+            "sha256": _sha(archive),
+            "size": len(archive),
+        }
+    ]
     monkeypatch.setitem(gd.DATASETS, "gardens-point", entry)
 
     code = dl.run_cli(gd.main, ["gardens-point", "--root", str(tmp_path), "--no-progress"])
@@ -222,7 +240,9 @@ def test_prepare_fake_gardens_point_end_to_end(server, tmp_path, monkeypatch):
     meta = json.loads((target / "dataset.json").read_text())
     assert meta["kind"] == "sequence" and meta["places"] == n
     assert meta["conditions"] == ["day_left", "day_right", "night_right"]
-    assert sorted(p.name for p in (target / "night_right").iterdir()) == [f"{i:05d}.jpg" for i in range(n)]
+    assert sorted(p.name for p in (target / "night_right").iterdir()) == [
+        f"{i:05d}.jpg" for i in range(n)
+    ]
     assert not (tmp_path / ".downloads" / "gardens-point").exists()  # cleaned after success
     import hopslite as hl
 
@@ -237,35 +257,60 @@ def test_prepare_fake_gardens_point_end_to_end(server, tmp_path, monkeypatch):
         np.testing.assert_allclose(images.mean(axis=(1, 2, 3)), 10 * np.arange(n) + c, atol=1)
 
 
-def test_first_download_without_a_pin_records_its_size_and_sha256(server, tmp_path, monkeypatch, capsys):
-    files = {f"GP/{c}/Image{i:03d}.jpg": _png_bytes(i) for c in ["day_left", "day_right", "night_right"]
-             for i in range(3)}
+def test_first_download_without_a_pin_records_its_size_and_sha256(
+    server, tmp_path, monkeypatch, capsys
+):
+    files = {
+        f"GP/{c}/Image{i:03d}.jpg": _png_bytes(i)
+        for c in ["day_left", "day_right", "night_right"]
+        for i in range(3)
+    }
     archive = _zip_bytes(files)
     server.files["/GardensPoint_Walking.zip"] = archive
     entry = dict(gd.DATASETS["gardens-point"])
     assert {"sha256", "size"} <= set(entry["files"][0])  # the pin fields, ready
-    entry["files"] = [{"url": server.url("/GardensPoint_Walking.zip"), "filename": "GP.zip",
-                       "sha256": None, "size": None}]
+    entry["files"] = [
+        {
+            "url": server.url("/GardensPoint_Walking.zip"),
+            "filename": "GP.zip",
+            "sha256": None,
+            "size": None,
+        }
+    ]
     monkeypatch.setitem(gd.DATASETS, "gardens-point", entry)
 
     assert dl.run_cli(gd.main, ["gardens-point", "--root", str(tmp_path), "--no-progress"]) == 0
     err = capsys.readouterr().err
     assert f"size {len(archive)} bytes, sha256 {_sha(archive)}" in err
     recorded = json.loads((tmp_path / "gardens-point" / gd.DOWNLOADED).read_text())
-    assert recorded == [{"url": server.url("/GardensPoint_Walking.zip"), "filename": "GP.zip",
-                         "size": len(archive), "sha256": _sha(archive)}]
+    assert recorded == [
+        {
+            "url": server.url("/GardensPoint_Walking.zip"),
+            "filename": "GP.zip",
+            "size": len(archive),
+            "sha256": _sha(archive),
+        }
+    ]
     import hopslite as hl
 
     assert len(hl.load_dataset(str(tmp_path / "gardens-point")).image_paths("day_left")) == 3
 
 
 def test_a_pinned_download_records_nothing(server, tmp_path, monkeypatch, capsys):
-    files = {f"GP/{c}/Image000.jpg": _png_bytes(1) for c in ["day_left", "day_right", "night_right"]}
+    files = {
+        f"GP/{c}/Image000.jpg": _png_bytes(1) for c in ["day_left", "day_right", "night_right"]
+    }
     archive = _zip_bytes(files)
     server.files["/GP.zip"] = archive
     entry = dict(gd.DATASETS["gardens-point"])
-    entry["files"] = [{"url": server.url("/GP.zip"), "filename": "GP.zip", "sha256": _sha(archive),
-                       "size": len(archive)}]
+    entry["files"] = [
+        {
+            "url": server.url("/GP.zip"),
+            "filename": "GP.zip",
+            "sha256": _sha(archive),
+            "size": len(archive),
+        }
+    ]
     monkeypatch.setitem(gd.DATASETS, "gardens-point", entry)
     assert dl.run_cli(gd.main, ["gardens-point", "--root", str(tmp_path), "--no-progress"]) == 0
     assert "without a pin" not in capsys.readouterr().err
@@ -292,10 +337,18 @@ def test_prepare_nordland_partitioned_subsamples(tmp_path):
                 folder = src / split / f"{season}_images_{split}" / section
                 folder.mkdir(parents=True)
                 for i in range(k):  # a grey value per frame: 10+i, 30+i (train), 50+i (test)
-                    grey = {("train", "section1"): 10, ("train", "section2"): 30, ("test", "section1"): 50}
+                    grey = {
+                        ("train", "section1"): 10,
+                        ("train", "section2"): 30,
+                        ("test", "section1"): 50,
+                    }
                     (folder / f"{i}.png").write_bytes(_png_bytes(grey[split, section] + i))
-    target = gd.prepare("nordland", tmp_path / "Partitioned_Nordland_Dataset_lowres", tmp_path / "r" / "nordland",
-                        options={"places": 8})
+    target = gd.prepare(
+        "nordland",
+        tmp_path / "Partitioned_Nordland_Dataset_lowres",
+        tmp_path / "r" / "nordland",
+        options={"places": 8},
+    )
     meta = json.loads((target / "dataset.json").read_text())
     assert meta["places"] == 8 and meta["subsampled_from"] == 15
     assert meta["conditions"] == ["spring", "summer", "fall", "winter"] and meta["tolerance"] == 0
@@ -309,9 +362,16 @@ def test_prepare_nordland_partitioned_subsamples(tmp_path):
     assert lines[1:] == [
         f"{i},Dataset_images/{split}/spring_images_{split}/{section}/{k}.png"
         for i, (split, section, k) in enumerate(
-            [("train", "section1", 0), ("train", "section1", 2), ("train", "section1", 4),
-             ("train", "section2", 0), ("train", "section2", 2),
-             ("test", "section1", 0), ("test", "section1", 2), ("test", "section1", 4)]
+            [
+                ("train", "section1", 0),
+                ("train", "section1", 2),
+                ("train", "section1", 4),
+                ("train", "section2", 0),
+                ("train", "section2", 2),
+                ("test", "section1", 0),
+                ("test", "section1", 2),
+                ("test", "section1", 4),
+            ]
         )
     ]
 
@@ -348,7 +408,9 @@ def test_robotcar_from_local_copy(tmp_path):
     code = dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "root"), "--from", str(src)])
     assert code == 0
     meta = json.loads((tmp_path / "root" / "robotcar" / "dataset.json").read_text())
-    assert meta["conditions"] == ["night", "sunny"] and meta["places"] == 4 and meta["tolerance"] == 2
+    assert (
+        meta["conditions"] == ["night", "sunny"] and meta["places"] == 4 and meta["tolerance"] == 2
+    )
 
 
 def test_unknown_dataset_and_list(capsys):
@@ -395,9 +457,20 @@ def tiny_dataset(tmp_path):
         (ds / c).mkdir(parents=True)
         for i in range(n):
             (ds / c / f"{i}.png").write_bytes(_png_bytes(40 * i + (c == "b")))
-    (ds / "dataset.json").write_text(json.dumps({
-        "name": "tiny", "kind": "sequence", "conditions": ["a", "b"], "tolerance": 0,
-        "image_size": [16, 12], "places": n, "source": "generated", "license": "CC0"}))
+    (ds / "dataset.json").write_text(
+        json.dumps(
+            {
+                "name": "tiny",
+                "kind": "sequence",
+                "conditions": ["a", "b"],
+                "tolerance": 0,
+                "image_size": [16, 12],
+                "places": n,
+                "source": "generated",
+                "license": "CC0",
+            }
+        )
+    )
     hub = tmp_path / "hub"
     hub.mkdir()
     (hub / "hubconf.py").write_text(HUBCONF)
@@ -407,9 +480,30 @@ def tiny_dataset(tmp_path):
 def test_extract_with_local_hub_repo(tiny_dataset):
     pytest.importorskip("torch")
     root, hub = tiny_dataset
-    code = dl.run_cli(ed.main, ["tiny", "--method", "tinynet", "--root", str(root), "--hub-source", "local",
-                                "--hub-repo", str(hub), "--hub-entry", "tiny", "--hub-kwargs", '{"dim": 6}',
-                                "--batch-size", "2", "--image-size", "8", "8", "--no-progress"])
+    code = dl.run_cli(
+        ed.main,
+        [
+            "tiny",
+            "--method",
+            "tinynet",
+            "--root",
+            str(root),
+            "--hub-source",
+            "local",
+            "--hub-repo",
+            str(hub),
+            "--hub-entry",
+            "tiny",
+            "--hub-kwargs",
+            '{"dim": 6}',
+            "--batch-size",
+            "2",
+            "--image-size",
+            "8",
+            "8",
+            "--no-progress",
+        ],
+    )
     assert code == 0
     out = root / "tiny" / "descriptors" / "tinynet"
     a, b = np.load(out / "a.npy"), np.load(out / "b.npy")
@@ -421,17 +515,36 @@ def test_extract_with_local_hub_repo(tiny_dataset):
     assert meta["args"]["batch_size"] == 2 and "date" in meta
     assert sorted(p.name for p in out.parent.iterdir()) == ["tinynet"]  # no staging left
     # batches of 2 and of 3 give the same rows (the tiny model is per-image)
-    ed.extract("tiny", "tinynet", root, hub_source="local", hub_repo=str(hub), hub_entry="tiny",
-               hub_kwargs={"dim": 6}, batch_size=3, image_size=(8, 8), force=True, progress=False)
+    ed.extract(
+        "tiny",
+        "tinynet",
+        root,
+        hub_source="local",
+        hub_repo=str(hub),
+        hub_entry="tiny",
+        hub_kwargs={"dim": 6},
+        batch_size=3,
+        image_size=(8, 8),
+        force=True,
+        progress=False,
+    )
     np.testing.assert_allclose(np.load(out / "a.npy"), a, rtol=1e-5, atol=1e-6)
 
 
 def test_registered_method_through_local_hub(tiny_dataset, monkeypatch):
     pytest.importorskip("torch")
     root, hub = tiny_dataset
-    monkeypatch.setitem(ed.METHODS, "cosplace", {**ed.METHODS["cosplace"], "entry": "tiny", "kwargs": {"dim": 4}})
-    out = ed.extract(str(root / "tiny"), "cosplace", hub_source="local", hub_repo=str(hub),
-                     image_size=(8, 8), progress=False)
+    monkeypatch.setitem(
+        ed.METHODS, "cosplace", {**ed.METHODS["cosplace"], "entry": "tiny", "kwargs": {"dim": 4}}
+    )
+    out = ed.extract(
+        str(root / "tiny"),
+        "cosplace",
+        hub_source="local",
+        hub_repo=str(hub),
+        image_size=(8, 8),
+        progress=False,
+    )
     assert np.load(out / "b.npy").shape == (3, 4)
     assert json.loads((out / "meta.json").read_text())["args"]["mean"] == list(ed.IMAGENET_MEAN)
 
@@ -439,8 +552,10 @@ def test_registered_method_through_local_hub(tiny_dataset, monkeypatch):
 def test_extract_is_atomic_on_failure(tiny_dataset):
     pytest.importorskip("torch")
     root, hub = tiny_dataset
-    (hub / "hubconf.py").write_text(HUBCONF + textwrap.dedent(
-        '''
+    (hub / "hubconf.py").write_text(
+        HUBCONF
+        + textwrap.dedent(
+            """
         class _Broken(torch.nn.Module):
             calls = 0
             def forward(self, x):
@@ -452,10 +567,21 @@ def test_extract_is_atomic_on_failure(tiny_dataset):
         def broken():
             _Broken.calls = 0
             return _Broken()
-        '''))
+        """
+        )
+    )
     with pytest.raises(RuntimeError, match="boom"):
-        ed.extract("tiny", "broken", root, hub_source="local", hub_repo=str(hub), hub_entry="broken",
-                   batch_size=2, image_size=(8, 8), progress=False)
+        ed.extract(
+            "tiny",
+            "broken",
+            root,
+            hub_source="local",
+            hub_repo=str(hub),
+            hub_entry="broken",
+            batch_size=2,
+            image_size=(8, 8),
+            progress=False,
+        )
     desc_dir = root / "tiny" / "descriptors"
     assert not (desc_dir / "broken").exists()
     assert list(desc_dir.iterdir()) == []  # no staging folder left either
@@ -469,13 +595,38 @@ def test_extract_errors_are_clear(tiny_dataset, capsys):
     assert "no torch.hub entry point upstream" in capsys.readouterr().err
     assert dl.run_cli(ed.main, ["missing", "--method", "default", "--root", str(root)]) == 1
     assert "not a prepared data set" in capsys.readouterr().err
-    assert dl.run_cli(ed.main, ["tiny", "--method", "cosplace", "--root", str(root), "--hub-source", "local",
-                                "--hub-repo", str(root)]) == 1
+    assert (
+        dl.run_cli(
+            ed.main,
+            [
+                "tiny",
+                "--method",
+                "cosplace",
+                "--root",
+                str(root),
+                "--hub-source",
+                "local",
+                "--hub-repo",
+                str(root),
+            ],
+        )
+        == 1
+    )
     assert "no hubconf.py" in capsys.readouterr().err
 
 
 def test_method_registry_is_complete():
-    for name in ("cosplace", "eigenplaces", "mixvpr", "salad", "cricavpr", "boq", "anyloc", "netvlad", "default"):
+    for name in (
+        "cosplace",
+        "eigenplaces",
+        "mixvpr",
+        "salad",
+        "cricavpr",
+        "boq",
+        "anyloc",
+        "netvlad",
+        "default",
+    ):
         assert name in ed.METHODS
     assert ed.METHODS["salad"]["dim"] == 8448 and ed.METHODS["cricavpr"]["dim"] == 10752
     assert ed.METHODS["anyloc"]["dim"] == 49152 and ed.METHODS["cosplace"]["dim"] == 512
@@ -498,23 +649,32 @@ def test_default_method_uses_bundled_describe(tiny_dataset, monkeypatch):
     out = ed.extract("tiny", "default", root, progress=False)
     assert np.load(out / "a.npy").shape == (3, 5)
     meta = json.loads((out / "meta.json").read_text())
-    assert meta["method"] == "default" and meta["dim"] == 5 and meta["args"]["extractor"] == "default"
+    assert (
+        meta["method"] == "default" and meta["dim"] == 5 and meta["args"]["extractor"] == "default"
+    )
     assert len(calls) == 2 and all(e == "default" for _, e in calls)
 
 
 def test_prepare_landmarks_from_csv_archive(tmp_path):
-    files = {"gldv2_micro/images/img%d.jpg" % i: _png_bytes(i) for i in range(6)}
-    files["gldv2_micro/train.csv"] = b"filename,landmark_id\nimg0.jpg,7\nimg1.jpg,7\nimg2.jpg,3\nimg3.jpg,3\n"
+    files = {f"gldv2_micro/images/img{i}.jpg": _png_bytes(i) for i in range(6)}
+    files["gldv2_micro/train.csv"] = (
+        b"filename,landmark_id\nimg0.jpg,7\nimg1.jpg,7\nimg2.jpg,3\nimg3.jpg,3\n"
+    )
     files["gldv2_micro/val.csv"] = b"filename,landmark_id\nimg4.jpg,7\nimg5.jpg,3\n"
     archive = tmp_path / "micro.zip"
     archive.write_bytes(_zip_bytes(files))
-    code = dl.run_cli(gd.main, ["gldv2-micro", "--root", str(tmp_path / "root"), "--from", str(archive)])
+    code = dl.run_cli(
+        gd.main, ["gldv2-micro", "--root", str(tmp_path / "root"), "--from", str(archive)]
+    )
     assert code == 0
     target = tmp_path / "root" / "gldv2-micro"
     meta = json.loads((target / "dataset.json").read_text())
     assert meta["kind"] == "landmarks" and meta["conditions"] == ["references", "queries"]
     assert meta["images"] == {"references": 4, "queries": 2}
-    assert sorted(p.name for p in (target / "references" / "7").iterdir()) == ["img0.jpg", "img1.jpg"]
+    assert sorted(p.name for p in (target / "references" / "7").iterdir()) == [
+        "img0.jpg",
+        "img1.jpg",
+    ]
 
 
 def test_prepare_st_lucia_pairs_by_ground_truth(tmp_path):
@@ -536,8 +696,15 @@ def test_prepare_st_lucia_pairs_by_ground_truth(tmp_path):
 
 def test_prepare_sfu_concatenates_parts(tmp_path):
     src = tmp_path / "sfu"
-    names = {"dry": "dry", "dusk": "dusk", "january": "jan", "night": "night", "november": "nov",
-             "september": "sept", "wet": "wet"}
+    names = {
+        "dry": "dry",
+        "dusk": "dusk",
+        "january": "jan",
+        "night": "night",
+        "november": "nov",
+        "september": "sept",
+        "wet": "wet",
+    }
     for part, k in (("part-A", 3), ("part-B", 2)):
         for folder in names.values():
             (src / part / folder).mkdir(parents=True)
@@ -570,13 +737,19 @@ def _sequence_source(src: Path, folders=("day", "night"), n=3, corrupt=None) -> 
     return src
 
 
-@pytest.mark.parametrize("argv, why", [
-    (["robotcar", "--places", "0"], "argument --places: must be a positive integer; got '0'"),
-    (["robotcar", "--places", "-3"], "--places"),
-    (["robotcar", "--split", "x"], "argument --split"),
-    (["nope"], "unknown data set 'nope'"),
-    (["robotcar", "--from", "/no/such/folder"], "--from /no/such/folder: no such file or folder"),
-])
+@pytest.mark.parametrize(
+    "argv, why",
+    [
+        (["robotcar", "--places", "0"], "argument --places: must be a positive integer; got '0'"),
+        (["robotcar", "--places", "-3"], "--places"),
+        (["robotcar", "--split", "x"], "argument --split"),
+        (["nope"], "unknown data set 'nope'"),
+        (
+            ["robotcar", "--from", "/no/such/folder"],
+            "--from /no/such/folder: no such file or folder",
+        ),
+    ],
+)
 def test_get_dataset_bad_arguments_are_one_line_and_exit_2(tmp_path, capsys, argv, why):
     assert dl.run_cli(gd.main, [*argv, "--root", str(tmp_path / "root")]) == 2
     assert why in _one_error_line(capsys)
@@ -585,9 +758,17 @@ def test_get_dataset_bad_arguments_are_one_line_and_exit_2(tmp_path, capsys, arg
 def test_a_root_that_is_a_file_or_unwritable_is_one_line(tmp_path, capsys):
     src = _sequence_source(tmp_path / "src")
     (tmp_path / "file").write_text("x")
-    assert dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "file"), "--from", str(src)]) == 2
+    assert (
+        dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "file"), "--from", str(src)])
+        == 2
+    )
     assert f"--root {tmp_path / 'file'} is a file, not a folder" in _one_error_line(capsys)
-    assert dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "file" / "below"), "--from", str(src)]) == 2
+    assert (
+        dl.run_cli(
+            gd.main, ["robotcar", "--root", str(tmp_path / "file" / "below"), "--from", str(src)]
+        )
+        == 2
+    )
     assert "cannot be written to" in _one_error_line(capsys)
 
 
@@ -606,7 +787,10 @@ def test_an_unwritable_root_is_one_line(tmp_path, capsys):
 @pytest.mark.parametrize("corrupt", ["day/0.png", "night/2.png"])  # the first image, a later one
 def test_a_corrupt_image_anywhere_stops_the_preparation(tmp_path, capsys, corrupt):
     src = _sequence_source(tmp_path / "src", corrupt=corrupt)
-    assert dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "root"), "--from", str(src)]) == 1
+    assert (
+        dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "root"), "--from", str(src)])
+        == 1
+    )
     err = _one_error_line(capsys)
     assert str(src / corrupt) in err and "cannot decode the image" in err
     assert not (tmp_path / "root" / "robotcar").exists()
@@ -614,17 +798,26 @@ def test_a_corrupt_image_anywhere_stops_the_preparation(tmp_path, capsys, corrup
 
 def test_condition_folders_that_collapse_to_one_name_are_refused(tmp_path, capsys):
     src = _sequence_source(tmp_path / "src", folders=("day 1", "day_1", "night"))
-    assert dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "root"), "--from", str(src)]) == 1
+    assert (
+        dl.run_cli(gd.main, ["robotcar", "--root", str(tmp_path / "root"), "--from", str(src)])
+        == 1
+    )
     err = _one_error_line(capsys)
     assert "day 1" in err and "day_1" in err and "would both become 'day_1'" in err
     assert not (tmp_path / "root" / "robotcar").exists()
 
 
-@pytest.mark.parametrize("items, why", [
-    ([("a b", "x.png"), ("a_b", "y.png")], "the labels 'a b' and 'a_b' would share the folder"),
-    ([("1", "a b.png"), ("1", "a_b.png")], "would both be written to a_b.png"),
-    ([("1", "x.jpg"), ("1", "x.jpeg")], "would both be written to x.jpg"),
-])
+@pytest.mark.parametrize(
+    "items, why",
+    [
+        (
+            [("a b", "x.png"), ("a_b", "y.png")],
+            "the labels 'a b' and 'a_b' would share the folder",
+        ),
+        ([("1", "a b.png"), ("1", "a_b.png")], "would both be written to a_b.png"),
+        ([("1", "x.jpg"), ("1", "x.jpeg")], "would both be written to x.jpg"),
+    ],
+)
 def test_landmark_names_that_collapse_are_refused(tmp_path, items, why):
     from PIL import Image
 
@@ -635,7 +828,9 @@ def test_landmark_names_that_collapse_are_refused(tmp_path, items, why):
         Image.new("RGB", (8, 6)).save(path, format="PNG" if name.endswith(".png") else "JPEG")
         files.append((label, path))
     with pytest.raises(dl.DataScriptError, match=why):
-        gd.write_landmarks(tmp_path / "out", {"references": files, "queries": files[:1]}, {"name": "x"})
+        gd.write_landmarks(
+            tmp_path / "out", {"references": files, "queries": files[:1]}, {"name": "x"}
+        )
 
 
 def test_a_dot_in_a_landmark_image_stem_is_kept(tmp_path):
@@ -646,21 +841,34 @@ def test_a_dot_in_a_landmark_image_stem_is_kept(tmp_path):
         path = tmp_path / name
         Image.new("RGB", (8, 6)).save(path)
         files.append(("7", path))
-    gd.write_landmarks(tmp_path / "out", {"references": files, "queries": files[:1]}, {"name": "x"})
-    assert sorted(p.name for p in (tmp_path / "out" / "references" / "7").iterdir()) == ["img.v1.png", "img.v2.png"]
+    gd.write_landmarks(
+        tmp_path / "out", {"references": files, "queries": files[:1]}, {"name": "x"}
+    )
+    assert sorted(p.name for p in (tmp_path / "out" / "references" / "7").iterdir()) == [
+        "img.v1.png",
+        "img.v2.png",
+    ]
 
 
-@pytest.mark.parametrize("argv, why", [
-    (["--method", "../../x"], "--method must be a plain folder name"),
-    (["--method", "a/b"], "--method must be a plain folder name"),
-    (["--method", ".."], "--method must be a plain folder name"),
-    (["--method", "default", "--image-size", "0", "0"], "--image-size must be two positive integers"),
-    (["--method", "default", "--batch-size", "0"], "--batch-size must be a positive integer"),
-    (["--method", "default", "--batch-size", "x"], "argument --batch-size: invalid int value"),
-    (["--method", "default", "--hub-kwargs", "[1]"], "--hub-kwargs must be a JSON object"),
-    (["--method", "default", "--conditions", "zzz"], "no condition(s) ['zzz']"),
-])
-def test_extract_descriptors_bad_arguments_are_one_line_and_exit_2(tiny_dataset, capsys, argv, why):
+@pytest.mark.parametrize(
+    "argv, why",
+    [
+        (["--method", "../../x"], "--method must be a plain folder name"),
+        (["--method", "a/b"], "--method must be a plain folder name"),
+        (["--method", ".."], "--method must be a plain folder name"),
+        (
+            ["--method", "default", "--image-size", "0", "0"],
+            "--image-size must be two positive integers",
+        ),
+        (["--method", "default", "--batch-size", "0"], "--batch-size must be a positive integer"),
+        (["--method", "default", "--batch-size", "x"], "argument --batch-size: invalid int value"),
+        (["--method", "default", "--hub-kwargs", "[1]"], "--hub-kwargs must be a JSON object"),
+        (["--method", "default", "--conditions", "zzz"], "no condition(s) ['zzz']"),
+    ],
+)
+def test_extract_descriptors_bad_arguments_are_one_line_and_exit_2(
+    tiny_dataset, capsys, argv, why
+):
     root, _ = tiny_dataset
     assert dl.run_cli(ed.main, ["tiny", *argv, "--root", str(root)]) == 2
     assert why in _one_error_line(capsys)
@@ -672,9 +880,22 @@ def test_the_scripts_print_one_error_line_and_exit_2_in_a_subprocess(tmp_path):
     import subprocess
 
     env = {**os.environ, "PYTHONPATH": _REPO}
-    for module, argv in [("data_scripts.get_dataset", ["robotcar", "--places", "0"]),
-                         ("data_scripts.extract_descriptors", ["x", "--method", "../../x"])]:
-        run = subprocess.run([sys.executable, "-m", module, *argv, "--root", str(tmp_path)],
-                             capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120, check=False)
-        assert run.returncode == 2 and run.stderr.startswith("error: ") and run.stderr.count("\n") == 1, run.stderr
+    for module, argv in [
+        ("data_scripts.get_dataset", ["robotcar", "--places", "0"]),
+        ("data_scripts.extract_descriptors", ["x", "--method", "../../x"]),
+    ]:
+        run = subprocess.run(
+            [sys.executable, "-m", module, *argv, "--root", str(tmp_path)],
+            capture_output=True,
+            text=True,
+            cwd=tmp_path,
+            env=env,
+            timeout=120,
+            check=False,
+        )
+        assert (
+            run.returncode == 2
+            and run.stderr.startswith("error: ")
+            and run.stderr.count("\n") == 1
+        ), run.stderr
     assert list(tmp_path.iterdir()) == []

@@ -29,16 +29,32 @@ def _image(i: int, size=(16, 8), grey=False) -> np.ndarray:
     return rng.integers(0, 256, shape, dtype=np.uint8)
 
 
-def make_sequence(root: Path, name="toy", conditions=("a", "b"), n=5, ext=".png",
-                  pad=5, meta_extra=None, size=(16, 8)) -> Path:
+def make_sequence(
+    root: Path,
+    name="toy",
+    conditions=("a", "b"),
+    n=5,
+    ext=".png",
+    pad=5,
+    meta_extra=None,
+    size=(16, 8),
+) -> Path:
     folder = root / name
     for c in conditions:
         (folder / c).mkdir(parents=True)
         for i in range(n):
             ok = cv2.imwrite(str(folder / c / f"{i:0{pad}d}{ext}"), _image(i * 31 + len(c), size))
             assert ok
-    meta = {"name": name, "kind": "sequence", "conditions": list(conditions), "tolerance": 1,
-            "image_size": list(size), "places": n, "source": "test", "license": "CC0"}
+    meta = {
+        "name": name,
+        "kind": "sequence",
+        "conditions": list(conditions),
+        "tolerance": 1,
+        "image_size": list(size),
+        "places": n,
+        "source": "test",
+        "license": "CC0",
+    }
     meta.update(meta_extra or {})
     (folder / "dataset.json").write_text(json.dumps(meta))
     return folder
@@ -75,7 +91,11 @@ def test_good_sequence_loads(tmp_path):
     assert ds.labels("b").dtype == np.int64
     assert [p.name for p in ds.image_paths("a")][:2] == ["00000.png", "00001.png"]
     assert "toy" in repr(ds) and "places=5" in repr(ds)
-    assert ds.summary().startswith("toy (") and "5 places" in ds.summary() and "a=5, b=5" in ds.summary()
+    assert (
+        ds.summary().startswith("toy (")
+        and "5 places" in ds.summary()
+        and "a=5, b=5" in ds.summary()
+    )
     assert str(folder.resolve()) not in ds.summary() and str(folder.resolve()) in repr(ds)
 
 
@@ -107,7 +127,9 @@ def test_load_by_name_from_root_and_env(tmp_path, monkeypatch):
     make_sequence(tmp_path / "r1", name="one")
     make_sequence(tmp_path / "r2", name="two")
     assert load_dataset("one", root=tmp_path / "r1").name == "one"
-    monkeypatch.setenv("HOPSLITE_DATA", os.pathsep.join([str(tmp_path / "r1"), str(tmp_path / "r2")]))
+    monkeypatch.setenv(
+        "HOPSLITE_DATA", os.pathsep.join([str(tmp_path / "r1"), str(tmp_path / "r2")])
+    )
     assert load_dataset("two").name == "two"
     assert {"one", "two"} <= set(list_datasets())
     assert data_roots()[:2] == [tmp_path / "r1", tmp_path / "r2"]
@@ -146,11 +168,30 @@ def test_missing_json(tmp_path):
         ("[1, 2]", "JSON object"),
         (json.dumps({"name": "x", "kind": "sequence", "conditions": ["a"]}), "tolerance"),
         (json.dumps({"name": "x", "kind": "video", "conditions": ["a"], "tolerance": 0}), "kind"),
-        (json.dumps({"name": "x", "kind": "sequence", "conditions": [], "tolerance": 0}), "conditions"),
-        (json.dumps({"name": "x", "kind": "sequence", "conditions": ["a"], "tolerance": -1}), "tolerance"),
-        (json.dumps({"name": "x", "kind": "sequence", "conditions": ["a"], "tolerance": "2"}), "tolerance"),
-        (json.dumps({"name": "x", "kind": "sequence", "conditions": ["a"], "tolerance": 0,
-                     "image_size": [3]}), "image_size"),
+        (
+            json.dumps({"name": "x", "kind": "sequence", "conditions": [], "tolerance": 0}),
+            "conditions",
+        ),
+        (
+            json.dumps({"name": "x", "kind": "sequence", "conditions": ["a"], "tolerance": -1}),
+            "tolerance",
+        ),
+        (
+            json.dumps({"name": "x", "kind": "sequence", "conditions": ["a"], "tolerance": "2"}),
+            "tolerance",
+        ),
+        (
+            json.dumps(
+                {
+                    "name": "x",
+                    "kind": "sequence",
+                    "conditions": ["a"],
+                    "tolerance": 0,
+                    "image_size": [3],
+                }
+            ),
+            "image_size",
+        ),
     ],
 )
 def test_malformed_json(tmp_path, text, match):
@@ -263,7 +304,14 @@ def test_landmarks_layout(tmp_path):
     assert ds.n_places == 3  # labels 3, 7, 10
     np.testing.assert_array_equal(ds.labels("references"), [3, 3, 3, 7, 10, 10])
     np.testing.assert_array_equal(ds.labels("queries"), [3, 10, 10])
-    assert [p.parent.name for p in ds.image_paths("references")] == ["3", "3", "3", "7", "10", "10"]
+    assert [p.parent.name for p in ds.image_paths("references")] == [
+        "3",
+        "3",
+        "3",
+        "7",
+        "10",
+        "10",
+    ]
     with pytest.raises(ValueError, match="size"):
         ds.images("references")  # sizes differ
     imgs = ds.images("references", size=(24, 12))
@@ -271,8 +319,9 @@ def test_landmarks_layout(tmp_path):
 
 
 def test_landmarks_text_labels(tmp_path):
-    ds = load_dataset(make_landmarks(tmp_path, groups={"references": {"bb": 2, "aa": 1},
-                                                       "queries": {"bb": 1}}))
+    ds = load_dataset(
+        make_landmarks(tmp_path, groups={"references": {"bb": 2, "aa": 1}, "queries": {"bb": 1}})
+    )
     assert ds.label_names == ("aa", "bb")
     np.testing.assert_array_equal(ds.labels("references"), [0, 1, 1])
     np.testing.assert_array_equal(ds.labels("queries"), [1])
@@ -286,15 +335,19 @@ def test_landmarks_stray_image(tmp_path):
 
 
 # -- the real data sets (skipped when ../shared/data is absent) ---------------------------
-needs_shared = pytest.mark.skipif(not (SHARED_DATA / "nordland-mini").is_dir(),
-                                  reason=f"real data not found at {SHARED_DATA}")
+needs_shared = pytest.mark.skipif(
+    not (SHARED_DATA / "nordland-mini").is_dir(), reason=f"real data not found at {SHARED_DATA}"
+)
 
 
 @needs_shared
 def test_real_nordland_mini():
     ds = load_dataset("nordland-mini", root=SHARED_DATA)
     assert ds.conditions == ("summer", "winter") and ds.tolerance == 0 and ds.n_places == 3351
-    summer, winter = ds.images("summer"), ds.images("winter")  # timed in benchmarks/bench_timings.py
+    summer, winter = (
+        ds.images("summer"),
+        ds.images("winter"),
+    )  # timed in benchmarks/bench_timings.py
     assert summer.shape == winter.shape == (3351, 32, 64, 3)
     assert ds.image_paths("winter")[-1].name == "03350.png"
 

@@ -40,6 +40,8 @@ def test_duplicate_level_and_participation_ratio():
         D.duplicate_level([a, b[:10]])
     iso = rng.standard_normal((4000, 10))
     assert D.participation_ratio(iso) == pytest.approx(10, rel=0.05)
-    assert D.participation_ratio(np.outer(rng.standard_normal(30), np.ones(5))) == pytest.approx(1.0)
+    assert D.participation_ratio(np.outer(rng.standard_normal(30), np.ones(5))) == pytest.approx(
+        1.0
+    )
     with pytest.raises(ValueError, match="identical rows"):
         D.participation_ratio(np.ones((5, 3)))

@@ -91,7 +91,9 @@ class _FaultyServer:
                     self._head(200, n)
                     self.wfile.write(DATA[:1000])
                     self.wfile.flush()
-                    self.connection.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+                    self.connection.setsockopt(
+                        socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0)
+                    )
                     self.connection.close()
                 elif kind == "endless":  # 200, no Content-Length, a body that never ends
                     self.send_response(200)
@@ -232,8 +234,12 @@ def test_an_answer_announcing_more_than_the_size_is_refused_unread(server, tmp_p
 
 def test_a_trickle_ends_at_the_deadline_and_keeps_the_part(server, tmp_path):
     """A byte every 50 ms never trips a 10 s read timeout; the 0.4 s deadline ends it."""
-    with pytest.raises(dl.NetworkError, match=r"did not finish within its deadline of 0.4 s.*kept in f.bin.part"):
-        dl.download(server.url("trickle"), tmp_path / "f.bin", progress=False, timeout=10, deadline=0.4)
+    with pytest.raises(
+        dl.NetworkError, match=r"did not finish within its deadline of 0.4 s.*kept in f.bin.part"
+    ):
+        dl.download(
+            server.url("trickle"), tmp_path / "f.bin", progress=False, timeout=10, deadline=0.4
+        )
     assert _listing(tmp_path) == ["f.bin.part"]
     assert 0 < (tmp_path / "f.bin.part").stat().st_size < 1000
 
@@ -283,14 +289,17 @@ def _device(name: str) -> tarfile.TarInfo:
     return info
 
 
-@pytest.mark.parametrize("members, why", [
-    ([_file("ok.txt"), _file("/etc/abs.txt")], "absolute or outside"),
-    ([_file("a/../../up.txt")], "absolute or outside"),
-    ([_link("ln", "/etc/passwd")], "refusing member 'ln'"),
-    ([_link("ln", "../../outside")], "refusing member 'ln'"),
-    ([_link("hard", "/etc/passwd", tarfile.LNKTYPE)], "refusing member 'hard'"),
-    ([_device("null")], "a device file"),
-])
+@pytest.mark.parametrize(
+    "members, why",
+    [
+        ([_file("ok.txt"), _file("/etc/abs.txt")], "absolute or outside"),
+        ([_file("a/../../up.txt")], "absolute or outside"),
+        ([_link("ln", "/etc/passwd")], "refusing member 'ln'"),
+        ([_link("ln", "../../outside")], "refusing member 'ln'"),
+        ([_link("hard", "/etc/passwd", tarfile.LNKTYPE)], "refusing member 'hard'"),
+        ([_device("null")], "a device file"),
+    ],
+)
 def test_hostile_tar_members_are_refused_with_one_line(tmp_path, members, why, capsys):
     archive = _tar(members, tmp_path / "evil.tar")
     dest = tmp_path / "work" / "out"

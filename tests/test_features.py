@@ -126,7 +126,9 @@ def test_global_pooling_against_numpy_on_the_feature_map(block, channels):
     assert np.abs(gem - avg).max() > 1e-2  # the two poolings differ on these images
 
 
-@pytest.mark.parametrize("kwargs", [{}, {"block": "head", "pooling": "gem"}, {"block": 10, "input_size": (97, 61)}])
+@pytest.mark.parametrize(
+    "kwargs", [{}, {"block": "head", "pooling": "gem"}, {"block": 10, "input_size": (97, 61)}]
+)
 def test_fused_network_matches_the_published_one(kwargs):
     """Batch norm folded into the convolutions: the descriptors agree to ~1e-5 relative.
 
@@ -207,7 +209,7 @@ def test_descriptors_agree_across_thread_counts_to_float32_rounding(default):
     from hopslite import SingleReference, recall_at_n
 
     truth = np.arange(len(refs))
-    ranked = [SingleReference(d[: len(refs)]).rank(d[len(refs):], k=3) for d in (one, two)]
+    ranked = [SingleReference(d[: len(refs)]).rank(d[len(refs) :], k=3) for d in (one, two)]
     np.testing.assert_array_equal(ranked[0], ranked[1])
     assert recall_at_n(ranked[0], truth, n=1) == recall_at_n(ranked[1], truth, n=1)
     assert recall_at_n(ranked[0], truth, n=1)[1] >= 0.5  # a sample with real matches
@@ -313,7 +315,10 @@ def test_two_describers_of_the_same_images_compute_once(tmp_path):
             return super().__call__(images)
 
     ims, ex, results = _images(4), Slow(), []
-    threads = [threading.Thread(target=lambda: results.append(describe(ims, ex, cache=True))) for _ in range(2)]
+    threads = [
+        threading.Thread(target=lambda: results.append(describe(ims, ex, cache=True)))
+        for _ in range(2)
+    ]
     for t in threads:
         t.start()
     for t in threads:
@@ -321,8 +326,14 @@ def test_two_describers_of_the_same_images_compute_once(tmp_path):
     assert ex.calls == 1 and len(results) == 2
     np.testing.assert_array_equal(results[0], results[1])
     keyed = Slow()
-    threads = [threading.Thread(target=lambda: results.append(features.describe_cached(
-        lambda: ims, keyed, key_parts=("same", 4)))) for _ in range(2)]
+    threads = [
+        threading.Thread(
+            target=lambda: results.append(
+                features.describe_cached(lambda: ims, keyed, key_parts=("same", 4))
+            )
+        )
+        for _ in range(2)
+    ]
     for t in threads:
         t.start()
     for t in threads:
@@ -356,7 +367,9 @@ def test_cache_key_covers_version_and_weights(monkeypatch):
     assert features.weights_sha256() in parts and ex.config in parts
     ims = _images(2)
     calls = []
-    monkeypatch.setattr(ex, "_forward", lambda x: calls.append(1) or np.ones((len(x), ex.dim), np.float32))
+    monkeypatch.setattr(
+        ex, "_forward", lambda x: calls.append(1) or np.ones((len(x), ex.dim), np.float32)
+    )
     describe(ims, ex, cache=True)
     monkeypatch.setattr(features, "VERSION", features.VERSION + 1)
     describe(ims, ex, cache=True)
@@ -408,8 +421,11 @@ def test_cache_hit_for_6700_images_does_not_run_the_extractor(monkeypatch):
     first = describe(ims, ex, cache=True)
     calls = []
     original = PatchNormExtractor.__call__
-    monkeypatch.setattr(PatchNormExtractor, "__call__",
-                        lambda self, *a, **k: calls.append(1) or original(self, *a, **k))
+    monkeypatch.setattr(
+        PatchNormExtractor,
+        "__call__",
+        lambda self, *a, **k: calls.append(1) or original(self, *a, **k),
+    )
     again = describe(ims, ex, cache=True)
     assert calls == [] and np.array_equal(first, again)
     describe(ims[:10], ex, cache=True)  # new content: the extractor runs
@@ -468,8 +484,15 @@ def _entry(folder) -> Path:
     return path
 
 
-@pytest.mark.parametrize("stored", [np.ones((2, 5), np.float32), np.ones((2, 7), np.float32),
-                                    np.ones((3, 4), np.float32), np.ones((2, 4), np.float64)])
+@pytest.mark.parametrize(
+    "stored",
+    [
+        np.ones((2, 5), np.float32),
+        np.ones((2, 7), np.float32),
+        np.ones((3, 4), np.float32),
+        np.ones((2, 4), np.float64),
+    ],
+)
 def test_a_hit_of_another_shape_or_dtype_is_a_miss_and_replaced(tmp_path, stored):
     from hopslite.data.cache import CacheWarning
 
@@ -479,7 +502,9 @@ def test_a_hit_of_another_shape_or_dtype_is_a_miss_and_replaced(tmp_path, stored
     with pytest.warns(CacheWarning, match="columns|rows|dtype"):
         got = describe(ims, ex, cache=True)
     assert ex.calls == 2 and np.array_equal(got, expected)
-    assert np.array_equal(np.load(_entry(tmp_path / "cache" / "descriptors")), expected)  # replaced
+    assert np.array_equal(
+        np.load(_entry(tmp_path / "cache" / "descriptors")), expected
+    )  # replaced
 
 
 def test_describe_cached_checks_the_row_count(tmp_path):
@@ -492,7 +517,9 @@ def test_describe_cached_checks_the_row_count(tmp_path):
         assert np.array_equal(describe_cached(ims, ex, key_parts="three"), expected)
     np.save(_entry(tmp_path / "cache" / "descriptors"), expected[:2])
     with pytest.warns(CacheWarning, match="has 2 rows, not 3"):  # a callable with its count
-        assert np.array_equal(describe_cached(lambda: ims, ex, key_parts="three", n_images=3), expected)
+        assert np.array_equal(
+            describe_cached(lambda: ims, ex, key_parts="three", n_images=3), expected
+        )
     assert ex.calls == 3
     with pytest.raises(ValueError, match="n_images is 2, but 3 images"):
         describe_cached(ims, ex, key_parts="three", n_images=2)
@@ -505,7 +532,9 @@ def test_a_header_claiming_a_huge_shape_allocates_nothing_and_is_replaced(tmp_pa
     expected = describe(ims, ex, cache=True)
     path = _entry(tmp_path / "cache" / "descriptors")
     with open(path, "wb") as f:  # a valid header for (1e6, 1e6) float32 and no data
-        np.lib.format.write_array_header_1_0(f, {"descr": "<f4", "fortran_order": False, "shape": (10**6, 10**6)})
+        np.lib.format.write_array_header_1_0(
+            f, {"descr": "<f4", "fortran_order": False, "shape": (10**6, 10**6)}
+        )
     with pytest.warns(CacheWarning, match=r"header says \(1000000, 1000000\)"):
         got = describe(ims, ex, cache=True)
     assert np.array_equal(got, expected) and np.array_equal(np.load(path), expected)

@@ -15,8 +15,16 @@ sys.path.insert(0, str(REPO_ROOT / "tools"))
 import fill_cache  # noqa: E402
 from stage_book import chapter_code  # noqa: E402
 
-CACHED = {"render_world", "render_landmarks", "book_worlds", "describe", "describe_cached",
-          "describe_augmented", "dataset_descriptors", "real_datasets"}
+CACHED = {
+    "render_world",
+    "render_landmarks",
+    "book_worlds",
+    "describe",
+    "describe_cached",
+    "describe_augmented",
+    "dataset_descriptors",
+    "real_datasets",
+}
 
 
 def _calls() -> list[tuple[str, str, ast.Call, str]]:
@@ -40,24 +48,41 @@ def calls():
 
 
 def test_chapters_describe_only_through_the_planned_helpers(calls):
-    direct = [(ch, name) for ch, name, _, _ in calls if name in {"describe", "describe_cached", "render_world"}]
+    direct = [
+        (ch, name)
+        for ch, name, _, _ in calls
+        if name in {"describe", "describe_cached", "render_world"}
+    ]
     assert direct == [], "a direct call caches entries that make cache does not fill"
 
 
 def test_worlds_and_landmarks_are_the_planned_ones(calls):
     for chapter, name, node, _ in calls:
-        if name == "book_worlds":  # seed 0, or a planned seed (a literal, or a loop over the plan's)
+        if (
+            name == "book_worlds"
+        ):  # seed 0, or a planned seed (a literal, or a loop over the plan's)
             seeds = [*node.args, *(k.value for k in node.keywords)]
             assert len(seeds) <= 1, f"{chapter}: {ast.unparse(node)}"
             if seeds and isinstance(seeds[0], ast.Constant):
-                assert seeds[0].value in fill_cache.WORLD_SEEDS, f"{chapter}: seed {seeds[0].value} not planned"
+                assert seeds[0].value in fill_cache.WORLD_SEEDS, (
+                    f"{chapter}: seed {seeds[0].value} not planned"
+                )
         if name == "render_landmarks":
-            assert [ast.literal_eval(a) for a in node.args] == [fill_cache.LANDMARKS] and not node.keywords, chapter
+            assert [ast.literal_eval(a) for a in node.args] == [
+                fill_cache.LANDMARKS
+            ] and not node.keywords, chapter
         if name == "dataset_descriptors":  # the default extractor (entries are per condition)
-            extractor = node.args[1] if len(node.args) > 1 else next(
-                (k.value for k in node.keywords if k.arg == "extractor"), ast.Constant("default"))
-            assert isinstance(extractor, ast.Constant) and extractor.value == "default", \
+            extractor = (
+                node.args[1]
+                if len(node.args) > 1
+                else next(
+                    (k.value for k in node.keywords if k.arg == "extractor"),
+                    ast.Constant("default"),
+                )
+            )
+            assert isinstance(extractor, ast.Constant) and extractor.value == "default", (
                 f"{chapter}: {ast.unparse(node)}"
+            )
 
 
 def test_augmentations_are_the_planned_ones(calls):
@@ -70,11 +95,17 @@ def test_augmentations_are_the_planned_ones(calls):
         if call == "synthetic.describe_augmented(urban.images('sunny'), original='sunny')":
             seen.add(("urban", "sunny"))
         elif call == "synthetic.describe_augmented(nordland.images(ref), original=ref)":
-            assert 'for ref, query in [("summer", "winter"), ("winter", "summer")]' in source, chapter
+            assert 'for ref, query in [("summer", "winter"), ("winter", "summer")]' in source, (
+                chapter
+            )
             seen.update({("nordland-mini", "summer"), ("nordland-mini", "winter")})
             assert 'nordland = hl.real_datasets().get("nordland-mini")' in "".join(
-                "".join(c["source"]) for c in json.loads((REPO_ROOT / "book" / f"{chapter}.ipynb").read_text())["cells"])
-        elif call.startswith("synthetic.describe_augmented(urban.images('sunny')[subset], ('darken',)"):
+                "".join(c["source"])
+                for c in json.loads((REPO_ROOT / "book" / f"{chapter}.ipynb").read_text())["cells"]
+            )
+        elif call.startswith(
+            "synthetic.describe_augmented(urban.images('sunny')[subset], ('darken',)"
+        ):
             assert "params={'darken': {'exposure': exposure}}" in call, call
             exposures = [e for e in fill_cache.EXERCISE_EXPOSURES]
             assert f"for exposure in {exposures}" in source, chapter
@@ -89,10 +120,19 @@ def test_augmentations_are_the_planned_ones(calls):
 def test_plan_lists_every_step_once_in_order():
     labels = [label for label, _ in fill_cache.plan()]
     assert len(labels) == len(set(labels))
-    assert labels[:4] == ["render urban world (1000 places)", "render railway world (1000 places)",
-                          "render forest world (385 places)", f"render {fill_cache.LANDMARKS} landmarks"]
+    assert labels[:4] == [
+        "render urban world (1000 places)",
+        "render railway world (1000 places)",
+        "render forest world (385 places)",
+        f"render {fill_cache.LANDMARKS} landmarks",
+    ]
     assert labels.index("describe landmarks") < labels.index("augment urban sunny")
     for seed in fill_cache.WORLD_SEEDS[1:]:
         for preset in ("urban", "railway", "forest"):
-            assert labels.index(f"describe {preset} seed {seed}") == labels.index(
-                f"render {preset} world ({hl.BOOK_WORLDS[preset]} places), seed {seed}") + 1
+            assert (
+                labels.index(f"describe {preset} seed {seed}")
+                == labels.index(
+                    f"render {preset} world ({hl.BOOK_WORLDS[preset]} places), seed {seed}"
+                )
+                + 1
+            )

@@ -14,7 +14,13 @@ from hopslite.experiments.frame_errors import (
 
 def test_classify_by_hand():
     assert classify_errors([0, 1, -2, 2, 3, -30], near=2).tolist() == [
-        "exact", "near", "near", "near", "far", "far"]
+        "exact",
+        "near",
+        "near",
+        "near",
+        "far",
+        "far",
+    ]
     assert classify_errors(np.array([0.0, 5.0]), near=5).tolist() == ["exact", "near"]
 
 
@@ -53,7 +59,8 @@ def test_within_tolerance_is_recall_at_1(rng):
     e = match_errors(ranked, np.arange(m))
     s = error_summary({"single": e}, near=5, tolerance=2)
     assert s.loc["single", "within tolerance (%)"] == pytest.approx(
-        100 * recall_at_n(ranked, np.arange(m), 1, tolerance=2)[1])
+        100 * recall_at_n(ranked, np.arange(m), 1, tolerance=2)[1]
+    )
 
 
 def test_histogram():

@@ -30,7 +30,12 @@ def test_recall_bars_one_panel_per_table_a_bar_per_row_and_query():
     assert [ax.get_title() for ax in axes] == ["one", "two"]
     for ax, t in zip(axes, tabs.values()):
         heights = sorted(round(p.get_height(), 6) for p in ax.patches)
-        want = [t.best_single, t.recall.loc["dMat mean"], t.recall.loc["Pooling"], t.recall.loc["HOPS"]]
+        want = [
+            t.best_single,
+            t.recall.loc["dMat mean"],
+            t.recall.loc["Pooling"],
+            t.recall.loc["HOPS"],
+        ]
         assert heights == sorted(round(float(v), 6) for s in want for v in s)
     assert len(fig.legends) == 1  # one legend for the panels, which share their colours
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
@@ -43,8 +48,9 @@ def test_recall_bars_one_panel_per_table_a_bar_per_row_and_query():
 
 def test_difference_dots_fill_only_what_holm_keeps_significant():
     use_book_style()
-    frame = pd.DataFrame({"points": [5.0, -2.0, 1.0], "p": [0.001, 0.03, 0.5]},
-                         index=["w: a", "w: b", "w: c"])
+    frame = pd.DataFrame(
+        {"points": [5.0, -2.0, 1.0], "p": [0.001, 0.03, 0.5]}, index=["w: a", "w: b", "w: c"]
+    )
     fig = gains.difference_dots({"vs pooling": frame})
     ax = fig.axes[0]
     filled, hollow = ax.collections[0], ax.collections[1]
@@ -78,7 +84,7 @@ def test_glue_without_myst_nb_writes_what_myst_nb_reads(monkeypatch):
     monkeypatch.setitem(sys.modules, "myst_nb", None)  # import fails
     monkeypatch.setattr(IPython.display, "display", lambda obj, **kw: shown.append((obj, kw)))
     glued.glue("gain", np.float64(2.5))
-    (bundle, kw), = shown
+    ((bundle, kw),) = shown
     assert bundle == {"application/papermill.record/text/plain": "2.5"}
     assert kw["raw"] is True and kw["metadata"]["scrapbook"]["name"] == "gain"
     with pytest.raises(ValueError, match="name"):
@@ -97,8 +103,9 @@ def test_book_and_paper_gains_plots_both_sources_in_both_panels():
     fig = gains.book_and_paper_gains(comparison)
     assert [len(ax.collections) for ax in fig.axes] == [2, 2] and len(fig.legends) == 1
     book = comparison["book"]
-    assert sorted(fig.axes[0].collections[0].get_offsets()[:, 0].round(6).tolist()) == \
-        sorted((book["HOPS"] - book["best single"]).round(6).tolist())
+    assert sorted(fig.axes[0].collections[0].get_offsets()[:, 0].round(6).tolist()) == sorted(
+        (book["HOPS"] - book["best single"]).round(6).tolist()
+    )
     assert illegible_text(fig) == []
     matplotlib.pyplot.close(fig)
 

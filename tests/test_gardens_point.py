@@ -25,7 +25,10 @@ def root(tmp_path):
     meta = {"name": gp.NAME, "kind": "sequence", "conditions": CONDITIONS, "tolerance": 2}
     (folder / "dataset.json").write_text(json.dumps(meta))
     rng = np.random.default_rng(0)
-    for method, dim, noise in (("default", 12, (0.8, 0.9, 1.5)), ("hdc-delf", 20, (0.7, 0.8, 1.2))):
+    for method, dim, noise in (
+        ("default", 12, (0.8, 0.9, 1.5)),
+        ("hdc-delf", 20, (0.7, 0.8, 1.2)),
+    ):
         places = rng.standard_normal((PLACES, dim))
         (folder / "descriptors" / method).mkdir(parents=True)
         for cond, s in zip(CONDITIONS, noise):
@@ -44,7 +47,14 @@ def test_tables_per_descriptor_in_the_papers_format(root):
     assert list(tabs) == ["default", "hdc-delf"]
     for t in tabs.values():
         assert t.single_rows == CONDITIONS and list(t.recall.columns) == CONDITIONS
-        assert t.multi_rows == ["dMat mean", "dMat min", "dMat max", "dMat median", "Pooling", "HOPS"]
+        assert t.multi_rows == [
+            "dMat mean",
+            "dMat min",
+            "dMat max",
+            "dMat median",
+            "Pooling",
+            "HOPS",
+        ]
         assert t.tolerance == 2
         # K = 2: the median of two distances is their mean, and dMat min is pooling
         assert t.recall.loc["dMat median"].equals(t.recall.loc["dMat mean"])
@@ -65,10 +75,16 @@ def test_prediction_outcomes_are_measured_on_the_printed_values(root):
     geq_pool = sum(int((r.loc["HOPS"] >= r.loc["Pooling"]).sum()) for r in printed.values())
     assert out.loc[2, "what came"] == f"HOPS >= pooling in {geq_pool} of 6 cells"
     assert out.loc[2, "as predicted"] == ("yes" if geq_pool >= 4 else "no")
-    oracle = sum(int((t.oracle.round(1) > t.recall.loc["HOPS"].round(1)).sum()) for t in tabs.values())
+    oracle = sum(
+        int((t.oracle.round(1) > t.recall.loc["HOPS"].round(1)).sum()) for t in tabs.values()
+    )
     assert out.loc[6, "what came"] == f"oracle above HOPS in {oracle} of 6 cells"
-    pooled = np.concatenate([paired_differences(t, against=["Pooling"])["p"] for t in tabs.values()])
-    diffs = np.concatenate([paired_differences(t, against=["Pooling"])["points"] for t in tabs.values()])
+    pooled = np.concatenate(
+        [paired_differences(t, against=["Pooling"])["p"] for t in tabs.values()]
+    )
+    diffs = np.concatenate(
+        [paired_differences(t, against=["Pooling"])["points"] for t in tabs.values()]
+    )
     wins = int(((holm(pooled) < 0.05) & (diffs > 0)).sum())
     assert out.loc[5, "what came"].startswith(f"{wins} significant in favour of HOPS")
     gap = max(float(np.abs(r.loc["HOPS"] - r.loc["dMat mean"]).max()) for r in printed.values())
@@ -83,14 +99,20 @@ def test_prediction_outcomes_need_both_descriptors(root):
         gp.prediction_outcomes({d: t.subset(["hops"]) for d, t in tabs.items()})
 
 
-def test_command_line_table_of_gardens_point_with_hdc_delf_from_hopslite_data(root, monkeypatch, capsys):
+def test_command_line_table_of_gardens_point_with_hdc_delf_from_hopslite_data(
+    root, monkeypatch, capsys
+):
     monkeypatch.setenv("HOPSLITE_DATA", str(root))
     code = main(["table", gp.NAME, "--method", "hdc-delf"])
     out, err = capsys.readouterr()
     assert code == 0 and err == ""
     lines = out.splitlines()
     assert lines[0] == "| references \\ queries | " + " | ".join(CONDITIONS) + " |"
-    assert [line.split("|")[1].strip() for line in lines[2:8]] == CONDITIONS + ["dMat mean", "Pooling", "HOPS"]
+    assert [line.split("|")[1].strip() for line in lines[2:8]] == CONDITIONS + [
+        "dMat mean",
+        "Pooling",
+        "HOPS",
+    ]
     t = gp.tables(load_dataset(gp.NAME, root), descriptors=["hdc-delf"])["hdc-delf"]
     assert out.rstrip().endswith(t.caption()) and "tolerance 2 frames" in out
     hops = lines[7].split("|")[2:5]
@@ -99,12 +121,21 @@ def test_command_line_table_of_gardens_point_with_hdc_delf_from_hopslite_data(ro
 
 def test_command_line_oracle_and_all_rows(root, monkeypatch, capsys):
     monkeypatch.setenv("HOPSLITE_DATA", str(root))
-    code = main(["table", gp.NAME, "--method", "hdc-delf", "--methods", *gp.ALL_METHODS, "--oracle"])
+    code = main(
+        ["table", gp.NAME, "--method", "hdc-delf", "--methods", *gp.ALL_METHODS, "--oracle"]
+    )
     out, _ = capsys.readouterr()
     assert code == 0
     labels = [line.split("|")[1].strip() for line in out.splitlines()[2:] if line.startswith("|")]
-    assert labels == CONDITIONS + ["dMat mean", "dMat min", "dMat max", "dMat median", "Pooling", "HOPS",
-                                   "*oracle (any single)*"]
+    assert labels == CONDITIONS + [
+        "dMat mean",
+        "dMat min",
+        "dMat max",
+        "dMat median",
+        "Pooling",
+        "HOPS",
+        "*oracle (any single)*",
+    ]
 
 
 def test_command_line_names_a_missing_descriptor(root, monkeypatch, capsys):

@@ -6,7 +6,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from hopslite import PlaceSignatures, bind, bundle, cosine_similarity, gaussian_projection, permute, project
+from hopslite import (
+    PlaceSignatures,
+    bind,
+    bundle,
+    cosine_similarity,
+    gaussian_projection,
+    permute,
+    project,
+)
 from hopslite.hdc import normalize_rows
 
 
@@ -136,7 +144,9 @@ def test_normalize_rows_keeps_shape_and_dtype_and_rejects_zero_vectors():
     unit = normalize_rows(sets, "sets")
     assert unit.shape == sets.shape and unit.dtype == np.float32
     np.testing.assert_allclose(np.linalg.norm(unit, axis=-1), 1.0, rtol=1e-6)
-    np.testing.assert_allclose(unit * np.linalg.norm(sets, axis=-1, keepdims=True), sets, rtol=1e-6)
+    np.testing.assert_allclose(
+        unit * np.linalg.norm(sets, axis=-1, keepdims=True), sets, rtol=1e-6
+    )
     sets[1, 2] = 0
     with pytest.raises(ValueError, match=r"sets has all-zero rows; .* index \(1, 2\)"):
         normalize_rows(sets, "sets")
@@ -145,22 +155,28 @@ def test_normalize_rows_keeps_shape_and_dtype_and_rejects_zero_vectors():
 # -- behaviours pinned down by the surviving mutants of docs/mutation.md -------------------
 
 
-
 def test_signature_overflow_is_caught_by_sign_and_exact_sums_near_the_limit_kept():
     big = np.full((2, 3), 3e38, dtype=np.float32)
     for sign in (1, -1):  # the bound must use the largest magnitude, of either sign
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            with pytest.raises(ValueError, match=re.escape(
+            with pytest.raises(
+                ValueError,
+                match=re.escape(
                     "adding reference_sets[1] overflows the float32 signatures (entries up to 3e+38 on sums "
-                    "up to 3e+38); rescale the descriptors (cosine matching ignores each row's scale)")):
+                    "up to 3e+38); rescale the descriptors (cosine matching ignores each row's scale)"
+                ),
+            ):
                 bundle([sign * big, sign * big])
     # sums that pass the float32 limit only on the way: checked, then kept exactly
     sig = PlaceSignatures(2, 3).add(big).add(-big)
     np.testing.assert_array_equal(sig.signatures, 0)
     sig.add(big / 2).add(big / 2)  # the bound after the checked add is the true peak, 3e38
     np.testing.assert_array_equal(sig.signatures, big)
-    with pytest.raises(ValueError, match=r"^adding descriptors overflows .*entries up to 3e\+38 on sums up to 3e\+38\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"^adding descriptors overflows .*entries up to 3e\+38 on sums up to 3e\+38\)",
+    ):
         sig.add(big)
     np.testing.assert_array_equal(sig.signatures, big)  # unchanged by the rejected add
     assert sig.n_traverses == 4
@@ -174,18 +190,27 @@ def test_projection_of_extreme_rows_is_exact_and_float32():
     for desc, matrix in ((x * scales, g), (x, g * np.array([[1e30], [1.0], [1e-30]]))):
         with np.errstate(all="raise"):  # a caller's strict floating-point setting
             out = project(desc.astype(np.float32), matrix.astype(np.float32))
-        expected = desc.astype(np.float32).astype(np.float64) @ matrix.astype(np.float32).astype(np.float64).T
+        expected = (
+            desc.astype(np.float32).astype(np.float64)
+            @ matrix.astype(np.float32).astype(np.float64).T
+        )
         assert out.dtype == np.float32
         np.testing.assert_allclose(out, expected, rtol=1e-5)
     with np.errstate(all="raise"):  # a product below float32's smallest number is 0, silently
-        np.testing.assert_array_equal(project([[1e-30, 0.0]], [[1e-30, 1.0], [1.0, 0.0]]),
-                                      np.array([[0.0, 1e-30]], dtype=np.float32))
+        np.testing.assert_array_equal(
+            project([[1e-30, 0.0]], [[1e-30, 1.0], [1.0, 0.0]]),
+            np.array([[0.0, 1e-30]], dtype=np.float32),
+        )
     huge = np.full((1, 2), 3e38, dtype=np.float32)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        with pytest.raises(ValueError, match=re.escape(
+        with pytest.raises(
+            ValueError,
+            match=re.escape(
                 "projecting descriptors (values up to 3e+38) with matrix (values up to 1) gives values "
-                "beyond the float32 range; rescale the descriptors")):
+                "beyond the float32 range; rescale the descriptors"
+            ),
+        ):
             project(huge, np.ones((1, 2)))
 
 
@@ -194,10 +219,15 @@ def test_hdc_errors_name_their_argument():
         gaussian_projection(0, 4)
     with pytest.raises(ValueError, match="^dim must be >= 1; got 0$"):
         PlaceSignatures(3, 0)
-    with pytest.raises(ValueError, match=r"^x has all-zero rows; they cannot be L2-normalised \(the first at index \(1,\)\)$"):
+    with pytest.raises(
+        ValueError,
+        match=r"^x has all-zero rows; they cannot be L2-normalised \(the first at index \(1,\)\)$",
+    ):
         normalize_rows(np.array([[1.0, 0.0], [0.0, 0.0]]))
     with pytest.raises(ValueError, match="^descriptors contains 1 non-finite"):
         project([[np.nan, 1.0]], np.ones((2, 2)))
     with pytest.raises(ValueError, match="^matrix contains 1 non-finite"):
         project(np.ones((1, 2)), [[np.inf, 1.0]])
-    np.testing.assert_array_equal(gaussian_projection(8, 4), gaussian_projection(8, 4, seed=0))  # seed 0 by default
+    np.testing.assert_array_equal(
+        gaussian_projection(8, 4), gaussian_projection(8, 4, seed=0)
+    )  # seed 0 by default

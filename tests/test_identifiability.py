@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hopslite import HOPS, Pooling, cosine_similarity
+from hopslite import HOPS, cosine_similarity
 from hopslite.experiments import identifiability as idf
 
 SEASONS = ["fall", "spring", "summer", "winter"]  # the railway world's conditions (Nordland)
@@ -12,8 +12,10 @@ SEASONS = ["fall", "spring", "summer", "winter"]  # the railway world's conditio
 def toy_world(seed=0, places=40, dim=24):
     rng = np.random.default_rng(seed)
     place = rng.standard_normal((places, dim))
-    return {c: (place + 1.2 * rng.standard_normal((places, dim)) + 0.5 * k).astype(np.float32)
-            for k, c in enumerate(SEASONS)}
+    return {
+        c: (place + 1.2 * rng.standard_normal((places, dim)) + 0.5 * k).astype(np.float32)
+        for k, c in enumerate(SEASONS)
+    }
 
 
 def test_standardized_pooling_ranks_like_its_scores_and_differs_from_pooling():
@@ -28,7 +30,9 @@ def test_standardized_pooling_ranks_like_its_scores_and_differs_from_pooling():
     shifted = sims + np.array([0.3, 0, 0])[:, None, None]  # set 0 runs higher for every query
     assert idf.source_shares(shifted)[0] == 1.0
     assert idf.source_shares(shifted, standardize=True)[0] < 1.0
-    np.testing.assert_allclose(idf.StandardizedPooling.scores_from_similarities(shifted), scores, atol=1e-5)
+    np.testing.assert_allclose(
+        idf.StandardizedPooling.scores_from_similarities(shifted), scores, atol=1e-5
+    )
 
 
 def test_standardize_scores_keeps_every_row_order_and_handles_constant_rows():
@@ -47,16 +51,25 @@ def test_geometry_matches_explicit_perturbed_and_scaled_references():
     geo = idf.ReferenceGeometry(d, seed=3)
     refs = ["spring", "summer"]
     for common in (False, True):
-        sims, norms, sig = geo.references("fall", refs, size=0.5, common=common, scales=[2.0, 0.5], draw=1)
+        sims, norms, sig = geo.references(
+            "fall", refs, size=0.5, common=common, scales=[2.0, 0.5], draw=1
+        )
         vectors = [d[c] + 0.5 * geo.noise(c, common, 1) for c in refs]
         for k, v in enumerate(vectors):
             np.testing.assert_allclose(sims[k], cosine_similarity(d["fall"], v), atol=1e-5)
         hops = HOPS.scores_from_similarities(sims, norms, sig)
-        assert (hops.argmax(1) == HOPS([2.0 * vectors[0], 0.5 * vectors[1]]).rank(d["fall"])[:, 0]).all()
+        assert (
+            hops.argmax(1) == HOPS([2.0 * vectors[0], 0.5 * vectors[1]]).rank(d["fall"])[:, 0]
+        ).all()
     a, b = geo.noise("spring", True, 0), geo.noise("summer", True, 0)
-    np.testing.assert_allclose(a / np.linalg.norm(a, axis=1, keepdims=True),
-                               b / np.linalg.norm(b, axis=1, keepdims=True), atol=1e-5)  # one direction
-    assert not np.allclose(geo.noise("spring", False, 0), geo.noise("spring", False, 1))  # draws differ
+    np.testing.assert_allclose(
+        a / np.linalg.norm(a, axis=1, keepdims=True),
+        b / np.linalg.norm(b, axis=1, keepdims=True),
+        atol=1e-5,
+    )  # one direction
+    assert not np.allclose(
+        geo.noise("spring", False, 0), geo.noise("spring", False, 1)
+    )  # draws differ
     ratio = np.linalg.norm(geo.noise("spring", False), axis=1) / geo.norms["spring"]
     assert 0.8 < ratio.mean() < 1.2  # |g_i| ~ |r_i|
 
@@ -72,7 +85,11 @@ def test_score_and_norm_variants_leave_single_references_alone():
             np.testing.assert_array_equal(rows[single].to_numpy(), base[single].to_numpy())
             assert (rows["single-reference RMSE"] == base["single-reference RMSE"].iloc[0]).all()
     scaled = results[results.variant == "norm scales"].set_index(["draw", "query"])
-    assert (scaled["pooling"].groupby("draw").apply(lambda g: (g.droplevel(0) == base["pooling"]).all())).all()
+    assert (
+        scaled["pooling"]
+        .groupby("draw")
+        .apply(lambda g: (g.droplevel(0) == base["pooling"]).all())
+    ).all()
     standard = results[results.variant == "standardised scores"].set_index("query")
     assert (standard["pooling"] == base["standardised pooling"]).all()
     perturbed = results[results.variant == "common perturbation"]
@@ -88,10 +105,16 @@ def test_rmse_rule_and_size_choice_use_single_references_only():
         idf.allowed_rmse({1: 5.0, 2: 6.0})
     d = toy_world()
     base = idf.world_rmse(d, 0, "railway")
-    size, tried = idf.choose_perturbation_size({"railway": (d, 0)}, {"railway": (base - 1e-9, base + 1e-9)},
-                                               sizes=(0.5, 1.0))
-    assert size == 0.0 and set(tried) == {("railway", 0.5, "independent"), ("railway", 0.5, "common")}
-    size, _ = idf.choose_perturbation_size({"railway": (d, 0)}, {"railway": (0, 100)}, sizes=(0.5, 1.0))
+    size, tried = idf.choose_perturbation_size(
+        {"railway": (d, 0)}, {"railway": (base - 1e-9, base + 1e-9)}, sizes=(0.5, 1.0)
+    )
+    assert size == 0.0 and set(tried) == {
+        ("railway", 0.5, "independent"),
+        ("railway", 0.5, "common"),
+    }
+    size, _ = idf.choose_perturbation_size(
+        {"railway": (d, 0)}, {"railway": (0, 100)}, sizes=(0.5, 1.0)
+    )
     assert size == 1.0
     with pytest.raises(ValueError, match="world must be one of"):
         idf.world_rmse(d, 0, "moon")
@@ -113,10 +136,24 @@ def test_decisions_count_wins_and_flips():
     import pandas as pd
 
     rows = []
-    for variant, draw, hops in [("book's world", 0, [5, 5]), ("affine scores", 0, [1, 1]),
-                                ("affine scores", 1, [5, 1])]:
-        rows += [{"world": "railway", "variant": variant, "draw": draw, "query": q, "hops": h,
-                  "pooling": 3, "dmat mean": 0, "best single": 0} for q, h in zip("ab", hops)]
+    for variant, draw, hops in [
+        ("book's world", 0, [5, 5]),
+        ("affine scores", 0, [1, 1]),
+        ("affine scores", 1, [5, 1]),
+    ]:
+        rows += [
+            {
+                "world": "railway",
+                "variant": variant,
+                "draw": draw,
+                "query": q,
+                "hops": h,
+                "pooling": 3,
+                "dmat mean": 0,
+                "best single": 0,
+            }
+            for q, h in zip("ab", hops)
+        ]
     found = idf.decisions(pd.DataFrame(rows))
     assert found["cases"] == 2
     assert found["pooling"] == {"book": 2, "low": 0, "high": 2, "flips": ["railway"]}

@@ -2,6 +2,13 @@ import numpy as np
 import pytest
 
 from hopslite import dataset_signature, identify_dataset
+from hopslite.experiments.identification import (
+    identification_accuracy,
+    identification_table,
+    leave_one_out_signatures,
+    paper_query_sets,
+    random_exemplars,
+)
 
 
 def test_identify_hand_computed():
@@ -11,7 +18,9 @@ def test_identify_hand_computed():
 
 def test_dataset_signature_sums_all_rows():
     np.testing.assert_array_equal(dataset_signature([[1, 2], [3, 4]], [[10, 10]]), [14, 16])
-    np.testing.assert_allclose(dataset_signature([[3, 4]], [[0, 2]], normalize_inputs=True), [0.6, 1.8])
+    np.testing.assert_allclose(
+        dataset_signature([[3, 4]], [[0, 2]], normalize_inputs=True), [0.6, 1.8]
+    )
     with pytest.raises(ValueError, match=r"descriptor_sets\[1\] has 3 dimensions; expected 2"):
         dataset_signature([[1, 2]], [[1, 2, 3]])
     with pytest.raises(ValueError, match="at least one"):
@@ -29,15 +38,6 @@ def test_identify_separates_random_environments(rng):
         identify_dataset(queries, np.zeros((1, 256)))
 
 
-from hopslite.experiments.identification import (
-    identification_accuracy,
-    identification_table,
-    leave_one_out_signatures,
-    paper_query_sets,
-    random_exemplars,
-)
-
-
 def _toy():
     return {
         "A": {"a1": [[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]], "a2": [[0.0, 1.0, 0.0]]},
@@ -48,8 +48,12 @@ def _toy():
 def test_leave_one_out_signatures_hand_computed():
     np.testing.assert_array_equal(leave_one_out_signatures(_toy()), [[3, 1, 0], [0, 0.5, 4]])
     # the query condition a1 is never in A's signature; B keeps all of its sets
-    np.testing.assert_array_equal(leave_one_out_signatures(_toy(), ("A", "a1")), [[0, 1, 0], [0, 0.5, 4]])
-    np.testing.assert_array_equal(leave_one_out_signatures(_toy(), ("B", "b2")), [[3, 1, 0], [0, 0, 1]])
+    np.testing.assert_array_equal(
+        leave_one_out_signatures(_toy(), ("A", "a1")), [[0, 1, 0], [0, 0.5, 4]]
+    )
+    np.testing.assert_array_equal(
+        leave_one_out_signatures(_toy(), ("B", "b2")), [[3, 1, 0], [0, 0, 1]]
+    )
     with pytest.raises(ValueError, match="not a .dataset, condition."):
         leave_one_out_signatures(_toy(), ("A", "b1"))
     with pytest.raises(ValueError, match="leaves no reference"):
@@ -88,7 +92,10 @@ def test_identification_accuracy_hand_computed():
 def test_signature_beats_one_random_image(rng):
     """Two environments = two mean directions plus large per-image variation."""
     centres = rng.standard_normal((2, 128))
-    data = {f"env{j}": {c: centres[j] + 3 * rng.standard_normal((200, 128)) for c in "pqr"} for j in range(2)}
+    data = {
+        f"env{j}": {c: centres[j] + 3 * rng.standard_normal((200, 128)) for c in "pqr"}
+        for j in range(2)
+    }
     res = identification_accuracy(data, n_random=(1, 10), seeds=range(5))
     mean = res.groupby("method")["accuracy"].mean()
     assert mean["HOPS signature"] > 0.95
@@ -98,11 +105,18 @@ def test_signature_beats_one_random_image(rng):
 
 def test_bundled_random_baseline(rng):
     centres = rng.standard_normal((3, 64))
-    data = {f"env{j}": {c: centres[j] + 2 * rng.standard_normal((100, 64)) for c in "pq"} for j in range(3)}
-    res = identification_accuracy(data, n_random=(1, 50), seeds=[0, 1], random_rule=("nearest", "bundle"))
+    data = {
+        f"env{j}": {c: centres[j] + 2 * rng.standard_normal((100, 64)) for c in "pq"}
+        for j in range(3)
+    }
+    res = identification_accuracy(
+        data, n_random=(1, 50), seeds=[0, 1], random_rule=("nearest", "bundle")
+    )
     mean = res.groupby("method")["accuracy"].mean()
     # one exemplar: its bundle is itself, so both rules agree seed by seed
-    one = res[res["method"].str.startswith("1 random")].pivot_table("accuracy", ["condition", "dataset", "seed"], "method")
+    one = res[res["method"].str.startswith("1 random")].pivot_table(
+        "accuracy", ["condition", "dataset", "seed"], "method"
+    )
     np.testing.assert_array_equal(one["1 random"], one["1 random, bundled"])
     assert mean["50 random, bundled"] > mean["1 random"]
     with pytest.raises(ValueError, match="random_rule must be"):
@@ -110,17 +124,21 @@ def test_bundled_random_baseline(rng):
 
 
 def test_paper_query_sets_are_table_9s():
-    worlds = {"urban": ["sunny", "overcast", "overcast2", "dusk", "night", "rain"],
-              "railway": ["spring", "summer", "fall", "winter"],
-              "forest": ["dry", "dusk", "jan", "nov", "sept", "wet", "night"],
-              "corridor": ["traverse-a", "traverse-b"]}
+    worlds = {
+        "urban": ["sunny", "overcast", "overcast2", "dusk", "night", "rain"],
+        "railway": ["spring", "summer", "fall", "winter"],
+        "forest": ["dry", "dusk", "jan", "nov", "sept", "wet", "night"],
+        "corridor": ["traverse-a", "traverse-b"],
+    }
     sets = paper_query_sets(worlds)
     # Table 9: RobotCar without sunny (a reference only), SFU-Mountain without night
     assert ("urban", "sunny") not in sets and ("forest", "night") not in sets
     assert [d for d, _ in sets] == ["urban"] * 5 + ["railway"] * 4 + ["forest"] * 6
     assert sets[:2] == [("urban", "overcast"), ("urban", "overcast2")]  # the order of datasets
     assert paper_query_sets(worlds, {"corridor": "nordland"}) == []
-    assert paper_query_sets({"a": {"winter": None, "x": None}}, {"a": "nordland"}) == [("a", "winter")]
+    assert paper_query_sets({"a": {"winter": None, "x": None}}, {"a": "nordland"}) == [
+        ("a", "winter")
+    ]
     with pytest.raises(ValueError, match=r"\['kitti'\], which Table 9 does not have"):
         paper_query_sets(worlds, {"urban": "kitti"})
     with pytest.raises(TypeError, match="datasets must be a mapping"):
@@ -132,14 +150,48 @@ def test_accuracy_summary_weights_queries_and_averages_seeds():
 
     from hopslite.experiments.identification import accuracy_summary
 
-    results = pd.DataFrame([
-        {"dataset": "a", "condition": "x", "method": "HOPS signature", "seed": -1, "accuracy": 1.0, "n_queries": 30},
-        {"dataset": "b", "condition": "y", "method": "HOPS signature", "seed": -1, "accuracy": 0.5, "n_queries": 10},
-        {"dataset": "a", "condition": "x", "method": "1 random", "seed": 0, "accuracy": 0.2, "n_queries": 30},
-        {"dataset": "a", "condition": "x", "method": "1 random", "seed": 1, "accuracy": 0.4, "n_queries": 30},
-    ])
+    results = pd.DataFrame(
+        [
+            {
+                "dataset": "a",
+                "condition": "x",
+                "method": "HOPS signature",
+                "seed": -1,
+                "accuracy": 1.0,
+                "n_queries": 30,
+            },
+            {
+                "dataset": "b",
+                "condition": "y",
+                "method": "HOPS signature",
+                "seed": -1,
+                "accuracy": 0.5,
+                "n_queries": 10,
+            },
+            {
+                "dataset": "a",
+                "condition": "x",
+                "method": "1 random",
+                "seed": 0,
+                "accuracy": 0.2,
+                "n_queries": 30,
+            },
+            {
+                "dataset": "a",
+                "condition": "x",
+                "method": "1 random",
+                "seed": 1,
+                "accuracy": 0.4,
+                "n_queries": 30,
+            },
+        ]
+    )
     out = accuracy_summary(results)
-    assert out == {"pooled": pytest.approx(87.5), "per query set": pytest.approx(75.0), "queries": 40}
+    assert out == {
+        "pooled": pytest.approx(87.5),
+        "per query set": pytest.approx(75.0),
+        "queries": 40,
+    }
     baseline = accuracy_summary(results, "1 random")
     assert baseline["pooled"] == pytest.approx(30.0) and baseline["queries"] == 30
     with pytest.raises(ValueError, match="'10 random' is not in results"):

@@ -73,8 +73,9 @@ def test_pooling_returns_distinct_places_mapped_from_rows():
     assert all(len(set(row)) == 10 for row in ranked)
 
 
-@pytest.mark.parametrize("kind,params", [("ivf-flat", {}), ("ivf-pq", {"code_bytes": 8}),
-                                         ("sq8", {}), ("hnsw", {})])
+@pytest.mark.parametrize(
+    "kind,params", [("ivf-flat", {}), ("ivf-pq", {"code_bytes": 8}), ("sq8", {}), ("hnsw", {})]
+)
 def test_approximate_indexes_keep_a_plausible_recall_on_an_easy_set(kind, params):
     sets, queries = _model(n_places=3000, noise=0.5)
     truth = np.arange(3000)
@@ -155,7 +156,9 @@ def test_bad_input_errors_name_the_problem():
 
 def test_too_few_results_raise_instead_of_a_wrong_ranking():
     sets, queries = _model(n_places=2000)
-    indexed = IndexedMap(hl.HOPS(sets), "ivf-flat", nlist=50, nprobe=1)  # about 40 vectors per cell
+    indexed = IndexedMap(
+        hl.HOPS(sets), "ivf-flat", nlist=50, nprobe=1
+    )  # about 40 vectors per cell
     with pytest.raises(RuntimeError, match="raise nprobe"):
         indexed.rank(queries, k=200)
 
@@ -196,31 +199,52 @@ def _record(method, index, recall, nbytes):
 
 
 def test_margins_and_equal_memory_crossover_from_records():
-    records = [_record("hops", "exact", 0.9, 512), _record("pooling", "exact", 0.8, 2048),
-               _record("hops", "PQ 8", 0.7, 16), _record("pooling", "PQ 8", 0.65, 64),
-               _record("hops", "PQ 2", 0.3, 10), _record("pooling", "PQ 2", 0.4, 16)]
+    records = [
+        _record("hops", "exact", 0.9, 512),
+        _record("pooling", "exact", 0.8, 2048),
+        _record("hops", "PQ 8", 0.7, 16),
+        _record("pooling", "PQ 8", 0.65, 64),
+        _record("hops", "PQ 2", 0.3, 10),
+        _record("pooling", "PQ 2", 0.4, 16),
+    ]
     margins = index_recall.margins_under_compression(records)
     assert margins == pytest.approx({"exact": 0.1, "PQ 8": 0.05, "PQ 2": -0.1})
     result = index_recall.equal_memory_crossover(records)
     by_index = {p["index"]: p for p in result["points"]}
-    assert by_index["PQ 2"]["best_worse_index"] is None and by_index["PQ 2"]["beats"]  # nothing fits 10 B
-    assert by_index["PQ 8"]["best_worse_index"] == "PQ 2" and by_index["PQ 8"]["beats"]  # 0.7 > 0.4 at 16 B
+    assert (
+        by_index["PQ 2"]["best_worse_index"] is None and by_index["PQ 2"]["beats"]
+    )  # nothing fits 10 B
+    assert (
+        by_index["PQ 8"]["best_worse_index"] == "PQ 2" and by_index["PQ 8"]["beats"]
+    )  # 0.7 > 0.4 at 16 B
     assert by_index["exact"]["best_worse_index"] == "PQ 8" and by_index["exact"]["beats"]
     assert result["smallest_beating_bytes"] == 10
     records[0]["recall"] = 0.6  # HOPS exact below pooling's PQ 8 at 64 <= 512 bytes
-    assert not {p["index"]: p for p in index_recall.equal_memory_crossover(records)["points"]}["exact"]["beats"]
+    assert not {p["index"]: p for p in index_recall.equal_memory_crossover(records)["points"]}[
+        "exact"
+    ]["beats"]
 
 
 def test_compare_indexes_measures_every_pair_and_caches_the_result():
-    settings = [("exact", "flat", {}), ("SQ8", "sq8", {}), ("IVF-PQ 8 B", "ivf-pq", {"code_bytes": 8})]
+    settings = [
+        ("exact", "flat", {}),
+        ("SQ8", "sq8", {}),
+        ("IVF-PQ 8 B", "ivf-pq", {"code_bytes": 8}),
+    ]
     sets, queries = _model(n_places=600, n_sets=3, dim=32, noise=0.6)
     first = index_recall.cached_comparison(sets, queries[:100], np.arange(100), settings=settings)
-    assert {(r["method"], r["index"]) for r in first} == {(m, s[0]) for m in index_recall.METHODS for s in settings}
+    assert {(r["method"], r["index"]) for r in first} == {
+        (m, s[0]) for m in index_recall.METHODS for s in settings
+    }
     exact = {r["method"]: r for r in first if r["index"] == "exact"}
     for method, r in exact.items():
-        want = hl.recall_at_n(hl.build_map(method, sets).rank(queries[:100]), np.arange(100), n=1)[1]
+        want = hl.recall_at_n(hl.build_map(method, sets).rank(queries[:100]), np.arange(100), n=1)[
+            1
+        ]
         assert r["recall"] == pytest.approx(want, abs=0.011)  # a near-tie may flip one query
-    assert exact["single"]["memory_ratio"] == 1.0 and exact["pooling"]["memory_ratio"] == pytest.approx(3, rel=0.01)
+    assert exact["single"]["memory_ratio"] == 1.0 and exact["pooling"][
+        "memory_ratio"
+    ] == pytest.approx(3, rel=0.01)
     again = index_recall.cached_comparison(sets, queries[:100], np.arange(100), settings=settings)
     assert again == first  # read back, times included
     with pytest.raises(ValueError, match="start with exact search"):

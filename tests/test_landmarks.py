@@ -52,7 +52,9 @@ def _landmark_data(rng, n_labels=40, dim=64, noise=2.5):
     centres = rng.standard_normal((n_labels, dim)).astype(np.float32)
     counts = rng.integers(7, 10, size=n_labels)
     ref_labels = np.repeat(np.arange(n_labels), counts)
-    refs = centres[ref_labels] + noise * rng.standard_normal((len(ref_labels), dim)).astype(np.float32)
+    refs = centres[ref_labels] + noise * rng.standard_normal((len(ref_labels), dim)).astype(
+        np.float32
+    )
     q_labels = np.arange(n_labels)
     queries = centres + noise * rng.standard_normal((n_labels, dim)).astype(np.float32)
     return refs, ref_labels, queries, q_labels
@@ -61,11 +63,24 @@ def _landmark_data(rng, n_labels=40, dim=64, noise=2.5):
 def test_compression_table_columns_and_memory(rng):
     refs, rl, q, ql = _landmark_data(rng)
     t = compression_table(refs, rl, q, ql, seeds=(0, 1))
-    assert list(t.columns) == ["n_vectors", "dim", "memory_mib", "basis_mib", "recall@1", "recall_std"]
+    assert list(t.columns) == [
+        "n_vectors",
+        "dim",
+        "memory_mib",
+        "basis_mib",
+        "recall@1",
+        "recall_std",
+    ]
     assert t["n_vectors"].tolist() == [len(refs), 40, 40, len(refs), len(refs)]
     o = 64 * 40 // len(refs)
-    assert list(t.index[3:]) == [f"all references, Gaussian projection to {o} D", f"all references, PCA to {o} D"]
-    for proj in (t.iloc[3], t.iloc[4]):  # the two reductions keep every reference in the HOPS memory
+    assert list(t.index[3:]) == [
+        f"all references, Gaussian projection to {o} D",
+        f"all references, PCA to {o} D",
+    ]
+    for proj in (
+        t.iloc[3],
+        t.iloc[4],
+    ):  # the two reductions keep every reference in the HOPS memory
         assert proj["dim"] == o
         assert proj["memory_mib"] <= t.loc["HOPS, one per landmark", "memory_mib"]
     assert t["basis_mib"].tolist() == [0, 0, 0, 0, pytest.approx((o + 1) * 64 * 4 / 2**20)]
@@ -73,14 +88,22 @@ def test_compression_table_columns_and_memory(rng):
     assert t.loc["all references", "memory_mib"] == pytest.approx(len(refs) * 64 * 4 / 2**20)
     assert t["recall@1"].between(0, 100).all()
     # noisy views of one centre: their sum is closer to the centre than any one view
-    assert t.loc["HOPS, one per landmark", "recall@1"] > t.loc["one random reference per landmark", "recall@1"]
+    assert (
+        t.loc["HOPS, one per landmark", "recall@1"]
+        > t.loc["one random reference per landmark", "recall@1"]
+    )
 
 
 def test_compression_table_options(rng):
     refs, rl, q, ql = _landmark_data(rng, n_labels=10)
-    t = compression_table(refs, rl, q, ql, seeds=[3], projected_dim=16, one_per_landmark=False, pca=False)
-    assert list(t.index) == ["all references", "HOPS, one per landmark",
-                             "all references, Gaussian projection to 16 D"]
+    t = compression_table(
+        refs, rl, q, ql, seeds=[3], projected_dim=16, one_per_landmark=False, pca=False
+    )
+    assert list(t.index) == [
+        "all references",
+        "HOPS, one per landmark",
+        "all references, Gaussian projection to 16 D",
+    ]
     assert (t["recall_std"] == 0).all()
     with pytest.raises(ValueError, match="seeds"):
         compression_table(refs, rl, q, ql, seeds=[])
@@ -90,7 +113,9 @@ def test_pca_row_is_fitted_on_the_references_only(rng, monkeypatch):
     refs, rl, q, ql = _landmark_data(rng, n_labels=30)
     fitted = []
     real_fit = landmarks.fit_pca
-    monkeypatch.setattr(landmarks, "fit_pca", lambda x, dim: fitted.append(np.array(x)) or real_fit(x, dim))
+    monkeypatch.setattr(
+        landmarks, "fit_pca", lambda x, dim: fitted.append(np.array(x)) or real_fit(x, dim)
+    )
     t = compression_table(refs, rl, q, ql, seeds=[0], projected_dim=12, one_per_landmark=False)
     assert len(fitted) == 1
     np.testing.assert_array_equal(fitted[0], refs.astype(np.float32))
@@ -98,8 +123,15 @@ def test_pca_row_is_fitted_on_the_references_only(rng, monkeypatch):
     expected = landmark_recall(pca_project(refs, mean, comps), rl, pca_project(q, mean, comps), ql)
     assert t.loc["all references, PCA to 12 D", "recall@1"] == pytest.approx(100 * expected)
     # shifting the queries (which would move a basis fitted on them) leaves the basis as it was
-    compression_table(refs, rl, q + 5 * rng.standard_normal(q.shape[1]).astype(np.float32), ql,
-                                seeds=[0], projected_dim=12, one_per_landmark=False)
+    compression_table(
+        refs,
+        rl,
+        q + 5 * rng.standard_normal(q.shape[1]).astype(np.float32),
+        ql,
+        seeds=[0],
+        projected_dim=12,
+        one_per_landmark=False,
+    )
     assert len(fitted) == 2
     np.testing.assert_array_equal(fitted[1], fitted[0])
 
@@ -112,10 +144,19 @@ def test_pca_row_keeps_the_dominant_directions(rng):
     ref_labels = np.repeat(np.arange(n_labels), 8)
     refs = centres[ref_labels] + rng.standard_normal((len(ref_labels), dim)).astype(np.float32)
     queries = centres + rng.standard_normal((n_labels, dim)).astype(np.float32)
-    t = compression_table(refs, ref_labels, queries, np.arange(n_labels), seeds=[0, 1], projected_dim=keep,
-                          one_per_landmark=False)
-    assert t.loc[f"all references, PCA to {keep} D", "recall@1"] > \
-        t.loc[f"all references, Gaussian projection to {keep} D", "recall@1"] + 20
+    t = compression_table(
+        refs,
+        ref_labels,
+        queries,
+        np.arange(n_labels),
+        seeds=[0, 1],
+        projected_dim=keep,
+        one_per_landmark=False,
+    )
+    assert (
+        t.loc[f"all references, PCA to {keep} D", "recall@1"]
+        > t.loc[f"all references, Gaussian projection to {keep} D", "recall@1"] + 20
+    )
 
 
 def test_pca_row_validation(rng):
@@ -136,8 +177,12 @@ def test_first_per_label_keeps_the_first_rows_of_every_label():
 
 
 def test_shares_query_condition():
-    got = landmarks.shares_query_condition([0, 0, 1, 1, 2], ["dusk", "rain", "rain", "sunny", "rain"],
-                                           [0, 1, 1], ["rain", "sunny", "dusk"])
+    got = landmarks.shares_query_condition(
+        [0, 0, 1, 1, 2],
+        ["dusk", "rain", "rain", "sunny", "rain"],
+        [0, 1, 1],
+        ["rain", "sunny", "dusk"],
+    )
     # landmark 0's query is rain; landmark 1 has two queries (sunny, dusk); landmark 2 has none
     np.testing.assert_array_equal(got, [False, True, False, True, False])
     with pytest.raises(ValueError, match="query_conditions has shape"):
@@ -149,9 +194,12 @@ def test_centre_on_references_uses_the_references_mean(rng):
     queries = rng.standard_normal((4, 6)).astype(np.float32) + 3
     r, q = landmarks.centre_on_references(refs, queries)
     mean = refs.mean(axis=0)
-    np.testing.assert_allclose(r, (refs - mean) / np.linalg.norm(refs - mean, axis=1, keepdims=True), atol=1e-6)
-    np.testing.assert_allclose(q, (queries - mean) / np.linalg.norm(queries - mean, axis=1, keepdims=True),
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        r, (refs - mean) / np.linalg.norm(refs - mean, axis=1, keepdims=True), atol=1e-6
+    )
+    np.testing.assert_allclose(
+        q, (queries - mean) / np.linalg.norm(queries - mean, axis=1, keepdims=True), atol=1e-6
+    )
     # a common offset of every vector disappears: the result does not see it
     r2, q2 = landmarks.centre_on_references(refs + 10, queries + 10)
     np.testing.assert_allclose(r2, r, atol=1e-4)
@@ -175,7 +223,11 @@ def test_equal_memory_comparison_matches_compression_table(rng):
     assert t.loc["all", "projection"] == pytest.approx(full["recall@1"].iloc[-1])
     assert t.loc["all", "projected_dim"] == 64 * 30 // len(refs)
     assert t.loc["two", "projected_dim"] == 5 and t.loc["two", "references"] == 60
-    assert t.loc["two", "per_landmark"] == 2 and t.loc["two", "landmarks"] == 30 and t.loc["two", "dim"] == 64
+    assert (
+        t.loc["two", "per_landmark"] == 2
+        and t.loc["two", "landmarks"] == 30
+        and t.loc["two", "dim"] == 64
+    )
     np.testing.assert_allclose(t["hops_minus_projection"], t["hops"] - t["projection"])
     with pytest.raises(ValueError, match="do not exist"):
         landmarks.equal_memory_comparison(cases, projected_dims={"three": 4})
@@ -220,7 +272,9 @@ def test_collection_factors_change_one_thing_per_row(rng):
     refs, rl, q, ql = _landmark_data(rng, n_labels=20)
     conditions = np.array(["dusk", "rain"])[np.arange(len(rl)) % 2]
     q_cond = np.full(len(ql), "rain")
-    t = landmarks_chapter.collection_factors(refs, rl, q, ql, conditions, q_cond, paper_dim=32, seeds=[0])
+    t = landmarks_chapter.collection_factors(
+        refs, rl, q, ql, conditions, q_cond, paper_dim=32, seeds=[0]
+    )
     assert list(t.index) == list(landmarks_chapter.FACTOR_ROWS)
     assert t.loc["no near-duplicate", "references"] == (conditions == "dusk").sum()
     assert t.loc["as rendered", "references"] == t.loc["centred", "references"] == len(rl)
@@ -230,24 +284,36 @@ def test_collection_factors_change_one_thing_per_row(rng):
     for col in ("all", "hops"):
         assert t.loc["projected to the paper's dimension", col] == t.loc["as rendered", col]
     # centring removes the shared offset of the data: the cosine across landmarks falls to about 0
-    shifted = landmarks_chapter.collection_factors(refs + 10, rl, q + 10, ql, conditions, q_cond, seeds=[0])
+    shifted = landmarks_chapter.collection_factors(
+        refs + 10, rl, q + 10, ql, conditions, q_cond, seeds=[0]
+    )
     assert shifted.loc["as rendered", "between"] > 0.8
     assert abs(shifted.loc["centred", "between"]) < 0.05
     assert shifted.loc["centred", "within"] > shifted.loc["centred", "between"]
     with pytest.raises(ValueError, match="nothing is left"):
-        landmarks_chapter.collection_factors(refs, rl, q, ql, np.full(len(rl), "rain"), q_cond, seeds=[0])
+        landmarks_chapter.collection_factors(
+            refs, rl, q, ql, np.full(len(rl), "rain"), q_cond, seeds=[0]
+        )
 
 
 def test_native_dimension_sweep_pools_the_grid(rng):
     refs, rl, q, ql = _landmark_data(rng, n_labels=20, dim=4 * 2 * 4)  # 4 channels on a 2 x 4 grid
-    t = landmarks_chapter.native_dimension_sweep(refs, rl, q, ql, (2, 4), [(2, 4), (1, 2), (1, 1)], seeds=[0])
+    t = landmarks_chapter.native_dimension_sweep(
+        refs, rl, q, ql, (2, 4), [(2, 4), (1, 2), (1, 1)], seeds=[0]
+    )
     assert list(t.index) == ["2 x 4", "1 x 2", "1 x 1"] and t.index.name == "grid"
     assert t["dim"].tolist() == [32, 8, 4]
     assert t["projected_dim"].tolist() == [max(1, d * 20 // len(rl)) for d in (32, 8, 4)]
     assert (t["d_eff"] <= t["dim"]).all() and (t["d_eff"] >= 1).all()
-    pooled = reduction.pool_grid_cells(refs, (2, 4), (1, 2)), reduction.pool_grid_cells(q, (2, 4), (1, 2))
+    pooled = (
+        reduction.pool_grid_cells(refs, (2, 4), (1, 2)),
+        reduction.pool_grid_cells(q, (2, 4), (1, 2)),
+    )
     direct = landmarks.equal_memory_comparison({"p": (pooled[0], rl, pooled[1], ql)}, seeds=[0])
-    assert t.loc["1 x 2", "hops"] == direct.loc["p", "hops"] and t.loc["1 x 2", "all"] == direct.loc["p", "all"]
+    assert (
+        t.loc["1 x 2", "hops"] == direct.loc["p", "hops"]
+        and t.loc["1 x 2", "all"] == direct.loc["p", "all"]
+    )
     assert t.loc["1 x 2", "d_eff"] == pytest.approx(diagnostics.participation_ratio(pooled[0]))
     with pytest.raises(ValueError, match="divide"):
         landmarks_chapter.native_dimension_sweep(refs, rl, q, ql, (2, 4), [(3, 1)], seeds=[0])
@@ -258,13 +324,24 @@ def test_native_dimension_sweep_pools_the_grid(rng):
 def test_margin_effects_are_relative_to_the_collection_as_it_is():
     import pandas as pd
 
-    factors = pd.DataFrame({"hops_minus_projection": [-4.0, 1.0, -6.0, 9.0]},
-                           index=list(landmarks_chapter.FACTOR_ROWS))
-    native = pd.DataFrame({"hops_minus_projection": [-4.5, -1.0], "dim": [2560, 640]}, index=["4 x 8", "2 x 4"])
+    factors = pd.DataFrame(
+        {"hops_minus_projection": [-4.0, 1.0, -6.0, 9.0]},
+        index=list(landmarks_chapter.FACTOR_ROWS),
+    )
+    native = pd.DataFrame(
+        {"hops_minus_projection": [-4.5, -1.0], "dim": [2560, 640]}, index=["4 x 8", "2 x 4"]
+    )
     t = landmarks_chapter.margin_effects(factors, native)
-    assert list(t.index) == ["no near-duplicate", "pooled to 2 x 4 (640 D)", "centred"]  # largest effect first
+    assert list(t.index) == [
+        "no near-duplicate",
+        "pooled to 2 x 4 (640 D)",
+        "centred",
+    ]  # largest effect first
     assert t["margin"].tolist() == [1.0, -1.0, -6.0]
     assert t["effect"].tolist() == [5.0, 3.0, -2.0]
-    assert list(landmarks_chapter.margin_effects(factors).index) == ["no near-duplicate", "centred"]
+    assert list(landmarks_chapter.margin_effects(factors).index) == [
+        "no near-duplicate",
+        "centred",
+    ]
     with pytest.raises(ValueError, match="native must be"):
         landmarks_chapter.margin_effects(factors, native.iloc[:0])

@@ -3,8 +3,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from hopslite import maps
-from hopslite import HOPS, DistanceMatrixAggregation, Pooling, SingleReference, cosine_similarity, top_k
+from hopslite import (
+    HOPS,
+    DistanceMatrixAggregation,
+    Pooling,
+    SingleReference,
+    cosine_similarity,
+    maps,
+    top_k,
+)
 
 REDUCES = ["mean", "min", "max", "median"]
 
@@ -35,9 +42,13 @@ def test_hand_computed_two_sets():
 
 def test_hand_computed_three_sets_where_the_reducers_disagree():
     # Cosine distances of the query [1, 0] to each place (rows) in each set (columns):
-    dist = np.array([[0.0, 0.9, 0.9],     # mean .600  min 0   max .90  median .90
-                     [0.5, 0.5, 0.5],     # mean .500  min .5  max .50  median .50
-                     [0.2, 0.45, 0.95]])  # mean .533  min .2  max .95  median .45
+    dist = np.array(
+        [
+            [0.0, 0.9, 0.9],  # mean .600  min 0   max .90  median .90
+            [0.5, 0.5, 0.5],  # mean .500  min .5  max .50  median .50
+            [0.2, 0.45, 0.95],
+        ]
+    )  # mean .533  min .2  max .95  median .45
     cos = 1 - dist
     sets = np.stack([cos.T, np.sqrt(1 - cos.T**2)], axis=-1)  # (3 sets, 3 places, 2)
     q = [[1.0, 0.0]]
@@ -49,10 +60,14 @@ def test_hand_computed_three_sets_where_the_reducers_disagree():
         DistanceMatrixAggregation(sets, "median").distances(q), [[0.9, 0.5, 0.45]], atol=1e-6
     )
     np.testing.assert_allclose(
-        DistanceMatrixAggregation(sets, "mean").distances(q), [[0.6, 0.5, (0.2 + 0.45 + 0.95) / 3]], atol=1e-6
+        DistanceMatrixAggregation(sets, "mean").distances(q),
+        [[0.6, 0.5, (0.2 + 0.45 + 0.95) / 3]],
+        atol=1e-6,
     )
     # even K: the median of 4 is the mean of the middle two
-    four = np.concatenate([sets, sets[:1]])  # place distances (0, .9, .9, 0), (.5 x 4), (.2, .45, .95, .2)
+    four = np.concatenate(
+        [sets, sets[:1]]
+    )  # place distances (0, .9, .9, 0), (.5 x 4), (.2, .45, .95, .2)
     np.testing.assert_allclose(
         DistanceMatrixAggregation(four, "median").distances(q), [[0.45, 0.5, 0.325]], atol=1e-6
     )
@@ -63,9 +78,19 @@ def test_costs_and_memory():
     sets = np.ones((3, 10, 4), dtype=np.float32)
     single, hops, pooling, *dmas = all_maps(sets)
     for m in (single, hops):
-        assert (m.n_places, m.n_stored_vectors, m.memory_bytes, m.dot_products_per_query) == (10, 10, 160, 10)
+        assert (m.n_places, m.n_stored_vectors, m.memory_bytes, m.dot_products_per_query) == (
+            10,
+            10,
+            160,
+            10,
+        )
     for m in [pooling, *dmas]:
-        assert (m.n_places, m.n_stored_vectors, m.memory_bytes, m.dot_products_per_query) == (10, 30, 480, 30)
+        assert (m.n_places, m.n_stored_vectors, m.memory_bytes, m.dot_products_per_query) == (
+            10,
+            30,
+            480,
+            30,
+        )
 
 
 def test_rank_returns_distinct_places_best_first(rng):
@@ -77,7 +102,12 @@ def test_rank_returns_distinct_places_best_first(rng):
         assert all(sorted(row) == list(range(30)) for row in ranked.tolist()), m
 
 
-@given(seed=st.integers(0, 2**31 - 1), k_sets=st.integers(1, 4), m=st.integers(2, 25), k=st.integers(1, 5))
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    k_sets=st.integers(1, 4),
+    m=st.integers(2, 25),
+    k=st.integers(1, 5),
+)
 def test_multi_reference_maps_of_identical_sets_rank_like_single(seed, k_sets, m, k):
     rng = np.random.default_rng(seed)
     ref = rng.standard_normal((m, 12)).astype(np.float32)
@@ -85,7 +115,9 @@ def test_multi_reference_maps_of_identical_sets_rank_like_single(seed, k_sets, m
     k = min(k, m)
     expected = SingleReference(ref).rank(q, k)
     sets = [ref] * k_sets
-    for other in [HOPS(sets), Pooling(sets)] + [DistanceMatrixAggregation(sets, r) for r in REDUCES]:
+    for other in [HOPS(sets), Pooling(sets)] + [
+        DistanceMatrixAggregation(sets, r) for r in REDUCES
+    ]:
         np.testing.assert_array_equal(other.rank(q, k), expected, err_msg=repr(other))
 
 
@@ -134,11 +166,15 @@ def test_hops_add_stacks_a_traverse(rng):
 
 def test_bad_input():
     sets = np.ones((2, 5, 3))
-    with pytest.raises(ValueError, match=r"reference_sets\[1\] has shape \(4, 3\); expected \(5, 3\)"):
+    with pytest.raises(
+        ValueError, match=r"reference_sets\[1\] has shape \(4, 3\); expected \(5, 3\)"
+    ):
         Pooling([np.ones((5, 3)), np.ones((4, 3))])
     with pytest.raises(ValueError, match="reduce must be one of"):
         DistanceMatrixAggregation(sets, "sum")
-    with pytest.raises(ValueError, match="queries have 2 dimensions but the map's references have 3"):
+    with pytest.raises(
+        ValueError, match="queries have 2 dimensions but the map's references have 3"
+    ):
         HOPS(sets).rank(np.ones((1, 2)))
     with pytest.raises(ValueError, match="k must be <= 5; got 6"):
         Pooling(sets).rank(np.ones((1, 3)), k=6)
@@ -162,14 +198,22 @@ def test_scores_from_similarities_rank_like_the_maps():
     sims = np.stack([cosine_similarity(queries, s) for s in sets])  # (K, Q, M)
     norms = np.linalg.norm(sets, axis=2)
     cases = {
-        "hops": (HOPS(sets), HOPS.scores_from_similarities(sims, norms, np.linalg.norm(sets.sum(0), axis=1))),
+        "hops": (
+            HOPS(sets),
+            HOPS.scores_from_similarities(sims, norms, np.linalg.norm(sets.sum(0), axis=1)),
+        ),
         "pooling": (Pooling(sets), Pooling.scores_from_similarities(sims)),
     }
     for r in hl.maps.REDUCTIONS:
-        cases[r] = (DistanceMatrixAggregation(sets, r), DistanceMatrixAggregation.scores_from_similarities(sims, r))
+        cases[r] = (
+            DistanceMatrixAggregation(sets, r),
+            DistanceMatrixAggregation.scores_from_similarities(sims, r),
+        )
     for name, (ref_map, scores) in cases.items():
         assert scores.shape == (60, 60) and scores.dtype == np.float32, name
-        np.testing.assert_array_equal(select_top_k(scores, 5)[0], ref_map.rank(queries, k=5), err_msg=name)
+        np.testing.assert_array_equal(
+            select_top_k(scores, 5)[0], ref_map.rank(queries, k=5), err_msg=name
+        )
 
 
 def test_the_table_path_calls_the_maps_scoring(monkeypatch):
@@ -180,14 +224,19 @@ def test_the_table_path_calls_the_maps_scoring(monkeypatch):
     calls = []
     for cls in (HOPS, Pooling, DistanceMatrixAggregation):
         original = cls.scores_from_similarities
-        monkeypatch.setattr(cls, "scores_from_similarities",
-                            staticmethod(lambda *a, _o=original, _c=cls, **k: calls.append(_c.__name__) or _o(*a, **k)))
+        monkeypatch.setattr(
+            cls,
+            "scores_from_similarities",
+            staticmethod(
+                lambda *a, _o=original, _c=cls, **k: calls.append(_c.__name__) or _o(*a, **k)
+            ),
+        )
     hl.multi_reference_table(d, methods=["single", "dmat median", "pooling", "hops"])
     assert {"HOPS", "Pooling", "DistanceMatrixAggregation"} == set(calls)
 
 
 def test_the_method_registry_names_every_map_once():
-    from hopslite.maps import METHOD_LABELS, build_map, method_key, method_label, memory_bytes
+    from hopslite.maps import METHOD_LABELS, build_map, memory_bytes, method_key, method_label
 
     assert method_key("dMat-Mean") == method_key("dmat") == "dmat mean"
     assert method_label("HOPS") == method_label("hops") == "HOPS"
@@ -204,6 +253,7 @@ def test_the_method_registry_names_every_map_once():
 
 
 # -- behaviours pinned down by the surviving mutants of docs/mutation.md -------------------
+
 
 def _three_sets_with_queries():
     rng = np.random.default_rng(11)
@@ -223,21 +273,32 @@ def test_scores_from_similarities_values_against_numpy():
         unit_q = q / np.linalg.norm(q, axis=1, keepdims=True)
         sims = np.einsum("qd,kmd->kqm", unit_q, unit_sets)  # float64 cosines
         dist = 1.0 - sims
-        reducers = {"mean": dist.mean(0), "min": dist.min(0), "max": dist.max(0),
-                    "median": np.sort(dist, axis=0)[(k_sets - 1) // 2: k_sets // 2 + 1].mean(0)}
+        reducers = {
+            "mean": dist.mean(0),
+            "min": dist.min(0),
+            "max": dist.max(0),
+            "median": np.sort(dist, axis=0)[(k_sets - 1) // 2 : k_sets // 2 + 1].mean(0),
+        }
         for reduce, reduced in reducers.items():
-            scores = DistanceMatrixAggregation.scores_from_similarities(sims.astype(np.float32), reduce)
+            scores = DistanceMatrixAggregation.scores_from_similarities(
+                sims.astype(np.float32), reduce
+            )
             np.testing.assert_allclose(scores, -reduced, atol=1e-6, err_msg=reduce)
             dma = DistanceMatrixAggregation(sets, reduce)
             np.testing.assert_allclose(dma.distances(q), reduced, atol=1e-6, err_msg=reduce)
         # reduce defaults to the paper's mean (eq. 6), in both functions
-        np.testing.assert_allclose(DistanceMatrixAggregation.scores_from_similarities(sims), -dist.mean(0))
+        np.testing.assert_allclose(
+            DistanceMatrixAggregation.scores_from_similarities(sims), -dist.mean(0)
+        )
         np.testing.assert_allclose(maps.reduce_distances(dist), dist.mean(0))
         # HOPS: the cosine to the sum of the K descriptors, larger is better
         signatures = sets.sum(0)
         expected = unit_q @ (signatures / np.linalg.norm(signatures, axis=1, keepdims=True)).T
-        scores = HOPS.scores_from_similarities(sims.astype(np.float32), np.linalg.norm(sets, axis=2),
-                                               np.linalg.norm(signatures, axis=1))
+        scores = HOPS.scores_from_similarities(
+            sims.astype(np.float32),
+            np.linalg.norm(sets, axis=2),
+            np.linalg.norm(signatures, axis=1),
+        )
         np.testing.assert_allclose(scores, expected, atol=1e-6)
         np.testing.assert_allclose(Pooling.scores_from_similarities(sims), sims.max(0))
 
@@ -248,10 +309,16 @@ def test_rank_is_invariant_to_the_scale_of_queries_and_references():
     for scale in (1e-12, 1e-30, 1e30):
         for method in maps.METHOD_LABELS:
             expected = maps.build_map(method, sets).rank(q, k=4)
-            np.testing.assert_array_equal(maps.build_map(method, sets).rank(q * scale, k=4), expected,
-                                          err_msg=f"{method}, queries x {scale}")
-            np.testing.assert_array_equal(maps.build_map(method, sets * scale).rank(q, k=4), expected,
-                                          err_msg=f"{method}, references x {scale}")
+            np.testing.assert_array_equal(
+                maps.build_map(method, sets).rank(q * scale, k=4),
+                expected,
+                err_msg=f"{method}, queries x {scale}",
+            )
+            np.testing.assert_array_equal(
+                maps.build_map(method, sets * scale).rank(q, k=4),
+                expected,
+                err_msg=f"{method}, references x {scale}",
+            )
 
 
 def test_stored_references_are_rescaled_copies_the_caller_cannot_change():
@@ -259,7 +326,9 @@ def test_stored_references_are_rescaled_copies_the_caller_cannot_change():
     single = SingleReference(refs)
     # the huge row is stored times a power of two: largest magnitude in [0.5, 1)
     assert 0.5 <= np.abs(single.references[0]).max() < 1
-    np.testing.assert_allclose(single.references[0] / np.linalg.norm(single.references[0]), [0.6, 0.8], rtol=1e-6)
+    np.testing.assert_allclose(
+        single.references[0] / np.linalg.norm(single.references[0]), [0.6, 0.8], rtol=1e-6
+    )
     np.testing.assert_array_equal(single.references[1:], refs[1:])  # ordinary rows bit for bit
     ordinary = np.array([[1.0, 0.0], [0.0, 1.0]], dtype=np.float32)
     m = SingleReference(ordinary)
@@ -282,13 +351,19 @@ def test_zero_reference_rows_name_the_argument():
     sets = np.ones((2, 3, 2))
     sets[1, 2] = 0
     for cls in (Pooling, DistanceMatrixAggregation):
-        with pytest.raises(ValueError, match=r"^reference_sets has all-zero descriptors .*index \(1, 2\)"):
+        with pytest.raises(
+            ValueError, match=r"^reference_sets has all-zero descriptors .*index \(1, 2\)"
+        ):
             cls(sets)
-    with pytest.raises(ValueError, match=r"^the HOPS signatures \(the reference sets cancel out\) has all-zero"):
+    with pytest.raises(
+        ValueError, match=r"^the HOPS signatures \(the reference sets cancel out\) has all-zero"
+    ):
         HOPS([np.ones((2, 3)), -np.ones((2, 3))])
     with pytest.raises(ValueError, match="^block_bytes must be >= 1; got 0"):
         DistanceMatrixAggregation(np.ones((2, 3, 2)), block_bytes=0)
-    with pytest.raises(ValueError, match=r"^reduce must be one of \['mean', 'min', 'max', 'median'\]; got 'sum'"):
+    with pytest.raises(
+        ValueError, match=r"^reduce must be one of \['mean', 'min', 'max', 'median'\]; got 'sum'"
+    ):
         maps.reduce_distances(np.ones((2, 1, 1)), "sum")
 
 
@@ -301,8 +376,12 @@ def test_build_map_keeps_the_reduction_and_method_key_reads_underscores():
 
 
 def test_vectors_per_place_and_memory_bytes_bounds_and_dtype():
-    for method, per_place in (("hops", [1.0, 1.0]), ("single", [1.0, 1.0]), ("pooling", [1.0, 5.0]),
-                              ("dmat max", [1.0, 5.0])):
+    for method, per_place in (
+        ("hops", [1.0, 1.0]),
+        ("single", [1.0, 1.0]),
+        ("pooling", [1.0, 5.0]),
+        ("dmat max", [1.0, 5.0]),
+    ):
         out = maps.vectors_per_place(method, [1, 5])
         assert out.dtype == np.float64 and out.tolist() == per_place, method
         assert maps.vectors_per_place(method, 1).dtype == np.float64

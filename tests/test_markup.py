@@ -9,13 +9,16 @@ from hopslite.report.markup import NumberedTable, pipe_table, table
 
 
 def _frame():
-    return pd.DataFrame({"recall": [12.345, np.nan], "method": ["HOPS", "pooling"]},
-                        index=pd.Index(["urban", "forest"], name="world"))
+    return pd.DataFrame(
+        {"recall": [12.345, np.nan], "method": ["HOPS", "pooling"]},
+        index=pd.Index(["urban", "forest"], name="world"),
+    )
 
 
 def test_markdown_is_a_named_myst_table_directive_with_formatted_cells():
-    md = table(_frame(), "Recall@1 with $K$ references, `code`.", name="tab-x",
-               fmt={"recall": "{:.1f}"})._repr_markdown_()
+    md = table(
+        _frame(), "Recall@1 with $K$ references, `code`.", name="tab-x", fmt={"recall": "{:.1f}"}
+    )._repr_markdown_()
     lines = md.splitlines()
     # a colon fence: a backtick fence's info string cannot hold the caption's backticks
     assert lines[0] == "::::{table} Recall@1 with $K$ references, `code`."
@@ -39,15 +42,20 @@ def test_one_format_for_all_values_and_hidden_index():
 
 
 def test_multi_level_index_and_columns_are_flattened():
-    frame = pd.DataFrame([[1.0, 2.0]], columns=pd.MultiIndex.from_tuples([("S", "R@1"), ("S", "R@5")]),
-                         index=pd.MultiIndex.from_tuples([("urban", "night")], names=["world", "query"]))
+    frame = pd.DataFrame(
+        [[1.0, 2.0]],
+        columns=pd.MultiIndex.from_tuples([("S", "R@1"), ("S", "R@5")]),
+        index=pd.MultiIndex.from_tuples([("urban", "night")], names=["world", "query"]),
+    )
     t = table(frame, "c", name="tab-z")
     assert t.header == ["world", "query", "S / R@1", "S / R@5"]
     assert t.rows == [["urban", "night", "1.0", "2.0"]]
 
 
 def test_columns_of_numbers_with_marks_are_right_aligned():
-    md = pipe_table(["m", "a", "b"], [["x", "**1.0**", "p"], ["y", "<u>2.5</u>", "-"], ["z", "*3*", "q"]])
+    md = pipe_table(
+        ["m", "a", "b"], [["x", "**1.0**", "p"], ["y", "<u>2.5</u>", "-"], ["z", "*3*", "q"]]
+    )
     assert md.splitlines()[1] == "|:---|---:|:---|"
 
 
@@ -68,9 +76,10 @@ def test_multi_reference_table_keeps_the_paper_marks_and_hops_colour():
     assert hl.report.plotting.HOPS_COLOR in md
     assert "| *oracle (any single)* |" in md  # italic, as in the styled HTML
     # the same cells as the package's own Markdown export
-    assert hl.report.to_markdown(mrt, oracle=True).splitlines()[2:] == \
-        [line.replace('<span style="color: #1f77b4; font-weight: bold">HOPS</span>', "HOPS")
-         for line in md.splitlines()[5:-1]]
+    assert hl.report.to_markdown(mrt, oracle=True).splitlines()[2:] == [
+        line.replace('<span style="color: #1f77b4; font-weight: bold">HOPS</span>', "HOPS")
+        for line in md.splitlines()[5:-1]
+    ]
 
 
 @pytest.mark.parametrize("name", ["Tab-x", "tab_x", "tab--x", "", "tab-x-", 3])
@@ -97,8 +106,11 @@ def test_bad_data_is_refused_with_a_clear_message():
 
 
 def test_a_named_column_axis_heads_the_index_column():
-    frame = pd.DataFrame([[1, 0], [0, 1]], index=pd.Index(["a", "b"], name="true"),
-                         columns=pd.Index(["a", "b"], name="predicted"))
+    frame = pd.DataFrame(
+        [[1, 0], [0, 1]],
+        index=pd.Index(["a", "b"], name="true"),
+        columns=pd.Index(["a", "b"], name="predicted"),
+    )
     assert table(frame, "c", name="tab-c", fmt="{}").header == ["true \\ predicted", "a", "b"]
 
 

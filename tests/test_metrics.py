@@ -64,16 +64,26 @@ def test_error_messages_in_full():
         match=r"^ranked_places must be 2-D \(Q, k\); got 1-D shape \(2,\) \(use ranked\[:, None\] for a single",
     ):
         match_errors([1, 2], [1, 2])
-    with pytest.raises(ValueError, match=r"^ranked_places must be a non-empty \(Q, k\) array; got shape \(2, 0\)$"):
+    with pytest.raises(
+        ValueError, match=r"^ranked_places must be a non-empty \(Q, k\) array; got shape \(2, 0\)$"
+    ):
         recall_at_n(np.zeros((2, 0), int), [1, 2], n=1)
-    with pytest.raises(TypeError, match=r"^ranked_places must hold integer place indices; got dtype float64$"):
+    with pytest.raises(
+        TypeError, match=r"^ranked_places must hold integer place indices; got dtype float64$"
+    ):
         match_errors([[1.0]], [1])
     ranked = np.array([[3, 1]], dtype=np.int32)
-    assert recall_at_n(ranked, [1], n=2) == {2: 1.0} and match_errors(ranked, [1]).dtype == np.int64
-    assert recall_at_n(np.array([[3, 1]], dtype=np.uint8), [2], n=(2, 1), tolerance=1) == {2: 1.0, 1: 1.0}
+    assert (
+        recall_at_n(ranked, [1], n=2) == {2: 1.0} and match_errors(ranked, [1]).dtype == np.int64
+    )
+    assert recall_at_n(np.array([[3, 1]], dtype=np.uint8), [2], n=(2, 1), tolerance=1) == {
+        2: 1.0,
+        1: 1.0,
+    }
 
 
 # -- behaviours pinned down by the surviving mutants of docs/mutation.md -------------------
+
 
 def test_recall_n_forms_and_their_errors():
     ranked = [[0, 1], [2, 1], [1, 0]]
@@ -98,8 +108,10 @@ def test_recall_n_forms_and_their_errors():
 
 
 def test_recall_true_places_count_must_match():
-    with pytest.raises(ValueError, match=re.escape(
-            "true_places has 1 entries; expected 2 (one per row of ranked_places)")):
+    with pytest.raises(
+        ValueError,
+        match=re.escape("true_places has 1 entries; expected 2 (one per row of ranked_places)"),
+    ):
         recall_at_n([[1], [2]], [1])
 
 
@@ -150,8 +162,11 @@ def test_mcnemar_detects_a_real_difference_and_not_a_null_one():
 def test_mcnemar_errors():
     from hopslite import mcnemar
 
-    with pytest.raises(ValueError, match=r"hits_b has 2 queries; expected 3 like hits_a "
-                                         r"\(the two methods must answer the same queries\)$"):
+    with pytest.raises(
+        ValueError,
+        match=r"hits_b has 2 queries; expected 3 like hits_a "
+        r"\(the two methods must answer the same queries\)$",
+    ):
         mcnemar([1, 0, 1], [1, 0])
     with pytest.raises(ValueError, match=r"hits_a is empty"):
         mcnemar([], [])

@@ -20,8 +20,8 @@ from _loopback import LoopbackServer
 
 from hopslite.__main__ import main as cli
 from hopslite.data import features, mirror
-from hopslite.data.world import render as world  # the module that renders and caches a world
 from hopslite.data.mirror import MirrorWarning
+from hopslite.data.world import render as world  # the module that renders and caches a world
 
 WORLD = "worlds/tiny-2-s0-0123456789ab"
 NPY = "descriptors/fake-00112233445566778899aabbccddeeff00112233.npy"
@@ -45,8 +45,16 @@ def _fill(cache: Path) -> None:
         (folder / condition).mkdir(parents=True)
         for i in range(2):
             (folder / condition / f"{i:05d}.jpg").write_bytes(_jpeg(rng))
-    (folder / "dataset.json").write_text(json.dumps(
-        {"name": folder.name, "kind": "sequence", "conditions": ["sunny", "night"], "tolerance": 0}))
+    (folder / "dataset.json").write_text(
+        json.dumps(
+            {
+                "name": folder.name,
+                "kind": "sequence",
+                "conditions": ["sunny", "night"],
+                "tolerance": 0,
+            }
+        )
+    )
     # skipped: temporaries of killed writers, a partial download, a lock-like file, an
     # unreadable .npy, a render still running (no dataset.json)
     (cache / "descriptors" / ".fake-1.npy.tmp-99999-host-abcdefgh.npy").write_bytes(b"half")
@@ -59,7 +67,11 @@ def _fill(cache: Path) -> None:
 
 
 def _files(folder: Path) -> dict[str, bytes]:
-    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+    return {
+        p.relative_to(folder).as_posix(): p.read_bytes()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
 
 
 @pytest.fixture
@@ -94,15 +106,28 @@ def test_publish_lists_complete_entries_only(filled):
     assert manifest["format"] == 1
     assert sorted(manifest["entries"]) == [NPY, WORLD]
     npy, folder = manifest["entries"][NPY], manifest["entries"][WORLD]
-    assert npy == {"file": NPY, "kind": "npy", "size": (source / NPY).stat().st_size,
-                   "sha256": mirror.sha256_file(source / NPY)}
+    assert npy == {
+        "file": NPY,
+        "kind": "npy",
+        "size": (source / NPY).stat().st_size,
+        "sha256": mirror.sha256_file(source / NPY),
+    }
     assert folder["file"] == WORLD + ".tar" and folder["kind"] == "folder"
     assert folder["size"] == (published / folder["file"]).stat().st_size
-    assert sorted(_files(published)) == sorted(["manifest.json", NPY, WORLD + ".tar"])  # no temporaries
+    assert sorted(_files(published)) == sorted(
+        ["manifest.json", NPY, WORLD + ".tar"]
+    )  # no temporaries
     with tarfile.open(published / folder["file"]) as tar:
         members = tar.getmembers()
-    assert [m.name for m in members] == ["dataset.json", "night", "night/00000.jpg", "night/00001.jpg",
-                                         "sunny", "sunny/00000.jpg", "sunny/00001.jpg"]
+    assert [m.name for m in members] == [
+        "dataset.json",
+        "night",
+        "night/00000.jpg",
+        "night/00001.jpg",
+        "sunny",
+        "sunny/00000.jpg",
+        "sunny/00001.jpg",
+    ]
     assert {m.mtime for m in members} == {0} and not any(m.issym() or m.islnk() for m in members)
 
 
@@ -143,12 +168,16 @@ def test_publish_then_fetch_gives_byte_identical_entries(filled, server, monkeyp
     assert (cold / NPY).read_bytes() == (source / NPY).read_bytes()
     want = {k: v for k, v in _files(source / WORLD).items() if ".tmp-" not in k}
     assert _files(cold / WORLD) == want
-    assert sorted(_files(cold)) == sorted([NPY] + [f"{WORLD}/{k}" for k in want])  # no download left over
+    assert sorted(_files(cold)) == sorted(
+        [NPY] + [f"{WORLD}/{k}" for k in want]
+    )  # no download left over
     if scheme == "http":
         assert server.requests("manifest.json") == [None]  # once per process
 
 
-def test_no_address_or_an_entry_outside_the_cache_fetches_nothing(filled, server, monkeypatch, tmp_path):
+def test_no_address_or_an_entry_outside_the_cache_fetches_nothing(
+    filled, server, monkeypatch, tmp_path
+):
     cold = mirror.cache_dir()
     assert not mirror.fetch_entry(cold / NPY, "npy")  # HOPSLITE_CACHE_URL unset
     _use(monkeypatch, server.url())
@@ -210,7 +239,9 @@ def test_a_checksum_mismatch_warns_and_computes_locally(described, monkeypatch):
     (root / entry["file"]).write_bytes(bytes(data))
     _use(monkeypatch, srv.url())
     extractor = _CountingExtractor()
-    with pytest.warns(MirrorWarning, match=r"cannot fetch the cache entry descriptors/fake-.*does not match"):
+    with pytest.warns(
+        MirrorWarning, match=r"cannot fetch the cache entry descriptors/fake-.*does not match"
+    ):
         got = features.describe(_images(0), extractor, cache=True)
     assert extractor.calls == 1 and np.array_equal(got, expected)
 
@@ -227,7 +258,11 @@ def test_a_server_that_is_down_gives_one_warning_and_local_compute(described, mo
         got = features.describe(_images(0), extractor, cache=True)
         features.describe(_images(1), extractor, cache=True)
     mirror_warnings = [str(w.message) for w in caught if issubclass(w.category, MirrorWarning)]
-    assert len(mirror_warnings) == 1 and "refused" in mirror_warnings[0] and str(port) in mirror_warnings[0]
+    assert (
+        len(mirror_warnings) == 1
+        and "refused" in mirror_warnings[0]
+        and str(port) in mirror_warnings[0]
+    )
     assert "Check HOPSLITE_CACHE_URL" in mirror_warnings[0] and "--from" not in mirror_warnings[0]
     assert extractor.calls == 2 and np.array_equal(got, expected)
 
@@ -240,8 +275,16 @@ def test_render_world_reads_a_published_world_instead_of_rendering(tmp_path, mon
         with world.atomic_dir(target) as tmp:
             (tmp / "spring").mkdir()
             (tmp / "spring" / "00000.jpg").write_bytes(_jpeg(np.random.default_rng(2)))
-            (tmp / "dataset.json").write_text(json.dumps(
-                {"name": target.name, "kind": "sequence", "conditions": ["spring"], "tolerance": 0}))
+            (tmp / "dataset.json").write_text(
+                json.dumps(
+                    {
+                        "name": target.name,
+                        "kind": "sequence",
+                        "conditions": ["spring"],
+                        "tolerance": 0,
+                    }
+                )
+            )
 
     monkeypatch.setattr(world, "_render_world_into", fake_render)
     rendered = world.render_world("railway", 1, seed=3)
@@ -259,7 +302,9 @@ def test_render_world_reads_a_published_world_instead_of_rendering(tmp_path, mon
         fetched = world.render_world("railway", 1, seed=3)
         assert fetched.path.name == rendered.path.name and fetched.path != rendered.path
         assert _files(fetched.path) == _files(rendered.path)
-        with pytest.raises(AssertionError, match="rendered although"):  # another seed: not published
+        with pytest.raises(
+            AssertionError, match="rendered although"
+        ):  # another seed: not published
             world.render_world("railway", 1, seed=4)
     finally:
         srv.close()
@@ -274,7 +319,9 @@ def test_an_interrupted_download_resumes_with_a_range_request(filled, server, mo
         assert mirror.fetch_entry(cold / WORLD, "folder")
     size = json.loads((filled[1] / "manifest.json").read_text())["entries"][WORLD]["size"]
     assert server.requests(WORLD + ".tar") == [None, f"bytes={size // 2}-"]
-    assert _files(cold / WORLD) == {k: v for k, v in _files(source / WORLD).items() if ".tmp-" not in k}
+    assert _files(cold / WORLD) == {
+        k: v for k, v in _files(source / WORLD).items() if ".tmp-" not in k
+    }
 
 
 def test_a_part_left_by_an_earlier_session_is_resumed(filled, server, monkeypatch):
@@ -296,16 +343,24 @@ def _rewrite_manifest(published: Path, change) -> None:
     (published / "manifest.json").write_text(json.dumps(doc))
 
 
-@pytest.mark.parametrize("change, why", [
-    (lambda e: e.__setitem__("../evil.npy", e[NPY]), "not a relative path inside the cache"),
-    (lambda e: e.__setitem__("/tmp/evil.npy", e[NPY]), "not a relative path inside the cache"),
-    (lambda e: e[NPY].__setitem__("file", "../../etc/passwd"), "no 'file' that is a relative path"),
-    (lambda e: e[NPY].__setitem__("file", "/etc/passwd"), "no 'file' that is a relative path"),
-    (lambda e: e[NPY].__setitem__("sha256", "00"), "not 64 hex digits"),
-    (lambda e: e[NPY].__setitem__("size", -1), "not a byte count"),
-    (lambda e: e[NPY].__setitem__("kind", "zip"), "kind 'zip'"),
-])
-def test_a_manifest_with_unsafe_or_malformed_entries_is_rejected(filled, server, monkeypatch, change, why):
+@pytest.mark.parametrize(
+    "change, why",
+    [
+        (lambda e: e.__setitem__("../evil.npy", e[NPY]), "not a relative path inside the cache"),
+        (lambda e: e.__setitem__("/tmp/evil.npy", e[NPY]), "not a relative path inside the cache"),
+        (
+            lambda e: e[NPY].__setitem__("file", "../../etc/passwd"),
+            "no 'file' that is a relative path",
+        ),
+        (lambda e: e[NPY].__setitem__("file", "/etc/passwd"), "no 'file' that is a relative path"),
+        (lambda e: e[NPY].__setitem__("sha256", "00"), "not 64 hex digits"),
+        (lambda e: e[NPY].__setitem__("size", -1), "not a byte count"),
+        (lambda e: e[NPY].__setitem__("kind", "zip"), "kind 'zip'"),
+    ],
+)
+def test_a_manifest_with_unsafe_or_malformed_entries_is_rejected(
+    filled, server, monkeypatch, change, why
+):
     _rewrite_manifest(filled[1], change)
     cold = _use(monkeypatch, server.url())
     with pytest.warns(MirrorWarning, match="cannot be used.*" + why):
@@ -330,8 +385,10 @@ def _publish_tar(published: Path, build) -> None:
     path = published / (WORLD + ".tar")
     with tarfile.open(path, "w") as tar:
         build(tar)
-    _rewrite_manifest(published, lambda e: e[WORLD].update(
-        size=path.stat().st_size, sha256=mirror.sha256_file(path)))
+    _rewrite_manifest(
+        published,
+        lambda e: e[WORLD].update(size=path.stat().st_size, sha256=mirror.sha256_file(path)),
+    )
 
 
 def _add(tar, name, data=b"x", **kw):
@@ -344,13 +401,24 @@ def _add(tar, name, data=b"x", **kw):
     tar.addfile(info, None if kw else io.BytesIO(data))
 
 
-@pytest.mark.parametrize("build, why", [
-    (lambda t: (_add(t, "dataset.json"), _add(t, "sunny", type=tarfile.SYMTYPE, linkname="/etc")), "a link"),
-    (lambda t: (_add(t, "dataset.json"), _add(t, "../outside.jpg")), "absolute or outside"),
-    (lambda t: _add(t, "/abs.jpg"), "absolute or outside"),
-    (lambda t: _add(t, "sunny/00000.jpg"), "no dataset.json"),
-])
-def test_a_hostile_or_incomplete_archive_is_refused(filled, server, monkeypatch, tmp_path, build, why):
+@pytest.mark.parametrize(
+    "build, why",
+    [
+        (
+            lambda t: (
+                _add(t, "dataset.json"),
+                _add(t, "sunny", type=tarfile.SYMTYPE, linkname="/etc"),
+            ),
+            "a link",
+        ),
+        (lambda t: (_add(t, "dataset.json"), _add(t, "../outside.jpg")), "absolute or outside"),
+        (lambda t: _add(t, "/abs.jpg"), "absolute or outside"),
+        (lambda t: _add(t, "sunny/00000.jpg"), "no dataset.json"),
+    ],
+)
+def test_a_hostile_or_incomplete_archive_is_refused(
+    filled, server, monkeypatch, tmp_path, build, why
+):
     _publish_tar(filled[1], build)
     cold = _use(monkeypatch, server.url())
     with pytest.warns(MirrorWarning, match=f"cannot fetch the cache entry {WORLD}.*{why}"):
@@ -362,7 +430,10 @@ def test_a_hostile_or_incomplete_archive_is_refused(filled, server, monkeypatch,
 def test_a_corrupt_archive_is_refused(filled, server, monkeypatch):
     path = filled[1] / (WORLD + ".tar")
     path.write_bytes(b"\x00" * 10 + b"not a tar" * 100)
-    _rewrite_manifest(filled[1], lambda e: e[WORLD].update(size=path.stat().st_size, sha256=mirror.sha256_file(path)))
+    _rewrite_manifest(
+        filled[1],
+        lambda e: e[WORLD].update(size=path.stat().st_size, sha256=mirror.sha256_file(path)),
+    )
     cold = _use(monkeypatch, server.url())
     with pytest.warns(MirrorWarning, match="cannot be read as an uncompressed tar"):
         assert not mirror.fetch_entry(cold / WORLD, "folder")
@@ -379,9 +450,11 @@ def test_publish_cache_command(filled, tmp_path, capsys):
     assert out.startswith("published 2 entries (0.0 MB) to ") and "HOPSLITE_CACHE_URL" in out
     assert _files(tmp_path / "cli") == _files(published)
     (tmp_path / "empty").mkdir()
-    for argv, why in [(["--cache", str(tmp_path / "missing")], "no cache folder"),
-                      (["--cache", str(tmp_path / "empty")], "no complete entry"),
-                      (["--cache", str(source), "--max-mb", "0.001"], "over --max-mb 0.001")]:
+    for argv, why in [
+        (["--cache", str(tmp_path / "missing")], "no cache folder"),
+        (["--cache", str(tmp_path / "empty")], "no complete entry"),
+        (["--cache", str(source), "--max-mb", "0.001"], "over --max-mb 0.001"),
+    ]:
         assert cli(["publish-cache", str(tmp_path / "cli2"), *argv]) == 2
         err = capsys.readouterr().err
         assert err.startswith("python -m hopslite publish-cache: error: ") and why in err
@@ -405,9 +478,17 @@ def test_a_fetched_world_and_its_descriptors_are_the_published_ones(tmp_path, mo
         for i in range(3):
             ok, jpg = cv2.imencode(".jpg", rng.integers(0, 256, (16, 24, 3), dtype=np.uint8))
             (folder / condition / f"{i:05d}.jpg").write_bytes(jpg.tobytes())
-    (folder / "dataset.json").write_text(json.dumps(
-        {"name": folder.name, "kind": "sequence", "conditions": ["sunny", "night"], "tolerance": 0,
-         "generator": {"module": "test", "key": "0123456789ab" * 4}}))
+    (folder / "dataset.json").write_text(
+        json.dumps(
+            {
+                "name": folder.name,
+                "kind": "sequence",
+                "conditions": ["sunny", "night"],
+                "tolerance": 0,
+                "generator": {"module": "test", "key": "0123456789ab" * 4},
+            }
+        )
+    )
     expected = dataset_descriptors(Dataset(folder), "patchnorm")
     mirror.publish(tmp_path / "book-pub", cache=source)
     monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "book-cold"))
@@ -423,18 +504,27 @@ def test_a_fetched_world_and_its_descriptors_are_the_published_ones(tmp_path, mo
         fetched = world._render_once(cold / WORLD, compute)
         got = dataset_descriptors(fetched, "patchnorm")
     assert fetched.path == (cold / WORLD).resolve()
-    assert sorted(got) == sorted(expected) and all(np.array_equal(got[c], expected[c]) for c in expected)
+    assert sorted(got) == sorted(expected) and all(
+        np.array_equal(got[c], expected[c]) for c in expected
+    )
 
 
-def test_a_fetched_entry_is_read_back_like_any_entry_and_recomputed_when_wrong(described, monkeypatch):
+def test_a_fetched_entry_is_read_back_like_any_entry_and_recomputed_when_wrong(
+    described, monkeypatch
+):
     """A published .npy with a valid checksum but the wrong row count is a miss."""
     from hopslite.data.cache import CacheWarning
 
     srv, expected, root = described
     rel, entry = next(iter(json.loads((root / "manifest.json").read_text())["entries"].items()))
     np.save(root / entry["file"], np.ones((2, 4), np.float32))
-    _rewrite_manifest(root, lambda e: e[rel].update(size=(root / entry["file"]).stat().st_size,
-                                                   sha256=mirror.sha256_file(root / entry["file"])))
+    _rewrite_manifest(
+        root,
+        lambda e: e[rel].update(
+            size=(root / entry["file"]).stat().st_size,
+            sha256=mirror.sha256_file(root / entry["file"]),
+        ),
+    )
     _use(monkeypatch, srv.url())
     extractor = _CountingExtractor()
     with pytest.warns(CacheWarning, match="has 2 rows, not 3"):
@@ -444,6 +534,7 @@ def test_a_fetched_entry_is_read_back_like_any_entry_and_recomputed_when_wrong(d
 
 
 # ------------------------------------------------------------- hostile mirrors
+
 
 def _mirror_warnings(caught) -> list[str]:
     return [str(w.message) for w in caught if issubclass(w.category, MirrorWarning)]
@@ -496,7 +587,10 @@ def test_a_trickling_mirror_is_released_at_its_deadline_with_the_lock(filled, se
             assert not mirror.fetch_entry(cold / NPY, "npy")
         assert not mirror.fetch_entry(cold / WORLD, "folder")  # given up: no second wait
     (message,) = _mirror_warnings(caught)
-    assert "did not finish within its deadline" in message and "every entry in this session" in message
+    assert (
+        "did not finish within its deadline" in message
+        and "every entry in this session" in message
+    )
     assert server.requests(WORLD + ".tar") == [] and not (cold / NPY).exists()
     with open(_lock_file(cold / NPY), "a") as handle:  # the lock is free again
         fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -510,8 +604,11 @@ def test_a_malformed_address_is_one_warning_not_an_error_per_miss(filled, monkey
         assert not mirror.fetch_entry(cold / WORLD, "folder")
     (message,) = _mirror_warnings(caught)
     assert "not a valid address" in message
-    for bad, why in [("ftp://example.org/c", "scheme is 'ftp'"), ("http:///c", "names no host"),
-                     ("http://h:99999/c", "not a valid address")]:
+    for bad, why in [
+        ("ftp://example.org/c", "scheme is 'ftp'"),
+        ("http:///c", "names no host"),
+        ("http://h:99999/c", "not a valid address"),
+    ]:
         monkeypatch.setattr(mirror, "_manifests", {})
         _use(monkeypatch, bad)
         with pytest.warns(MirrorWarning, match=why):
@@ -524,7 +621,9 @@ def _republish(published: Path, rel: str, data: bytes) -> None:
 
     entry = json.loads((published / "manifest.json").read_text())["entries"][rel]
     (published / entry["file"]).write_bytes(data)
-    _rewrite_manifest(published, lambda e: e[rel].update(size=len(data), sha256=hashlib.sha256(data).hexdigest()))
+    _rewrite_manifest(
+        published, lambda e: e[rel].update(size=len(data), sha256=hashlib.sha256(data).hexdigest())
+    )
 
 
 def _tar_bytes(build, mode="w") -> bytes:
@@ -538,7 +637,12 @@ def _tar_bytes(build, mode="w") -> bytes:
 
 def _world_members(tar, meta=None, image=None, extra=()):
     rng = np.random.default_rng(3)
-    meta = meta or {"name": Path(WORLD).name, "kind": "sequence", "conditions": ["sunny"], "tolerance": 0}
+    meta = meta or {
+        "name": Path(WORLD).name,
+        "kind": "sequence",
+        "conditions": ["sunny"],
+        "tolerance": 0,
+    }
     _add(tar, "dataset.json", json.dumps(meta).encode())
     _add(tar, "sunny/00000.jpg", _jpeg(rng) if image is None else image)
     for member in extra:
@@ -558,36 +662,111 @@ def _zip_bytes() -> bytes:
     return buffer.getvalue()
 
 
-@pytest.mark.parametrize("data, why", [
-    (lambda: _tar_bytes(_world_members, "w:gz"), "compressed or a zip"),
-    (lambda: _tar_bytes(_world_members, "w:bz2"), "compressed or a zip"),
-    (_zip_bytes, "compressed or a zip"),
-    (lambda: _tar_bytes(lambda t: _world_members(t, extra=[lambda t: _add(t, "fifo", type=tarfile.FIFOTYPE)])),
-     "not a regular file or folder"),
-    (lambda: _tar_bytes(lambda t: _world_members(t, extra=[
-        lambda t: _add(t, "sunny/00001.jpg", type=tarfile.LNKTYPE, linkname="sunny/00000.jpg")])), "a link"),
-    (lambda: _tar_bytes(lambda t: _world_members(t, extra=[lambda t: _add(t, "sunny/00000.jpg")])), "appears twice"),
-    (lambda: _tar_bytes(lambda t: _world_members(t, meta={"name": "x"})), "not a valid dataset"),
-    (lambda: _tar_bytes(lambda t: _world_members(t, meta={
-        "name": "other", "kind": "sequence", "conditions": ["sunny"], "tolerance": 0})), "names 'other'"),
-    (lambda: _tar_bytes(lambda t: _world_members(t, meta={
-        "name": Path(WORLD).name, "kind": "sequence", "conditions": ["sunny"], "tolerance": 0,
-        "generator": {"key": "ffffffffffff"}})), "generator key"),
-    (lambda: _tar_bytes(lambda t: _world_members(t, image=b"\xff\xd8 not a jpeg \xff\xd9")), "does not decode.*00000.jpg"),
-    (lambda: _tar_bytes(lambda t: _world_members(t, image=_jpeg(np.random.default_rng(0))[:-40])),
-     "not a complete JPEG"),
-    (lambda: _tar_bytes(lambda t: _world_members(t, meta={
-        "name": Path(WORLD).name, "kind": "sequence", "conditions": ["sunny"], "tolerance": 0,
-        "image_size": [160, 120]})), "says 160 x 120"),
-])
-def test_only_a_valid_world_in_the_published_format_is_placed(filled, server, monkeypatch, data, why):
+@pytest.mark.parametrize(
+    "data, why",
+    [
+        (lambda: _tar_bytes(_world_members, "w:gz"), "compressed or a zip"),
+        (lambda: _tar_bytes(_world_members, "w:bz2"), "compressed or a zip"),
+        (_zip_bytes, "compressed or a zip"),
+        (
+            lambda: _tar_bytes(
+                lambda t: _world_members(
+                    t, extra=[lambda t: _add(t, "fifo", type=tarfile.FIFOTYPE)]
+                )
+            ),
+            "not a regular file or folder",
+        ),
+        (
+            lambda: _tar_bytes(
+                lambda t: _world_members(
+                    t,
+                    extra=[
+                        lambda t: _add(
+                            t, "sunny/00001.jpg", type=tarfile.LNKTYPE, linkname="sunny/00000.jpg"
+                        )
+                    ],
+                )
+            ),
+            "a link",
+        ),
+        (
+            lambda: _tar_bytes(
+                lambda t: _world_members(t, extra=[lambda t: _add(t, "sunny/00000.jpg")])
+            ),
+            "appears twice",
+        ),
+        (
+            lambda: _tar_bytes(lambda t: _world_members(t, meta={"name": "x"})),
+            "not a valid dataset",
+        ),
+        (
+            lambda: _tar_bytes(
+                lambda t: _world_members(
+                    t,
+                    meta={
+                        "name": "other",
+                        "kind": "sequence",
+                        "conditions": ["sunny"],
+                        "tolerance": 0,
+                    },
+                )
+            ),
+            "names 'other'",
+        ),
+        (
+            lambda: _tar_bytes(
+                lambda t: _world_members(
+                    t,
+                    meta={
+                        "name": Path(WORLD).name,
+                        "kind": "sequence",
+                        "conditions": ["sunny"],
+                        "tolerance": 0,
+                        "generator": {"key": "ffffffffffff"},
+                    },
+                )
+            ),
+            "generator key",
+        ),
+        (
+            lambda: _tar_bytes(lambda t: _world_members(t, image=b"\xff\xd8 not a jpeg \xff\xd9")),
+            "does not decode.*00000.jpg",
+        ),
+        (
+            lambda: _tar_bytes(
+                lambda t: _world_members(t, image=_jpeg(np.random.default_rng(0))[:-40])
+            ),
+            "not a complete JPEG",
+        ),
+        (
+            lambda: _tar_bytes(
+                lambda t: _world_members(
+                    t,
+                    meta={
+                        "name": Path(WORLD).name,
+                        "kind": "sequence",
+                        "conditions": ["sunny"],
+                        "tolerance": 0,
+                        "image_size": [160, 120],
+                    },
+                )
+            ),
+            "says 160 x 120",
+        ),
+    ],
+)
+def test_only_a_valid_world_in_the_published_format_is_placed(
+    filled, server, monkeypatch, data, why
+):
     """Checksums match the manifest in every case: the format and the content refuse it."""
     _republish(filled[1], WORLD, data())
     cold = _use(monkeypatch, server.url())
     with pytest.warns(MirrorWarning, match=f"cannot fetch the cache entry {WORLD}.*{why}"):
         assert not mirror.fetch_entry(cold / WORLD, "folder")
     assert not (cold / WORLD).exists() and not list((cold / mirror.STAGING).iterdir())
-    assert not any(p.name.startswith(".") for p in (cold / "worlds").iterdir())  # no temporary left
+    assert not any(
+        p.name.startswith(".") for p in (cold / "worlds").iterdir()
+    )  # no temporary left
 
 
 def test_a_valid_hand_built_world_is_placed(filled, server, monkeypatch):
@@ -630,15 +809,23 @@ def test_two_describers_missing_one_published_entry_download_it_once(described, 
     srv.answers["/" + entry["file"]] = slow
     _use(monkeypatch, srv.url())
     extractor, results = _CountingExtractor(), []
-    threads = [threading.Thread(target=lambda: results.append(features.describe(_images(0), extractor, cache=True)))
-               for _ in range(2)]
+    threads = [
+        threading.Thread(
+            target=lambda: results.append(features.describe(_images(0), extractor, cache=True))
+        )
+        for _ in range(2)
+    ]
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         for t in threads:
             t.start()
         for t in threads:
             t.join()
-    assert extractor.calls == 0 and len(results) == 2 and all(np.array_equal(r, expected) for r in results)
+    assert (
+        extractor.calls == 0
+        and len(results) == 2
+        and all(np.array_equal(r, expected) for r in results)
+    )
     assert srv.requests(entry["file"]) == [None]
 
 
@@ -686,20 +873,48 @@ def test_any_manifest_bytes_give_a_miss_never_an_exception(tmp_path, monkeypatch
     from hypothesis import HealthCheck, given, settings
     from hypothesis import strategies as st
 
-    leaves = st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=8)
-    docs = st.recursive(leaves, lambda inner: st.lists(inner, max_size=3) | st.dictionaries(
-        st.sampled_from(["format", "entries", NPY, "file", "size", "sha256", "kind", "x"]), inner, max_size=4),
-        max_leaves=12)
-    shaped = st.builds(lambda e: {"format": 1, "entries": {NPY: e}}, st.dictionaries(
-        st.sampled_from(["file", "size", "sha256", "kind"]), leaves | st.just(NPY) | st.just("npy"), max_size=4))
+    leaves = (
+        st.none()
+        | st.booleans()
+        | st.integers()
+        | st.floats(allow_nan=False)
+        | st.text(max_size=8)
+    )
+    docs = st.recursive(
+        leaves,
+        lambda inner: (
+            st.lists(inner, max_size=3)
+            | st.dictionaries(
+                st.sampled_from(["format", "entries", NPY, "file", "size", "sha256", "kind", "x"]),
+                inner,
+                max_size=4,
+            )
+        ),
+        max_leaves=12,
+    )
+    shaped = st.builds(
+        lambda e: {"format": 1, "entries": {NPY: e}},
+        st.dictionaries(
+            st.sampled_from(["file", "size", "sha256", "kind"]),
+            leaves | st.just(NPY) | st.just("npy"),
+            max_size=4,
+        ),
+    )
     base = tmp_path / "pub"
     base.mkdir()
     monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "cold"))
     monkeypatch.setenv("HOPSLITE_CACHE_URL", base.as_uri())
 
-    @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-    @given(st.one_of(docs.map(lambda d: json.dumps(d).encode()), shaped.map(lambda d: json.dumps(d).encode()),
-                     st.binary(max_size=64)))
+    @settings(
+        max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    )
+    @given(
+        st.one_of(
+            docs.map(lambda d: json.dumps(d).encode()),
+            shaped.map(lambda d: json.dumps(d).encode()),
+            st.binary(max_size=64),
+        )
+    )
     def check(data):
         (base / "manifest.json").write_bytes(data)
         monkeypatch.setattr(mirror, "_manifests", {})

@@ -14,7 +14,9 @@ TEX = ROOT.parent / "shared" / "paper" / "hops-iccv2025.tex"
 
 
 def _tool():
-    spec = importlib.util.spec_from_file_location("paper_tables", ROOT / "tools" / "paper_tables.py")
+    spec = importlib.util.spec_from_file_location(
+        "paper_tables", ROOT / "tools" / "paper_tables.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -27,7 +29,9 @@ def test_data_file_is_what_the_tex_gives():
 
 def test_the_data_file_ships_with_the_package():
     tomllib = pytest.importorskip("tomllib")  # Python 3.11+
-    package_data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    package_data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"][
+        "package-data"
+    ]
     assert paper.DATA_FILE.name in package_data["hopslite.experiments"]
     assert paper.DATA_FILE.parent == ROOT / "hopslite" / "experiments"
 
@@ -55,8 +59,9 @@ def _wins(strict: bool) -> dict[str, int]:
 def test_captions_count_ties_as_wins():
     # The captions' counts are what the numbers give when a tie counts as a win ...
     n = {d: len(t["recall"]) * len(t["queries"]) for d, t in paper.MULTI_REFERENCE.items()}
-    assert {d: (f"{s}/{n[d]}", f"{m}/{n[d]}") for d, (s, m) in _wins(strict=False).items()} \
-        == paper.WIN_COUNTS
+    assert {
+        d: (f"{s}/{n[d]}", f"{m}/{n[d]}") for d, (s, m) in _wins(strict=False).items()
+    } == paper.WIN_COUNTS
     # ... and strictly better, HOPS beats the other multi-reference methods in 61 of 90.
     assert sum(m for _, m in _wins(strict=True).values()) == 61
     assert sum(m for _, m in _wins(strict=False).values()) == 69
@@ -93,7 +98,10 @@ def test_other_tables():
     assert paper.SYNTHETIC["hops"]["dusk"] == 76.1
     assert paper.LANDMARKS["hops"] == {"references": 3103, "dimensions": 8448, "recall_at_1": 65.8}
     # the paper prints 8488 for the original SALAD references: corrected to SALAD's 8448
-    assert paper.LANDMARKS["all references"]["dimensions"] == paper.MULTI_REFERENCE["robotcar"]["descriptors"]["SALAD"]
+    assert (
+        paper.LANDMARKS["all references"]["dimensions"]
+        == paper.MULTI_REFERENCE["robotcar"]["descriptors"]["SALAD"]
+    )
     assert paper.IDENTIFICATION["hops"][("sfu", "jan")] == 99.74
     assert len(paper.IDENTIFICATION["hops"]) == 15
     # Supplementary Table 10: the min rule ranks as pooling does (max similarity), and the
@@ -104,10 +112,12 @@ def test_other_tables():
 
 def test_errata_are_checked_against_the_printed_value():
     tool = _tool()
-    body = ("\\begin{table}\\begin{tabular}{l}\\toprule\n"
-            " & a & b & c\\\\\n\\hline\n"
-            "Num. of Refs. & 10 & 2 & 10 \\\\\nFeat. Dim. & {} & 8448 & 1024 \\\\\n"
-            "Recall@1 & 69.7 & 65.8 & 59.7 \\\\\n\\bottomrule\\end{tabular}\\label{table:supp_google_lnd}\\end{table}")
+    body = (
+        "\\begin{table}\\begin{tabular}{l}\\toprule\n"
+        " & a & b & c\\\\\n\\hline\n"
+        "Num. of Refs. & 10 & 2 & 10 \\\\\nFeat. Dim. & {} & 8448 & 1024 \\\\\n"
+        "Recall@1 & 69.7 & 65.8 & 59.7 \\\\\n\\bottomrule\\end{tabular}\\label{table:supp_google_lnd}\\end{table}"
+    )
     assert tool.landmarks_table(body.replace("{}", "8488"))["all references"]["dimensions"] == 8448
     with pytest.raises(ValueError, match="update ERRATA"):
         tool.landmarks_table(body.replace("{}", "8448"))

@@ -8,7 +8,7 @@ from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style
 
 
 def test_hops_is_the_papers_blue_and_first_in_the_cycle():
-    assert HOPS_COLOR == "#{:02x}{:02x}{:02x}".format(31, 119, 180)
+    assert HOPS_COLOR == f"#{31:02x}{119:02x}{180:02x}"
     assert METHOD_COLORS["HOPS"] == HOPS_COLOR
     use_book_style()
     assert mpl.rcParams["axes.prop_cycle"].by_key()["color"][0] == HOPS_COLOR
@@ -51,7 +51,9 @@ def test_show_matches_borders_follow_correctness():
     from hopslite.report.plotting import CORRECT_COLOR, WRONG_COLOR, show_matches
 
     img = np.zeros((4, 6, 3), np.uint8)
-    fig = show_matches([img, img[..., 0]], [img, img], [img, img], [True, False], row_labels=["q0", "q1"])
+    fig = show_matches(
+        [img, img[..., 0]], [img, img], [img, img], [True, False], row_labels=["q0", "q1"]
+    )
     axes = np.array(fig.axes).reshape(2, 3)
     assert mcolors.to_hex(axes[0, 1].spines["top"].get_edgecolor()) == CORRECT_COLOR
     assert mcolors.to_hex(axes[1, 1].spines["top"].get_edgecolor()) == WRONG_COLOR
@@ -106,12 +108,16 @@ def test_figures_shown_in_ipython_are_checked(monkeypatch):
     fig, ax = plt.subplots(figsize=(16, 3))  # before the fake shell: pyplot hooks into a real one
     png = PNGFormatter()
     png.for_type(Figure, lambda fig, *a, **k: b"png")  # as the inline backend registers it
-    shell = types.SimpleNamespace(display_formatter=types.SimpleNamespace(formatters={"image/png": png}))
+    shell = types.SimpleNamespace(
+        display_formatter=types.SimpleNamespace(formatters={"image/png": png})
+    )
     monkeypatch.setattr(IPython, "get_ipython", lambda: shell)
     use_book_style()
     use_book_style()  # a second call does not wrap twice
     ax.set_xlabel("a label shrunk below 9 px")
-    with pytest.warns(IllegibleFigureWarning, match=r"text\(s\) below 9 px at the book.s 690 px column"):
+    with pytest.warns(
+        IllegibleFigureWarning, match=r"text\(s\) below 9 px at the book.s 690 px column"
+    ):
         assert png.lookup_by_type(Figure)(fig) == b"png"
     fig.set_size_inches(6, 3)
     with warnings.catch_warnings():
@@ -137,7 +143,9 @@ def test_inline_figures_are_shown_at_twice_the_pixel_density(monkeypatch):
     fig, ax = plt.subplots(figsize=(4, 2))
     png = PNGFormatter()
     png.for_type(Figure, partial(print_figure, fmt="png", base64=True, bbox_inches="tight"))
-    shell = types.SimpleNamespace(display_formatter=types.SimpleNamespace(formatters={"image/png": png}))
+    shell = types.SimpleNamespace(
+        display_formatter=types.SimpleNamespace(formatters={"image/png": png})
+    )
     monkeypatch.setattr(IPython, "get_ipython", lambda: shell)
     use_book_style()
     data, meta = png.lookup_by_type(Figure)(fig)
@@ -147,26 +155,38 @@ def test_inline_figures_are_shown_at_twice_the_pixel_density(monkeypatch):
 
 
 def test_plot_projection_sweep_draws_mean_band_and_full_size_line():
-    import pytest
-
     import matplotlib
     import pandas as pd
+    import pytest
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from hopslite.report.plotting import HOPS_COLOR, plot_projection_sweep
 
-    rows = [{"dataset": "d", "query": "q", "method": m, "dim": o, "seed": s, "recall": r, "full_dim": 64}
-            for m, base in (("HOPS", 0.5), ("best single", 0.4)) for o in (16, 32, 64) for s, r in
-            ((0, base + o / 640), (1, base + o / 640 + 0.1))]
+    rows = [
+        {
+            "dataset": "d",
+            "query": "q",
+            "method": m,
+            "dim": o,
+            "seed": s,
+            "recall": r,
+            "full_dim": 64,
+        }
+        for m, base in (("HOPS", 0.5), ("best single", 0.4))
+        for o in (16, 32, 64)
+        for s, r in ((0, base + o / 640), (1, base + o / 640 + 0.1))
+    ]
     fig, ax = plt.subplots()
     stats = plot_projection_sweep(ax, pd.DataFrame(rows), ticks=[16, 64])
     assert stats["HOPS"].loc[64, "mean"] == pytest.approx(65.0)
     assert stats["best single"].loc[16, "min"] == pytest.approx(42.5)
     assert ax.get_lines()[0].get_color() == HOPS_COLOR
     dashed = [line for line in ax.get_lines() if line.get_linestyle() == "--"]
-    assert len(dashed) == 1 and dashed[0].get_ydata()[0] == pytest.approx(55.0)  # best single at 64
+    assert len(dashed) == 1 and dashed[0].get_ydata()[0] == pytest.approx(
+        55.0
+    )  # best single at 64
     assert [t.get_text() for t in ax.get_xticklabels()] == ["16", "64"]
     with pytest.raises(ValueError, match="one \\(dataset, query\\)"):
         plot_projection_sweep(ax, pd.DataFrame(rows).assign(query=["a", "b"] * 6))

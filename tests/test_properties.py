@@ -82,15 +82,20 @@ def _expect_error_or(fn, bad: dict, *, errors=(ValueError,)):
 
 # -- similarities ---------------------------------------------------------------------
 
+
 @SETTINGS
 @given(q=matrices(n_cols=4), r=matrices(n_cols=4), dtype=st.sampled_from([np.float32, np.float64]))
 def test_cosine_similarity_equals_the_float64_reference(q, r, dtype):
-    out = _expect_error_or(lambda: hl.cosine_similarity(q, r, dtype=dtype),
-                           {"queries": _has_zero_row(q), "references": _has_zero_row(r)})
+    out = _expect_error_or(
+        lambda: hl.cosine_similarity(q, r, dtype=dtype),
+        {"queries": _has_zero_row(q), "references": _has_zero_row(r)},
+    )
     if out is None:
         return
     assert out.dtype == dtype and out.shape == (len(q), len(r))
-    np.testing.assert_allclose(out, _unit64(q) @ _unit64(r).T, atol=2e-6 if dtype == np.float32 else 1e-12)
+    np.testing.assert_allclose(
+        out, _unit64(q) @ _unit64(r).T, atol=2e-6 if dtype == np.float32 else 1e-12
+    )
     pc = hl.paired_cosine(q, q, dtype=dtype)
     np.testing.assert_allclose(pc, 1.0, atol=2e-6)
     unit = hl.l2_normalize(r, dtype=dtype)
@@ -98,8 +103,12 @@ def test_cosine_similarity_equals_the_float64_reference(q, r, dtype):
 
 
 @SETTINGS
-@given(q=matrices(n_cols=3), r=matrices(n_cols=3), k=st.integers(1, 6),
-       block_bytes=st.sampled_from([1, 7, 64, 2**20]))
+@given(
+    q=matrices(n_cols=3),
+    r=matrices(n_cols=3),
+    k=st.integers(1, 6),
+    block_bytes=st.sampled_from([1, 7, 64, 2**20]),
+)
 def test_top_k_returns_the_reference_top_k(q, r, k, block_bytes):
     bad = {"queries": _has_zero_row(q), "references": _has_zero_row(r), "k": k > len(r)}
     out = _expect_error_or(lambda: hl.top_k(q, r, k, block_bytes=block_bytes), bad)
@@ -121,8 +130,12 @@ def test_top_k_returns_the_reference_top_k(q, r, k, block_bytes):
 
 
 @settings(max_examples=30, deadline=None)
-@given(dtype=st.one_of(st.sampled_from([np.float16, np.complex64, np.int64, np.bool_, None, "x", object]),
-                       st.just(np.longdouble)))
+@given(
+    dtype=st.one_of(
+        st.sampled_from([np.float16, np.complex64, np.int64, np.bool_, None, "x", object]),
+        st.just(np.longdouble),
+    )
+)
 def test_dtype_argument_is_checked(dtype):
     q = np.eye(2, dtype=np.float32)
     with pytest.raises(TypeError, match="dtype must be np.float32 or np.float64"):
@@ -132,6 +145,7 @@ def test_dtype_argument_is_checked(dtype):
 
 
 # -- maps -----------------------------------------------------------------------------
+
 
 def _sets(draw, k, m, d):
     return [draw(matrices(n_rows=m, n_cols=d, dtype=np.float32)) for _ in range(k)]
@@ -158,7 +172,9 @@ def test_the_four_maps_rank_like_their_float64_references(inputs):
     zero_q = _has_zero_row(q)
     unit_q = None if zero_q else _unit64(q)
     # SingleReference
-    m = _expect_error_or(lambda: hl.SingleReference(sets[0]), {"references": _has_zero_row(sets[0])})
+    m = _expect_error_or(
+        lambda: hl.SingleReference(sets[0]), {"references": _has_zero_row(sets[0])}
+    )
     if m is not None:
         ranked = _expect_error_or(lambda: m.rank(q, k), {"queries": zero_q})
         if ranked is not None:
@@ -214,7 +230,9 @@ def test_bundle_and_place_signatures_equal_the_float64_sum(k, data):
         assert np.abs(exact).max() > F32_MAX / 4
         return
     assert out.dtype == np.float32 and out.shape == (m, d)
-    bound = k * np.finfo(np.float32).eps * np.sum(np.abs(np.stack(as32)).astype(np.float64), axis=0)
+    bound = (
+        k * np.finfo(np.float32).eps * np.sum(np.abs(np.stack(as32)).astype(np.float64), axis=0)
+    )
     assert np.all(np.abs(out - exact) <= bound + 1e-37)
     sig = hl.PlaceSignatures(m, d)
     for s in sets:
@@ -223,6 +241,7 @@ def test_bundle_and_place_signatures_equal_the_float64_sum(k, data):
 
 
 # -- projection -----------------------------------------------------------------------
+
 
 @SETTINGS
 @given(x=matrices(n_cols=5), dim_out=st.integers(1, 4), seed=st.integers(-3, 2**70))
@@ -257,8 +276,13 @@ _INT_DTYPES = [np.int64, np.int32, np.uint64, np.uint8, np.int8]
 def index_arrays(draw, shape):
     dtype = np.dtype(draw(st.sampled_from(_INT_DTYPES)))
     info = np.iinfo(dtype)
-    values = draw(st.lists(st.one_of(st.integers(0, 6), st.integers(int(info.min), int(info.max))),
-                           min_size=int(np.prod(shape)), max_size=int(np.prod(shape))))
+    values = draw(
+        st.lists(
+            st.one_of(st.integers(0, 6), st.integers(int(info.min), int(info.max))),
+            min_size=int(np.prod(shape)),
+            max_size=int(np.prod(shape)),
+        )
+    )
     return np.array(values, dtype=dtype).reshape(shape)
 
 
@@ -267,10 +291,14 @@ def index_arrays(draw, shape):
 def test_recall_and_match_errors_equal_the_python_reference(q, k, tolerance, data):
     ranked = data.draw(index_arrays((q, k)))
     true = data.draw(index_arrays((q,)))
-    n = data.draw(st.one_of(st.integers(-1, k + 1), st.lists(st.integers(1, k), min_size=1, max_size=3)))
+    n = data.draw(
+        st.one_of(st.integers(-1, k + 1), st.lists(st.integers(1, k), min_size=1, max_size=3))
+    )
     r_int, t_int = ranked.astype(object), true.astype(object)  # exact Python integers
-    bad = {"ranked_places": bool((r_int < 0).any() or (r_int > 2**63 - 1).any()),
-           "true_places": bool((t_int < 0).any() or (t_int > 2**63 - 1).any())}
+    bad = {
+        "ranked_places": bool((r_int < 0).any() or (r_int > 2**63 - 1).any()),
+        "true_places": bool((t_int < 0).any() or (t_int > 2**63 - 1).any()),
+    }
     errs = _expect_error_or(lambda: hl.match_errors(ranked, true), bad)
     if errs is not None:
         assert errs.tolist() == [int(r_int[i, 0]) - int(t_int[i]) for i in range(q)]
@@ -280,7 +308,10 @@ def test_recall_and_match_errors_equal_the_python_reference(q, k, tolerance, dat
     if out is None:
         return
     for v in ns:
-        hits = [any(abs(int(r_int[i, j]) - int(t_int[i])) <= tolerance for j in range(v)) for i in range(q)]
+        hits = [
+            any(abs(int(r_int[i, j]) - int(t_int[i])) <= tolerance for j in range(v))
+            for i in range(q)
+        ]
         assert out[v] == sum(hits) / q
 
 

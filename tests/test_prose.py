@@ -24,10 +24,18 @@ def test_span_collapses_equal_ends_and_rejects_empty_or_nan():
         prose.span([1.0, float("nan")])
 
 
-@pytest.mark.parametrize("count, word, expected", [
-    (1, "query", "1 query"), (2, "query", "2 queries"), (2, "day", "2 days"),
-    (0, "set", "0 sets"), (1.0, "set", "1 set"), (5, "match", "5 matches"), (2, "pass", "2 passes"),
-])
+@pytest.mark.parametrize(
+    "count, word, expected",
+    [
+        (1, "query", "1 query"),
+        (2, "query", "2 queries"),
+        (2, "day", "2 days"),
+        (0, "set", "0 sets"),
+        (1.0, "set", "1 set"),
+        (5, "match", "5 matches"),
+        (2, "pass", "2 passes"),
+    ],
+)
 def test_plural(count, word, expected):
     assert prose.plural(count, word) == expected
 
@@ -68,21 +76,28 @@ def test_compare_with_a_tie_band():
 
 
 def test_prediction_box_is_an_admonition_with_both_parts():
-    box = prose.prediction_box("HOPS >= best single.", "It was 2 points above.", source="[file](x), item 7")
+    box = prose.prediction_box(
+        "HOPS >= best single.", "It was 2 points above.", source="[file](x), item 7"
+    )
     lines = box.splitlines()
     assert lines[0] == ":::{admonition} Prediction, written before the computation"
     assert lines[1] == ":class: note" and lines[-1] == ":::"
     assert "*Prediction* ([file](x), item 7): HOPS >= best single." in box
     assert "*Outcome*: It was 2 points above." in box
-    assert prose.prediction_box("a", "b", source="s", title="Before").startswith(":::{admonition} Before\n")
+    assert prose.prediction_box("a", "b", source="s", title="Before").startswith(
+        ":::{admonition} Before\n"
+    )
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"prediction": " "}, "prediction must be a non-empty string"),
-    ({"outcome": None}, "outcome must be a non-empty string"),
-    ({"source": "a\nb"}, "source must be one line"),
-    ({"outcome": "closes ::: early"}, "must not contain ':::'"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"prediction": " "}, "prediction must be a non-empty string"),
+        ({"outcome": None}, "outcome must be a non-empty string"),
+        ({"source": "a\nb"}, "source must be one line"),
+        ({"outcome": "closes ::: early"}, "must not contain ':::'"),
+    ],
+)
 def test_prediction_box_refuses_bad_text(kwargs, match):
     args = {"prediction": "p", "outcome": "o", "source": "s", **kwargs}
     with pytest.raises(ValueError, match=match):

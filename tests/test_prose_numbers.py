@@ -12,15 +12,23 @@ import prose_numbers  # noqa: E402
 
 
 def _notebook(markdown, printed, markdown_output=None):
-    outputs = [{"output_type": "stream", "name": "stdout", "text": [printed]},
-               {"output_type": "execute_result", "data": {"text/plain": ["0.4567"]}}]
+    outputs = [
+        {"output_type": "stream", "name": "stdout", "text": [printed]},
+        {"output_type": "execute_result", "data": {"text/plain": ["0.4567"]}},
+    ]
     if markdown_output is not None:
-        outputs.append({"output_type": "display_data",
-                        "data": {"text/markdown": [markdown_output], "text/plain": ["<Markdown>"]}})
-    return {"cells": [
-        {"cell_type": "markdown", "source": [markdown]},
-        {"cell_type": "code", "source": ["print(...)"], "outputs": outputs},
-    ]}
+        outputs.append(
+            {
+                "output_type": "display_data",
+                "data": {"text/markdown": [markdown_output], "text/plain": ["<Markdown>"]},
+            }
+        )
+    return {
+        "cells": [
+            {"cell_type": "markdown", "source": [markdown]},
+            {"cell_type": "code", "source": ["print(...)"], "outputs": outputs},
+        ]
+    }
 
 
 def _numbers(found):
@@ -37,7 +45,9 @@ def test_lists_only_numbers_no_output_shows():
 def test_markdown_rendered_by_a_code_cell_counts_as_shown():
     nb = _notebook("as computed above, 71.3 %", "", markdown_output="HOPS reaches **71.3 %** here")
     assert prose_numbers.unmatched_numbers(nb) == []
-    assert _numbers(prose_numbers.unmatched_numbers(_notebook("as computed above, 71.3 %", ""))) == ["71.3"]
+    assert _numbers(
+        prose_numbers.unmatched_numbers(_notebook("as computed above, 71.3 %", ""))
+    ) == ["71.3"]
 
 
 def test_paper_numbers_count_only_where_the_paragraph_names_the_paper():
@@ -64,9 +74,13 @@ def test_allow_list_entries_name_converted_chapters_and_give_a_reason():
 
 
 def test_section_and_exercise_numbers_are_explained_in_every_chapter():
-    text = ("As the paper says (sections 4.2 and 4.4; its section 4.7), see **Exercise 4.1**. "
-            "The section reached 81.3 %.")
-    found = prose_numbers.unmatched_numbers(_notebook(text, ""), explained=prose_numbers.explained_for("any"))
+    text = (
+        "As the paper says (sections 4.2 and 4.4; its section 4.7), see **Exercise 4.1**. "
+        "The section reached 81.3 %."
+    )
+    found = prose_numbers.unmatched_numbers(
+        _notebook(text, ""), explained=prose_numbers.explained_for("any")
+    )
     assert _numbers(found) == ["81.3"]
 
 

@@ -3,16 +3,26 @@ import pandas as pd
 import pytest
 
 import hopslite as hl
-from hopslite.experiments.reduction import (best_single_reference, dims_between, fit_pca, pca_project,
-                                            reference_margins,
-                                            pool_grid_cells, projection_sweep, refined_sweep,
-                                            smallest_matching_dim)
+from hopslite.experiments.reduction import (
+    best_single_reference,
+    dims_between,
+    fit_pca,
+    pca_project,
+    pool_grid_cells,
+    projection_sweep,
+    reference_margins,
+    refined_sweep,
+    smallest_matching_dim,
+)
 
 
 def _world(rng, m=60, d=128, conditions=("a", "b", "c", "d"), noise=(0.6, 0.9, 1.2, 1.5)):
     """Places = random directions; condition k adds noise of its own size."""
     places = rng.standard_normal((m, d))
-    return {c: (places + s * rng.standard_normal((m, d))).astype(np.float32) for c, s in zip(conditions, noise)}
+    return {
+        c: (places + s * rng.standard_normal((m, d))).astype(np.float32)
+        for c, s in zip(conditions, noise)
+    }
 
 
 def test_best_single_hand_computed():
@@ -26,7 +36,9 @@ def test_best_single_hand_computed():
 
 def test_full_dimension_agrees_with_multi_reference_table(rng):
     desc = _world(rng)
-    sweep = projection_sweep(desc, queries=["d"], dims=[128], seeds=[0, 1], tolerance=0, dataset="toy")
+    sweep = projection_sweep(
+        desc, queries=["d"], dims=[128], seeds=[0, 1], tolerance=0, dataset="toy"
+    )
     table = hl.multi_reference_table(desc, tolerance=0, queries=["d"], methods=("single", "hops"))
     full = sweep[sweep["seed"] == 0].set_index("method")["recall"] * 100
     assert full["HOPS"] == pytest.approx(table.recall.loc["HOPS", "d"])
@@ -46,7 +58,9 @@ def test_same_matrix_for_references_and_queries(rng):
 
 def test_sweep_shape_and_recall_falls_with_dimension(rng):
     desc = _world(rng, m=80, d=256)
-    sweep = projection_sweep(desc, queries=["c", "d"], dims=[8, 256], seeds=[0, 1], all_singles=True)
+    sweep = projection_sweep(
+        desc, queries=["c", "d"], dims=[8, 256], seeds=[0, 1], all_singles=True
+    )
     assert len(sweep) == 2 * 2 * 2 * (2 + 3)
     mean = sweep.groupby(["query", "method", "dim"])["recall"].mean()
     for q in ["c", "d"]:
@@ -56,12 +70,23 @@ def test_sweep_shape_and_recall_falls_with_dimension(rng):
 
 def test_smallest_matching_dim_hand_computed():
     rows = []
-    curves = {"best single": {16: 0.2, 32: 0.5, 64: 0.7, 128: 0.8},
-              "HOPS": {16: 0.5, 32: 0.85, 64: 0.79, 128: 0.9}}
+    curves = {
+        "best single": {16: 0.2, 32: 0.5, 64: 0.7, 128: 0.8},
+        "HOPS": {16: 0.5, 32: 0.85, 64: 0.79, 128: 0.9},
+    }
     for method, curve in curves.items():
         for dim, r in curve.items():
-            rows.append({"dataset": "toy", "query": "q", "dim": dim, "seed": 0, "method": method,
-                         "recall": r, "full_dim": 128})
+            rows.append(
+                {
+                    "dataset": "toy",
+                    "query": "q",
+                    "dim": dim,
+                    "seed": 0,
+                    "method": method,
+                    "recall": r,
+                    "full_dim": 128,
+                }
+            )
     out = smallest_matching_dim(pd.DataFrame(rows))
     # 32 matches (0.85 >= 0.8) but 64 dips below (0.79): the answer is 128, 0 % reduction
     assert out.loc[("toy", "q"), "smallest_dim"] == 128
@@ -73,8 +98,10 @@ def test_smallest_matching_dim_hand_computed():
 
 
 def test_smallest_matching_dim_never_and_errors():
-    rows = [{"dataset": "", "query": "q", "dim": 8, "seed": 0, "method": m, "recall": r, "full_dim": 8}
-            for m, r in (("best single", 0.9), ("HOPS", 0.5))]
+    rows = [
+        {"dataset": "", "query": "q", "dim": 8, "seed": 0, "method": m, "recall": r, "full_dim": 8}
+        for m, r in (("best single", 0.9), ("HOPS", 0.5))
+    ]
     assert np.isnan(smallest_matching_dim(pd.DataFrame(rows)).iloc[0]["smallest_dim"])
     with pytest.raises(ValueError, match="not a method"):
         smallest_matching_dim(pd.DataFrame(rows), method="pooling")
@@ -87,7 +114,10 @@ def test_sweep_validation(rng):
         projection_sweep([np.ones((3, 2))])
     with pytest.raises(ValueError, match="at least 2"):
         projection_sweep({"a": np.ones((3, 2))})
-    with pytest.raises(ValueError, match=r"descriptors\['b'\] has 4 places \(rows\); expected 3 like descriptors\['a'\]"):
+    with pytest.raises(
+        ValueError,
+        match=r"descriptors\['b'\] has 4 places \(rows\); expected 3 like descriptors\['a'\]",
+    ):
         projection_sweep({"a": rng.random((3, 2)), "b": rng.random((4, 2))})
     two = {"a": rng.random((5, 3)), "b": rng.random((5, 3))}
     only = projection_sweep(two, "a", dims=[2, 3], seeds=[0], methods="best single")
@@ -108,11 +138,17 @@ def test_fit_pca_matches_sklearn(rng, n, d):
     np.testing.assert_allclose(mean, x.mean(axis=0), rtol=1e-5)
     np.testing.assert_allclose(comps @ comps.T, np.eye(5), atol=1e-5)
     ref = PCA(n_components=5).fit(x).components_
-    np.testing.assert_allclose(np.abs(np.sum(comps * ref, axis=1)), 1, atol=1e-4)  # same axes up to sign
+    np.testing.assert_allclose(
+        np.abs(np.sum(comps * ref, axis=1)), 1, atol=1e-4
+    )  # same axes up to sign
     assert (comps[np.arange(5), np.abs(comps).argmax(axis=1)] > 0).all()
     z = pca_project(x, mean, comps)
-    np.testing.assert_allclose(z, PCA(n_components=5).fit_transform(x) * np.sign(np.sum(comps * ref, axis=1)),
-                               rtol=1e-3, atol=1e-4)
+    np.testing.assert_allclose(
+        z,
+        PCA(n_components=5).fit_transform(x) * np.sign(np.sum(comps * ref, axis=1)),
+        rtol=1e-3,
+        atol=1e-4,
+    )
     assert np.all(np.diff(z.var(axis=0)) <= 1e-6)  # decreasing variance
 
 
@@ -167,8 +203,10 @@ def test_refined_sweep_finds_the_crossing_between_coarse_dims(rng):
     # references' noise and matches the full-size best single set well below 256 dimensions
     m, d, k = 200, 256, 16
     places = rng.standard_normal((m, k)) @ np.linalg.qr(rng.standard_normal((d, k)))[0].T
-    desc = {c: (places + s * np.sqrt(k / d) * rng.standard_normal((m, d))).astype(np.float32)
-            for c, s in zip("abcd", (1.8, 1.8, 1.8, 0.6))}
+    desc = {
+        c: (places + s * np.sqrt(k / d) * rng.standard_normal((m, d))).astype(np.float32)
+        for c, s in zip("abcd", (1.8, 1.8, 1.8, 0.6))
+    }
     coarse_dims = [16, 64, 256]
     sweep = refined_sweep(desc, queries=["d"], dims=coarse_dims, seeds=[0, 1], per_octave=4)
     coarse = smallest_matching_dim(sweep[~sweep["refined"]]).iloc[0]
@@ -176,11 +214,13 @@ def test_refined_sweep_finds_the_crossing_between_coarse_dims(rng):
     assert coarse["smallest_dim"] in coarse_dims and coarse["smallest_dim"] > 16
     refined = sweep[sweep["refined"]]
     assert set(refined["method"]) == {"HOPS"} and not refined.empty
-    lo = max([o for o in coarse_dims if o < coarse["smallest_dim"]], default=coarse["smallest_dim"] / 2)
+    lo = max(
+        [o for o in coarse_dims if o < coarse["smallest_dim"]], default=coarse["smallest_dim"] / 2
+    )
     assert refined["dim"].between(lo, coarse["smallest_dim"]).all()
     # the fine answer is within the coarse bracket, and brackets it to a quarter octave
     assert lo < fine["smallest_dim"] <= coarse["smallest_dim"]
-    assert fine["dim_below"] < fine["smallest_dim"] <= fine["dim_below"] * 2 ** 0.25 + 1
+    assert fine["dim_below"] < fine["smallest_dim"] <= fine["dim_below"] * 2**0.25 + 1
     mean = sweep[sweep["method"] == "HOPS"].groupby("dim")["recall"].mean()
     assert mean[fine["dim_below"]] < fine["target_recall"] <= mean[fine["smallest_dim"]]
 
@@ -189,9 +229,13 @@ def test_pool_grid_cells_by_hand():
     # 2 channels x 2 x 4 cells, channel by channel, row by row
     x = np.arange(16, dtype=np.float32)[None] + 1
     out = pool_grid_cells(x, (2, 4), (1, 2))
-    manual = np.array([(1 + 2 + 5 + 6) / 4, (3 + 4 + 7 + 8) / 4, (9 + 10 + 13 + 14) / 4, (11 + 12 + 15 + 16) / 4])
+    manual = np.array(
+        [(1 + 2 + 5 + 6) / 4, (3 + 4 + 7 + 8) / 4, (9 + 10 + 13 + 14) / 4, (11 + 12 + 15 + 16) / 4]
+    )
     np.testing.assert_allclose(out[0], manual / np.linalg.norm(manual), rtol=1e-6)
-    np.testing.assert_allclose(pool_grid_cells(x, (2, 4), (2, 4))[0], x[0] / np.linalg.norm(x), rtol=1e-6)
+    np.testing.assert_allclose(
+        pool_grid_cells(x, (2, 4), (2, 4))[0], x[0] / np.linalg.norm(x), rtol=1e-6
+    )
     with pytest.raises(ValueError, match="must divide"):
         pool_grid_cells(x, (2, 4), (1, 3))
     with pytest.raises(ValueError, match="not a multiple"):
@@ -220,7 +264,9 @@ def test_reference_margins_hand_computed():
     fused = [sims[i, i] - np.delete(sims[i], i).max() for i in range(4)]
     assert out["median margin: best single"] == pytest.approx(np.median(single), abs=1e-6)
     assert out["median margin: HOPS"] == pytest.approx(np.median(fused), abs=1e-6)
-    assert np.array(fused) - np.array(single) == pytest.approx([0.0703, -0.1056, -0.0299, -0.4472], abs=1e-3)
+    assert np.array(fused) - np.array(single) == pytest.approx(
+        [0.0703, -0.1056, -0.0299, -0.4472], abs=1e-3
+    )
     assert out["HOPS margin larger (%)"] == 25.0  # only query 0's margin grows
 
 

@@ -34,7 +34,9 @@ def _base_model_draws(m, k, n, seed, sigma_place, sigma_shift, sigma_noise, quer
 @pytest.mark.parametrize("query_shift", [True, False])
 def test_neutral_factors_draw_the_base_model_and_scaling_calls_it(query_shift):
     expected = _base_model_draws(40, 3, 16, 7, **SIG, query_shift=query_shift)
-    ours = R.sample_regime_model(40, 3, 16, seed=7, query_shift=query_shift, rho=0.0, duplicate=0.0, **SIG)
+    ours = R.sample_regime_model(
+        40, 3, 16, seed=7, query_shift=query_shift, rho=0.0, duplicate=0.0, **SIG
+    )
     base = sample_descriptor_model(40, 3, 16, seed=7, query_shift=query_shift, **SIG)
     for a, b, c in zip(ours, base, expected):
         assert a.dtype == np.float32 and np.array_equal(a, c) and np.array_equal(b, c)
@@ -53,8 +55,18 @@ def test_each_factor_keeps_the_base_draws_before_its_own():
 
 
 def test_shapes():
-    refs, queries = R.sample_regime_model(30, 5, 12, duplicate=0.5, n_duplicates=3, difficulty=0.5, rho=0.3,
-                                          d_eff=4, noise_spread=0.5, query_rho=0.2)
+    refs, queries = R.sample_regime_model(
+        30,
+        5,
+        12,
+        duplicate=0.5,
+        n_duplicates=3,
+        difficulty=0.5,
+        rho=0.3,
+        d_eff=4,
+        noise_spread=0.5,
+        query_rho=0.2,
+    )
     assert refs.shape == (5, 30, 12) and queries.shape == (30, 12)
     assert refs.dtype == queries.dtype == np.float32
 
@@ -70,8 +82,8 @@ def test_rho_sets_the_noise_correlation_between_references():
     refs, _ = _noise(rho=0.0)
     assert abs(_corr(refs[0], refs[1])) < 0.03
     refs, queries = _noise(rho=0.6)
-    for k, l in [(0, 1), (1, 3), (2, 3)]:
-        assert _corr(refs[k], refs[l]) == pytest.approx(0.6, abs=0.03)
+    for k, j in [(0, 1), (1, 3), (2, 3)]:
+        assert _corr(refs[k], refs[j]) == pytest.approx(0.6, abs=0.03)
     assert abs(_corr(refs[0], queries)) < 0.03  # the query stays independent
     assert refs.var() == pytest.approx(1 / 64, rel=0.05)  # same noise energy
 
@@ -80,8 +92,9 @@ def test_rho_one_makes_references_identical_up_to_the_shift():
     refs, queries = R.sample_regime_model(200, 3, 32, rho=1.0, seed=1, **SIG)
     diff = refs[1] - refs[0]
     assert np.allclose(diff, diff[0], atol=1e-5)  # the same vector for every place: s_1 - s_0
-    refs0, queries0 = R.sample_regime_model(200, 3, 32, rho=1.0, seed=1, sigma_place=1.0, sigma_shift=0.0,
-                                            sigma_noise=2.0)
+    refs0, queries0 = R.sample_regime_model(
+        200, 3, 32, rho=1.0, seed=1, sigma_place=1.0, sigma_shift=0.0, sigma_noise=2.0
+    )
     assert np.allclose(refs0[0], refs0[2], atol=1e-6)
     truth = np.arange(200)
     single = hl.recall_at_n(hl.SingleReference(refs0[0]).rank(queries0), truth, n=(1,))[1]
@@ -107,36 +120,47 @@ def test_query_rho_couples_the_query_to_set_zero_only():
 def test_noise_spread_orders_the_sets_and_keeps_the_energy():
     w = R.noise_scales(4, 0.5)
     assert np.all(np.diff(w) > 0) and np.mean(w**2) == pytest.approx(1.0)
-    assert np.array_equal(R.noise_scales(4, 0.0), np.ones(4)) and np.array_equal(R.noise_scales(1, 2.0), [1.0])
+    assert np.array_equal(R.noise_scales(4, 0.0), np.ones(4)) and np.array_equal(
+        R.noise_scales(1, 2.0), [1.0]
+    )
     refs, _ = _noise(noise_spread=0.5)
     assert np.sqrt(refs.var(axis=(1, 2)) * 64) == pytest.approx(w, rel=0.05)
 
 
 def test_d_eff_confines_the_place_signal_with_the_same_energy():
-    refs, queries = R.sample_regime_model(300, 2, 64, d_eff=8, sigma_noise=0.0, sigma_shift=0.0, seed=2)
+    refs, queries = R.sample_regime_model(
+        300, 2, 64, d_eff=8, sigma_noise=0.0, sigma_shift=0.0, seed=2
+    )
     assert np.all(queries[:, 8:] == 0)
     assert np.mean(np.sum(queries**2, axis=1)) == pytest.approx(1.0, rel=0.1)
     assert diagnostics.participation_ratio(queries) <= 8
 
 
 def test_difficulty_scales_each_place_in_every_condition():
-    refs, queries = R.sample_regime_model(500, 3, 64, difficulty=0.8, sigma_noise=0.0, sigma_shift=0.0, seed=4)
+    refs, queries = R.sample_regime_model(
+        500, 3, 64, difficulty=0.8, sigma_noise=0.0, sigma_shift=0.0, seed=4
+    )
     norms = np.linalg.norm(refs, axis=2)  # (K, M): the same scale a_i in every condition
-    assert np.allclose(norms[0], norms[1]) and np.allclose(norms[0], np.linalg.norm(queries, axis=1))
+    assert np.allclose(norms[0], norms[1]) and np.allclose(
+        norms[0], np.linalg.norm(queries, axis=1)
+    )
     assert np.std(np.log(norms[0])) > 0.6
     assert np.mean(norms[0] ** 2) == pytest.approx(1.0, rel=0.25)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(rho=1.5), "rho must be a number in \\[0, 1\\]"),
-    (dict(query_rho=-0.1), "query_rho"),
-    (dict(duplicate=0.5, n_duplicates=1), "n_duplicates must be >= 2"),
-    (dict(duplicate=0.5, n_duplicates=9), "n_duplicates must be <= 3"),
-    (dict(d_eff=100), "d_eff must be <= 16"),
-    (dict(noise_spread=-1), "noise_spread must be a finite number >= 0"),
-    (dict(difficulty=np.nan), "difficulty"),
-    (dict(sigma_noise=-2), "sigma_noise"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(rho=1.5), "rho must be a number in \\[0, 1\\]"),
+        (dict(query_rho=-0.1), "query_rho"),
+        (dict(duplicate=0.5, n_duplicates=1), "n_duplicates must be >= 2"),
+        (dict(duplicate=0.5, n_duplicates=9), "n_duplicates must be <= 3"),
+        (dict(d_eff=100), "d_eff must be <= 16"),
+        (dict(noise_spread=-1), "noise_spread must be a finite number >= 0"),
+        (dict(difficulty=np.nan), "difficulty"),
+        (dict(sigma_noise=-2), "sigma_noise"),
+    ],
+)
 def test_model_errors(kwargs, match):
     with pytest.raises(ValueError, match=match):
         R.sample_regime_model(10, 3, 16, **kwargs)
@@ -148,7 +172,9 @@ def test_evaluate_references_agrees_with_the_maps():
     assert list(out) == list(R.QUANTITIES)
     truth = np.arange(120)
     for key, cls in [("hops", hl.HOPS), ("pooling", hl.Pooling)]:
-        assert out[key] == pytest.approx(100 * hl.recall_at_n(cls(refs).rank(queries), truth, n=(1,))[1])
+        assert out[key] == pytest.approx(
+            100 * hl.recall_at_n(cls(refs).rank(queries), truth, n=(1,))[1]
+        )
     dmat = hl.DistanceMatrixAggregation(refs, "mean").rank(queries)
     assert out["dmat mean"] == pytest.approx(100 * hl.recall_at_n(dmat, truth, n=(1,))[1])
     best = max(hl.recall_at_n(hl.SingleReference(r).rank(queries), truth, n=(1,))[1] for r in refs)
@@ -196,13 +222,16 @@ def test_sweep_factor_shape_and_what_rho_does():
     assert np.allclose(again["mean"].to_numpy(), df[df.value == 0.95]["mean"].to_numpy())
 
 
-@pytest.mark.parametrize("args, match", [
-    (("nope", [0.1]), "unknown factor"),
-    (("rho", []), "values is empty"),
-    (("rho", [0.1], dict(base=dict(R.BASE_MODEL, rho=0.2))), "base must not set 'rho'"),
-    (("rho", [0.1], dict(seeds=())), "seeds is empty"),
-    (("rho", [2.0]), "rho must be"),
-])
+@pytest.mark.parametrize(
+    "args, match",
+    [
+        (("nope", [0.1]), "unknown factor"),
+        (("rho", []), "values is empty"),
+        (("rho", [0.1], dict(base=dict(R.BASE_MODEL, rho=0.2))), "base must not set 'rho'"),
+        (("rho", [0.1], dict(seeds=())), "seeds is empty"),
+        (("rho", [2.0]), "rho must be"),
+    ],
+)
 def test_sweep_errors(args, match):
     factor, values, *kw = args
     with pytest.raises(ValueError, match=match):
@@ -212,7 +241,9 @@ def test_sweep_errors(args, match):
 # -- transforms -----------------------------------------------------------------------
 def test_center_and_whiten():
     rng = np.random.default_rng(8)
-    descs = {c: (rng.standard_normal((60, 10)) * np.arange(1, 11) + 3).astype(np.float32) for c in "abc"}
+    descs = {
+        c: (rng.standard_normal((60, 10)) * np.arange(1, 11) + 3).astype(np.float32) for c in "abc"
+    }
     centred = R.center_conditions(descs)
     assert all(np.allclose(x.mean(axis=0), 0, atol=1e-5) for x in centred.values())
     fit_on = (rng.standard_normal((5000, 10)) * np.arange(1, 11) + 3).astype(np.float32)
@@ -220,7 +251,9 @@ def test_center_and_whiten():
     assert mean.shape == (10,) and proj.shape == (10, 4)
     white = R.whiten({"x": fit_on}, mean, proj)["x"]
     assert np.allclose(np.cov(white.T), np.eye(4), atol=0.02)
-    assert np.allclose(np.abs(proj[[9, 8, 7, 6], [0, 1, 2, 3]]), 1 / np.arange(10, 6, -1), atol=0.01)  # largest axes
+    assert np.allclose(
+        np.abs(proj[[9, 8, 7, 6], [0, 1, 2, 3]]), 1 / np.arange(10, 6, -1), atol=0.01
+    )  # largest axes
     wide = rng.standard_normal((5, 10)).astype(np.float32)  # fewer rows than dimensions: SVD path
     assert R.fit_whitening(wide, 4)[1].shape == (10, 4)
     with pytest.raises(ValueError, match="dim must be <= 4"):
@@ -238,7 +271,11 @@ def test_evaluate_without_removes_conditions_as_queries_and_references():
     descs = {"a": refs[0], "b": refs[1], "c": refs[2], "d": refs[3], "q": queries}
     frame = R.evaluate_without(descs, 0, {"all": [], "no b": ["b"], "no a, b": ["a", "b"]})
     assert list(frame.index.get_level_values("variant").unique()) == ["all", "no b", "no a, b"]
-    assert "b" not in frame.loc["no b"].index and list(frame.loc["no a, b"].index) == ["c", "d", "q"]
+    assert "b" not in frame.loc["no b"].index and list(frame.loc["no a, b"].index) == [
+        "c",
+        "d",
+        "q",
+    ]
     alone = R.evaluate_conditions({c: x for c, x in descs.items() if c != "b"})
     assert np.allclose(frame.loc["no b"].to_numpy(), alone.to_numpy())
     assert frame.loc[("all", "q"), "duplicate level"] > frame.loc[("no b", "q"), "duplicate level"]

@@ -6,7 +6,14 @@ import pytest
 import hopslite as hl
 from hopslite import maps
 from hopslite.__main__ import main
-from hopslite.maps import METHOD_LABELS, METHODS, Pooling, ReferenceMap, register_method, unregister_method
+from hopslite.maps import (
+    METHOD_LABELS,
+    METHODS,
+    Pooling,
+    ReferenceMap,
+    register_method,
+    unregister_method,
+)
 
 
 class WorstCopy(Pooling):
@@ -98,22 +105,38 @@ def test_the_decorator_registers_the_class_and_returns_it():
 
 def test_the_built_in_methods_keep_their_order_labels_and_options():
     assert list(METHOD_LABELS.items()) == [
-        ("single", "single"), ("dmat mean", "dMat mean"), ("dmat min", "dMat min"), ("dmat max", "dMat max"),
-        ("dmat median", "dMat median"), ("pooling", "Pooling"), ("hops", "HOPS")]
-    assert [METHODS[f"dmat {r}"].options for r in maps.REDUCTIONS] == [{"reduce": r} for r in maps.REDUCTIONS]
+        ("single", "single"),
+        ("dmat mean", "dMat mean"),
+        ("dmat min", "dMat min"),
+        ("dmat max", "dMat max"),
+        ("dmat median", "dMat median"),
+        ("pooling", "Pooling"),
+        ("hops", "HOPS"),
+    ]
+    assert [METHODS[f"dmat {r}"].options for r in maps.REDUCTIONS] == [
+        {"reduce": r} for r in maps.REDUCTIONS
+    ]
     assert not METHODS["single"].multi_reference and METHODS["hops"].multi_reference
     assert METHODS["hops"].score_arguments == ("reference_norms", "signature_norms")
 
 
-@pytest.mark.parametrize("args, kwargs, error, message", [
-    (("hops", "Another HOPS", WorstCopy), {}, ValueError, "'hops' is taken"),
-    (("another", "HOPS", WorstCopy), {}, ValueError, "'HOPS' is taken"),
-    (("dmat", "Another", WorstCopy), {}, ValueError, "'dmat' is taken"),
-    (("Worst Copy", "Worst copy", WorstCopy), {}, ValueError, "key must be lower case"),
-    (("worst copy", "Worst copy", int), {}, TypeError, "ReferenceMap subclass"),
-    (("worst copy", "", WorstCopy), {}, TypeError, "label must be a non-empty string"),
-    (("worst copy", "Worst copy", WorstCopy), {"color": 3}, TypeError, "color must be a non-empty string"),
-])
+@pytest.mark.parametrize(
+    "args, kwargs, error, message",
+    [
+        (("hops", "Another HOPS", WorstCopy), {}, ValueError, "'hops' is taken"),
+        (("another", "HOPS", WorstCopy), {}, ValueError, "'HOPS' is taken"),
+        (("dmat", "Another", WorstCopy), {}, ValueError, "'dmat' is taken"),
+        (("Worst Copy", "Worst copy", WorstCopy), {}, ValueError, "key must be lower case"),
+        (("worst copy", "Worst copy", int), {}, TypeError, "ReferenceMap subclass"),
+        (("worst copy", "", WorstCopy), {}, TypeError, "label must be a non-empty string"),
+        (
+            ("worst copy", "Worst copy", WorstCopy),
+            {"color": 3},
+            TypeError,
+            "color must be a non-empty string",
+        ),
+    ],
+)
 def test_registration_rejects_clashes_and_bad_entries(args, kwargs, error, message):
     kwargs = {"color": "#000000", **kwargs}
     with pytest.raises(error, match=message):
@@ -130,7 +153,9 @@ def test_registration_rejects_a_score_function_asking_for_unknown_arguments():
     with pytest.raises(TypeError, match=r"asks for \['weights'\]"):
         register_method("odd", "Odd", Odd, color="#000000")
     assert "odd" not in METHODS
-    register_method("odd", "Odd", Odd, color="#000000", options={"weights": 1.0})  # an option it may take
+    register_method(
+        "odd", "Odd", Odd, color="#000000", options={"weights": 1.0}
+    )  # an option it may take
     try:
         assert METHODS["odd"].options == {"weights": 1.0}
     finally:

@@ -2,7 +2,12 @@ import numpy as np
 import pytest
 
 import hopslite as hl
-from hopslite.experiments.retrieval import offset_profile, pick_examples, recall_curve, recall_vs_tolerance
+from hopslite.experiments.retrieval import (
+    offset_profile,
+    pick_examples,
+    recall_curve,
+    recall_vs_tolerance,
+)
 
 RANKED = np.array([[0, 5, 9], [3, 1, 2], [7, 8, 2], [4, 4, 4]])
 TRUE = np.array([0, 2, 2, 9])
@@ -11,7 +16,9 @@ TRUE = np.array([0, 2, 2, 9])
 def test_recall_curve_hand_computed():
     np.testing.assert_allclose(recall_curve(RANKED, TRUE, [1, 2, 3]), [0.25, 0.25, 0.75])
     np.testing.assert_allclose(recall_curve(RANKED, TRUE, 3), [0.75])
-    np.testing.assert_allclose(recall_curve(RANKED, TRUE, np.array([3, 1]), tolerance=1), [0.75, 0.5])
+    np.testing.assert_allclose(
+        recall_curve(RANKED, TRUE, np.array([3, 1]), tolerance=1), [0.75, 0.5]
+    )
 
 
 def test_recall_curve_matches_recall_at_n(rng):
@@ -23,7 +30,9 @@ def test_recall_curve_matches_recall_at_n(rng):
 
 def test_recall_vs_tolerance_hand_computed():
     # top-1 errors: 0, +1, +5, -5
-    np.testing.assert_allclose(recall_vs_tolerance(RANKED, TRUE, [0, 1, 4, 5]), [0.25, 0.5, 0.5, 1.0])
+    np.testing.assert_allclose(
+        recall_vs_tolerance(RANKED, TRUE, [0, 1, 4, 5]), [0.25, 0.5, 0.5, 1.0]
+    )
     np.testing.assert_allclose(recall_vs_tolerance(RANKED, TRUE, [0, 1], n=3), [0.75, 0.75])
 
 
@@ -59,7 +68,9 @@ def test_offset_profile_hand_computed():
 
 def test_offset_profile_peaks_on_the_diagonal(rng):
     places = rng.standard_normal((80, 64))
-    smooth = (places + np.roll(places, 1, axis=0) + np.roll(places, -1, axis=0)) / 3  # neighbours overlap
+    smooth = (
+        places + np.roll(places, 1, axis=0) + np.roll(places, -1, axis=0)
+    ) / 3  # neighbours overlap
     queries = smooth + 0.3 * rng.standard_normal(smooth.shape)
     profile = offset_profile(hl.cosine_similarity(queries, smooth), range(-4, 5))
     assert np.argmax(profile) == 4  # offset 0
@@ -102,7 +113,9 @@ def test_pick_examples_is_seeded_and_consistent(rng):
 
 
 def test_pick_examples_errors():
-    with pytest.raises(ValueError, match="asked for 3 correct queries but only 2 of 4 are correct"):
+    with pytest.raises(
+        ValueError, match="asked for 3 correct queries but only 2 of 4 are correct"
+    ):
         pick_examples(RANKED, TRUE, 1, 3, 0, seed=0)
     with pytest.raises(ValueError, match="both 0"):
         pick_examples(RANKED, TRUE, 1, 0, 0, seed=0)
@@ -142,10 +155,13 @@ def test_world_matrix_findings_reads_night_seasons_and_the_weakest_forest_condit
     urban.loc["dusk", ["sunny", "rain"]] = 25.0
     for c in names:
         urban.loc[c, c] = np.nan
-    railway = _matrix([[np.nan, 50, 20], [48, np.nan, 14], [22, 30, np.nan]],
-                      ["summer", "fall", "winter"])
-    forest = _matrix([[np.nan, 40, 60, 5], [20, np.nan, 25, 6], [55, 30, np.nan, 7],
-                      [4, 7, 8, np.nan]], ["dry", "jan", "wet", "night"])
+    railway = _matrix(
+        [[np.nan, 50, 20], [48, np.nan, 14], [22, 30, np.nan]], ["summer", "fall", "winter"]
+    )
+    forest = _matrix(
+        [[np.nan, 40, 60, 5], [20, np.nan, 25, 6], [55, 30, np.nan, 7], [4, 7, 8, np.nan]],
+        ["dry", "jan", "wet", "night"],
+    )
     f = world_matrix_findings(urban, railway, forest)
     assert f["night_hardest"]
     assert sorted(set(f["night_urban"])) == [10.0, 12.0]
@@ -166,14 +182,24 @@ def test_paper_agreement_positions_the_book_between_or_beside_the_networks():
 
     from hopslite.experiments.retrieval import paper_agreement
 
-    cells = [("sunny", "overcast2"), ("sunny", "dusk"), ("sunny", "night"), ("spring", "summer"),
-             ("summer", "fall"), ("summer", "winter"), ("winter", "summer"), ("dry", "dusk"),
-             ("dry", "jan")]
+    cells = [
+        ("sunny", "overcast2"),
+        ("sunny", "dusk"),
+        ("sunny", "night"),
+        ("spring", "summer"),
+        ("summer", "fall"),
+        ("summer", "winter"),
+        ("winter", "summer"),
+        ("dry", "dusk"),
+        ("dry", "jan"),
+    ]
     net = [70, 20, 10, 30, 60, 15, 10, 40, 20]
     sal = [90, 70, 70, 80, 80, 70, 70, 99, 90]
     book = [80, 10, 60, 40, 50, 20, 30, 50, 30]
-    t = pd.DataFrame({"paper NetVLAD": net, "paper SALAD": sal, "this book": book},
-                     index=pd.MultiIndex.from_tuples(cells))
+    t = pd.DataFrame(
+        {"paper NetVLAD": net, "paper SALAD": sal, "this book": book},
+        index=pd.MultiIndex.from_tuples(cells),
+    )
     a = paper_agreement(t)
     assert a["night_closer_to"] == "SALAD"
     assert (a["day_between"], a["day_cells"]) == (1, 2)

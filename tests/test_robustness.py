@@ -48,6 +48,7 @@ def _cos64(q, r):
 
 # -- magnitudes ---------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("scale", [1e20, 1e30, 2.0**126, 1e-20, 1e-30])
 def test_cosine_of_extreme_magnitudes_is_exact(scale):
     q, a, _ = _data()
@@ -68,10 +69,14 @@ def test_float64_inputs_beyond_float32_are_rescaled_before_conversion():
     big, tiny = q.astype(np.float64) * 1e300, a.astype(np.float64) * 1e-300
     np.testing.assert_allclose(hl.cosine_similarity(big, tiny), _cos64(q, a), atol=1e-6)
     assert np.array_equal(hl.SingleReference(tiny).rank(big, 3), hl.SingleReference(a).rank(q, 3))
-    with pytest.raises(ValueError, match=r"reference_sets\[0\] has 9 rows that underflow to zero in float32"):
+    with pytest.raises(
+        ValueError, match=r"reference_sets\[0\] has 9 rows that underflow to zero in float32"
+    ):
         hl.HOPS([tiny])
     # without the cosine's scale invariance the overflow is an error naming the argument
-    with pytest.raises(ValueError, match=r"descriptors holds values up to .*e\+300, beyond the range of float32"):
+    with pytest.raises(
+        ValueError, match=r"descriptors holds values up to .*e\+300, beyond the range of float32"
+    ):
         hl.project(big, hl.gaussian_projection(12, 4))
 
 
@@ -80,7 +85,9 @@ def test_maps_rank_extreme_magnitudes_like_ordinary_ones():
     for s in (np.float32(1e20), np.float32(1e-25)):
         assert np.array_equal(hl.HOPS([a * s, b * s]).rank(q * s, 3), hl.HOPS([a, b]).rank(q, 3))
         assert np.array_equal(hl.Pooling([a * s, b * s]).rank(q, 3), hl.Pooling([a, b]).rank(q, 3))
-        assert np.array_equal(hl.SingleReference(a * s).rank(q * s, 2), hl.SingleReference(a).rank(q, 2))
+        assert np.array_equal(
+            hl.SingleReference(a * s).rank(q * s, 2), hl.SingleReference(a).rank(q, 2)
+        )
         for reduce in ("mean", "median"):
             got = hl.DistanceMatrixAggregation([a * s, b * s], reduce).rank(q * s, 2)
             assert np.array_equal(got, hl.DistanceMatrixAggregation([a, b], reduce).rank(q, 2))
@@ -110,6 +117,7 @@ def test_projection_of_huge_rows_is_exact_or_an_error():
 
 # -- dtype, indices, messages --------------------------------------------------------
 
+
 @pytest.mark.parametrize("dtype", [np.float16, np.complex64, np.int64, "abc", object])
 def test_dtype_must_be_float32_or_float64(dtype):
     q, a, _ = _data()
@@ -120,11 +128,10 @@ def test_dtype_must_be_float32_or_float64(dtype):
         hl.l2_normalize(q, dtype=dtype)
 
 
-@pytest.mark.parametrize("bad", [
-    [[-1]],
-    [[np.iinfo(np.int64).min]],
-    np.array([[np.iinfo(np.uint64).max]], dtype=np.uint64),
-])
+@pytest.mark.parametrize(
+    "bad",
+    [[[-1]], [[np.iinfo(np.int64).min]], np.array([[np.iinfo(np.uint64).max]], dtype=np.uint64)],
+)
 def test_negative_or_wrapping_indices_are_refused(bad):
     with pytest.raises(ValueError, match="ranked_places holds"):
         hl.recall_at_n(bad, [0], n=1, tolerance=1)
@@ -146,10 +153,13 @@ def test_recall_arguments_are_named():
         hl.recall_at_n([[0], [1]], [[0], [1, 2]], n=1)
 
 
-@pytest.mark.parametrize("fn", [
-    lambda s: hl.gaussian_projection(4, 2, seed=s),
-    lambda s: hl.random_hypervectors(2, 4, seed=s),
-])
+@pytest.mark.parametrize(
+    "fn",
+    [
+        lambda s: hl.gaussian_projection(4, 2, seed=s),
+        lambda s: hl.random_hypervectors(2, 4, seed=s),
+    ],
+)
 def test_bad_seeds_are_named(fn):
     with pytest.raises(ValueError, match="seed must be a non-negative integer; got -1"):
         fn(-1)
@@ -191,6 +201,7 @@ def test_every_map_copies_its_references():
 
 # -- command line ---------------------------------------------------------------------
 
+
 def test_cli_refuses_negative_decimals_and_npz(tmp_path, capsys):
     rng = np.random.default_rng(0)
     for c in "ab":
@@ -212,13 +223,16 @@ def test_table_decimals_are_checked():
     table = hl.multi_reference_table(sets, 0)
     with pytest.raises(ValueError, match="decimals must be an integer from 0 to 15; got -1"):
         hl.report.to_markdown(table, -1)
-    with pytest.raises(ValueError, match="decimals must be an integer from 0 to 15; got 1000000000000"):
+    with pytest.raises(
+        ValueError, match="decimals must be an integer from 0 to 15; got 1000000000000"
+    ):
         hl.report.to_markdown(table, 10**12)
     with pytest.raises(ValueError, match="decimals"):
         hl.report.to_latex(table, 1.5)
 
 
 # -- caches ---------------------------------------------------------------------------
+
 
 class _Counting:
     name = "counting"
@@ -236,7 +250,9 @@ def _images():
     return np.random.default_rng(0).integers(0, 256, (3, 4, 4, 3), dtype=np.uint8)
 
 
-@pytest.mark.parametrize("corrupt", ["empty", "folder", "int8", "nan", "shape", "truncated", "pickle"])
+@pytest.mark.parametrize(
+    "corrupt", ["empty", "folder", "int8", "nan", "shape", "truncated", "pickle"]
+)
 def test_bad_cache_entries_are_misses_and_replaced(tmp_path, corrupt):
     ex = _Counting()
     good = describe(_images(), ex, cache=tmp_path)
@@ -295,8 +311,12 @@ _WRITER = textwrap.dedent("""
 def test_killed_writer_leaves_no_entry_and_its_temporary_is_removed(tmp_path, kind):
     target = tmp_path / ("entry.npy" if kind == "file" else "world")
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen([sys.executable, "-c", _WRITER, str(target), kind],
-                            stdout=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _WRITER, str(target), kind],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     try:
         assert proc.stdout.readline().strip() == "writing"
         temps = [p for p in tmp_path.iterdir()]
@@ -333,6 +353,7 @@ def test_old_temporaries_of_other_writers_are_removed(tmp_path):
 
 # -- loaders --------------------------------------------------------------------------
 
+
 def _png(path: Path, seed=0):
     import cv2
 
@@ -348,8 +369,11 @@ def _sequence(root: Path, conditions=("a", "b"), n=3, name="toy") -> Path:
         (folder / c).mkdir(parents=True, exist_ok=True)
         for i in range(n):
             _png(folder / c / f"{i}.png", i)
-    (folder / "dataset.json").write_text(json.dumps(
-        {"name": name, "kind": "sequence", "conditions": list(conditions), "tolerance": 0}))
+    (folder / "dataset.json").write_text(
+        json.dumps(
+            {"name": name, "kind": "sequence", "conditions": list(conditions), "tolerance": 0}
+        )
+    )
     return folder
 
 
@@ -392,8 +416,9 @@ def test_links_out_of_the_dataset_are_refused_unless_allowed(tmp_path, _no_user_
     os.symlink(outside / "b", folder / "b")
     import json
 
-    (folder / "dataset.json").write_text(json.dumps(
-        {"name": "toy", "kind": "sequence", "conditions": ["a", "b"], "tolerance": 0}))
+    (folder / "dataset.json").write_text(
+        json.dumps({"name": "toy", "kind": "sequence", "conditions": ["a", "b"], "tolerance": 0})
+    )
     with pytest.raises(ValueError, match=r"b resolves to .*outside the dataset folder"):
         hl.load_dataset(folder)
     ds = hl.load_dataset(folder, allow_external_links=True)  # the documented opt-in
@@ -429,11 +454,17 @@ def test_landmark_label_folder_link_out_of_the_dataset_is_refused(tmp_path, _no_
     (tmp_path / "out").mkdir()
     _png(tmp_path / "out" / "y.png")
     os.symlink(tmp_path / "out", folder / "references" / "2")
-    (folder / "dataset.json").write_text(json.dumps(
-        {"name": "lm", "kind": "landmarks", "conditions": ["references"], "tolerance": 0}))
+    (folder / "dataset.json").write_text(
+        json.dumps(
+            {"name": "lm", "kind": "landmarks", "conditions": ["references"], "tolerance": 0}
+        )
+    )
     with pytest.raises(ValueError, match="outside the dataset folder"):
         hl.load_dataset(folder)
-    assert hl.load_dataset(folder, allow_external_links=True).labels("references").tolist() == [1, 2]
+    assert hl.load_dataset(folder, allow_external_links=True).labels("references").tolist() == [
+        1,
+        2,
+    ]
 
 
 def _huge_png_header(width: int, height: int) -> bytes:
@@ -441,17 +472,34 @@ def _huge_png_header(width: int, height: int) -> bytes:
     import zlib
 
     ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
-    chunk = lambda tag, data: (struct.pack(">I", len(data)) + tag + data  # noqa: E731
-                               + struct.pack(">I", zlib.crc32(tag + data)))
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(b"\0" * 64)) + chunk(b"IEND", b"")
+
+    def chunk(tag, data):
+        return (
+            struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+        )
+
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", ihdr)
+        + chunk(b"IDAT", zlib.compress(b"\0" * 64))
+        + chunk(b"IEND", b"")
+    )
 
 
 def _huge_jpeg_header(width: int, height: int) -> bytes:
     import struct
 
     sof = struct.pack(">BHHB", 8, height, width, 3) + b"\x01\x11\x00\x02\x11\x00\x03\x11\x00"
-    return b"\xff\xd8" + b"\xff\xe0" + struct.pack(">H", 16) + b"JFIF\0\1\1\0\0\1\0\1\0\0" \
-        + b"\xff\xc0" + struct.pack(">H", len(sof) + 2) + sof + b"\xff\xd9"
+    return (
+        b"\xff\xd8"
+        + b"\xff\xe0"
+        + struct.pack(">H", 16)
+        + b"JFIF\0\1\1\0\0\1\0\1\0\0"
+        + b"\xff\xc0"
+        + struct.pack(">H", len(sof) + 2)
+        + sof
+        + b"\xff\xd9"
+    )
 
 
 @pytest.mark.parametrize("make", [_huge_png_header, _huge_jpeg_header])
@@ -459,7 +507,9 @@ def test_image_headers_are_checked_before_decoding(tmp_path, make, _no_user_root
     folder = _sequence(tmp_path / "d")
     (folder / "a" / "1.png").write_bytes(make(50000, 50000))
     ds = hl.load_dataset(folder)
-    with pytest.raises(ValueError, match=r"1.png: its (PNG|JPEG) header claims 50000 x 50000 pixels"):
+    with pytest.raises(
+        ValueError, match=r"1.png: its (PNG|JPEG) header claims 50000 x 50000 pixels"
+    ):
         ds.images("a")
     (folder / "a" / "1.png").write_bytes(b"GIF89a" + b"\0" * 100)
     with pytest.raises(ValueError, match=r"1.png: not a PNG or JPEG"):
@@ -485,7 +535,10 @@ def test_extractor_names_cannot_leave_the_cache_folder(tmp_path):
 
 # -- arguments checked where they are given ---------------------------------------------
 
-@pytest.mark.parametrize("bad, exc", [(0, ValueError), (-1, ValueError), (1.5, TypeError), ("x", TypeError)])
+
+@pytest.mark.parametrize(
+    "bad, exc", [(0, ValueError), (-1, ValueError), (1.5, TypeError), ("x", TypeError)]
+)
 def test_pooling_block_bytes_are_checked_at_construction(bad, exc):
     _, a, b = _data()
     with pytest.raises(exc, match="block_bytes"):
@@ -509,10 +562,7 @@ def test_bind_and_permute_refuse_what_they_cannot_compute():
 
 
 def test_identification_seeds_and_signature_overflow_are_checked():
-    from hopslite.experiments.identification import (
-        dataset_signature,
-        identification_accuracy,
-    )
+    from hopslite.experiments.identification import dataset_signature, identification_accuracy
 
     rng = np.random.default_rng(0)
     datasets = {n: {c: rng.standard_normal((6, 4)).astype(np.float32) for c in "xy"} for n in "ab"}
@@ -521,7 +571,9 @@ def test_identification_seeds_and_signature_overflow_are_checked():
     with pytest.raises(ValueError, match=r"seeds\[1\]"):
         identification_accuracy(datasets, seeds=[0, -2])
     huge = np.full((3, 2), 3e38, np.float32)
-    with pytest.raises(ValueError, match=r"descriptor_sets\[0\] overflows the float32 dataset signature"):
+    with pytest.raises(
+        ValueError, match=r"descriptor_sets\[0\] overflows the float32 dataset signature"
+    ):
         dataset_signature(huge)
     with pytest.raises(ValueError, match="overflows"):  # as bundle does
         hl.bundle([huge[:1], huge[:1]])
@@ -532,13 +584,17 @@ def test_cli_decimals_and_max_mb_are_bounded(tmp_path, capsys):
     for c in "ab":
         np.save(tmp_path / f"{c}.npy", rng.standard_normal((10, 4)).astype(np.float32))
     files = [str(tmp_path / "a.npy"), str(tmp_path / "b.npy")]
-    for argv, why in [(["table", "--npy", *files, "--decimals", str(10**12)], "from 0 to 15; got 1000000000000"),
-                      (["publish-cache", str(tmp_path / "p"), "--max-mb", "nan"], "finite number of megabytes"),
-                      (["publish-cache", str(tmp_path / "p"), "--max-mb", "-1"], "finite number of megabytes")]:
+    for argv, why in [
+        (["table", "--npy", *files, "--decimals", str(10**12)], "from 0 to 15; got 1000000000000"),
+        (["publish-cache", str(tmp_path / "p"), "--max-mb", "nan"], "finite number of megabytes"),
+        (["publish-cache", str(tmp_path / "p"), "--max-mb", "-1"], "finite number of megabytes"),
+    ]:
         with pytest.raises(SystemExit) as exc:
             cli_main(argv)
         err = capsys.readouterr().err
-        assert exc.value.code == 2 and why in err and err.count("\n") == 1 and "usage" not in err, err
+        assert (
+            exc.value.code == 2 and why in err and err.count("\n") == 1 and "usage" not in err
+        ), err
     assert cli_main(["table", "--npy", *files, "--decimals", "15"]) == 0
 
 
@@ -547,8 +603,10 @@ def test_publish_cache_into_a_file_or_unwritable_folder_is_one_line(tmp_path, ca
     (cache / "descriptors").mkdir(parents=True)
     np.save(cache / "descriptors" / "x-0.npy", np.ones((2, 3), np.float32))
     (tmp_path / "file").write_text("x")
-    for dest, why in [(tmp_path / "file", "is a file, not a folder"),
-                      (tmp_path / "file" / "below", "cannot publish into")]:
+    for dest, why in [
+        (tmp_path / "file", "is a file, not a folder"),
+        (tmp_path / "file" / "below", "cannot publish into"),
+    ]:
         assert cli_main(["publish-cache", str(dest), "--cache", str(cache)]) == 2
         err = capsys.readouterr().err
         assert err.startswith("python -m hopslite publish-cache: error: ") and why in err
@@ -574,13 +632,21 @@ def test_a_cache_folder_that_is_a_file_is_a_clear_error(tmp_path, monkeypatch):
 def test_landmark_labels_in_other_digits_are_not_merged_with_ascii_ones(tmp_path, _no_user_roots):
     import json
 
-    for name, names in (("a", ("3", "\u0663")), ("b", ("3", "\u00b2"))):  # Arabic-Indic three, superscript two
+    for name, names in (
+        ("a", ("3", "\u0663")),
+        ("b", ("3", "\u00b2")),
+    ):  # Arabic-Indic three, superscript two
         folder = tmp_path / name
         for label in names:
             (folder / "references" / label).mkdir(parents=True)
             _png(folder / "references" / label / "x.png")
-        (folder / "dataset.json").write_text(json.dumps(
-            {"name": name, "kind": "landmarks", "conditions": ["references"], "tolerance": 0}))
-        ds = hl.load_dataset(folder)  # "\u00b2" once failed in int(); int("\u0663") == 3 merged two
+        (folder / "dataset.json").write_text(
+            json.dumps(
+                {"name": name, "kind": "landmarks", "conditions": ["references"], "tolerance": 0}
+            )
+        )
+        ds = hl.load_dataset(
+            folder
+        )  # "\u00b2" once failed in int(); int("\u0663") == 3 merged two
         assert len(set(ds.labels("references").tolist())) == 2
         assert sorted(ds.label_names) == sorted(names)

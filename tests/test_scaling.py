@@ -7,8 +7,9 @@ from hopslite.experiments import scaling, theory
 
 
 def test_sample_descriptor_model_shapes_and_structure():
-    refs, queries = scaling.sample_descriptor_model(50, 3, 2000, sigma_place=1.0, sigma_shift=2.0,
-                                                    sigma_noise=0.5, seed=1)
+    refs, queries = scaling.sample_descriptor_model(
+        50, 3, 2000, sigma_place=1.0, sigma_shift=2.0, sigma_noise=0.5, seed=1
+    )
     assert refs.shape == (3, 50, 2000) and queries.shape == (50, 2000)
     assert refs.dtype == np.float32 and queries.dtype == np.float32
     # squared norms concentrate at sp^2 + ss^2 + se^2
@@ -19,8 +20,9 @@ def test_sample_descriptor_model_shapes_and_structure():
     same = scaling.sample_descriptor_model(50, 3, 2000, seed=1)
     again = scaling.sample_descriptor_model(50, 3, 2000, seed=1)
     np.testing.assert_array_equal(same[0], again[0])
-    no_shift = scaling.sample_descriptor_model(5, 1, 10, sigma_shift=3.0, query_shift=False,
-                                               sigma_noise=0.0, seed=0)
+    no_shift = scaling.sample_descriptor_model(
+        5, 1, 10, sigma_shift=3.0, query_shift=False, sigma_noise=0.0, seed=0
+    )
     diff = no_shift[0][0] - no_shift[1]  # without noise: the reference shift, for every place
     np.testing.assert_allclose(diff, np.broadcast_to(diff[0], diff.shape), atol=1e-6)
     assert np.abs(diff).max() > 0.1
@@ -34,8 +36,15 @@ def test_sample_descriptor_model_validates():
 
 
 def test_noiseless_model_is_perfect_and_recall_matches_theory():
-    perfect = scaling.simulated_recall_at_1(100, 2, 64, sigma_noise=0.0, sigma_shift=1.0,
-                                            query_shift=False, methods=list(scaling.METHODS))
+    perfect = scaling.simulated_recall_at_1(
+        100,
+        2,
+        64,
+        sigma_noise=0.0,
+        sigma_shift=1.0,
+        query_shift=False,
+        methods=list(scaling.METHODS),
+    )
     assert perfect == {m: 1.0 for m in scaling.METHODS}
     sim = scaling.simulated_recall_at_1(1000, 4, 256, sigma_noise=2.0, query_shift=False, seed=3)
     pred = theory.predicted_recall_at_1([1, 4], 256, 1000, 1.0, 2.0)
@@ -54,8 +63,15 @@ def test_simulated_recall_subset_of_queries_and_bad_method():
 def test_time_maps_structure_tiny():
     df = scaling.time_maps(n_places=[30, 60], n_sets=[1, 3], dim=16, n_queries=5, repeats=1)
     assert isinstance(df, pd.DataFrame) and len(df) == 2 * 2 * 3
-    assert {"method", "n_places", "n_sets", "seconds", "ms_per_query", "memory_bytes",
-            "dot_products_per_query"} <= set(df.columns)
+    assert {
+        "method",
+        "n_places",
+        "n_sets",
+        "seconds",
+        "ms_per_query",
+        "memory_bytes",
+        "dot_products_per_query",
+    } <= set(df.columns)
     assert (df.seconds > 0).all()
     row = df[(df.method == "pooling") & (df.n_places == 60) & (df.n_sets == 3)].iloc[0]
     assert row.memory_bytes == 3 * 60 * 16 * 4 and row.dot_products_per_query == 180
@@ -78,7 +94,9 @@ def test_memory_bytes_hand_computed_and_matches_maps(rng):
     assert scaling.memory_bytes(1000, 5, 512, "hops") == 1000 * 512 * 4
     assert scaling.memory_bytes(1000, 5, 512, "pooling") == 5 * 1000 * 512 * 4
     assert scaling.memory_bytes(1000, 5, 512, "dmat mean", bytes_per_value=1 / 8) == 5 * 1000 * 64
-    assert scaling.memory_bytes(1e9, 10, 10752, "pooling") == pytest.approx(4.3008e14)  # no overflow
+    assert scaling.memory_bytes(1e9, 10, 10752, "pooling") == pytest.approx(
+        4.3008e14
+    )  # no overflow
     sets = rng.standard_normal((3, 7, 5)).astype(np.float32)
     for method, make in scaling.METHODS.items():
         assert scaling.memory_bytes(7, 3, 5, method) == make(sets).memory_bytes
@@ -94,11 +112,22 @@ def test_query_flops():
 
 
 def test_extrapolate_table():
-    df = scaling.extrapolate([10**6, 10**9], [1, 10], [512], methods=("hops", "pooling"),
-                             flops_per_second=1e10, bytes_per_second=1e10, ram_bytes=64 * 2**30)
+    df = scaling.extrapolate(
+        [10**6, 10**9],
+        [1, 10],
+        [512],
+        methods=("hops", "pooling"),
+        flops_per_second=1e10,
+        bytes_per_second=1e10,
+        ram_bytes=64 * 2**30,
+    )
     assert len(df) == 2 * 2 * 2 * 2
-    row = df[(df.method == "pooling") & (df.code == "float32") & (df.n_places == 10**6)
-             & (df.n_sets == 10)].iloc[0]
+    row = df[
+        (df.method == "pooling")
+        & (df.code == "float32")
+        & (df.n_places == 10**6)
+        & (df.n_sets == 10)
+    ].iloc[0]
     assert row.memory_bytes == 10 * 10**6 * 512 * 4 and row.fits
     assert row.batch_seconds_per_query == pytest.approx(2 * 512 * 10**7 / 1e10)
     assert row.latency_seconds == pytest.approx(row.memory_bytes / 1e10)
@@ -122,10 +151,13 @@ def test_empirical_snr_hand_case_and_theory():
     sims = q @ r.T
     own = np.diag(sims)
     off = [np.delete(sims[i], i) for i in range(3)]
-    expected = np.mean([own[i] - off[i].mean() for i in range(3)]) / np.sqrt(np.mean([o.var() for o in off]))
+    expected = np.mean([own[i] - off[i].mean() for i in range(3)]) / np.sqrt(
+        np.mean([o.var() for o in off])
+    )
     assert scaling.empirical_snr(q, r) == pytest.approx(expected, rel=1e-6)
-    refs, queries = scaling.sample_descriptor_model(1500, 4, 512, sigma_noise=2.0, sigma_shift=1.0,
-                                                    query_shift=False, seed=2)
+    refs, queries = scaling.sample_descriptor_model(
+        1500, 4, 512, sigma_noise=2.0, sigma_shift=1.0, query_shift=False, seed=2
+    )
     measured = scaling.empirical_snr(queries, hl.bundle(refs))
     assert measured == pytest.approx(float(theory.signature_snr(4, 512, 1.0, 2.0)), rel=0.05)
     with pytest.raises(ValueError, match="same number"):

@@ -99,8 +99,45 @@ def test_blocked_top_k_equals_brute_force(seed, n_queries, n_refs, dim, k, block
 
 # A row on which np.argpartition(-row, 2)[:3] picks columns 5, 6, 15 (numpy 2.4): the
 # three best are 5, 6 and 10, and the tie at 2 must go to the lower index, 10.
-AMBIGUOUS_ROW = [1, 1, 0, 1, 1, 2, 2, 1, 1, 1, 2, 0, 1, 0, 1, 2, 1, 1, 2, 1, 2, 0, 1, 2, 2,
-                 1, 1, 1, 1, 0, 2, 0, 1, 0, 2, 2, 2]
+AMBIGUOUS_ROW = [
+    1,
+    1,
+    0,
+    1,
+    1,
+    2,
+    2,
+    1,
+    1,
+    1,
+    2,
+    0,
+    1,
+    0,
+    1,
+    2,
+    1,
+    1,
+    2,
+    1,
+    2,
+    0,
+    1,
+    2,
+    2,
+    1,
+    1,
+    1,
+    1,
+    0,
+    2,
+    0,
+    1,
+    0,
+    2,
+    2,
+    2,
+]
 
 
 def test_select_top_k_ties_when_argpartition_is_ambiguous():
@@ -135,12 +172,15 @@ def test_top_k_memory_is_blocked(monkeypatch):
 def test_paired_cosine():
     from hopslite import paired_cosine
 
-    np.testing.assert_allclose(paired_cosine([[1, 0], [1, 1]], [[5, 0], [-1, -1]]), [1, -1], atol=1e-6)
+    np.testing.assert_allclose(
+        paired_cosine([[1, 0], [1, 1]], [[5, 0], [-1, -1]]), [1, -1], atol=1e-6
+    )
     with pytest.raises(ValueError, match=r"a has shape \(1, 2\) but b has shape \(2, 2\)"):
         paired_cosine([[1, 0]], [[1, 0], [0, 1]])
 
 
 # -- behaviours pinned down by the surviving mutants of docs/mutation.md -------------------
+
 
 def test_every_cosine_function_is_exact_on_rows_near_the_float32_limits():
     from hopslite.similarity import paired_cosine
@@ -161,7 +201,9 @@ def test_every_cosine_function_is_exact_on_rows_near_the_float32_limits():
             idx, vals = top_k(a, b, 3)
         expected = np.argsort(-(ua @ ub.T), axis=1, kind="stable")[:, :3]
         np.testing.assert_array_equal(idx, expected)
-        np.testing.assert_allclose(vals, np.take_along_axis(ua @ ub.T, expected, axis=1), atol=1e-6)
+        np.testing.assert_allclose(
+            vals, np.take_along_axis(ua @ ub.T, expected, axis=1), atol=1e-6
+        )
 
 
 def test_float64_computations_keep_float64_precision():
@@ -170,9 +212,12 @@ def test_float64_computations_keep_float64_precision():
     a = np.array([[1.0, 1e-4], [1.0, 2.0]])
     b = np.array([[1.0, 0.0], [2.0, 4.0 + 1e-7]])
     exact = (a * b).sum(1) / np.linalg.norm(a, axis=1) / np.linalg.norm(b, axis=1)
-    for out in (paired_cosine(a, b, dtype=np.float64), paired_cosine(b, a, dtype=np.float64),
-                np.diag(cosine_similarity(a, b, dtype=np.float64)),
-                top_k(a, b, 2, dtype=np.float64)[1][[0, 1], [0, 0]]):
+    for out in (
+        paired_cosine(a, b, dtype=np.float64),
+        paired_cosine(b, a, dtype=np.float64),
+        np.diag(cosine_similarity(a, b, dtype=np.float64)),
+        top_k(a, b, 2, dtype=np.float64)[1][[0, 1], [0, 0]],
+    ):
         assert out.dtype == np.float64
         np.testing.assert_allclose(out, exact, rtol=0, atol=1e-15)
     assert 1.0 - exact[0] > 0  # float32 would round this cosine to exactly 1

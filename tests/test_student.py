@@ -19,8 +19,14 @@ def _md(text):
 
 
 def _code(text, outputs=()):
-    return {"cell_type": "code", "id": "c", "metadata": {}, "execution_count": 3,
-            "outputs": list(outputs), "source": text}
+    return {
+        "cell_type": "code",
+        "id": "c",
+        "metadata": {},
+        "execution_count": 3,
+        "outputs": list(outputs),
+        "source": text,
+    }
 
 
 def _src(cell):
@@ -28,24 +34,37 @@ def _src(cell):
 
 
 def test_solutions_are_removed_and_exercises_kept():
-    nb = {"cells": [
-        _md("# Title"),
-        _code("x = 1", outputs=[{"output_type": "stream", "name": "stdout", "text": "1"}]),
-        _md("Prose before.\n\n```{exercise}\n:label: ex-a\n\nDo A.\n```\n\n"
-            "```{solution-start} ex-a\n:class: dropdown\n```\n\nThe answer to A is"),
-        _code("answer_a()"),
-        _md("more of A.\n\n```{solution-end}\n```\n\n```{exercise}\n:label: ex-b\n\nDo B.\n```\n\n"
-            "````{solution} ex-b\n:class: dropdown\n\nB is ```b```.\n````\n\nAfter B."),
-        _code("y = 2"),
-    ]}
+    nb = {
+        "cells": [
+            _md("# Title"),
+            _code("x = 1", outputs=[{"output_type": "stream", "name": "stdout", "text": "1"}]),
+            _md(
+                "Prose before.\n\n```{exercise}\n:label: ex-a\n\nDo A.\n```\n\n"
+                "```{solution-start} ex-a\n:class: dropdown\n```\n\nThe answer to A is"
+            ),
+            _code("answer_a()"),
+            _md(
+                "more of A.\n\n```{solution-end}\n```\n\n```{exercise}\n:label: ex-b\n\nDo B.\n```\n\n"
+                "````{solution} ex-b\n:class: dropdown\n\nB is ```b```.\n````\n\nAfter B."
+            ),
+            _code("y = 2"),
+        ]
+    }
     out = student_notebook(nb)
     text = "\n".join(_src(c) for c in out["cells"])
     assert "Do A." in text and "Do B." in text and "Prose before." in text and "After B." in text
-    assert "answer" not in text and "B is" not in text and "solution" not in text.replace(YOUR_SOLUTION, "")
+    assert (
+        "answer" not in text
+        and "B is" not in text
+        and "solution" not in text.replace(YOUR_SOLUTION, "")
+    )
     codes = [_src(c) for c in out["cells"] if c["cell_type"] == "code"]
     assert codes == ["x = 1", YOUR_SOLUTION, YOUR_SOLUTION, "y = 2"]
-    assert all(c["outputs"] == [] and c["execution_count"] is None
-               for c in out["cells"] if c["cell_type"] == "code")
+    assert all(
+        c["outputs"] == [] and c["execution_count"] is None
+        for c in out["cells"]
+        if c["cell_type"] == "code"
+    )
     assert len({c["id"] for c in out["cells"] if c["cell_type"] == "code"}) == 3  # blanks get ids
     assert nb["cells"][1]["outputs"], "the input notebook is not modified"
 
@@ -69,7 +88,9 @@ def test_student_copy_of_each_chapter(path):
     assert len(blanks) == len(exercises)
     kept = [_src(c) for c in out["cells"] if c["cell_type"] == "code" and _src(c) != YOUR_SOLUTION]
     originals = [_src(c) for c in nb["cells"] if c["cell_type"] == "code"]
-    assert kept == originals[:len(kept)], "the chapter's code before the exercises is kept, in order"
+    assert kept == originals[: len(kept)], (
+        "the chapter's code before the exercises is kept, in order"
+    )
     assert len(kept) < len(originals), "the solutions' code cells are dropped"
 
 

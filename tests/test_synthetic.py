@@ -41,6 +41,7 @@ def test_per_image_seeding_independent_of_batch():
     assert batch.shape == im.shape and batch.dtype == np.uint8
     # the seed of image i is SeedSequence([seed, crc32(name), i]): check it by hand
     import zlib
+
     ss = np.random.SeedSequence([3, zlib.crc32(b"poisson_noise"), 4])
     np.testing.assert_array_equal(batch[4], augment.poisson_noise(im[4], seed=ss))
     assert not np.array_equal(batch, synthetic.augment_images(im, "poisson_noise", seed=4))
@@ -48,8 +49,10 @@ def test_per_image_seeding_independent_of_batch():
 
 def test_down_up_matches_augment_and_params_are_passed():
     im = _images(3)
-    np.testing.assert_array_equal(synthetic.augment_images(im, "down_up", params={"factor": 2}),
-                                  augment.down_up(im, factor=2))
+    np.testing.assert_array_equal(
+        synthetic.augment_images(im, "down_up", params={"factor": 2}),
+        augment.down_up(im, factor=2),
+    )
 
 
 def test_augmented_sets_keys_order_and_alignment():
@@ -67,16 +70,21 @@ def test_augmented_sets_keys_order_and_alignment():
 def test_describe_augmented_caches_by_parameters():
     im = _images(4)
     ex = _CountingExtractor()
-    d = synthetic.describe_augmented(im, ("down_up", "poisson_noise"), extractor=ex, original="real")
+    d = synthetic.describe_augmented(
+        im, ("down_up", "poisson_noise"), extractor=ex, original="real"
+    )
     assert list(d) == ["real", "down_up", "poisson_noise"] and ex.calls == 3
     assert all(v.shape == (4, 3) and v.dtype == np.float32 for v in d.values())
     np.testing.assert_allclose(d["real"], ex(im), rtol=1e-6)
     ex.calls = 0
-    d2 = synthetic.describe_augmented(im, ("down_up", "poisson_noise"), extractor=ex, original="real")
+    d2 = synthetic.describe_augmented(
+        im, ("down_up", "poisson_noise"), extractor=ex, original="real"
+    )
     assert ex.calls == 0  # every entry from the cache, no augmentation computed
     np.testing.assert_array_equal(d2["poisson_noise"], d["poisson_noise"])
-    synthetic.describe_augmented(im, ("down_up",), params={"down_up": {"factor": 2}},
-                                 extractor=ex, original=None)
+    synthetic.describe_augmented(
+        im, ("down_up",), params={"down_up": {"factor": 2}}, extractor=ex, original=None
+    )
     assert ex.calls == 1  # a new parameter value is a new key
     synthetic.describe_augmented(im, ("poisson_noise",), seed=9, extractor=ex, original=None)
     assert ex.calls == 2  # so is a new seed
@@ -97,8 +105,17 @@ def test_augmented_descriptors_feed_multi_reference_table():
     np.testing.assert_allclose(refs["darken"], ex(darkened), atol=1e-6)
     night = synthetic.augment_images(images, "poisson_noise", seed=5)
     d = dict(refs, night=ex(night))
-    t = hl.multi_reference_table(d, queries=["night"], references=["original", "darken", "down_up"])
-    assert list(t.recall.index) == ["original", "darken", "down_up", "dMat mean", "Pooling", "HOPS"]
+    t = hl.multi_reference_table(
+        d, queries=["night"], references=["original", "darken", "down_up"]
+    )
+    assert list(t.recall.index) == [
+        "original",
+        "darken",
+        "down_up",
+        "dMat mean",
+        "Pooling",
+        "HOPS",
+    ]
     truth = np.arange(len(images))
     want = 100 * hl.recall_at_n(hl.HOPS(list(refs.values())).rank(d["night"]), truth, 1)[1]
     assert t.recall.loc["HOPS", "night"] == want

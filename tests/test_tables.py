@@ -11,7 +11,12 @@ from hypothesis import strategies as st
 
 import hopslite as hl
 from hopslite import HOPS, DistanceMatrixAggregation, Pooling, SingleReference, recall_at_n
-from hopslite.experiments.tables import MultiReferenceTable, from_stored, fusion_progression, multi_reference_table
+from hopslite.experiments.tables import (
+    MultiReferenceTable,
+    from_stored,
+    fusion_progression,
+    multi_reference_table,
+)
 
 ALL_METHODS = ["single", "dmat mean", "dmat min", "dmat max", "dmat median", "pooling", "hops"]
 
@@ -62,7 +67,10 @@ def test_hand_checked_recall_values():
     assert t.wins == {"hops_vs_best_single": (1, 3), "hops_vs_other_multi": (0, 3)}
     # ... and ties are wins in the paper's convention: b and c tie the best single set,
     # and HOPS ties the best other method in every column.
-    assert t.win_counts(ties="win") == {"hops_vs_best_single": (3, 3), "hops_vs_other_multi": (3, 3)}
+    assert t.win_counts(ties="win") == {
+        "hops_vs_best_single": (3, 3),
+        "hops_vs_other_multi": (3, 3),
+    }
     assert t.win_counts(ties="loss") == t.wins
     assert t.caption() == (
         "Recall@1 (%), tolerance 0 frames. HOPS beats the best single reference in 1/3 "
@@ -74,7 +82,9 @@ def test_hand_checked_recall_values():
 def test_tolerance_and_n_on_the_hand_example():
     # With one frame of slack (or the top 2), every neighbour-place error turns correct.
     t = hand_table(tolerance=1)
-    assert t.recall.loc["c", "b"] == 100.0 and t.caption().startswith("Recall@1 (%), tolerance 1 frame.")
+    assert t.recall.loc["c", "b"] == 100.0 and t.caption().startswith(
+        "Recall@1 (%), tolerance 1 frame."
+    )
     assert hand_table(n=4).recall.stack().dropna().eq(100.0).all()
 
 
@@ -82,11 +92,14 @@ def test_matches_the_reference_map_classes(rng):
     m, dim = 60, 12
     base = rng.standard_normal((m, dim))
     descs = {f"c{k}": (base + rng.standard_normal((m, dim))).astype(np.float32) for k in range(4)}
-    maps = {"dMat mean": lambda s: DistanceMatrixAggregation(s, "mean"),
-            "dMat min": lambda s: DistanceMatrixAggregation(s, "min"),
-            "dMat max": lambda s: DistanceMatrixAggregation(s, "max"),
-            "dMat median": lambda s: DistanceMatrixAggregation(s, "median"),
-            "Pooling": Pooling, "HOPS": HOPS}
+    maps = {
+        "dMat mean": lambda s: DistanceMatrixAggregation(s, "mean"),
+        "dMat min": lambda s: DistanceMatrixAggregation(s, "min"),
+        "dMat max": lambda s: DistanceMatrixAggregation(s, "max"),
+        "dMat median": lambda s: DistanceMatrixAggregation(s, "median"),
+        "Pooling": Pooling,
+        "HOPS": HOPS,
+    }
     for n, tol in [(1, 0), (3, 1)]:
         t = multi_reference_table(descs, tol, n=n, methods=ALL_METHODS)
         for q, queries in descs.items():
@@ -99,7 +112,9 @@ def test_matches_the_reference_map_classes(rng):
             assert np.isnan(t.recall.loc[q, q])
 
 
-@given(seed=st.integers(0, 2**31 - 1), m=st.integers(2, 20), k=st.integers(1, 4), n=st.integers(1, 3))
+@given(
+    seed=st.integers(0, 2**31 - 1), m=st.integers(2, 20), k=st.integers(1, 4), n=st.integers(1, 3)
+)
 def test_identical_reference_sets_make_every_method_equal(seed, m, k, n):
     rng = np.random.default_rng(seed)
     ref = rng.standard_normal((m, 6))
@@ -134,16 +149,52 @@ def test_method_names_are_forgiving():
     "descs, kwargs, message",
     [
         ({"a": np.ones((4, 2))}, {}, "at least 2"),
-        ({"a": np.ones((4, 2)), "b": np.ones((3, 2))}, {}, "descriptors['b'] has 3 places (rows); expected 4"),
-        ({"a": np.ones((4, 2)), "b": np.ones((4, 3))}, {}, "descriptors['b'] has 3 dimensions; expected 2"),
-        ({"a": np.ones((4, 2)), "b": np.full((4, 2), np.nan)}, {}, "descriptors['b'] contains 8 non-finite"),
-        ({"a": np.ones((4, 2)), "b": np.zeros((4, 2))}, {}, "descriptors['b'] has 4 all-zero rows"),
-        ({"a": np.ones((4, 2)), "b": np.ones((4, 2))}, {"methods": ["hopz"]}, "unknown method 'hopz'"),
-        ({"a": np.ones((4, 2)), "b": np.ones((4, 2))}, {"methods": ["hops", "HOPS"]}, "listed twice"),
-        ({"a": np.ones((4, 2)), "b": np.ones((4, 2))}, {"queries": ["c"]}, "unknown condition(s) ['c']"),
-        ({"a": np.ones((4, 2)), "b": np.ones((4, 2))}, {"references": ["a"]}, "query condition 'a' has no reference"),
+        (
+            {"a": np.ones((4, 2)), "b": np.ones((3, 2))},
+            {},
+            "descriptors['b'] has 3 places (rows); expected 4",
+        ),
+        (
+            {"a": np.ones((4, 2)), "b": np.ones((4, 3))},
+            {},
+            "descriptors['b'] has 3 dimensions; expected 2",
+        ),
+        (
+            {"a": np.ones((4, 2)), "b": np.full((4, 2), np.nan)},
+            {},
+            "descriptors['b'] contains 8 non-finite",
+        ),
+        (
+            {"a": np.ones((4, 2)), "b": np.zeros((4, 2))},
+            {},
+            "descriptors['b'] has 4 all-zero rows",
+        ),
+        (
+            {"a": np.ones((4, 2)), "b": np.ones((4, 2))},
+            {"methods": ["hopz"]},
+            "unknown method 'hopz'",
+        ),
+        (
+            {"a": np.ones((4, 2)), "b": np.ones((4, 2))},
+            {"methods": ["hops", "HOPS"]},
+            "listed twice",
+        ),
+        (
+            {"a": np.ones((4, 2)), "b": np.ones((4, 2))},
+            {"queries": ["c"]},
+            "unknown condition(s) ['c']",
+        ),
+        (
+            {"a": np.ones((4, 2)), "b": np.ones((4, 2))},
+            {"references": ["a"]},
+            "query condition 'a' has no reference",
+        ),
         ({"a": np.ones((4, 2)), "b": np.ones((4, 2))}, {"n": 5}, "n must be <= 4"),
-        ({"a": np.ones((4, 2)), "b": np.ones((4, 2))}, {"tolerance": -1}, "tolerance must be >= 0"),
+        (
+            {"a": np.ones((4, 2)), "b": np.ones((4, 2))},
+            {"tolerance": -1},
+            "tolerance must be >= 0",
+        ),
         ({"HOPS": np.ones((4, 2)), "b": np.ones((4, 2))}, {}, "clash with the method rows"),
     ],
 )
@@ -160,8 +211,9 @@ def test_not_a_mapping():
 
 def table_with(recall: dict, single_rows, multi_rows):
     frame = pd.DataFrame(recall, index=single_rows + multi_rows, dtype=float)
-    return MultiReferenceTable(frame, single_rows=single_rows, multi_rows=multi_rows,
-                               oracle=frame.max(), n=1, tolerance=2)
+    return MultiReferenceTable(
+        frame, single_rows=single_rows, multi_rows=multi_rows, oracle=frame.max(), n=1, tolerance=2
+    )
 
 
 @pytest.fixture
@@ -169,17 +221,23 @@ def paper_like():
     # Columns x, y, z. Best single: x 60 (r1), y 70 (tie r1/r2), z 80 (r2).
     # HOPS beats the best single in x and y (2/3) and the other methods in x only.
     return table_with(
-        {"x": [np.nan, 60.0, 40.0, 65.0, 70.0],
-         "y": [70.0, np.nan, 70.0, 75.0, 75.0],
-         "z": [30.0, 80.0, np.nan, 79.0, 60.0]},
-        ["r0", "r1", "r2"], ["Pooling", "HOPS"],
+        {
+            "x": [np.nan, 60.0, 40.0, 65.0, 70.0],
+            "y": [70.0, np.nan, 70.0, 75.0, 75.0],
+            "z": [30.0, 80.0, np.nan, 79.0, 60.0],
+        },
+        ["r0", "r1", "r2"],
+        ["Pooling", "HOPS"],
     )
 
 
 def test_wins_are_strict_and_win_counts_name_the_convention(paper_like):
     assert paper_like.wins == {"hops_vs_best_single": (2, 3), "hops_vs_other_multi": (1, 3)}
     # column y: HOPS 75 ties Pooling 75, a win only when ties count as wins
-    assert paper_like.win_counts("win") == {"hops_vs_best_single": (2, 3), "hops_vs_other_multi": (2, 3)}
+    assert paper_like.win_counts("win") == {
+        "hops_vs_best_single": (2, 3),
+        "hops_vs_other_multi": (2, 3),
+    }
     assert paper_like.caption() == (
         "Recall@1 (%), tolerance 2 frames. HOPS beats the best single reference in 2/3 "
         "cases and the other multi-reference methods in 1/3 cases (strictly); counting "
@@ -190,12 +248,23 @@ def test_wins_are_strict_and_win_counts_name_the_convention(paper_like):
 
 
 def test_caption_without_ties():
-    t = table_with({"x": [np.nan, 60.0, 50.0, 70.0], "y": [70.0, np.nan, 75.0, 65.0]},
-                   ["r0", "r1"], ["Pooling", "HOPS"])
-    assert t.win_counts("win") == t.wins == {"hops_vs_best_single": (1, 2), "hops_vs_other_multi": (1, 2)}
-    assert t.caption().endswith("in 1/2 cases and the other multi-reference methods in 1/2 cases "
-                                "(strictly; no ties).")
-    assert table_with({"x": [np.nan, 60.0]}, ["r0", "r1"], []).caption() == "Recall@1 (%), tolerance 2 frames."
+    t = table_with(
+        {"x": [np.nan, 60.0, 50.0, 70.0], "y": [70.0, np.nan, 75.0, 65.0]},
+        ["r0", "r1"],
+        ["Pooling", "HOPS"],
+    )
+    assert (
+        t.win_counts("win")
+        == t.wins
+        == {"hops_vs_best_single": (1, 2), "hops_vs_other_multi": (1, 2)}
+    )
+    assert t.caption().endswith(
+        "in 1/2 cases and the other multi-reference methods in 1/2 cases (strictly; no ties)."
+    )
+    assert (
+        table_with({"x": [np.nan, 60.0]}, ["r0", "r1"], []).caption()
+        == "Recall@1 (%), tolerance 2 frames."
+    )
 
 
 def test_paper_convention_on_the_papers_own_numbers():
@@ -209,8 +278,15 @@ def test_paper_convention_on_the_papers_own_numbers():
         counts = {"loss": [0, 0], "win": [0, 0]}
         for descriptor in spec["recall"]:
             t = paper_table(dataset, descriptor)
-            assert list(t.recall.columns) == spec["queries"] and t.multi_rows == ["dMat mean", "Pooling", "HOPS"]
-            assert t.recall.loc["HOPS", spec["queries"][0]] == spec["recall"][descriptor]["hops"][spec["queries"][0]]
+            assert list(t.recall.columns) == spec["queries"] and t.multi_rows == [
+                "dMat mean",
+                "Pooling",
+                "HOPS",
+            ]
+            assert (
+                t.recall.loc["HOPS", spec["queries"][0]]
+                == spec["recall"][descriptor]["hops"][spec["queries"][0]]
+            )
             for ties in counts:
                 w = t.win_counts(ties)
                 counts[ties][0] += w["hops_vs_best_single"][0]
@@ -227,7 +303,11 @@ def test_paper_convention_on_the_papers_own_numbers():
 
 def test_latex_marks_the_right_cells(paper_like):
     tex = hl.report.to_latex(paper_like)
-    rows = {line.split(" & ")[0]: line.split(" & ")[1:] for line in tex.splitlines() if line.endswith(r"\\")}
+    rows = {
+        line.split(" & ")[0]: line.split(" & ")[1:]
+        for line in tex.splitlines()
+        if line.endswith(r"\\")
+    }
     assert rows["r0"] == ["-", r"\underline{70.0}", r"30.0 \\"]
     assert rows["r1"] == [r"\underline{60.0}", "-", r"\underline{80.0} \\"]
     assert rows["r2"] == ["40.0", r"\underline{70.0}", r"- \\"]
@@ -235,8 +315,12 @@ def test_latex_marks_the_right_cells(paper_like):
     assert rows["HOPS"] == [r"\textbf{70.0}", r"\textbf{75.0}", r"60.0 \\"]
     assert tex.count(r"\midrule") == 2 and r"\toprule" in tex and r"\bottomrule" in tex
     wrapped = hl.report.to_latex(paper_like, caption=True, label="tab:x")
-    assert r"\caption{Recall@1 (\%), tolerance 2 frames." in wrapped and r"\label{tab:x}" in wrapped
-    assert "\n" + r"\textcolor{HOPS}{HOPS} & \textbf{70.0}" in hl.report.to_latex(paper_like, color_hops=True)
+    assert (
+        r"\caption{Recall@1 (\%), tolerance 2 frames." in wrapped and r"\label{tab:x}" in wrapped
+    )
+    assert "\n" + r"\textcolor{HOPS}{HOPS} & \textbf{70.0}" in hl.report.to_latex(
+        paper_like, color_hops=True
+    )
 
 
 def test_latex_escapes_condition_names():
@@ -252,8 +336,11 @@ def test_markdown_round_trip_and_marks(paper_like):
     lines = plain.strip().splitlines()
     header = [c.strip() for c in lines[0].strip("|").split("|")]
     body = [[c.strip() for c in line.strip("|").split("|")] for line in lines[2:]]
-    parsed = pd.DataFrame([[np.nan if v == "-" else float(v) for v in row[1:]] for row in body],
-                          index=[row[0] for row in body], columns=header[1:])
+    parsed = pd.DataFrame(
+        [[np.nan if v == "-" else float(v) for v in row[1:]] for row in body],
+        index=[row[0] for row in body],
+        columns=header[1:],
+    )
     pd.testing.assert_frame_equal(parsed, paper_like.recall.round(1), check_names=False)
 
 
@@ -262,7 +349,9 @@ def test_csv_round_trip(tmp_path):
     back = pd.read_csv(io.StringIO(t.to_csv()), index_col=0)
     pd.testing.assert_frame_equal(back, t.recall, check_names=False)
     assert t.to_csv(tmp_path / "t.csv") is None
-    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "t.csv", index_col=0), t.recall, check_names=False)
+    pd.testing.assert_frame_equal(
+        pd.read_csv(tmp_path / "t.csv", index_col=0), t.recall, check_names=False
+    )
 
 
 def test_styled_for_notebooks(paper_like):
@@ -279,8 +368,10 @@ def test_oracle_row_in_markdown_and_styled():
     last = md.strip().splitlines()[-1]
     # the oracle of the hand example: 100, 75, 50, never underlined or bold, in italics
     assert last == "| *oracle (any single)* | *100.0* | *75.0* | *50.0* |"
-    assert hl.report.to_markdown(t, oracle=True, highlight=False).strip().splitlines()[-1] == \
-        "| oracle (any single) | 100.0 | 75.0 | 50.0 |"
+    assert (
+        hl.report.to_markdown(t, oracle=True, highlight=False).strip().splitlines()[-1]
+        == "| oracle (any single) | 100.0 | 75.0 | 50.0 |"
+    )
     assert "oracle" not in hl.report.to_markdown(t)
     assert md.strip().splitlines()[:-1] == hl.report.to_markdown(t).strip().splitlines()
     pytest.importorskip("jinja2")
@@ -297,7 +388,10 @@ def test_subset_equals_a_table_computed_with_fewer_methods():
     pd.testing.assert_frame_equal(main.recall, direct.recall)
     assert main.wins == direct.wins and main.caption() == direct.caption()
     assert main.multi_rows == ["dMat mean", "Pooling", "HOPS"]
-    assert full.subset(["hops"]).multi_rows == ["HOPS"] and "hops_vs_other_multi" not in full.subset(["hops"]).wins
+    assert (
+        full.subset(["hops"]).multi_rows == ["HOPS"]
+        and "hops_vs_other_multi" not in full.subset(["hops"]).wins
+    )
     with pytest.raises(ValueError, match="no row"):
         direct.subset(["dmat max"])
     assert full.subset().multi_rows == full.multi_rows
@@ -306,7 +400,9 @@ def test_subset_equals_a_table_computed_with_fewer_methods():
 def test_subset_of_queries():
     t = hand_table()
     two = t.subset(queries=["c", "a"])
-    assert list(two.recall.columns) == ["c", "a"] and list(two.recall.index) == list(t.recall.index)
+    assert list(two.recall.columns) == ["c", "a"] and list(two.recall.index) == list(
+        t.recall.index
+    )
     assert two.oracle.tolist() == [50.0, 100.0]
     # of the hand table's wins (query a only), the kept columns c and a hold one
     assert two.wins == {"hops_vs_best_single": (1, 2), "hops_vs_other_multi": (0, 2)}
@@ -355,10 +451,17 @@ def test_big_table_shape(rng):
 # -- stored descriptors ---------------------------------------------------------------
 def _png_1x1() -> bytes:
     def chunk(kind, data):
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        return (
+            struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        )
 
     header = struct.pack(">IIBBBBB", 1, 1, 8, 0, 0, 0, 0)  # 1x1, 8-bit greyscale
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(b"\x00\x80")) + chunk(b"IEND", b"")
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(b"\x00\x80"))
+        + chunk(b"IEND", b"")
+    )
 
 
 def make_stored_dataset(root, descs, method="toy", tolerance=0, name="toy-set"):
@@ -380,7 +483,9 @@ def test_from_stored(tmp_path):
     descs = {c: unit(v) for c, v in ANGLES.items()}
     folder = make_stored_dataset(tmp_path, descs, tolerance=1)
     by_name = from_stored("toy-set", "toy", root=tmp_path)
-    pd.testing.assert_frame_equal(by_name.recall, hand_table(tolerance=1).recall)  # dataset's tolerance
+    pd.testing.assert_frame_equal(
+        by_name.recall, hand_table(tolerance=1).recall
+    )  # dataset's tolerance
     by_path = from_stored(folder, "toy", tolerance=0)
     pd.testing.assert_frame_equal(by_path.recall, hand_table().recall)
 
@@ -388,7 +493,10 @@ def test_from_stored(tmp_path):
 def test_from_stored_names_what_is_missing(tmp_path):
     pytest.importorskip("hopslite.data.datasets")
     folder = make_stored_dataset(tmp_path, {c: unit(v) for c, v in ANGLES.items()})
-    with pytest.raises(FileNotFoundError, match=r"no stored descriptors for method 'netvlad'.*available methods: \['toy'\]"):
+    with pytest.raises(
+        FileNotFoundError,
+        match=r"no stored descriptors for method 'netvlad'.*available methods: \['toy'\]",
+    ):
         from_stored(folder, "netvlad")
     (folder / "descriptors" / "toy" / "b.npy").unlink()
     with pytest.raises(FileNotFoundError, match=r"condition\(s\) \['b'\].*descriptors/toy/b.npy"):
@@ -438,13 +546,18 @@ def test_paired_tests_on_the_hand_example():
     # Query a: HOPS 4/4, best single b 3/4 (misses place 1): one discordant query, p = 1.
     assert tests.loc["a", "best single"] == "b"
     assert tests.loc["a", "best single: points"] == 25.0
-    assert (tests.loc["a", "best single: only HOPS"], tests.loc["a", "best single: only other"]) == (1, 0)
+    assert (
+        tests.loc["a", "best single: only HOPS"],
+        tests.loc["a", "best single: only other"],
+    ) == (1, 0)
     assert tests.loc["a", "best single: p"] == 1.0
     # Query c: dMat mean and HOPS tie at 50, Pooling 25: the best other is dMat mean.
     assert tests.loc["c", "best other multi"] == "dMat mean"
     assert tests.loc["c", "best other multi: points"] == 0.0
-    assert t.significant_wins() == {"hops_vs_best_single": {"wins": 0, "losses": 0, "cases": 3},
-                                    "hops_vs_other_multi": {"wins": 0, "losses": 0, "cases": 3}}
+    assert t.significant_wins() == {
+        "hops_vs_best_single": {"wins": 0, "losses": 0, "cases": 3},
+        "hops_vs_other_multi": {"wins": 0, "losses": 0, "cases": 3},
+    }
 
 
 def test_paired_tests_find_a_real_gap_and_match_mcnemar(rng):
@@ -487,7 +600,9 @@ def test_multi_seed_wins_match_the_tables_of_each_seed():
 
     result = multi_seed_wins(_views, seeds=[3, 5, 8], tolerance=1)
     assert list(result.per_seed.index) == [3, 5, 8] and result.per_seed.index.name == "seed"
-    assert list(result.per_seed.columns.get_level_values("measure").unique()) == list(SEED_MEASURES)
+    assert list(result.per_seed.columns.get_level_values("measure").unique()) == list(
+        SEED_MEASURES
+    )
     for seed in (3, 5, 8):
         direct = multi_reference_table(_views(seed), 1)
         pd.testing.assert_frame_equal(result.tables[seed].recall, direct.recall)
@@ -498,12 +613,18 @@ def test_multi_seed_wins_match_the_tables_of_each_seed():
             assert row[(key, "significant wins")] == direct.significant_wins()[key]["wins"]
             assert row[(key, "significant losses")] == direct.significant_wins()[key]["losses"]
             assert row[(key, "cases")] == 4
-            assert row[(key, "significant wins")] <= row[(key, "wins (strict)")] <= row[(key, "wins (ties win)")]
+            assert (
+                row[(key, "significant wins")]
+                <= row[(key, "wins (strict)")]
+                <= row[(key, "wins (ties win)")]
+            )
     spread = result.spread
     assert list(spread.index) == ["min", "max", "mean"]
     column = result.per_seed[("hops_vs_best_single", "wins (strict)")]
     assert spread.loc["min", ("hops_vs_best_single", "wins (strict)")] == column.min()
-    assert spread.loc["mean", ("hops_vs_best_single", "wins (strict)")] == pytest.approx(column.mean())
+    assert spread.loc["mean", ("hops_vs_best_single", "wins (strict)")] == pytest.approx(
+        column.mean()
+    )
 
 
 def test_multi_seed_wins_accepts_lists_and_mappings_and_kwargs():
@@ -511,7 +632,9 @@ def test_multi_seed_wins_accepts_lists_and_mappings_and_kwargs():
 
     by_call = multi_seed_wins(_views, seeds=[0, 1], queries=["a", "b"], alpha=0.01)
     by_list = multi_seed_wins([_views(0), _views(1)], queries=["a", "b"], alpha=0.01)
-    by_map = multi_seed_wins({1: _views(1), 0: _views(0), 7: None}, seeds=[0, 1], queries=["a", "b"], alpha=0.01)
+    by_map = multi_seed_wins(
+        {1: _views(1), 0: _views(0), 7: None}, seeds=[0, 1], queries=["a", "b"], alpha=0.01
+    )
     pd.testing.assert_frame_equal(by_call.per_seed, by_list.per_seed)
     pd.testing.assert_frame_equal(by_call.per_seed, by_map.per_seed)
     assert (by_call.per_seed.xs("cases", axis=1, level="measure") == 2).all().all()

@@ -33,10 +33,17 @@ def test_cosine_pdf_matches_simulation(rng):
     # the expected count of every bin (the density integrated over it), and a bound of
     # 4.5 binomial standard deviations per bin: the density spans 0.02 to 3.2 here, so
     # one absolute tolerance would be loose in the tails and tight at the centre
-    p = np.array([integrate.quad(lambda x: random_cosine_pdf(x, dim), a, b)[0]
-                  for a, b in zip(edges[:-1], edges[1:])])
+    p = np.array(
+        [
+            integrate.quad(lambda x: random_cosine_pdf(x, dim), a, b)[0]
+            for a, b in zip(edges[:-1], edges[1:])
+        ]
+    )
     expected = c.size * p
-    assert np.all(np.abs(counts - expected) <= 4.5 * np.sqrt(expected * (1 - p))), (counts, expected.round())
+    assert np.all(np.abs(counts - expected) <= 4.5 * np.sqrt(expected * (1 - p))), (
+        counts,
+        expected.round(),
+    )
     assert c.std() == pytest.approx(random_cosine_std(dim), rel=0.03)
 
 
@@ -80,7 +87,9 @@ def test_score_moments_hand_computed():
     assert m.impostor_std == pytest.approx(0.2)
     assert m.norm_product == pytest.approx(2.0)
     # the reference shift only changes the norms
-    assert _th.signature_score_moments(1, 100, 1, 1, sigma_shift=1).impostor_std == pytest.approx(0.2)
+    assert _th.signature_score_moments(1, 100, 1, 1, sigma_shift=1).impostor_std == pytest.approx(
+        0.2
+    )
 
 
 def test_score_moments_match_simulation(rng):
@@ -107,8 +116,12 @@ def test_recall_at_1_gaussian_limits_and_hand_case():
     # one impostor, own ~ N(1, 1), impostor ~ N(0, 1): P(T > F) = Phi(1 / sqrt(2))
     from scipy.stats import norm
 
-    assert _th.recall_at_1_gaussian(1.0, 1.0, 1.0, 2) == pytest.approx(norm.cdf(1 / np.sqrt(2)), abs=1e-6)
-    assert _th.recall_at_1_gaussian(0.0, 1.0, 1.0, 5) == pytest.approx(1 / 5, abs=1e-6)  # exchangeable
+    assert _th.recall_at_1_gaussian(1.0, 1.0, 1.0, 2) == pytest.approx(
+        norm.cdf(1 / np.sqrt(2)), abs=1e-6
+    )
+    assert _th.recall_at_1_gaussian(0.0, 1.0, 1.0, 5) == pytest.approx(
+        1 / 5, abs=1e-6
+    )  # exchangeable
     assert _th.recall_at_1_gaussian(0.0, 0.0, 1.0, 5) == pytest.approx(0.5**4, abs=1e-6)
     assert _th.recall_at_1_gaussian(0.3, 0.1, 1.0, 1) == pytest.approx(1.0)
     r = _th.recall_at_1_gaussian(1.0, 0.2, 0.3, [10, 100, 1000])
@@ -122,7 +135,9 @@ def test_recall_at_1_gaussian_limits_and_hand_case():
 def test_predicted_recall_rises_with_k_and_n():
     r = _th.predicted_recall_at_1([1, 2, 4, 8], 256, 1000, 1.0, 2.0)
     assert np.all(np.diff(r) > 0)
-    assert _th.predicted_recall_at_1(1, 4096, 1000, 1.0, 2.0) > _th.predicted_recall_at_1(1, 256, 1000, 1.0, 2.0)
+    assert _th.predicted_recall_at_1(1, 4096, 1000, 1.0, 2.0) > _th.predicted_recall_at_1(
+        1, 256, 1000, 1.0, 2.0
+    )
     with pytest.raises(ValueError, match="sigma_place"):
         _th.predicted_recall_at_1(1, 256, 1000, 0.0, 1.0)
 
@@ -140,7 +155,7 @@ def test_bundle_member_recall_and_capacity(rng):
 def test_dim_for_snr_inverts_signature_snr_and_validates():
     from hopslite.experiments.theory import dim_for_snr, signature_snr
 
-    for k, se, sd in [(1, 2.0, 5 ** 0.5), (4, 0.5, 1.0), (8, 3.0, 3.0)]:
+    for k, se, sd in [(1, 2.0, 5**0.5), (4, 0.5, 1.0), (8, 3.0, 3.0)]:
         snr = signature_snr(k, 700, 1.0, se, sd)
         assert float(dim_for_snr(snr, k, 1.0, se, sd)) == pytest.approx(700, rel=1e-12)
     # the same single-reference SNR at two noise levels needs two dimensions, and the
@@ -148,14 +163,17 @@ def test_dim_for_snr_inverts_signature_snr_and_validates():
     snr1 = signature_snr(1, 512, 1.0, 2.0, 2.0)
     n_quiet, n_noisy = dim_for_snr(snr1, 1, 1.0, 0.5, 2.0), dim_for_snr(snr1, 1, 1.0, 4.0, 2.0)
     assert n_quiet < 512 < n_noisy
-    assert signature_snr(1, n_quiet, 1.0, 0.5, 2.0) == pytest.approx(signature_snr(1, n_noisy, 1.0, 4.0, 2.0))
+    assert signature_snr(1, n_quiet, 1.0, 0.5, 2.0) == pytest.approx(
+        signature_snr(1, n_noisy, 1.0, 4.0, 2.0)
+    )
     assert signature_snr(4, n_noisy, 1.0, 4.0, 2.0) > signature_snr(4, n_quiet, 1.0, 0.5, 2.0)
     with pytest.raises(ValueError, match="snr must be > 0"):
         dim_for_snr(0.0)
 
 
-@pytest.mark.parametrize("rho, c, n_bundled", [(0.0, 1.0, 50), (0.16, 1.0, 50), (0.16, 1.0, 2000),
-                                               (0.3, 0.5, 400)])
+@pytest.mark.parametrize(
+    "rho, c, n_bundled", [(0.0, 1.0, 50), (0.16, 1.0, 50), (0.16, 1.0, 2000), (0.3, 0.5, 400)]
+)
 def test_nonmember_cosine_matches_simulation(rng, rho, c, n_bundled):
     from hopslite.experiments.theory import signature_nonmember_cosine
 

@@ -6,8 +6,16 @@ import pytest
 
 import hopslite as hl
 from hopslite import cosine_similarity
-from hopslite._validation import (check_descriptors_labels, check_index_array, check_labels, check_matrix,
-                                  check_positive_int, check_reference_sets, check_seed, check_tolerance)
+from hopslite._validation import (
+    check_descriptors_labels,
+    check_index_array,
+    check_labels,
+    check_matrix,
+    check_positive_int,
+    check_reference_sets,
+    check_seed,
+    check_tolerance,
+)
 from hopslite.metrics import recall_at_n
 
 
@@ -55,7 +63,10 @@ def test_check_matrix_zero_rows_and_columns():
 def test_check_reference_sets_shapes():
     sets = check_reference_sets([np.ones((3, 2)), np.zeros((3, 2))])
     assert sets.shape == (2, 3, 2) and sets.dtype == np.float32
-    with pytest.raises(ValueError, match=r"reference_sets\[1\] has shape \(4, 2\); expected \(3, 2\) like reference_sets\[0\]"):
+    with pytest.raises(
+        ValueError,
+        match=r"reference_sets\[1\] has shape \(4, 2\); expected \(3, 2\) like reference_sets\[0\]",
+    ):
         check_reference_sets([np.ones((3, 2)), np.ones((4, 2))])
     with pytest.raises(ValueError, match="holds 0 sets"):
         check_reference_sets([])
@@ -110,11 +121,19 @@ def test_type_errors_describe_what_came():
         check_matrix("abc", "x")
     with pytest.raises(TypeError, match=r"^x must hold real numbers; got dtype complex128$"):
         check_matrix(np.ones((2, 2)) * 1j, "x")
-    with pytest.raises(ValueError, match=r"^x could not be read as a numeric array \(ragged rows or mixed types\?\)$"):
+    with pytest.raises(
+        ValueError,
+        match=r"^x could not be read as a numeric array \(ragged rows or mixed types\?\)$",
+    ):
         check_matrix(np.array([[1], "a"], dtype=object), "x")
-    with pytest.raises(TypeError, match=r"^s must be a sequence of \(M, D\) arrays or one \(K, M, D\) array; got a dict$"):
+    with pytest.raises(
+        TypeError,
+        match=r"^s must be a sequence of \(M, D\) arrays or one \(K, M, D\) array; got a dict$",
+    ):
         check_reference_sets({"a": np.ones((2, 2))}, "s")
-    with pytest.raises(TypeError, match=r"^d must be a mapping \{condition name: \(M, D\) array\}; got a list$"):
+    with pytest.raises(
+        TypeError, match=r"^d must be a mapping \{condition name: \(M, D\) array\}; got a list$"
+    ):
         check_condition_sets([np.ones((2, 2))], "d")
 
 
@@ -151,11 +170,17 @@ def test_check_condition_sets():
     assert list(out) == ["day", "night"]
     assert all(v.dtype == np.float32 and v.shape == (2, 2) for v in out.values())
     np.testing.assert_array_equal(out["day"], [[1, 0], [0, 2]])
-    with pytest.raises(ValueError, match=r"^descriptors holds 1 condition\(s\) \['day'\]; at least 2 are needed"):
+    with pytest.raises(
+        ValueError, match=r"^descriptors holds 1 condition\(s\) \['day'\]; at least 2 are needed"
+    ):
         check_condition_sets({"day": np.ones((2, 2))})
-    with pytest.raises(TypeError, match=r"^descriptors keys must be non-empty condition names; got ''$"):
+    with pytest.raises(
+        TypeError, match=r"^descriptors keys must be non-empty condition names; got ''$"
+    ):
         check_condition_sets({"day": np.ones((2, 2)), "": np.ones((2, 2))})
-    with pytest.raises(TypeError, match=r"^descriptors keys must be non-empty condition names; got 3$"):
+    with pytest.raises(
+        TypeError, match=r"^descriptors keys must be non-empty condition names; got 3$"
+    ):
         check_condition_sets({"day": np.ones((2, 2)), 3: np.ones((2, 2))})
     with pytest.raises(
         ValueError,
@@ -166,7 +191,9 @@ def test_check_condition_sets():
         ValueError,
         match=r"^d\['dusk'\] has 3 dimensions; expected 2 like d\['day'\] \(every condition needs the same",
     ):
-        check_condition_sets({"day": np.ones((2, 2)), "night": np.ones((2, 2)), "dusk": np.ones((2, 3))}, "d")
+        check_condition_sets(
+            {"day": np.ones((2, 2)), "night": np.ones((2, 2)), "dusk": np.ones((2, 3))}, "d"
+        )
     with pytest.raises(ValueError, match=r"^descriptors\['night'\] has 1 all-zero rows"):
         check_condition_sets({"day": np.ones((2, 2)), "night": [[1, 1], [0, 0]]})
 
@@ -176,14 +203,15 @@ def test_check_tolerance():
 
     assert check_tolerance(np.int64(2)) == 2 and type(check_tolerance(np.int64(2))) is int
     assert check_tolerance(0) == 0
-    with pytest.raises(TypeError, match=r"^tolerance must be an integer number of frames; got True$"):
+    with pytest.raises(
+        TypeError, match=r"^tolerance must be an integer number of frames; got True$"
+    ):
         check_tolerance(True)
     with pytest.raises(ValueError, match=r"^tolerance must be >= 0; got -1$"):
         check_tolerance(-1)
 
 
 # -- behaviours pinned down by the surviving mutants of docs/mutation.md -------------------
-
 
 
 def _cos64(q, r):
@@ -202,7 +230,9 @@ def test_zero_dimensional_integer_arrays_count_as_integers():
 
 def test_check_seed_rejects_non_integers_by_name():
     for bad in (1.5, "3", None, True):
-        with pytest.raises(TypeError, match=f"^seed must be a non-negative integer; got {re.escape(repr(bad))}$"):
+        with pytest.raises(
+            TypeError, match=f"^seed must be a non-negative integer; got {re.escape(repr(bad))}$"
+        ):
             check_seed(bad)
     with pytest.raises(ValueError, match="^seed must be a non-negative integer; got -1$"):
         check_seed(-1)
@@ -216,7 +246,9 @@ def test_dtype_errors_name_the_argument_and_what_came():
         cosine_similarity(q, q, dtype=None)
     with pytest.raises(TypeError, match="^dtype must be np.float32 or np.float64; got int64$"):
         cosine_similarity(q, q, dtype=np.int64)
-    with pytest.raises(TypeError, match="^dtype must be np.float32 or np.float64; got 'no such dtype'$"):
+    with pytest.raises(
+        TypeError, match="^dtype must be np.float32 or np.float64; got 'no such dtype'$"
+    ):
         cosine_similarity(q, q, dtype="no such dtype")
 
 
@@ -231,22 +263,35 @@ def test_describe_an_object_with_a_shape_but_no_dtype():
 def test_values_beyond_float32_are_rejected_or_rescaled_without_warnings():
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no RuntimeWarning on the way to the ValueError
-        with pytest.raises(ValueError, match=re.escape(
+        with pytest.raises(
+            ValueError,
+            match=re.escape(
                 "x holds values up to 1e+300, beyond the range of float32 "
-                "(the dtype of the computation, max 3.4e+38)")):
+                "(the dtype of the computation, max 3.4e+38)"
+            ),
+        ):
             check_matrix(np.array([[1e300, 1.0], [1.0, 1.0]]), "x")
-        with pytest.raises(ValueError, match=r"^x contains 2 non-finite values \(NaN or inf\), the first at row 0, column 0$"):
+        with pytest.raises(
+            ValueError,
+            match=r"^x contains 2 non-finite values \(NaN or inf\), the first at row 0, column 0$",
+        ):
             check_matrix([[np.inf, -np.inf]], "x")
         # float64 rows beyond float32 (or below its smallest number) are rescaled from
         # the float64 values, so their cosines are the exact ones
         q = np.array([[1e300, 2e300], [3e-300, 1e-300], [-3e300, -4e300]])
         r = np.array([[1.0, 2.0], [1.0, 0.0], [3.0, 4.0]])
-        np.testing.assert_allclose(cosine_similarity(q, r), _cos64(q / [[1e300], [1e-300], [1e300]], r), atol=1e-6)
+        np.testing.assert_allclose(
+            cosine_similarity(q, r), _cos64(q / [[1e300], [1e-300], [1e300]], r), atol=1e-6
+        )
 
 
 def test_rows_underflowing_in_the_conversion_are_reported():
-    with pytest.raises(ValueError, match=re.escape(
-            "x has 2 rows that underflow to zero in float32 (the first is row 1); rescale them")):
+    with pytest.raises(
+        ValueError,
+        match=re.escape(
+            "x has 2 rows that underflow to zero in float32 (the first is row 1); rescale them"
+        ),
+    ):
         check_matrix([[1.0, 1.0], [1e-50, 0.0], [2e-46, 1e-60]], "x")
     assert check_matrix(np.zeros((0, 2)), "x", allow_empty=True).shape == (0, 2)
 
@@ -254,8 +299,10 @@ def test_rows_underflowing_in_the_conversion_are_reported():
 def test_extreme_float32_rows_keep_exact_cosines_and_the_callers_array():
     # rows whose squares overflow, or fall into float32's subnormals, of both signs and
     # very different magnitudes in one matrix
-    x = np.array([[3e30, 4e30], [-3e30, -4e30], [3e-22, 4e-22], [-4e-25, 3e-25], [1e30, 1e-30]],
-                 dtype=np.float32)
+    x = np.array(
+        [[3e30, 4e30], [-3e30, -4e30], [3e-22, 4e-22], [-4e-25, 3e-25], [1e30, 1e-30]],
+        dtype=np.float32,
+    )
     before = x.copy()
     r = np.array([[3.0, 4.0], [1.0, 0.0], [-4.0, 3.0]], dtype=np.float32)
     with np.errstate(all="raise"):  # a caller's strict floating-point setting
@@ -269,11 +316,15 @@ def test_extreme_float32_rows_keep_exact_cosines_and_the_callers_array():
     assert np.all(np.frexp(ratio)[0] == 0.5), ratio  # exact powers of two
 
 
-@pytest.mark.skipif(np.finfo(np.longdouble).max <= np.finfo(np.float64).max,
-                    reason="long double is float64 on this platform")
+@pytest.mark.skipif(
+    np.finfo(np.longdouble).max <= np.finfo(np.float64).max,
+    reason="long double is float64 on this platform",
+)
 def test_long_double_rows_beyond_float64_are_rescaled_from_their_own_values():
     q = np.array([[1, 2]], dtype=np.longdouble) * np.longdouble(10) ** 400
-    np.testing.assert_allclose(cosine_similarity(q, [[1.0, 2.0], [2.0, -1.0]]), [[1.0, 0.0]], atol=1e-6)
+    np.testing.assert_allclose(
+        cosine_similarity(q, [[1.0, 2.0], [2.0, -1.0]]), [[1.0, 0.0]], atol=1e-6
+    )
 
 
 def test_check_reference_sets_keeps_float64_values():
@@ -291,19 +342,35 @@ def test_index_arrays_through_recall():
             recall_at_n([[0]], [big], n=1)
     # unsigned indices: int64's maximum is a place index, one more is not
     top = np.iinfo(np.int64).max
-    assert recall_at_n(np.array([[top]], dtype=np.uint64), np.array([top], dtype=np.uint64), n=1) == {1: 1.0}
-    with pytest.raises(ValueError, match=r"^true_places holds 9223372036854775808, beyond the int64 range of place indices$"):
+    assert recall_at_n(
+        np.array([[top]], dtype=np.uint64), np.array([top], dtype=np.uint64), n=1
+    ) == {1: 1.0}
+    with pytest.raises(
+        ValueError,
+        match=r"^true_places holds 9223372036854775808, beyond the int64 range of place indices$",
+    ):
         recall_at_n([[0]], np.array([2**63], dtype=np.uint64), n=1)
-    with pytest.raises(ValueError, match=re.escape(
-            "ranked_places holds negative place indices (the first, -2, at (1, 1)); indices must be >= 0")):
+    with pytest.raises(
+        ValueError,
+        match=re.escape(
+            "ranked_places holds negative place indices (the first, -2, at (1, 1)); indices must be >= 0"
+        ),
+    ):
         recall_at_n([[0, 1], [1, -2], [-3, 0]], [0, 1, 2], n=1)
-    with pytest.raises(ValueError, match=r"^ranked_places could not be read as an array \(ragged rows\?\)"):
+    with pytest.raises(
+        ValueError, match=r"^ranked_places could not be read as an array \(ragged rows\?\)"
+    ):
         recall_at_n([[1, 2], [3]], [0, 1], n=1)
-    with pytest.raises(ValueError, match=r"^ranked_places could not be read as an integer array \(ragged rows or mixed types\?\)$"):
+    with pytest.raises(
+        ValueError,
+        match=r"^ranked_places could not be read as an integer array \(ragged rows or mixed types\?\)$",
+    ):
         recall_at_n([[1, None]], [0], n=1)
     with pytest.raises(ValueError, match=r"^true_places must be 1-D; got 2-D shape \(1, 1\)$"):
         recall_at_n([[1]], [[0]], n=1)
-    with pytest.raises(TypeError, match=r"^true_places must hold integer place indices; got dtype float64$"):
+    with pytest.raises(
+        TypeError, match=r"^true_places must hold integer place indices; got dtype float64$"
+    ):
         recall_at_n([[1]], [0.5], n=1)
     assert check_index_array([3], "x", ndim=1).dtype == np.int64
 
@@ -315,7 +382,12 @@ def test_check_labels_ragged_input_names_the_argument():
 
 def test_check_descriptors_labels_pairs_a_matrix_with_one_label_per_row():
     x, y = check_descriptors_labels([[1, 0], [0, 2], [3, 3]], np.array([2.0, 0.0, 2.0]), "refs")
-    assert x.dtype == np.float32 and x.shape == (3, 2) and y.dtype == np.int64 and y.tolist() == [2, 0, 2]
+    assert (
+        x.dtype == np.float32
+        and x.shape == (3, 2)
+        and y.dtype == np.int64
+        and y.tolist() == [2, 0, 2]
+    )
     with pytest.raises(ValueError, match=r"^refs has 1 all-zero rows .* row 1$"):
         check_descriptors_labels([[1, 0], [0, 0]], [0, 1], "refs")
     with pytest.raises(ValueError, match=r"^labels of refs has 1 entries; expected 2$"):
@@ -325,25 +397,38 @@ def test_check_descriptors_labels_pairs_a_matrix_with_one_label_per_row():
 
 
 # -- the shared checks of scalar arguments ----------------------------------------------
-@pytest.mark.parametrize("kwargs, good, bad, message", [
-    (dict(low=0), 0, -1, "x must be a finite number >= 0; got -1"),
-    (dict(low=0, low_open=True), 1e-9, 0, "x must be a finite number > 0; got 0"),
-    (dict(high=2), 2, 2.5, "x must be a finite number <= 2; got 2.5"),
-    (dict(high=2, high_open=True), 1.5, 2, "x must be a finite number < 2; got 2"),
-    (dict(low=0, high=1), 1, 1.5, "x must be a number in [0, 1]; got 1.5"),
-    (dict(low=0, high=1, low_open=True, high_open=True), 0.5, 1, "x must be a number in (0, 1); got 1"),
-    (dict(), -1e300, np.inf, "x must be a finite number; got inf"),
-    (dict(low=0), np.float32(2), np.nan, "x must be a finite number >= 0; got nan"),
-])
+@pytest.mark.parametrize(
+    "kwargs, good, bad, message",
+    [
+        (dict(low=0), 0, -1, "x must be a finite number >= 0; got -1"),
+        (dict(low=0, low_open=True), 1e-9, 0, "x must be a finite number > 0; got 0"),
+        (dict(high=2), 2, 2.5, "x must be a finite number <= 2; got 2.5"),
+        (dict(high=2, high_open=True), 1.5, 2, "x must be a finite number < 2; got 2"),
+        (dict(low=0, high=1), 1, 1.5, "x must be a number in [0, 1]; got 1.5"),
+        (
+            dict(low=0, high=1, low_open=True, high_open=True),
+            0.5,
+            1,
+            "x must be a number in (0, 1); got 1",
+        ),
+        (dict(), -1e300, np.inf, "x must be a finite number; got inf"),
+        (dict(low=0), np.float32(2), np.nan, "x must be a finite number >= 0; got nan"),
+    ],
+)
 def test_check_real_bounds_and_messages(kwargs, good, bad, message):
     from hopslite._validation import check_real
 
-    assert check_real(good, "x", **kwargs) == float(good) and type(check_real(good, "x", **kwargs)) is float
+    assert (
+        check_real(good, "x", **kwargs) == float(good)
+        and type(check_real(good, "x", **kwargs)) is float
+    )
     with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
         check_real(bad, "x", **kwargs)
 
 
-@pytest.mark.parametrize("bad", [True, np.bool_(False), "1", None, [1.0], np.array([1.0, 2.0]), 1j])
+@pytest.mark.parametrize(
+    "bad", [True, np.bool_(False), "1", None, [1.0], np.array([1.0, 2.0]), 1j]
+)
 def test_check_real_type_errors_name_the_argument(bad):
     from hopslite._validation import check_real
 
@@ -443,7 +528,10 @@ def test_a_projected_zero_row_is_named_not_ranked(monkeypatch):
             out[2] = 0  # as if place 2 of b fell into the null space of the projection
         return out
 
-    descs = {c: np.random.default_rng(i).standard_normal((6, 8)).astype(np.float32) for i, c in enumerate("ab")}
+    descs = {
+        c: np.random.default_rng(i).standard_normal((6, 8)).astype(np.float32)
+        for i, c in enumerate("ab")
+    }
     monkeypatch.setattr(reduction, "project", project_with_a_zero_row)
     with pytest.raises(ValueError, match=r"^'b' projected to 2 dimensions has 1 all-zero rows"):
         reduction.projection_sweep(descs, ["a"], dims=[2, 8], seeds=[0], methods=["HOPS"])
@@ -456,5 +544,7 @@ def test_check_reference_list_checks_like_check_reference_sets():
     out = check_reference_list(sets)
     assert [a.dtype for a in out] == [np.float32, np.float32] and out[1] is sets[1]
     np.testing.assert_array_equal(np.stack(out), check_reference_sets(sets))
-    with pytest.raises(ValueError, match=r"reference_sets\[1\] has shape \(2, 2\); expected \(3, 2\)"):
+    with pytest.raises(
+        ValueError, match=r"reference_sets\[1\] has shape \(2, 2\); expected \(3, 2\)"
+    ):
         check_reference_list([np.ones((3, 2)), np.ones((2, 2))])

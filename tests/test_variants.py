@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from hopslite import HOPS, SingleReference, bundle, cosine_similarity, random_hypervectors, top_k
+from hopslite import HOPS, SingleReference, bundle, cosine_similarity, random_hypervectors
 from hopslite.experiments.variants import (
     BinaryHOPS,
     ForgettingSignatures,
@@ -31,7 +31,9 @@ def test_weighted_bundle_hand_computed():
     b = [[0, 2], [2, 0]]
     np.testing.assert_allclose(weighted_bundle([a, b], [2, 0.5]), [[2, 1], [1, 2]])
     np.testing.assert_allclose(weighted_bundle([a, b], [1, 1]), bundle([a, b]))
-    np.testing.assert_allclose(weighted_bundle([a, b], [1, 1], normalize_inputs=True), [[1, 1], [1, 1]])
+    np.testing.assert_allclose(
+        weighted_bundle([a, b], [1, 1], normalize_inputs=True), [[1, 1], [1, 1]]
+    )
 
 
 def test_weighted_bundle_bad_weights():
@@ -54,7 +56,9 @@ def test_decayed_bundle_and_running_signatures_agree(rng):
     for s in sets:
         sig.add(s)
     np.testing.assert_allclose(sig.signatures, expected, rtol=1e-5)
-    np.testing.assert_allclose(ForgettingSignatures.from_sets(sets, decay=0.5).signatures, expected, rtol=1e-5)
+    np.testing.assert_allclose(
+        ForgettingSignatures.from_sets(sets, decay=0.5).signatures, expected, rtol=1e-5
+    )
     np.testing.assert_allclose(decayed_bundle(sets, 1.0), bundle(sets), rtol=1e-6)
     np.testing.assert_allclose(decayed_bundle(sets, 0.0), sets[-1])
     assert "decay=0.5" in repr(sig)
@@ -96,7 +100,9 @@ def test_quantize_int8_hand_computed():
     np.testing.assert_allclose(scale, [1.0, 1 / 127])
     assert codes.dtype == np.int8
     assert codes.tolist() == [[127, -127], [-64, 64]]  # rint(-63.5) = -64 (half to even)
-    np.testing.assert_allclose(dequantize_int8(codes, scale), [[127, -1], [-64, 64 / 127]], rtol=1e-6)
+    np.testing.assert_allclose(
+        dequantize_int8(codes, scale), [[127, -1], [-64, 64 / 127]], rtol=1e-6
+    )
     codes2, _ = quantize_int8([[300.0, 0.0]], scale=[1.0, 1.0])
     assert codes2.tolist() == [[127, 0]]  # clipped
     with pytest.raises(ValueError, match="positive"):
@@ -132,9 +138,13 @@ def test_hamming_similarity_is_cosine_of_signs(rng):
     x = rng.standard_normal((30, 100))
     y = rng.standard_normal((20, 100))
     expected = cosine_similarity(np.sign(x), np.sign(y))
-    np.testing.assert_allclose(hamming_similarity(binarize(x), binarize(y), 100), expected, atol=1e-6)
+    np.testing.assert_allclose(
+        hamming_similarity(binarize(x), binarize(y), 100), expected, atol=1e-6
+    )
     word = hamming_distance(binarize(x), binarize(y))
-    np.testing.assert_array_equal(word, hamming_distance(binarize(x), binarize(y), lookup_table=True))
+    np.testing.assert_array_equal(
+        word, hamming_distance(binarize(x), binarize(y), lookup_table=True)
+    )
 
 
 def test_hamming_top_k_ties_and_order():
@@ -178,7 +188,9 @@ def test_superpose_maps(rng):
     np.testing.assert_allclose(superpose_maps([a, b]), [[1.6, 0.8], [0.0, 0.0]], atol=1e-6)
     np.testing.assert_allclose(superpose_maps([a, b], normalize=False), a + b)
     keys = np.array([[1.0, -1.0], [-1.0, -1.0]])
-    np.testing.assert_allclose(superpose_maps([a, b], keys), [[0.6 - 1, -0.8], [0, -1 + 1]], atol=1e-6)
+    np.testing.assert_allclose(
+        superpose_maps([a, b], keys), [[0.6 - 1, -0.8], [0, -1 + 1]], atol=1e-6
+    )
     with pytest.raises(ValueError, match="one per map"):
         superpose_maps([a, b], keys[:1])
 

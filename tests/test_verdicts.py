@@ -6,11 +6,19 @@ import pytest
 
 from hopslite.experiments import paper
 from hopslite.experiments.tables import multi_reference_table
+from hopslite.experiments.verdicts import (
+    BEST_OTHER_MULTI,
+    BEST_SINGLE,
+    CLAIMS,
+    Verdict,
+    agreement,
+    agreement_phrase,
+    paired_differences,
+    paper_counts,
+    verdict,
+    verdict_table,
+)
 from hopslite.experiments.wins import paper_table
-from hopslite.experiments.verdicts import (BEST_OTHER_MULTI, BEST_SINGLE, CLAIMS, Verdict, agreement,
-                                           agreement_phrase,
-                                           paired_differences, paper_counts, verdict,
-                                           verdict_table)
 from hopslite.metrics import holm, mcnemar
 
 
@@ -54,9 +62,15 @@ def _table(seed=0, m=120, noise=(0.9, 1.0, 1.6)):
 def test_paired_differences_are_the_printed_differences_and_mcnemar_of_the_hits():
     t = _table()
     diffs = paired_differences(t)
-    assert list(diffs.index.get_level_values("side").unique()) == [BEST_SINGLE, "dMat mean", "Pooling"]
+    assert list(diffs.index.get_level_values("side").unique()) == [
+        BEST_SINGLE,
+        "dMat mean",
+        "Pooling",
+    ]
     for (q, side), row in diffs.iterrows():
-        printed = float(f"{t.recall.loc['HOPS', q]:.1f}") - float(f"{t.recall.loc[row['row'], q]:.1f}")
+        printed = float(f"{t.recall.loc['HOPS', q]:.1f}") - float(
+            f"{t.recall.loc[row['row'], q]:.1f}"
+        )
         assert row["points"] == pytest.approx(printed)
         (b, c), p = mcnemar(t.hits["HOPS"][q], t.hits[row["row"]][q])
         assert (row["only HOPS"], row["only other"], row["p"]) == (b, c, p)
@@ -94,7 +108,9 @@ def test_verdict_counts_and_corrects_over_the_whole_family():
     assert (v.significant_higher, v.significant_lower) == (1, 0)
     assert v.word == "significantly ahead" and v.direction == "split"
     assert v.summary() == "higher in 2 of 4, lower in 1, 1 significant"
-    assert verdict(cells.assign(p=1.0)).summary() == "higher in 2 of 4, lower in 1, none significant"
+    assert (
+        verdict(cells.assign(p=1.0)).summary() == "higher in 2 of 4, lower in 1, none significant"
+    )
     assert verdict(cells.assign(points=-cells["points"])).word == "significantly behind"
     mixed = pd.DataFrame({"points": [5.0, -5.0], "p": [0.001, 0.001]})
     assert verdict(mixed).word == "mixed"
@@ -114,8 +130,14 @@ def test_verdict_without_tests_is_a_direction():
 def test_paper_counts_are_the_papers_strict_wins():
     single, other = paper_counts(BEST_SINGLE), paper_counts(BEST_OTHER_MULTI)
     assert len(single) == len(other) == 90
-    strict = [sum(paper_table(d, x).win_counts("loss")[k][0] for d, spec in paper.MULTI_REFERENCE.items()
-                  for x in spec["recall"]) for k in ("hops_vs_best_single", "hops_vs_other_multi")]
+    strict = [
+        sum(
+            paper_table(d, x).win_counts("loss")[k][0]
+            for d, spec in paper.MULTI_REFERENCE.items()
+            for x in spec["recall"]
+        )
+        for k in ("hops_vs_best_single", "hops_vs_other_multi")
+    ]
     assert [int((single["points"] > 0).sum()), int((other["points"] > 0).sum())] == strict
     ties = [int((c["points"] >= 0).sum()) for c in (single, other)]
     totals = [sum(int(w[i].split("/")[0]) for w in paper.WIN_COUNTS.values()) for i in (0, 1)]
@@ -126,15 +148,20 @@ def test_agreement_decides_the_multi_reference_claim_on_real_data_only():
     worlds = [_table(s) for s in range(2)]
     without = agreement(worlds)
     assert list(without.index) == list(CLAIMS)
-    assert without.loc["HOPS above the other multi-reference methods", "agrees with the paper"] == \
-        "needs real data"
+    assert (
+        without.loc["HOPS above the other multi-reference methods", "agrees with the paper"]
+        == "needs real data"
+    )
     assert (without["real data"] == "not installed").all()
     with_real = agreement(worlds, {"real": _table(7)})
-    assert with_real.loc["HOPS above the other multi-reference methods", "agrees with the paper"] in \
-        ("yes", "no", "partly")
+    assert with_real.loc[
+        "HOPS above the other multi-reference methods", "agrees with the paper"
+    ] in ("yes", "no", "partly")
     v = verdict(paired_differences(_table(7), against=[BEST_OTHER_MULTI]))
-    assert with_real.loc["HOPS above the other multi-reference methods", "real data"] == \
-        f"{v.higher} of {v.cells} ({v.word})"
+    assert (
+        with_real.loc["HOPS above the other multi-reference methods", "real data"]
+        == f"{v.higher} of {v.cells} ({v.word})"
+    )
 
 
 def test_verdict_is_frozen():
@@ -145,15 +172,20 @@ def test_verdict_is_frozen():
 
 def test_verdict_table_corrects_over_each_sides_family_and_counts_by_group():
     tables = {"w1": _table(0), "w2": _table(1)}
-    diffs = pd.concat({w: paired_differences(t, against=[BEST_SINGLE, "Pooling"]) for w, t in tables.items()},
-                      names=["world"])
+    diffs = pd.concat(
+        {w: paired_differences(t, against=[BEST_SINGLE, "Pooling"]) for w, t in tables.items()},
+        names=["world"],
+    )
     whole = verdict_table(diffs)
     assert list(whole.index) == [BEST_SINGLE, "Pooling"]
     for side in whole.index:
         cells = diffs.xs(side, level="side")
         v = verdict(cells)
         assert whole.loc[side, "verdict"] == v.word
-        assert (whole.loc[side, "higher"], whole.loc[side, "significant higher"]) == (v.higher, v.significant_higher)
+        assert (whole.loc[side, "higher"], whole.loc[side, "significant higher"]) == (
+            v.higher,
+            v.significant_higher,
+        )
         assert whole.loc[side, "higher or level"] == v.higher + v.level
     split = verdict_table(diffs, by="world")
     assert list(split.index) == [(w, s) for w in tables for s in (BEST_SINGLE, "Pooling")]
@@ -167,7 +199,12 @@ def test_verdict_table_corrects_over_each_sides_family_and_counts_by_group():
 
 def test_agreement_phrase_words_every_value_of_the_column():
     assert agreement_phrase("yes") == "the book agrees with the paper"
-    assert agreement_phrase("no", where="on Gardens Point") == "on Gardens Point the book disagrees with the paper"
-    assert "not" not in agreement_phrase("partly") and "installed" in agreement_phrase("needs real data")
+    assert (
+        agreement_phrase("no", where="on Gardens Point")
+        == "on Gardens Point the book disagrees with the paper"
+    )
+    assert "not" not in agreement_phrase("partly") and "installed" in agreement_phrase(
+        "needs real data"
+    )
     with pytest.raises(ValueError, match="one of"):
         agreement_phrase("maybe")

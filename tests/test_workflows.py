@@ -48,7 +48,11 @@ def _readme_quick_start() -> list[str]:
     text = (REPO_ROOT / "README.md").read_text()
     section = text.split("## Quick start", 1)[1].split("\n## ", 1)[0]
     block = re.search(r"```bash\n(.*?)```", section, re.S).group(1)
-    return [line.split("#", 1)[0].strip() for line in block.splitlines() if line.split("#", 1)[0].strip()]
+    return [
+        line.split("#", 1)[0].strip()
+        for line in block.splitlines()
+        if line.split("#", 1)[0].strip()
+    ]
 
 
 def _make_targets() -> set[str]:
@@ -82,11 +86,20 @@ def test_pages_builds_with_the_readme_book_command_and_deploys_from_main(pages):
     book_cmd = next(c for c in _readme_quick_start() if c.endswith(" book"))
     assert book_cmd in _commands(pages)
     uses = [s.get("uses", "").split("@")[0] for s in _steps(pages)]
-    for action in ("actions/configure-pages", "actions/upload-pages-artifact", "actions/deploy-pages"):
+    for action in (
+        "actions/configure-pages",
+        "actions/upload-pages-artifact",
+        "actions/deploy-pages",
+    ):
         assert action in uses, action
-    upload = next(s for s in _steps(pages) if s.get("uses", "").startswith("actions/upload-pages-artifact"))
+    upload = next(
+        s for s in _steps(pages) if s.get("uses", "").startswith("actions/upload-pages-artifact")
+    )
     # where `make book` writes the HTML, as the README says
-    assert upload["with"]["path"] == "_build/html" and "_build/html/index.html" in (REPO_ROOT / "README.md").read_text()
+    assert (
+        upload["with"]["path"] == "_build/html"
+        and "_build/html/index.html" in (REPO_ROOT / "README.md").read_text()
+    )
     assert pages["permissions"]["pages"] == "write" and pages["permissions"]["id-token"] == "write"
     deploy = pages["jobs"]["deploy"]
     assert deploy["needs"] == "build" and deploy["environment"]["name"] == "github-pages"
@@ -100,15 +113,23 @@ def test_pages_publishes_the_filled_cache_into_the_site_within_the_pages_size_li
     runs = [s.get("run", "") for s in steps]
     book = next(i for i, r in enumerate(runs) if r.strip() == "make book")
     publish = next(i for i, r in enumerate(runs) if "publish-cache" in r)
-    upload = next(i for i, s in enumerate(steps) if s.get("uses", "").startswith("actions/upload-pages-artifact"))
+    upload = next(
+        i
+        for i, s in enumerate(steps)
+        if s.get("uses", "").startswith("actions/upload-pages-artifact")
+    )
     assert book < publish < upload
     words = shlex.split(runs[publish])
     assert words[:4] == [".venv/bin/python", "-m", "hopslite", "publish-cache"]
     args = _build_parser().parse_args(words[3:])  # the command line accepts it as written
     assert args.cache is None  # the cache `make book` filled: the default folder, as saved below
     assert args.dest.as_posix() == "_build/html/cache"
-    assert args.dest.as_posix().startswith(next(s for s in steps if s.get("uses", "").startswith(
-        "actions/upload-pages-artifact"))["with"]["path"] + "/")
+    assert args.dest.as_posix().startswith(
+        next(s for s in steps if s.get("uses", "").startswith("actions/upload-pages-artifact"))[
+            "with"
+        ]["path"]
+        + "/"
+    )
     assert args.max_mb is not None and args.max_mb <= 900  # GitHub Pages sites must be under 1 GB
 
 
@@ -126,8 +147,13 @@ def test_workflows_use_python_3_11_and_existing_make_targets(name):
 
 def test_ci_installs_debian_chromium_for_the_browser_checks(ci):
     cmds = _commands(ci)
-    assert any(re.fullmatch(r"(DEBIAN_FRONTEND=\S+ )?apt-get install .*\bchromium\b.*", c) for c in cmds), cmds
-    assert "shutil.which(\"chromium\")" in (REPO_ROOT / "tests" / "html" / "test_built_book.py").read_text()
+    assert any(
+        re.fullmatch(r"(DEBIAN_FRONTEND=\S+ )?apt-get install .*\bchromium\b.*", c) for c in cmds
+    ), cmds
+    assert (
+        'shutil.which("chromium")'
+        in (REPO_ROOT / "tests" / "html" / "test_built_book.py").read_text()
+    )
 
 
 def test_caches_are_keyed_on_what_invalidates_them(ci, pages, monkeypatch, tmp_path):
@@ -145,8 +171,9 @@ def test_caches_are_keyed_on_what_invalidates_them(ci, pages, monkeypatch, tmp_p
     assert cache_dir() == tmp_path / ".cache" / "hopslite"
     for doc in (ci, pages):
         saves = [s for s in _steps(doc) if s.get("uses", "").startswith("actions/cache/save")]
-        assert [s["with"] for s in saves] == [{"path": "~/.cache/hopslite",
-                                               "key": "${{ steps.env.outputs.cache-key }}"}]
+        assert [s["with"] for s in saves] == [
+            {"path": "~/.cache/hopslite", "key": "${{ steps.env.outputs.cache-key }}"}
+        ]
 
 
 def test_make_test_runs_on_two_workers_with_the_chapters_first():
@@ -172,17 +199,22 @@ def test_make_test_runs_on_two_workers_with_the_chapters_first():
     assert len(set(named)) == len(named) and set(named) <= stems, set(named) - stems
 
     def item(name, notebook):
-        return SimpleNamespace(path=Path(f"/b/{name}.ipynb" if notebook else f"/t/{name}.py"),
-                               nbmake=notebook, name=name)
+        return SimpleNamespace(
+            path=Path(f"/b/{name}.ipynb" if notebook else f"/t/{name}.py"),
+            nbmake=notebook,
+            name=name,
+        )
 
     units = [item(f"u{k}", False) for k in range(40)]
-    chapters = [item(n, True) for n in ("hdc_basics", "new_chapter", "hops", "landmarks", "scaling")]
+    chapters = [
+        item(n, True) for n in ("hdc_basics", "new_chapter", "hops", "landmarks", "scaling")
+    ]
     order = order_for_two_workers(units[:20] + chapters + units[20:])
     names = [i.name for i in order]
     assert sorted(names) == sorted(i.name for i in units + chapters)
     half = len(order) // 2  # what xdist's work stealing hands the first worker
     assert names[:3] == ["hops", "scaling", "new_chapter"]
-    assert names[half:half + 2] == ["landmarks", "hdc_basics"]
+    assert names[half : half + 2] == ["landmarks", "hdc_basics"]
     assert [n for n in names if n.startswith("u")] == [i.name for i in units]
     assert order_for_two_workers(units) == units
 

@@ -7,10 +7,10 @@ import pytest
 
 import hopslite.data.world as world
 from hopslite.data.datasets import list_datasets, load_dataset
+from hopslite.data.world import IMAGE_SIZE, PRESETS, render_landmarks, render_world
 from hopslite.data.world import landmarks as world_landmarks
 from hopslite.data.world import render as world_render
 from hopslite.data.world import scenes as world_scenes
-from hopslite.data.world import IMAGE_SIZE, PRESETS, render_landmarks, render_world
 
 W, H = IMAGE_SIZE
 
@@ -27,8 +27,11 @@ def urban(tmp_path_factory):
 
 
 def _files(ds):
-    return {p.relative_to(ds.path).as_posix(): p.read_bytes()
-            for c in ds.conditions for p in ds.image_paths(c)}
+    return {
+        p.relative_to(ds.path).as_posix(): p.read_bytes()
+        for c in ds.conditions
+        for p in ds.image_paths(c)
+    }
 
 
 def _grey(images):
@@ -40,9 +43,18 @@ def _grey(images):
 
 def test_presets_table():
     assert set(PRESETS) == {"urban", "railway", "forest"}
-    assert PRESETS["urban"]["conditions"] == ("sunny", "overcast", "overcast2", "dusk", "night", "rain")
+    assert PRESETS["urban"]["conditions"] == (
+        "sunny",
+        "overcast",
+        "overcast2",
+        "dusk",
+        "night",
+        "rain",
+    )
     assert PRESETS["railway"]["conditions"] == ("spring", "summer", "fall", "winter")
-    assert {"dry", "dusk", "jan", "nov", "sept", "wet", "night"} == set(PRESETS["forest"]["conditions"])
+    assert {"dry", "dusk", "jan", "nov", "sept", "wet", "night"} == set(
+        PRESETS["forest"]["conditions"]
+    )
     assert [PRESETS[p]["tolerance"] for p in ("urban", "railway", "forest")] == [2, 0, 1]
 
 
@@ -155,7 +167,9 @@ def test_bad_arguments(tmp_path):
 
 def test_landmarks(tmp_path):
     ds = render_landmarks(2, seed=1, root=tmp_path)
-    assert ds.kind == "landmarks" and ds.conditions == ("references", "queries") and ds.n_places == 2
+    assert (
+        ds.kind == "landmarks" and ds.conditions == ("references", "queries") and ds.n_places == 2
+    )
     refs, qrys = ds.labels("references"), ds.labels("queries")
     assert set(refs) == set(qrys) == {0, 1}
     counts_r, counts_q = np.bincount(refs), np.bincount(qrys)
@@ -168,11 +182,18 @@ def test_landmarks(tmp_path):
 
 def test_landmarks_render_the_same_in_parallel_and_in_order(monkeypatch, tmp_path):
     threaded = render_landmarks(4, seed=2, root=tmp_path / "threaded")
-    monkeypatch.setattr(world_landmarks, "_run_parallel", lambda fn, jobs: [fn(*job) for job in reversed(jobs)][::-1])
+    monkeypatch.setattr(
+        world_landmarks,
+        "_run_parallel",
+        lambda fn, jobs: [fn(*job) for job in reversed(jobs)][::-1],
+    )
     serial = render_landmarks(4, seed=2, root=tmp_path / "serial")
     assert _files(serial) == _files(threaded)
     counts = threaded.meta["images"]
-    assert counts == {"references": len(threaded.labels("references")), "queries": len(threaded.labels("queries"))}
+    assert counts == {
+        "references": len(threaded.labels("references")),
+        "queries": len(threaded.labels("queries")),
+    }
 
 
 def test_landmark_query_is_a_held_out_view_drawn_like_the_references():
@@ -182,16 +203,25 @@ def test_landmark_query_is_a_held_out_view_drawn_like_the_references():
     queries = [p["queries"][0] for p in plans]
     assert all(len(p["queries"]) == 1 and 7 <= len(p["references"]) <= 9 for p in plans)
     for p in plans:  # every condition drawn is one of the preset's reference conditions (no night)
-        assert {v["condition"] for v in p["references"] + p["queries"]} <= set(world_landmarks._LANDMARK_REF_CONDITIONS[p["preset"]])
+        assert {v["condition"] for v in p["references"] + p["queries"]} <= set(
+            world_landmarks._LANDMARK_REF_CONDITIONS[p["preset"]]
+        )
         assert set(p["renderer_seeds"]) == {v["condition"] for v in p["references"] + p["queries"]}
-    for key, (low, high) in {"dx": (-0.25 * W, 0.25 * W), "dy": (-5, 5), "scale": (0.9, 1.15), "roll": (-3, 3)}.items():
+    for key, (low, high) in {
+        "dx": (-0.25 * W, 0.25 * W),
+        "dy": (-5, 5),
+        "scale": (0.9, 1.15),
+        "roll": (-3, 3),
+    }.items():
         q = np.array([v[key] for v in queries])
         r = np.array([v[key] for v in refs])
         assert low <= q.min() and q.max() <= high
         # same distribution: two-sample Kolmogorov-Smirnov distance, far below the 1 % critical value
         grid = np.sort(np.concatenate([q, r]))
-        ks = np.abs(np.searchsorted(np.sort(q), grid, side="right") / q.size
-                    - np.searchsorted(np.sort(r), grid, side="right") / r.size).max()
+        ks = np.abs(
+            np.searchsorted(np.sort(q), grid, side="right") / q.size
+            - np.searchsorted(np.sort(r), grid, side="right") / r.size
+        ).max()
         assert ks < 1.63 * np.sqrt(1 / q.size + 1 / r.size), key
     # the held-out view is any of the landmark's views, not always the same one
     relative = np.array([p["held_out"] / len(p["references"]) for p in plans])  # in [0, 1]
@@ -208,7 +238,10 @@ def test_change_hides_objects_but_never_the_terrain():
     scene = _tiny_scene()
     mid = scene.layers[1]
     cond = world.PRESETS["forest"]["params"]["dry"]
-    alpha = {c: world_render._bake(mid, dict(cond, change=c), salt=11)[0][..., 3] for c in (0.0, 0.5, 1.0)}
+    alpha = {
+        c: world_render._bake(mid, dict(cond, change=c), salt=11)[0][..., 3]
+        for c in (0.0, 0.5, 1.0)
+    }
     opaque = {c: 255 - a for c, a in alpha.items()}  # channel 3 stores 255 - alpha
     movable = np.zeros(mid.mat.shape, bool).ravel()
     movable[mid.prep()["movable"]] = True
@@ -237,10 +270,19 @@ def test_change_draws_other_objects_for_another_traverse():
 def test_pose_moves_the_camera():
     scene = _tiny_scene("urban", 3, 0)
     cond = world.PRESETS["urban"]["params"]["overcast"]
-    base = np.stack(list(world_render._traverse_views(scene, "overcast", dict(cond, noise=0.0), 0)))
-    down = np.stack(list(world_render._traverse_views(scene, "overcast", dict(cond, noise=0.0, pose_dy=6.0), 0)))
+    base = np.stack(
+        list(world_render._traverse_views(scene, "overcast", dict(cond, noise=0.0), 0))
+    )
+    down = np.stack(
+        list(
+            world_render._traverse_views(scene, "overcast", dict(cond, noise=0.0, pose_dy=6.0), 0)
+        )
+    )
     g, d = base.astype(np.float32).mean(axis=(0, 3)), down.astype(np.float32).mean(axis=(0, 3))
-    err = {s: np.abs(g[max(s, 0):H + min(s, 0)] - d[max(-s, 0):H - max(s, 0)]).mean() for s in range(-10, 11)}
+    err = {
+        s: np.abs(g[max(s, 0) : H + min(s, 0)] - d[max(-s, 0) : H - max(s, 0)]).mean()
+        for s in range(-10, 11)
+    }
     assert min(err, key=err.get) != 0, "a camera raised by 6 px sees the scene shifted"
 
 
@@ -264,8 +306,12 @@ def test_a_world_rendered_by_two_threads_at_once_is_rendered_once(tmp_path, monk
 
     monkeypatch.setattr(world_render, "_render_world_into", counted)
     found = []
-    threads = [threading.Thread(target=lambda: found.append(render_world("forest", 3, seed=0, root=tmp_path)))
-               for _ in range(2)]
+    threads = [
+        threading.Thread(
+            target=lambda: found.append(render_world("forest", 3, seed=0, root=tmp_path))
+        )
+        for _ in range(2)
+    ]
     for t in threads:
         t.start()
     for t in threads:
@@ -279,9 +325,15 @@ def test_landmarks_rendered_by_two_threads_at_once_are_rendered_once(tmp_path, m
     import time
 
     calls, real = [], world_landmarks._render_landmarks_into
-    monkeypatch.setattr(world_landmarks, "_render_landmarks_into",
-                        lambda *a: calls.append(1) or time.sleep(0.3) or real(*a))
-    threads = [threading.Thread(target=lambda: render_landmarks(2, seed=0, root=tmp_path)) for _ in range(2)]
+    monkeypatch.setattr(
+        world_landmarks,
+        "_render_landmarks_into",
+        lambda *a: calls.append(1) or time.sleep(0.3) or real(*a),
+    )
+    threads = [
+        threading.Thread(target=lambda: render_landmarks(2, seed=0, root=tmp_path))
+        for _ in range(2)
+    ]
     for t in threads:
         t.start()
     for t in threads:
@@ -298,7 +350,9 @@ def test_landmark_views_follow_the_plan_and_the_dataset_order(tmp_path):
         plan = world_landmarks._landmark_plan(5, lab)
         for split in ("references", "queries"):
             rows = views[split]["label"] == lab
-            assert views[split]["condition"][rows].tolist() == [v["condition"] for v in plan[split]]
+            assert views[split]["condition"][rows].tolist() == [
+                v["condition"] for v in plan[split]
+            ]
             np.testing.assert_array_equal(views[split]["dx"][rows], [v["dx"] for v in plan[split]])
             assert set(views[split]["preset"][rows]) == {plan["preset"]}
     assert ds.meta["source"].startswith("hopslite.data.world.render_landmarks")

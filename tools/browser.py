@@ -29,7 +29,7 @@ import select
 import subprocess
 import tempfile
 import time
-from typing import Iterator
+from collections.abc import Iterator
 
 __all__ = ["Browser", "BrowserError", "Tab", "READY"]
 
@@ -84,10 +84,19 @@ class Browser:
         self._events: list[dict] = []
         try:
             self._proc = subprocess.Popen(
-                [executable, *flags, "--remote-debugging-pipe", f"--user-data-dir={self._profile.name}",
-                 "about:blank"],
-                stdin=subprocess.DEVNULL, stdout=self._log, stderr=self._log,
-                close_fds=False, preexec_fn=wire)
+                [
+                    executable,
+                    *flags,
+                    "--remote-debugging-pipe",
+                    f"--user-data-dir={self._profile.name}",
+                    "about:blank",
+                ],
+                stdin=subprocess.DEVNULL,
+                stdout=self._log,
+                stderr=self._log,
+                close_fds=False,
+                preexec_fn=wire,
+            )
             for fd in high:  # the child's copies only
                 os.close(fd)
             high = []
@@ -115,13 +124,20 @@ class Browser:
             if ready:
                 chunk = os.read(self._in, 1 << 20)
                 if not chunk:
-                    raise self._fail(f"chromium closed its DevTools pipe (exit code {self._proc.poll()})")
+                    raise self._fail(
+                        f"chromium closed its DevTools pipe (exit code {self._proc.poll()})"
+                    )
                 self._buffer += chunk
         message, self._buffer = self._buffer.split(b"\0", 1)
         return json.loads(message)
 
-    def send(self, method: str, params: dict | None = None, session: str | None = None,
-             timeout: float | None = None) -> dict:
+    def send(
+        self,
+        method: str,
+        params: dict | None = None,
+        session: str | None = None,
+        timeout: float | None = None,
+    ) -> dict:
         """Send one protocol command and return its result (events meanwhile are kept)."""
         self._next_id += 1
         message = {"id": self._next_id, "method": method, "params": params or {}}
@@ -130,7 +146,7 @@ class Browser:
         data = json.dumps(message).encode() + b"\0"
         try:
             while data:
-                data = data[os.write(self._out, data):]
+                data = data[os.write(self._out, data) :]
         except OSError as exc:
             raise self._fail(f"cannot send {method} to chromium ({exc})") from None
         waited = timeout or self.timeout
@@ -139,12 +155,16 @@ class Browser:
             reply = self._read_message(deadline, waited)
             if reply.get("id") == self._next_id:
                 if "error" in reply:
-                    raise BrowserError(f"{method}: {reply['error'].get('message')} {reply['error'].get('data', '')}")
+                    raise BrowserError(
+                        f"{method}: {reply['error'].get('message')} {reply['error'].get('data', '')}"
+                    )
                 return reply.get("result", {})
             if "method" in reply:
                 self._events.append(reply)
 
-    def wait_event(self, method: str, session: str | None = None, timeout: float | None = None) -> dict:
+    def wait_event(
+        self, method: str, session: str | None = None, timeout: float | None = None
+    ) -> dict:
         """Wait for (and consume) the first event ``method`` of ``session``; return its params."""
         waited = timeout or self.timeout
         deadline = time.monotonic() + waited
@@ -159,15 +179,19 @@ class Browser:
 
     # -- tabs ---------------------------------------------------------------------------
     @contextlib.contextmanager
-    def tab(self, width: int, height: int) -> Iterator["Tab"]:
+    def tab(self, width: int, height: int) -> Iterator[Tab]:
         """A new tab in a browser context of its own, with a ``width`` x ``height`` viewport."""
         for name, value in (("width", width), ("height", height)):
             if not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive number of pixels; got {value!r}")
         context = self.send("Target.createBrowserContext")["browserContextId"]
         try:
-            target = self.send("Target.createTarget", {"url": "about:blank", "browserContextId": context})["targetId"]
-            session = self.send("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
+            target = self.send(
+                "Target.createTarget", {"url": "about:blank", "browserContextId": context}
+            )["targetId"]
+            session = self.send("Target.attachToTarget", {"targetId": target, "flatten": True})[
+                "sessionId"
+            ]
             tab = Tab(self, session, width, height)
             yield tab
         finally:
@@ -190,7 +214,7 @@ class Browser:
         self._log.close()
         self._profile.cleanup()
 
-    def __enter__(self) -> "Browser":
+    def __enter__(self) -> Browser:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -206,8 +230,10 @@ class Tab:
         self.send("Runtime.enable")
         # The viewport itself (window.innerWidth, media queries), also below the 500 px
         # under which headless chromium will not make its window.
-        self.send("Emulation.setDeviceMetricsOverride",
-                  {"width": width, "height": height, "deviceScaleFactor": 1, "mobile": False})
+        self.send(
+            "Emulation.setDeviceMetricsOverride",
+            {"width": width, "height": height, "deviceScaleFactor": 1, "mobile": False},
+        )
         self.send("Emulation.setScrollbarsHidden", {"hidden": True})
 
     def send(self, method: str, params: dict | None = None, timeout: float | None = None) -> dict:
@@ -226,8 +252,11 @@ class Tab:
 
         ``timeout``: seconds to wait for it (default: the browser's timeout).
         """
-        reply = self.send("Runtime.evaluate", {"expression": expression, "awaitPromise": True,
-                                               "returnByValue": True}, timeout=timeout)
+        reply = self.send(
+            "Runtime.evaluate",
+            {"expression": expression, "awaitPromise": True, "returnByValue": True},
+            timeout=timeout,
+        )
         if "exceptionDetails" in reply:
             details = reply["exceptionDetails"]
             text = details.get("exception", {}).get("description") or details.get("text")

@@ -139,8 +139,11 @@ def compare_notebook(before: Path, after: Path, masker: Masker, out, context: in
     if ids_b != ids_a:
         only_b = [i for i in ids_b if i not in ids_a]
         only_a = [i for i in ids_a if i not in ids_b]
-        print(f"{name}: code cells differ: only before {only_b}, only after {only_a}"
-              + ("" if only_b or only_a else " (same ids, other order)"), file=out)
+        print(
+            f"{name}: code cells differ: only before {only_b}, only after {only_a}"
+            + ("" if only_b or only_a else " (same ids, other order)"),
+            file=out,
+        )
         stats["cell mismatches"] += 1
     outputs_a = dict(cells_a)
     for cell_id, outs_b in cells_b:
@@ -162,25 +165,36 @@ def compare_notebook(before: Path, after: Path, masker: Masker, out, context: in
             stats["stderr only"] += 1
             items_b = [item for item in items_b if item[0] == "stream stderr"]
             items_a = [item for item in items_a if item[0] == "stream stderr"]
-            print(f"--- {name} cell {cell_id}: only stderr differs (every other output equal)", file=out)
+            print(
+                f"--- {name} cell {cell_id}: only stderr differs (every other output equal)",
+                file=out,
+            )
         else:
             print(f"--- {name} cell {cell_id}: outputs differ", file=out)
         kinds_b, kinds_a = [k for k, _ in items_b], [k for k, _ in items_a]
         if kinds_b != kinds_a:
             print(f"    output kinds: before {kinds_b}, after {kinds_a}", file=out)
-        for j, ((kb, tb), (ka, ta)) in enumerate(itertools.zip_longest(items_b, items_a,
-                                                                      fillvalue=("(none)", ""))):
+        for j, ((kb, tb), (ka, ta)) in enumerate(
+            itertools.zip_longest(items_b, items_a, fillvalue=("(none)", ""))
+        ):
             if (kb, tb) == (ka, ta):
                 continue
-            diff = difflib.unified_diff(tb.splitlines(), ta.splitlines(), f"before [{j}] {kb}",
-                                        f"after [{j}] {ka}", n=context, lineterm="")
+            diff = difflib.unified_diff(
+                tb.splitlines(),
+                ta.splitlines(),
+                f"before [{j}] {kb}",
+                f"after [{j}] {ka}",
+                n=context,
+                lineterm="",
+            )
             for line in diff:
                 print("    " + line, file=out)
     return stats
 
 
-def compare_folders(before_dir: Path, after_dir: Path, out=sys.stdout, context: int = 2,
-                    timing_cells=None) -> int:
+def compare_folders(
+    before_dir: Path, after_dir: Path, out=sys.stdout, context: int = 2, timing_cells=None
+) -> int:
     """Compare every notebook of two folders; print the differences and a summary.
 
     Returns the number of differences (differing cells, mismatched cell lists and
@@ -199,12 +213,16 @@ def compare_folders(before_dir: Path, after_dir: Path, out=sys.stdout, context: 
         total.update(stats)
         bad = stats["differing cells"] + stats["cell mismatches"]
         problems += bad
-        lines.append(f"  {name}: {stats['cells']} code cells, {stats['text outputs']} text outputs, "
-                     f"{stats['differing cells']} differing cells"
-                     + (f" ({stats['stderr only']} of them in stderr only)" if stats["stderr only"] else "")
-                     + (", cell lists differ" if stats["cell mismatches"] else "")
-                     + (f", images {stats['images before']} before / {stats['images after']} after"
-                        " (not compared)"))
+        lines.append(
+            f"  {name}: {stats['cells']} code cells, {stats['text outputs']} text outputs, "
+            f"{stats['differing cells']} differing cells"
+            + (f" ({stats['stderr only']} of them in stderr only)" if stats["stderr only"] else "")
+            + (", cell lists differ" if stats["cell mismatches"] else "")
+            + (
+                f", images {stats['images before']} before / {stats['images after']} after"
+                " (not compared)"
+            )
+        )
     print("summary:", file=out)
     for line in lines:
         print(line, file=out)
@@ -220,8 +238,11 @@ def compare_folders(before_dir: Path, after_dir: Path, out=sys.stdout, context: 
     unused = sorted(c for c in listed if ("TIMING_CELLS",) + c not in masker.counts)
     for name, cell_id in unused:
         print(f"  TIMING_CELLS rule for {name} cell {cell_id} masked nothing", file=out)
-    print(f"  {problems} difference(s) in {len(names_b & names_a)} common notebooks "
-          f"({total['cells']} cells, {total['text outputs']} text outputs compared)", file=out)
+    print(
+        f"  {problems} difference(s) in {len(names_b & names_a)} common notebooks "
+        f"({total['cells']} cells, {total['text outputs']} text outputs compared)",
+        file=out,
+    )
     return problems
 
 

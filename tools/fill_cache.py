@@ -58,13 +58,20 @@ def plan() -> list[tuple[str, object]]:
 
     def render(preset, n, seed):
         def step():
-            worlds[preset if seed == 0 else f"{preset} seed {seed}"] = render_world(preset, n, seed=seed)
+            worlds[preset if seed == 0 else f"{preset} seed {seed}"] = render_world(
+                preset, n, seed=seed
+            )
+
         return step
 
     for preset, n in hl.BOOK_WORLDS.items():
         steps.append((f"render {preset} world ({n} places)", render(preset, n, 0)))
-    steps.append((f"render {LANDMARKS} landmarks", lambda: worlds.__setitem__(
-        "landmarks", render_landmarks(LANDMARKS))))
+    steps.append(
+        (
+            f"render {LANDMARKS} landmarks",
+            lambda: worlds.__setitem__("landmarks", render_landmarks(LANDMARKS)),
+        )
+    )
 
     def describe(name):
         return lambda: hl.dataset_descriptors(worlds[name], progress=True)
@@ -73,25 +80,56 @@ def plan() -> list[tuple[str, object]]:
         steps.append((f"describe {name}", describe(name)))
     real = hl.real_datasets(kind=None)  # sequences and landmark sets
     for name in real:
-        steps.append((f"describe {name}", lambda ds=real[name]: hl.dataset_descriptors(ds, progress=True)))
+        steps.append(
+            (f"describe {name}", lambda ds=real[name]: hl.dataset_descriptors(ds, progress=True))
+        )
     datasets = lambda name: worlds[name] if name in worlds else real.get(name)  # noqa: E731
     for name, condition in AUGMENTED:
         if name in hl.BOOK_WORLDS or name in real:
-            steps.append((f"augment {name} {condition}", lambda n=name, c=condition: synthetic.describe_augmented(
-                datasets(n).images(c), original=c, progress=True)))
+            steps.append(
+                (
+                    f"augment {name} {condition}",
+                    lambda n=name, c=condition: synthetic.describe_augmented(
+                        datasets(n).images(c), original=c, progress=True
+                    ),
+                )
+            )
     for exposure in EXERCISE_EXPOSURES:
-        steps.append((f"exercise: darken sunny, exposure {exposure}", lambda e=exposure: synthetic.describe_augmented(
-            worlds["urban"].images("sunny")[EXERCISE_SUBSET], ("darken",), original="sunny",
-            params={"darken": {"exposure": e}}, progress=True)))
+        steps.append(
+            (
+                f"exercise: darken sunny, exposure {exposure}",
+                lambda e=exposure: synthetic.describe_augmented(
+                    worlds["urban"].images("sunny")[EXERCISE_SUBSET],
+                    ("darken",),
+                    original="sunny",
+                    params={"darken": {"exposure": e}},
+                    progress=True,
+                ),
+            )
+        )
     if importlib.util.find_spec("faiss") is not None:  # the vector-index chapter's comparisons
-        steps.append(("index comparison, descriptor model (10,000 places)",
-                      lambda: index_recall.model_comparison(10**4)))
+        steps.append(
+            (
+                "index comparison, descriptor model (10,000 places)",
+                lambda: index_recall.model_comparison(10**4),
+            )
+        )
         for name in hl.BOOK_WORLDS:
-            steps.append((f"index comparison, {name}", lambda n=name: index_recall.world_comparison(
-                worlds[n], hl.dataset_descriptors(worlds[n]))))
-    for seed in WORLD_SEEDS[1:]:  # only the hops_fusion chapter's spread over seeds reads these: last
+            steps.append(
+                (
+                    f"index comparison, {name}",
+                    lambda n=name: index_recall.world_comparison(
+                        worlds[n], hl.dataset_descriptors(worlds[n])
+                    ),
+                )
+            )
+    for seed in WORLD_SEEDS[
+        1:
+    ]:  # only the hops_fusion chapter's spread over seeds reads these: last
         for preset, n in hl.BOOK_WORLDS.items():
-            steps.append((f"render {preset} world ({n} places), seed {seed}", render(preset, n, seed)))
+            steps.append(
+                (f"render {preset} world ({n} places), seed {seed}", render(preset, n, seed))
+            )
             steps.append((f"describe {preset} seed {seed}", describe(f"{preset} seed {seed}")))
     return steps
 
@@ -117,8 +155,10 @@ def main(argv: list[str] | None = None) -> int:
     if not quiet:  # CPU seconds (all threads of this process) depend less on other load
         for label, wall, cpu in timings:
             print(f"  {label:44s} {wall:7.1f} s  (CPU {cpu:7.1f} s)")
-    print(f"cache filled in {time.perf_counter() - start:.0f} s (CPU {time.process_time() - cpu_start:.0f} s, "
-          f"load average {os.getloadavg()[0]:.1f}): {hl.data.cache.cache_dir()}")
+    print(
+        f"cache filled in {time.perf_counter() - start:.0f} s (CPU {time.process_time() - cpu_start:.0f} s, "
+        f"load average {os.getloadavg()[0]:.1f}): {hl.data.cache.cache_dir()}"
+    )
     return 0
 
 

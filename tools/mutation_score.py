@@ -41,7 +41,9 @@ def _diff(functions: dict[str, str], mutant: str) -> list[str]:
     mutated = functions.get(mutant)
     if original is None or mutated is None:
         return ["(source not found)"]
-    diff = difflib.unified_diff(original.splitlines()[1:], mutated.splitlines()[1:], lineterm="", n=0)
+    diff = difflib.unified_diff(
+        original.splitlines()[1:], mutated.splitlines()[1:], lineterm="", n=0
+    )
     return [line for line in diff if not line.startswith(("---", "+++", "@@"))]
 
 
@@ -66,13 +68,17 @@ def main(argv=None) -> float:
             elif code in SURVIVED:
                 counts["survived"] += 1
                 mutant = key.rpartition(".")[2]  # the mutated function's name in the source
-                survivors.append((key, SURVIVED[code], _diff(functions, mutant) if args.diffs else []))
+                survivors.append(
+                    (key, SURVIVED[code], _diff(functions, mutant) if args.diffs else [])
+                )
             else:
                 counts["killed"] += 1
         total.update(counts)
         scored = counts["killed"] + counts["survived"]
-        print(f"{module:>12}: {counts['killed']:4d} killed / {scored:4d} ({100 * counts['killed'] / max(scored, 1):5.1f} %)"
-              + (f", {counts['not run']} not run" if counts["not run"] else ""))
+        print(
+            f"{module:>12}: {counts['killed']:4d} killed / {scored:4d} ({100 * counts['killed'] / max(scored, 1):5.1f} %)"
+            + (f", {counts['not run']} not run" if counts["not run"] else "")
+        )
     print("survivors:")
     for key, why, diff in survivors:
         print(f"  {key} ({why})")
@@ -80,8 +86,12 @@ def main(argv=None) -> float:
             print(f"      {line}")
     scored = total["killed"] + total["survived"]
     score = 100 * total["killed"] / max(scored, 1)
-    print(f"mutation score: {score:.1f} % ({total['killed']} of {scored} mutants killed, "
-          f"{total['survived']} survived" + (f", {total['not run']} not run" if total["not run"] else "") + ")")
+    print(
+        f"mutation score: {score:.1f} % ({total['killed']} of {scored} mutants killed, "
+        f"{total['survived']} survived"
+        + (f", {total['not run']} not run" if total["not run"] else "")
+        + ")"
+    )
     return score
 
 

@@ -52,63 +52,148 @@ class Symbol:
 # the chapters must not use, as single LaTeX atoms (see the module docstring for the
 # matching rules).
 NOTATION: tuple[Symbol, ...] = (
-    Symbol(r"M", "number of places in the map (landmarks, in the landmark chapter)",
-           "`n_places`, rows of a reference set", (r"L",)),
-    Symbol(r"K", "number of reference sets (traverses, conditions); in general, the "
-           r"number of vectors bundled ($K_s$ for dataset $s$)",
-           "`n_sets`, `len(reference_sets)`", (r"N_s",)),
+    Symbol(
+        r"M",
+        "number of places in the map (landmarks, in the landmark chapter)",
+        "`n_places`, rows of a reference set",
+        (r"L",),
+    ),
+    Symbol(
+        r"K",
+        "number of reference sets (traverses, conditions); in general, the "
+        r"number of vectors bundled ($K_s$ for dataset $s$)",
+        "`n_sets`, `len(reference_sets)`",
+        (r"N_s",),
+    ),
     Symbol(r"Q", "number of query images", "rows of `queries`"),
     Symbol(r"n", "descriptor dimension", "`dim`, `D` in the shapes `(M, D)`", (r"D",)),
     Symbol(r"o", "dimension after a random projection", "`projected_dim`"),
-    Symbol(r"\mathbf{G}", r"Gaussian random projection matrix, $o \times n$",
-           "`hl.gaussian_projection(n, o)`"),
-    Symbol(r"\mathbf{r}_i^k", r"descriptor of place $i$ in reference set $k$ (vectors are "
-           r"bold; $\mathbf{x}$, $\mathbf{y}$ are generic random vectors)",
-           "`reference_sets[k][i]`",
-           (r"x_{ik}", r"x_{jk}", r"r_*", r"r_*^*", r"\bar{r}_*")),
-    Symbol(r"\mathbf{q}", r"a query descriptor ($\mathbf{q}_i$: of place $i$)",
-           "a row of `queries`", (r"x_{iq}",)),
-    Symbol(r"\mathbf{r}_{\text{fused}, i}", r"HOPS signature of place $i$, "
-           r"$\sum_k \mathbf{r}_i^k$; any bundle is an $\mathbf{r}_{\text{fused}}$ (of "
-           r"dataset $s$: $\mathbf{r}_{\text{fused}, s}$)", "`hl.bundle(reference_sets)[i]`",
-           (r"b", r"b_*", r"s_i", r"S", r"S_*", r"S_*^*",
-            r"S^*", r"\mathbf{d}_s")),
-    Symbol(r"\mathbf{S}", r"similarity matrix, $\mathbf{S}_{ij} = \cos(\mathbf{q}_i, "
-           r"\mathbf{r}_j)$", "`hl.cosine_similarity(queries, refs)`"),
-    Symbol(r"\mathbf{p}_i", r"place signal: the part of place $i$'s descriptors that every "
-           "condition shares", "`places` of `sample_descriptor_model`",
-           (r"p_i", r"p_j", r"c_\ell")),
-    Symbol(r"\mathbf{s}^k", r"condition shift, shared by every place of condition $k$ "
-           r"(query condition: $\mathbf{s}^q$)", "`shifts`", (r"s_k", r"s_q", r"\bar{s}")),
-    Symbol(r"\mathbf{e}_i^k", r"deviation of place $i$ under condition $k$, the rest of "
-           r"$\mathbf{r}_i^k$ (the paper's noise vector **z**); of a descriptor from its dataset's "
-           r"mean $\boldsymbol{\mu}_s$: $\mathbf{e}_j$", "the `sigma_noise` draw",
-           (r"\mathbf{z}", r"\mathbf{z}_*", r"\mathbf{z}_*^*", r"z_j", r"z_q", r"e_*",
-            r"e_*^*", r"\bar{e}_*", r"\boldsymbol{\xi}_*", r"n_*")),
-    Symbol(r"\sigma_p", r"scale of $\mathbf{p}_i$ (per-coordinate variance $\sigma_p^2/n$)",
-           "`sigma_place`"),
+    Symbol(
+        r"\mathbf{G}",
+        r"Gaussian random projection matrix, $o \times n$",
+        "`hl.gaussian_projection(n, o)`",
+    ),
+    Symbol(
+        r"\mathbf{r}_i^k",
+        r"descriptor of place $i$ in reference set $k$ (vectors are "
+        r"bold; $\mathbf{x}$, $\mathbf{y}$ are generic random vectors)",
+        "`reference_sets[k][i]`",
+        (r"x_{ik}", r"x_{jk}", r"r_*", r"r_*^*", r"\bar{r}_*"),
+    ),
+    Symbol(
+        r"\mathbf{q}",
+        r"a query descriptor ($\mathbf{q}_i$: of place $i$)",
+        "a row of `queries`",
+        (r"x_{iq}",),
+    ),
+    Symbol(
+        r"\mathbf{r}_{\text{fused}, i}",
+        r"HOPS signature of place $i$, "
+        r"$\sum_k \mathbf{r}_i^k$; any bundle is an $\mathbf{r}_{\text{fused}}$ (of "
+        r"dataset $s$: $\mathbf{r}_{\text{fused}, s}$)",
+        "`hl.bundle(reference_sets)[i]`",
+        (r"b", r"b_*", r"s_i", r"S", r"S_*", r"S_*^*", r"S^*", r"\mathbf{d}_s"),
+    ),
+    Symbol(
+        r"\mathbf{S}",
+        r"similarity matrix, $\mathbf{S}_{ij} = \cos(\mathbf{q}_i, "
+        r"\mathbf{r}_j)$",
+        "`hl.cosine_similarity(queries, refs)`",
+    ),
+    Symbol(
+        r"\mathbf{p}_i",
+        r"place signal: the part of place $i$'s descriptors that every "
+        "condition shares",
+        "`places` of `sample_descriptor_model`",
+        (r"p_i", r"p_j", r"c_\ell"),
+    ),
+    Symbol(
+        r"\mathbf{s}^k",
+        r"condition shift, shared by every place of condition $k$ "
+        r"(query condition: $\mathbf{s}^q$)",
+        "`shifts`",
+        (r"s_k", r"s_q", r"\bar{s}"),
+    ),
+    Symbol(
+        r"\mathbf{e}_i^k",
+        r"deviation of place $i$ under condition $k$, the rest of "
+        r"$\mathbf{r}_i^k$ (the paper's noise vector **z**); of a descriptor from its dataset's "
+        r"mean $\boldsymbol{\mu}_s$: $\mathbf{e}_j$",
+        "the `sigma_noise` draw",
+        (
+            r"\mathbf{z}",
+            r"\mathbf{z}_*",
+            r"\mathbf{z}_*^*",
+            r"z_j",
+            r"z_q",
+            r"e_*",
+            r"e_*^*",
+            r"\bar{e}_*",
+            r"\boldsymbol{\xi}_*",
+            r"n_*",
+        ),
+    ),
+    Symbol(
+        r"\sigma_p",
+        r"scale of $\mathbf{p}_i$ (per-coordinate variance $\sigma_p^2/n$)",
+        "`sigma_place`",
+    ),
     Symbol(r"\sigma_s", r"scale of $\mathbf{s}^k$", "`sigma_shift`"),
-    Symbol(r"\sigma_e", r"scale of $\mathbf{e}_i^k$ ($\sigma_{e,k}$: of set $k$)",
-           "`sigma_noise`"),
-    Symbol(r"\sigma_d", r"scale of the query's deviation $\mathbf{d} = \mathbf{s}^q + "
-           r"\mathbf{e}_i^q$ from its place", "`sigma_query`"),
-    Symbol(r"\rho", "share of a vector's energy (or of its deviation's) common to all the "
-           "vectors bundled", "`rho`"),
-    Symbol(r"\mathrm{SNR}", r"signal-to-noise ratio of the own-place score, "
-           r"$\mathrm{SNR}(K)$ against a $K$-set signature", "`theory.signature_snr`"),
-    Symbol(r"K^\ast", "bundle capacity: the number of members beyond which a member is "
-           "no longer found", "`theory.bundle_capacity`"),
-    Symbol(r"d_{\text{eff}}", r"effective dimension (participation ratio "
-           r"$(\sum_j \nu_j)^2 / \sum_j \nu_j^2$ of the covariance eigenvalues $\nu_j$)",
-           "`d_eff`, `participation_ratio`", (r"d_{eff}",)),
-    Symbol(r"\tau", r"frame tolerance: a match $\hat\imath$ for a query of place $t$ is "
-           r"correct when $\lvert \hat\imath - t\rvert \le \tau$", "`tolerance`"),
-    Symbol(r"\Delta", r"signed frame error of the top match, $\hat\imath - t$",
-           "`hl.match_errors`", (r"e",)),
-    Symbol(r"\text{R@}N", r"Recall@$N$: share of the queries with a correct place among "
-           r"their top $N$", "`hl.recall_at_n(..., n=N)`"),
-    Symbol(r"\varepsilon", "distortion allowed by a random projection; a threshold on "
-           "a cosine", "`eps`"),
+    Symbol(
+        r"\sigma_e", r"scale of $\mathbf{e}_i^k$ ($\sigma_{e,k}$: of set $k$)", "`sigma_noise`"
+    ),
+    Symbol(
+        r"\sigma_d",
+        r"scale of the query's deviation $\mathbf{d} = \mathbf{s}^q + "
+        r"\mathbf{e}_i^q$ from its place",
+        "`sigma_query`",
+    ),
+    Symbol(
+        r"\rho",
+        "share of a vector's energy (or of its deviation's) common to all the vectors bundled",
+        "`rho`",
+    ),
+    Symbol(
+        r"\mathrm{SNR}",
+        r"signal-to-noise ratio of the own-place score, "
+        r"$\mathrm{SNR}(K)$ against a $K$-set signature",
+        "`theory.signature_snr`",
+    ),
+    Symbol(
+        r"K^\ast",
+        "bundle capacity: the number of members beyond which a member is no longer found",
+        "`theory.bundle_capacity`",
+    ),
+    Symbol(
+        r"d_{\text{eff}}",
+        r"effective dimension (participation ratio "
+        r"$(\sum_j \nu_j)^2 / \sum_j \nu_j^2$ of the covariance eigenvalues $\nu_j$)",
+        "`d_eff`, `participation_ratio`",
+        (r"d_{eff}",),
+    ),
+    Symbol(
+        r"\tau",
+        r"frame tolerance: a match $\hat\imath$ for a query of place $t$ is "
+        r"correct when $\lvert \hat\imath - t\rvert \le \tau$",
+        "`tolerance`",
+    ),
+    Symbol(
+        r"\Delta",
+        r"signed frame error of the top match, $\hat\imath - t$",
+        "`hl.match_errors`",
+        (r"e",),
+    ),
+    Symbol(
+        r"\text{R@}N",
+        r"Recall@$N$: share of the queries with a correct place among "
+        r"their top $N$",
+        "`hl.recall_at_n(..., n=N)`",
+    ),
+    Symbol(
+        r"\varepsilon",
+        "distortion allowed by a random projection; a threshold on a cosine",
+        "`eps`",
+    ),
     Symbol(r"\lambda", "forgetting factor of a running signature", "`decay`"),
 )
 
@@ -124,18 +209,48 @@ def notation_table(notation=NOTATION) -> str:
 # LaTeX atoms
 
 _TOKEN = re.compile(r"\\[A-Za-z]+|\\.|[A-Za-z]|\d|\S")
-_DECORATIONS = {r"\mathbf", r"\boldsymbol", r"\bm", r"\bar", r"\hat", r"\widehat", r"\tilde",
-                r"\widetilde", r"\vec", r"\overline", r"\dot", r"\mathcal", r"\mathbb",
-                r"\mathit", r"\mathsf"}
+_DECORATIONS = {
+    r"\mathbf",
+    r"\boldsymbol",
+    r"\bm",
+    r"\bar",
+    r"\hat",
+    r"\widehat",
+    r"\tilde",
+    r"\widetilde",
+    r"\vec",
+    r"\overline",
+    r"\dot",
+    r"\mathcal",
+    r"\mathbb",
+    r"\mathit",
+    r"\mathsf",
+}
 # Commands whose argument is text or a name, read whole as one token.
-_RAW = {r"\text", r"\mathrm", r"\operatorname", r"\textrm", r"\textbf", r"\textit",
-        r"\texttt", r"\mbox", r"\begin", r"\end", r"\label", r"\tag", r"\color",
-        r"\hspace", r"\vspace"}
+_RAW = {
+    r"\text",
+    r"\mathrm",
+    r"\operatorname",
+    r"\textrm",
+    r"\textbf",
+    r"\textit",
+    r"\texttt",
+    r"\mbox",
+    r"\begin",
+    r"\end",
+    r"\label",
+    r"\tag",
+    r"\color",
+    r"\hspace",
+    r"\vspace",
+}
 _TEXT_SYMBOLS = {r"\text", r"\mathrm", r"\operatorname", r"\textrm", r"\mbox"}
-_GREEK = set(r"""\alpha \beta \gamma \delta \epsilon \varepsilon \zeta \eta \theta \vartheta
+_GREEK = set(
+    r"""\alpha \beta \gamma \delta \epsilon \varepsilon \zeta \eta \theta \vartheta
 \iota \kappa \lambda \mu \nu \xi \pi \varpi \rho \varrho \sigma \varsigma \tau \upsilon \phi
 \varphi \chi \psi \omega \Gamma \Delta \Theta \Lambda \Xi \Pi \Sigma \Upsilon \Phi \Psi
-\Omega \ell \imath \jmath""".split())
+\Omega \ell \imath \jmath""".split()
+)
 
 
 @dataclass(frozen=True)
@@ -192,8 +307,8 @@ class _Parser:
             elif tok == "}":
                 depth -= 1
                 if depth == 0:
-                    return self.t[start + 1:self.i - 1]
-        return self.t[start + 1:]  # unbalanced: the rest
+                    return self.t[start + 1 : self.i - 1]
+        return self.t[start + 1 :]  # unbalanced: the rest
 
     def argument_tokens(self) -> list[str]:
         """One argument: a braced group, or a single token."""
@@ -285,7 +400,9 @@ def pattern(latex: str) -> Atom:
     """Parse one forbidden alternative; it must be exactly one atom."""
     found = atoms(latex)
     if len(found) != 1:
-        raise ValueError(f"a notation pattern must be one LaTeX symbol; {latex!r} has {len(found)}")
+        raise ValueError(
+            f"a notation pattern must be one LaTeX symbol; {latex!r} has {len(found)}"
+        )
     return found[0]
 
 
@@ -298,8 +415,12 @@ def _script_matches(pat: str | None, got: str | None) -> bool:
 
 
 def matches(pat: Atom, atom: Atom) -> bool:
-    return (pat.decor == atom.decor and pat.base == atom.base
-            and _script_matches(pat.sub, atom.sub) and _script_matches(pat.sup, atom.sup))
+    return (
+        pat.decor == atom.decor
+        and pat.base == atom.base
+        and _script_matches(pat.sub, atom.sub)
+        and _script_matches(pat.sup, atom.sup)
+    )
 
 
 def forbidden_patterns(notation=NOTATION) -> list[tuple[Atom, str, Symbol]]:
@@ -356,8 +477,10 @@ def _string_value(node) -> str | None:
 
 def code_strings(source: str) -> list[str]:
     """The string literals of a code cell (maximal: concatenations taken whole)."""
-    lines = [("#" + line) if line.lstrip().startswith(("%", "!")) else line
-             for line in source.splitlines()]
+    lines = [
+        ("#" + line) if line.lstrip().startswith(("%", "!")) else line
+        for line in source.splitlines()
+    ]
     try:
         tree = ast.parse("\n".join(lines))
     except SyntaxError:
@@ -396,8 +519,11 @@ def chapter_math(path: Path) -> list[tuple[str, str]]:
 
 def chapter_violations(path: Path, notation=NOTATION) -> list[tuple[str, str, str, str]]:
     """``(cell id, math, forbidden alternative, symbol to use)`` of a notebook."""
-    return [(cid, math, bad, use) for cid, math in chapter_math(path)
-            for bad, use in violations_in_math(math, notation)]
+    return [
+        (cid, math, bad, use)
+        for cid, math in chapter_math(path)
+        for bad, use in violations_in_math(math, notation)
+    ]
 
 
 def notation_page_symbols(page: Path = ROOT / "book" / "notation.md") -> list[Atom]:

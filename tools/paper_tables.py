@@ -29,18 +29,38 @@ DATA = ROOT / "hopslite" / "experiments" / "paper.json"
 # The LaTeX label of each table, and how its rows and columns are named in the package
 # (the condition names of `hopslite.PRESETS`, the method names of `hopslite.maps`).
 MULTI_TABLES = {
-    "table:HDC_refs_RobotCar": ("robotcar", "Table 1", 2,
-                                ["dusk", "night", "overcast", "overcast2", "rain"]),
+    "table:HDC_refs_RobotCar": (
+        "robotcar",
+        "Table 1",
+        2,
+        ["dusk", "night", "overcast", "overcast2", "rain"],
+    ),
     "table:HDC_refs_Nord": ("nordland", "Table 2", 0, ["fall", "spring", "summer", "winter"]),
     "table:HDC_refs_SFU": ("sfu", "Table 3", 1, ["dry", "dusk", "jan", "nov", "sept", "wet"]),
 }
-ROW_NAMES = {"sunny": "sunny", "dusk": "dusk", "night": "night", "overcast": "overcast",
-             "overcast2": "overcast2", "rain": "rain", "fall": "fall", "spring": "spring",
-             "summer": "summer", "winter": "winter", "dry": "dry", "jan": "jan", "nov": "nov",
-             "sept": "sept", "wet": "wet", "dmat avg": "dmat mean", "pooling": "pooling",
-             "hops (ours)": "hops",
-             "synthetic dark": "synthetic dark", "poisson noise": "poisson noise",
-             "downsample-upsample": "downsample-upsample"}
+ROW_NAMES = {
+    "sunny": "sunny",
+    "dusk": "dusk",
+    "night": "night",
+    "overcast": "overcast",
+    "overcast2": "overcast2",
+    "rain": "rain",
+    "fall": "fall",
+    "spring": "spring",
+    "summer": "summer",
+    "winter": "winter",
+    "dry": "dry",
+    "jan": "jan",
+    "nov": "nov",
+    "sept": "sept",
+    "wet": "wet",
+    "dmat avg": "dmat mean",
+    "pooling": "pooling",
+    "hops (ours)": "hops",
+    "synthetic dark": "synthetic dark",
+    "poisson noise": "poisson noise",
+    "downsample-upsample": "downsample-upsample",
+}
 MULTI_ROWS = ("dmat mean", "pooling", "hops")
 
 
@@ -94,39 +114,67 @@ def multi_reference_tables(tex: str) -> dict:
             if len(values) != len(descriptors) * len(queries):
                 raise ValueError(f"{label}: row {name!r} has {len(values)} values")
             for d, (descriptor, _) in enumerate(descriptors):
-                chunk = values[d * len(queries):(d + 1) * len(queries)]
+                chunk = values[d * len(queries) : (d + 1) * len(queries)]
                 recall[descriptor][ROW_NAMES[name]] = dict(zip(queries, chunk))
-        out[dataset] = {"table": table, "tolerance": tolerance, "queries": queries,
-                        "descriptors": {n: int(dim) for n, dim in descriptors},
-                        "recall": recall}
+        out[dataset] = {
+            "table": table,
+            "tolerance": tolerance,
+            "queries": queries,
+            "descriptors": {n: int(dim) for n, dim in descriptors},
+            "recall": recall,
+        }
     return out
 
 
 def synthetic_table(tex: str) -> dict:
     """Table 4 (SALAD, RobotCar, sunny plus three augmentations of it): {row: {query: R@1}}."""
     queries = ["dusk", "night", "overcast", "overcast2", "rain"]
-    return {ROW_NAMES[name]: dict(zip(queries, map(_number, cells)))
-            for name, *cells in _rows(_table_body(tex, "table:RobotCar_Synth"))}
+    return {
+        ROW_NAMES[name]: dict(zip(queries, map(_number, cells)))
+        for name, *cells in _rows(_table_body(tex, "table:RobotCar_Synth"))
+    }
 
 
 def aggregation_table(tex: str) -> dict:
     """Supplementary Table 10 (MixVPR, RobotCar): {query: {column: R@1}}."""
-    columns = ["sunny", "dusk", "night", "overcast", "overcast2", "rain",
-               "dmat mean", "pooling", "hops", "dmat min", "dmat max", "dmat median"]
-    return {name: dict(zip(columns, map(_number, cells)))
-            for name, *cells in _rows(_table_body(tex, "table:supp_feat_agg"))}
+    columns = [
+        "sunny",
+        "dusk",
+        "night",
+        "overcast",
+        "overcast2",
+        "rain",
+        "dmat mean",
+        "pooling",
+        "hops",
+        "dmat min",
+        "dmat max",
+        "dmat median",
+    ]
+    return {
+        name: dict(zip(columns, map(_number, cells)))
+        for name, *cells in _rows(_table_body(tex, "table:supp_feat_agg"))
+    }
 
 
 def identification_table(tex: str) -> dict:
     """Supplementary Table 9 (SALAD): {method: {(dataset, query): accuracy %}}."""
-    queries = ([("robotcar", q) for q in ["dusk", "night", "overcast", "overcast2", "rain"]]
-               + [("nordland", q) for q in ["fall", "spring", "summer", "winter"]]
-               + [("sfu", q) for q in ["dry", "dusk", "jan", "nov", "sept", "wet"]])
-    names = {"single image": "single image", "pooled 10 images": "pooled 10 images",
-             "hops (ours)": "hops"}
-    return {names[name.replace("(10", "10").replace("images)", "images")]:
-            dict(zip(queries, map(_number, cells)))
-            for name, *cells in _rows(_table_body(tex, "table:dset_id"))}
+    queries = (
+        [("robotcar", q) for q in ["dusk", "night", "overcast", "overcast2", "rain"]]
+        + [("nordland", q) for q in ["fall", "spring", "summer", "winter"]]
+        + [("sfu", q) for q in ["dry", "dusk", "jan", "nov", "sept", "wet"]]
+    )
+    names = {
+        "single image": "single image",
+        "pooled 10 images": "pooled 10 images",
+        "hops (ours)": "hops",
+    }
+    return {
+        names[name.replace("(10", "10").replace("images)", "images")]: dict(
+            zip(queries, map(_number, cells))
+        )
+        for name, *cells in _rows(_table_body(tex, "table:dset_id"))
+    }
 
 
 # Misprints of the paper that the package corrects: (table label, row, column) -> (as
@@ -134,8 +182,11 @@ def identification_table(tex: str) -> dict:
 # a corrected source makes it fail instead of silently keeping the correction.
 ERRATA = {
     ("table:supp_google_lnd", "feat. dim.", 0): (
-        8488, 8448, "the original GLDv2 references are SALAD descriptors, 8448-dimensional like the "
-                    "HOPS column beside them and SALAD in Tables 1-3; 8488 swaps two digits"),
+        8488,
+        8448,
+        "the original GLDv2 references are SALAD descriptors, 8448-dimensional like the "
+        "HOPS column beside them and SALAD in Tables 1-3; 8488 swaps two digits",
+    )
 }
 
 
@@ -144,8 +195,10 @@ def _corrected(label: str, row: str, column: int, value):
         return value
     printed, corrected, _why = ERRATA[(label, row, column)]
     if value != printed:
-        raise ValueError(f"{label}, row {row!r}, column {column}: the .tex prints {value}, not the "
-                         f"misprint {printed} that ERRATA corrects; update ERRATA")
+        raise ValueError(
+            f"{label}, row {row!r}, column {column}: the .tex prints {value}, not the "
+            f"misprint {printed} that ERRATA corrects; update ERRATA"
+        )
     return corrected
 
 
@@ -155,11 +208,19 @@ def landmarks_table(tex: str) -> dict:
     The original references' dimension is printed 8488; :data:`ERRATA` corrects it to 8448.
     """
     label = "table:supp_google_lnd"
-    rows = {name: [_corrected(label, name, i, _number(c)) for i, c in enumerate(cells)]
-            for name, *cells in _rows(_table_body(tex, label))}
+    rows = {
+        name: [_corrected(label, name, i, _number(c)) for i, c in enumerate(cells)]
+        for name, *cells in _rows(_table_body(tex, label))
+    }
     strategies = ["all references", "hops", "projection"]
-    return {s: {"references": int(rows["num. of refs."][i]), "dimensions": int(rows["feat. dim."][i]),
-                "recall_at_1": rows["recall@1"][i]} for i, s in enumerate(strategies)}
+    return {
+        s: {
+            "references": int(rows["num. of refs."][i]),
+            "dimensions": int(rows["feat. dim."][i]),
+            "recall_at_1": rows["recall@1"][i],
+        }
+        for i, s in enumerate(strategies)
+    }
 
 
 def win_counts(tex: str) -> dict:
@@ -184,9 +245,11 @@ def tables(tex: str) -> dict:
         for (dataset, query), value in cells.items():
             nested.setdefault(dataset, {})[query] = value
     return {
-        "about": ("The published numbers of Malone et al., ICCV 2025, and its supplementary, "
-                  "written from the paper's LaTeX by tools/paper_tables.py; do not edit by hand. "
-                  "Read by hopslite.experiments.paper."),
+        "about": (
+            "The published numbers of Malone et al., ICCV 2025, and its supplementary, "
+            "written from the paper's LaTeX by tools/paper_tables.py; do not edit by hand. "
+            "Read by hopslite.experiments.paper."
+        ),
         "multi_rows": list(MULTI_ROWS),
         "multi_reference": multi_reference_tables(tex),
         "win_counts": {d: list(counts) for d, counts in win_counts(tex).items()},
@@ -199,14 +262,19 @@ def tables(tex: str) -> dict:
 
 def _json(value, indent: int = 0) -> str:
     """Indented JSON with each innermost object or list (scalars only) on one line."""
-    if not isinstance(value, (dict, list)) or all(not isinstance(v, (dict, list)) for v in
-                                                  (value.values() if isinstance(value, dict) else value)):
+    if not isinstance(value, (dict, list)) or all(
+        not isinstance(v, (dict, list))
+        for v in (value.values() if isinstance(value, dict) else value)
+    ):
         return json.dumps(value, ensure_ascii=False)
     pad = " " * (indent + 1)
     if isinstance(value, list):
         items = [pad + _json(v, indent + 1) for v in value]
         return "[\n" + ",\n".join(items) + "\n" + " " * indent + "]"
-    items = [f"{pad}{json.dumps(k, ensure_ascii=False)}: {_json(v, indent + 1)}" for k, v in value.items()]
+    items = [
+        f"{pad}{json.dumps(k, ensure_ascii=False)}: {_json(v, indent + 1)}"
+        for k, v in value.items()
+    ]
     return "{\n" + ",\n".join(items) + "\n" + " " * indent + "}"
 
 

@@ -45,9 +45,21 @@ DEFAULT_TEX = os.environ.get("HOPSLITE_PAPER_TEX") or None
 
 # Chapters (notebook stems) whose prose quotes no measured number by hand: --strict and
 # tests/outputs fail on them. Extend the tuple as chapters are converted.
-CONVERTED = ("scaling", "scaling_cost", "beyond", "hdc_basics", "vpr_retrieval", "synthetic",
-             "identification", "hops", "hops_fusion", "hops_regimes", "findings", "landmarks",
-             "projection")
+CONVERTED = (
+    "scaling",
+    "scaling_cost",
+    "beyond",
+    "hdc_basics",
+    "vpr_retrieval",
+    "synthetic",
+    "identification",
+    "hops",
+    "hops_fusion",
+    "hops_regimes",
+    "findings",
+    "landmarks",
+    "projection",
+)
 
 # Numbers that are neither outputs nor the paper's, and are explained: section numbers,
 # parameters fixed before anything is run, constants. Each entry is (chapter stem, or
@@ -55,28 +67,47 @@ CONVERTED = ("scaling", "scaling_cost", "beyond", "hdc_basics", "vpr_retrieval",
 # that say what it is*) -> reason; a number is explained when it lies inside a match.
 # Keep it small: a measured value never belongs here.
 EXPLAINED = {
-    ("*", r"\bsections? \d+\.\d+(?:(?:,| and| to| or)\s+\d+\.\d+)*"):
-        "the paper's section numbers (section 4.7, sections 4.2 and 4.4)",
-    ("*", r"\bExercise \d+\.\d+"): "exercise numbers, chapter.k (the Jupyter-only exercise headings)",
-    ("synthetic", r"about\s+\d+\.\d+\s+stops|\*gamma\*\s+of\s+\d+\.\d+|\\sqrt\{30\}\s+\\approx\s+\d+\.\d+"):
-        "the darkening's exposure in stops, its tone gamma and the Poisson SNR at white: the "
-        "augmentation parameters, fixed before any result was computed",
-    ("landmarks", r"zoom\s+\d+\.\d+\s+to\s+\d+\.\d+(?:\s+or\s+\d+\.\d+\s+to\s+\d+\.\d+)?"):
-        "the landmark generator's zoom ranges (of every view now, of the queries of its earlier "
-        "version): parameters of the generator, fixed before anything was run",
-    ("landmarks", r"offsets\s+of\s+\d+\.\d+\s+to\s+\d+\.\d+\s+of\s+a\s+view"):
-        "the horizontal offsets of the earlier generator's queries, a parameter of that generator",
-    ("projection", r"factors\s+of\s+2\s+\(\d+\.\d+\s+at\s+the\s+top\)"):
-        "the coarse grid's top step, 2560 / 1024: a parameter of the sweep, fixed before it is run",
-    ("projection", r"possible\s+answers\s+would\s+be\s+[\d.,\s]+and\s+\d+\.\d+\s+%"):
-        "the reductions 1 - o / 2560 that the coarse grid's dimensions can give: set by the grid, "
-        "fixed before anything is run",
-    ("projection", r"\$2\^\{1/16\}\$,\s+about\s+\d+\.\d+\s+%"):
-        "2^(1/16) - 1, the fine grid's step (16 dimensions per factor of 2): a constant",
+    (
+        "*",
+        r"\bsections? \d+\.\d+(?:(?:,| and| to| or)\s+\d+\.\d+)*",
+    ): "the paper's section numbers (section 4.7, sections 4.2 and 4.4)",
+    (
+        "*",
+        r"\bExercise \d+\.\d+",
+    ): "exercise numbers, chapter.k (the Jupyter-only exercise headings)",
+    (
+        "synthetic",
+        r"about\s+\d+\.\d+\s+stops|\*gamma\*\s+of\s+\d+\.\d+|\\sqrt\{30\}\s+\\approx\s+\d+\.\d+",
+    ): "the darkening's exposure in stops, its tone gamma and the Poisson SNR at white: the "
+    "augmentation parameters, fixed before any result was computed",
+    (
+        "landmarks",
+        r"zoom\s+\d+\.\d+\s+to\s+\d+\.\d+(?:\s+or\s+\d+\.\d+\s+to\s+\d+\.\d+)?",
+    ): "the landmark generator's zoom ranges (of every view now, of the queries of its earlier "
+    "version): parameters of the generator, fixed before anything was run",
+    (
+        "landmarks",
+        r"offsets\s+of\s+\d+\.\d+\s+to\s+\d+\.\d+\s+of\s+a\s+view",
+    ): "the horizontal offsets of the earlier generator's queries, a parameter of that generator",
+    (
+        "projection",
+        r"factors\s+of\s+2\s+\(\d+\.\d+\s+at\s+the\s+top\)",
+    ): "the coarse grid's top step, 2560 / 1024: a parameter of the sweep, fixed before it is run",
+    (
+        "projection",
+        r"possible\s+answers\s+would\s+be\s+[\d.,\s]+and\s+\d+\.\d+\s+%",
+    ): "the reductions 1 - o / 2560 that the coarse grid's dimensions can give: set by the grid, "
+    "fixed before anything is run",
+    (
+        "projection",
+        r"\$2\^\{1/16\}\$,\s+about\s+\d+\.\d+\s+%",
+    ): "2^(1/16) - 1, the fine grid's step (16 dimensions per factor of 2): a constant",
 }
 
 # A paragraph that says its numbers are the paper's.
-_PAPER_WORDS = re.compile(r"\bpaper|\bauthors\b|\bTables?\s+\d|\bFig(?:ure|s?\.)\s*\d|supplementary", re.I)
+_PAPER_WORDS = re.compile(
+    r"\bpaper|\bauthors\b|\bTables?\s+\d|\bFig(?:ure|s?\.)\s*\d|supplementary", re.I
+)
 _NUMBER = re.compile(r"(?<![\w.])[-−]?\d+\.\d+")
 _DISPLAY_MATH = re.compile(r"\$\$.*?\$\$", flags=re.S)
 
@@ -102,12 +133,18 @@ def _output_text(cell: dict) -> str:
 def _agrees(quoted: str, shown: set[float]) -> bool:
     value = abs(_float(quoted))
     decimals = len(quoted.split(".")[1])
-    return any(abs(round(abs(s) * f, decimals) - value) < 1e-9 for s in shown for f in (1, 100, 0.01))
+    return any(
+        abs(round(abs(s) * f, decimals) - value) < 1e-9 for s in shown for f in (1, 100, 0.01)
+    )
 
 
 def _flatten_numbers(obj) -> set[float]:
     if isinstance(obj, dict):
-        return set().union(*(_flatten_numbers(k) | _flatten_numbers(v) for k, v in obj.items())) if obj else set()
+        return (
+            set().union(*(_flatten_numbers(k) | _flatten_numbers(v) for k, v in obj.items()))
+            if obj
+            else set()
+        )
     if isinstance(obj, (list, tuple, set)):
         return set().union(*(_flatten_numbers(v) for v in obj)) if obj else set()
     if isinstance(obj, bool):
@@ -126,15 +163,23 @@ def paper_numbers(tex: str | Path | None = DEFAULT_TEX) -> set[float]:
     from hopslite.experiments import paper
 
     numbers = set()
-    for name in ("MULTI_REFERENCE", "WIN_COUNTS", "SYNTHETIC", "LANDMARKS", "IDENTIFICATION", "AGGREGATION"):
+    for name in (
+        "MULTI_REFERENCE",
+        "WIN_COUNTS",
+        "SYNTHETIC",
+        "LANDMARKS",
+        "IDENTIFICATION",
+        "AGGREGATION",
+    ):
         numbers |= _flatten_numbers(getattr(paper, name))
     if tex is not None and Path(tex).is_file():
         numbers |= _values(Path(tex).read_text(encoding="utf-8"))
     return numbers
 
 
-def unmatched_numbers(notebook: dict, paper: set[float] = frozenset(),
-                      explained: dict[str, str] | None = None) -> list[tuple[int, str, str]]:
+def unmatched_numbers(
+    notebook: dict, paper: set[float] = frozenset(), explained: dict[str, str] | None = None
+) -> list[tuple[int, str, str]]:
     """(cell index, number, context) for each decimal of the Markdown cells that no
     output of the notebook shows, that is not one of the ``paper`` numbers in a
     paragraph naming the paper, and that lies in no match of the ``explained``
@@ -161,7 +206,7 @@ def unmatched_numbers(notebook: dict, paper: set[float] = frozenset(),
                 if cites_paper and _agrees(number, paper):
                     continue
                 start = offset + match.start()
-                context = text[max(0, start - 50): start + len(number) + 30].replace("\n", " ")
+                context = text[max(0, start - 50) : start + len(number) + 30].replace("\n", " ")
                 found.append((index, number, context))
             offset += len(paragraph)
     return found
@@ -169,7 +214,9 @@ def unmatched_numbers(notebook: dict, paper: set[float] = frozenset(),
 
 def explained_for(chapter: str) -> dict[str, str]:
     """The allow-list entries of one chapter (notebook stem): pattern -> reason."""
-    return {pattern: reason for (stem, pattern), reason in EXPLAINED.items() if stem in (chapter, "*")}
+    return {
+        pattern: reason for (stem, pattern), reason in EXPLAINED.items() if stem in (chapter, "*")
+    }
 
 
 def check_notebook(path: str | Path, paper: set[float]) -> list[tuple[int, str, str]]:
@@ -184,18 +231,26 @@ def check_notebook(path: str | Path, paper: set[float]) -> list[tuple[int, str, 
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("notebooks", nargs="+", help="executed chapter notebooks (.ipynb)")
-    parser.add_argument("--strict", action="store_true",
-                        help=f"exit 1 when a converted chapter ({', '.join(CONVERTED)}) has an unexplained number")
-    parser.add_argument("--tex", default=DEFAULT_TEX,
-                        help="the paper's LaTeX source (default: $HOPSLITE_PAPER_TEX, else none)")
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help=f"exit 1 when a converted chapter ({', '.join(CONVERTED)}) has an unexplained number",
+    )
+    parser.add_argument(
+        "--tex",
+        default=DEFAULT_TEX,
+        help="the paper's LaTeX source (default: $HOPSLITE_PAPER_TEX, else none)",
+    )
     args = parser.parse_args(argv)
     paper = paper_numbers(args.tex)
     failing = []
     for path in args.notebooks:
         found = check_notebook(path, paper)
         converted = Path(path).stem in CONVERTED
-        print(f"== {path}: {len(found)} unexplained numbers in the prose"
-              + ("" if converted else " (not yet converted: reported only)"))
+        print(
+            f"== {path}: {len(found)} unexplained numbers in the prose"
+            + ("" if converted else " (not yet converted: reported only)")
+        )
         for index, number, context in found:
             print(f"  cell {index}: {number}   ...{context}...")
         if found and converted:

@@ -27,13 +27,20 @@ HIDDEN = {"remove-input", "remove-cell"}
 
 def reading_minutes(nb: dict) -> int:
     """Estimated minutes to read a chapter notebook and run its cells (multiple of 5, >= 5)."""
+
     def tags(cell):
         return set(cell.get("metadata", {}).get("tags", []))
 
-    words = sum(len("".join(c["source"]).split()) for c in nb["cells"]
-                if c["cell_type"] == "markdown" or "remove-input" in tags(c))
-    code = sum(len("".join(c["source"]).splitlines()) for c in nb["cells"]
-               if c["cell_type"] == "code" and not HIDDEN.intersection(tags(c)))
+    words = sum(
+        len("".join(c["source"]).split())
+        for c in nb["cells"]
+        if c["cell_type"] == "markdown" or "remove-input" in tags(c)
+    )
+    code = sum(
+        len("".join(c["source"]).splitlines())
+        for c in nb["cells"]
+        if c["cell_type"] == "code" and not HIDDEN.intersection(tags(c))
+    )
     minutes = words / WORDS_PER_MINUTE + code / CODE_LINES_PER_MINUTE
     return max(5, 5 * round(minutes / 5))
 

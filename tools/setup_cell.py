@@ -28,14 +28,21 @@ import sys
 from pathlib import Path
 
 import yaml
-
 from stage_book import ROOT, chapter_notebooks
 
 TAG = "remove-cell"
 
 
 #: Files besides the chapters that may name the repository (globs below the root).
-URL_FILES = ("README.md", "CITATION.cff", "docs/**/*.md", "binder/*", ".github/**/*.yml", "book/*.md", "_config.yml")
+URL_FILES = (
+    "README.md",
+    "CITATION.cff",
+    "docs/**/*.md",
+    "binder/*",
+    ".github/**/*.yml",
+    "book/*.md",
+    "_config.yml",
+)
 #: Addresses of a GitHub repository: github.com/O/R, O.github.io/R (Pages),
 #: mybinder.org/v2/gh/O/R (Binder), colab.research.google.com/github/O/R (Colab).
 _REPO_ADDRESS = re.compile(
@@ -101,16 +108,19 @@ def setup_source(root: Path = ROOT) -> list[str]:
         "import os\n",
         "import sys\n",
         "\n",
-        "if \"google.colab\" in sys.modules or \"COLAB_RELEASE_TAG\" in os.environ:  # on Colab\n",
-        f"    os.environ.setdefault(\"HOPSLITE_CACHE_URL\", \"{pages_url(root)}cache/\")\n",
-        "if importlib.util.find_spec(\"hopslite\") is None:\n",
-        f"    %pip install --quiet \"hopslite[features,chapters] @ git+{url}@{branch}\"",
+        'if "google.colab" in sys.modules or "COLAB_RELEASE_TAG" in os.environ:  # on Colab\n',
+        f'    os.environ.setdefault("HOPSLITE_CACHE_URL", "{pages_url(root)}cache/")\n',
+        'if importlib.util.find_spec("hopslite") is None:\n',
+        f'    %pip install --quiet "hopslite[features,chapters] @ git+{url}@{branch}"',
     ]
 
 
 def _is_setup(cell: dict) -> bool:
-    return cell["cell_type"] == "code" and TAG in cell.get("metadata", {}).get("tags", []) \
-        and "find_spec(\"hopslite\")" in "".join(cell["source"])
+    return (
+        cell["cell_type"] == "code"
+        and TAG in cell.get("metadata", {}).get("tags", [])
+        and 'find_spec("hopslite")' in "".join(cell["source"])
+    )
 
 
 def stale_chapters(root: Path = ROOT) -> list[str]:
@@ -128,8 +138,14 @@ def write(root: Path = ROOT) -> None:
     want = setup_source(root)
     for path in chapter_notebooks(root):
         nb = json.loads(path.read_text())
-        cell = {"cell_type": "code", "execution_count": None, "id": "hopslite-setup",
-                "metadata": {"tags": [TAG]}, "outputs": [], "source": want}
+        cell = {
+            "cell_type": "code",
+            "execution_count": None,
+            "id": "hopslite-setup",
+            "metadata": {"tags": [TAG]},
+            "outputs": [],
+            "source": want,
+        }
         existing = [i for i, c in enumerate(nb["cells"]) if _is_setup(c)]
         for i in reversed(existing):
             del nb["cells"][i]
@@ -141,11 +157,16 @@ if __name__ == "__main__":
     if sys.argv[1:] == ["--check"]:
         stale, foreign = stale_chapters(), foreign_addresses()
         if stale:
-            print(f"setup cell missing or stale in {stale}: run python tools/setup_cell.py",
-                  file=sys.stderr)
+            print(
+                f"setup cell missing or stale in {stale}: run python tools/setup_cell.py",
+                file=sys.stderr,
+            )
         if foreign:
-            print("these name another repository than _config.yml's repository.url "
-                  f"(edit them by hand): {foreign}", file=sys.stderr)
+            print(
+                "these name another repository than _config.yml's repository.url "
+                f"(edit them by hand): {foreign}",
+                file=sys.stderr,
+            )
         sys.exit(1 if stale or foreign else 0)
     elif sys.argv[1:]:
         sys.exit(__doc__)

@@ -65,9 +65,12 @@ def chapter_code(root: Path = ROOT):
         for cell in json.loads(path.read_text())["cells"]:
             if cell["cell_type"] != "code":
                 continue
-            source = "\n".join(line[: len(line) - len(line.lstrip())] + "pass"
-                               if line.lstrip().startswith(("%", "!")) else line
-                               for line in "".join(cell["source"]).splitlines())
+            source = "\n".join(
+                line[: len(line) - len(line.lstrip())] + "pass"
+                if line.lstrip().startswith(("%", "!"))
+                else line
+                for line in "".join(cell["source"]).splitlines()
+            )
             yield path, source, ast.parse(source)
 
 

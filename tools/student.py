@@ -86,10 +86,20 @@ def student_notebook(nb: dict) -> dict:
             cells.append({**copy.deepcopy(cell), "source": _lines(text)})
         for _ in range(opened):
             blanks += 1
-            cells.append({"cell_type": "code", "execution_count": None, "id": f"student-{blanks}",
-                          "metadata": {}, "outputs": [], "source": [YOUR_SOLUTION]})
+            cells.append(
+                {
+                    "cell_type": "code",
+                    "execution_count": None,
+                    "id": f"student-{blanks}",
+                    "metadata": {},
+                    "outputs": [],
+                    "source": [YOUR_SOLUTION],
+                }
+            )
     if in_solution:
-        raise ValueError("a solution is opened ({solution-start}) but never closed ({solution-end})")
+        raise ValueError(
+            "a solution is opened ({solution-start}) but never closed ({solution-end})"
+        )
     out["cells"] = cells
     return out
 
@@ -101,8 +111,9 @@ def main(dest: str = "student") -> None:
     dest_path.mkdir(parents=True, exist_ok=True)
     for path in chapter_notebooks(ROOT):
         nb = student_notebook(json.loads(path.read_text(encoding="utf-8")))
-        (dest_path / path.name).write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n",
-                                           encoding="utf-8")
+        (dest_path / path.name).write_text(
+            json.dumps(nb, indent=1, ensure_ascii=False) + "\n", encoding="utf-8"
+        )
     print(f"wrote student copies of {len(chapter_notebooks(ROOT))} chapters to {dest_path}")
 
 

@@ -29,7 +29,9 @@ def author_year_label(entry) -> str:
     people = entry.persons.get("author") or entry.persons.get("editor") or []
     names = [_surname(p) for p in people]
     if not names:
-        who = entry.fields.get("organization") or entry.fields.get("title", entry.key).split(":")[0]
+        who = (
+            entry.fields.get("organization") or entry.fields.get("title", entry.key).split(":")[0]
+        )
     elif len(names) == 1:
         who = names[0]
     elif len(names) == 2:

@@ -54,7 +54,6 @@ def _check_image(image, name: str = "image") -> np.ndarray:
     return image
 
 
-
 def _srgb_to_linear(x: np.ndarray) -> np.ndarray:
     """sRGB-encoded values in [0, 1] -> linear light in [0, 1] (IEC 61966-2-1)."""
     return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)

@@ -25,8 +25,8 @@ import socket
 import tempfile
 import time
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
@@ -63,8 +63,11 @@ def cache_dir(*parts: str) -> Path:
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:  # a file in the way, no permission: say which folder and why
-        raise OSError(exc.errno, f"cannot use the cache folder {path} ($HOPSLITE_CACHE, else "
-                                 f"~/.cache/hopslite): {exc.strerror or exc}") from None
+        raise OSError(
+            exc.errno,
+            f"cannot use the cache folder {path} ($HOPSLITE_CACHE, else "
+            f"~/.cache/hopslite): {exc.strerror or exc}",
+        ) from None
     return path
 
 
@@ -176,7 +179,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(path.parent)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=_temp_prefix(path), suffix=path.suffix or ".tmp")
+    fd, tmp = tempfile.mkstemp(
+        dir=path.parent, prefix=_temp_prefix(path), suffix=path.suffix or ".tmp"
+    )
     os.close(fd)
     tmp_path = Path(tmp)
     try:
@@ -212,7 +217,10 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
 
 
 def _lock_file(path: Path) -> Path:
-    folder = Path(tempfile.gettempdir()) / f"hopslite-locks-{os.getuid() if hasattr(os, 'getuid') else 0}"
+    folder = (
+        Path(tempfile.gettempdir())
+        / f"hopslite-locks-{os.getuid() if hasattr(os, 'getuid') else 0}"
+    )
     folder.mkdir(mode=0o700, exist_ok=True)
     return folder / (hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:32] + ".lock")
 
@@ -252,7 +260,9 @@ def save_npy_atomic(path: str | os.PathLike, array: np.ndarray) -> Path:
 
 
 def _discard(path: Path, why: str) -> None:
-    warnings.warn(f"cache entry {path} {why}; it is removed and recomputed", CacheWarning, stacklevel=3)
+    warnings.warn(
+        f"cache entry {path} {why}; it is removed and recomputed", CacheWarning, stacklevel=3
+    )
     try:
         if path.is_dir() and not path.is_symlink():
             shutil.rmtree(path)
@@ -282,12 +292,18 @@ def _npy_header(path: Path) -> tuple[tuple, np.dtype, int]:
         raise ValueError("it holds Python objects")
     needed = offset + int(np.prod(shape, dtype=object)) * dtype.itemsize
     if path.stat().st_size != needed:
-        raise ValueError(f"its header says {shape} {dtype} ({needed} bytes), the file has {path.stat().st_size}")
+        raise ValueError(
+            f"its header says {shape} {dtype} ({needed} bytes), the file has {path.stat().st_size}"
+        )
     return shape, dtype, offset
 
 
 def load_npy_entry(
-    path: str | os.PathLike, *, n_rows: int | None = None, n_cols: int | None = None, dtype=np.float32
+    path: str | os.PathLike,
+    *,
+    n_rows: int | None = None,
+    n_cols: int | None = None,
+    dtype=np.float32,
 ) -> np.ndarray | None:
     """Read a cached (N, D) array, or None for a miss.
 

@@ -57,11 +57,7 @@ def real_datasets(kind: str | None = "sequence", root=None) -> dict[str, Dataset
 
 
 def dataset_descriptors(
-    dataset: Dataset,
-    extractor: str = "default",
-    conditions=None,
-    *,
-    progress: bool = False,
+    dataset: Dataset, extractor: str = "default", conditions=None, *, progress: bool = False
 ) -> dict[str, np.ndarray]:
     """Descriptors of every image of ``dataset``, one (N, D) array per condition.
 
@@ -94,11 +90,17 @@ def dataset_descriptors(
         if stored is None:
             identity = _generated_identity(dataset, condition)
             if identity is None:
-                stored = describe(dataset.images(condition), extractor, cache=True, progress=progress)
+                stored = describe(
+                    dataset.images(condition), extractor, cache=True, progress=progress
+                )
             else:
-                stored = describe_cached(lambda c=condition: dataset.images(c), extractor,
-                                         key_parts=identity, n_images=len(dataset.image_paths(condition)),
-                                         progress=progress)
+                stored = describe_cached(
+                    lambda c=condition: dataset.images(c),
+                    extractor,
+                    key_parts=identity,
+                    n_images=len(dataset.image_paths(condition)),
+                    progress=progress,
+                )
         out[condition] = np.asarray(stored, dtype=np.float32)
     return out
 

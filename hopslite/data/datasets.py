@@ -37,9 +37,9 @@ import json
 import os
 import re
 from collections import OrderedDict
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -68,8 +68,10 @@ def check_plain_name(value, what: str) -> str:
     """
     if not isinstance(value, str) or not value:
         raise ValueError(f"{what} must be a non-empty folder name; got {value!r}")
-    if value in (".", "..") or any(c in value for c in ("/", "\\", "\0")) or (
-        os.altsep and os.altsep in value
+    if (
+        value in (".", "..")
+        or any(c in value for c in ("/", "\\", "\0"))
+        or (os.altsep and os.altsep in value)
     ):
         raise ValueError(f"{what} must be a plain folder name inside the dataset; got {value!r}")
     return value
@@ -120,7 +122,9 @@ def _natural_key(name: str):
     return [int(t) if t.isascii() and t.isdigit() else t for t in re.split(r"([0-9]+)", name)]
 
 
-def _image_files(folder: Path, root: Path | None = None, allow_external_links: bool = True) -> list[Path]:
+def _image_files(
+    folder: Path, root: Path | None = None, allow_external_links: bool = True
+) -> list[Path]:
     """Image files of ``folder``; symbolic links must resolve inside ``root``."""
     out = []
     with os.scandir(folder) as entries:
@@ -149,9 +153,7 @@ def _read_json(path: Path) -> dict:
             raise ValueError(f"{path} lacks the key {key!r} (required: {sorted(_REQUIRED_KEYS)})")
         value = meta[key]
         if not isinstance(value, typ) or isinstance(value, bool):
-            raise ValueError(
-                f"{path}: {key!r} must be a JSON {typ.__name__}; got {value!r}"
-            )
+            raise ValueError(f"{path}: {key!r} must be a JSON {typ.__name__}; got {value!r}")
     if meta["kind"] not in KINDS:
         raise ValueError(f"{path}: 'kind' must be one of {KINDS}; got {meta['kind']!r}")
     conds = meta["conditions"]
@@ -181,7 +183,9 @@ def _read_json(path: Path) -> dict:
     ):
         raise ValueError(f"{path}: 'image_size' must be [width, height]; got {size!r}")
     places = meta.get("places")
-    if places is not None and (not isinstance(places, int) or isinstance(places, bool) or places < 1):
+    if places is not None and (
+        not isinstance(places, int) or isinstance(places, bool) or places < 1
+    ):
         raise ValueError(f"{path}: 'places' must be a positive integer; got {places!r}")
     return meta
 
@@ -206,7 +210,21 @@ def _header_size(buf: np.ndarray) -> tuple[str, int, int] | None:
             i += 2
             continue
         length = int.from_bytes(data[i + 2 : i + 4], "big")
-        if marker in (0xC0, 0xC1, 0xC2, 0xC3, 0xC5, 0xC6, 0xC7, 0xC9, 0xCA, 0xCB, 0xCD, 0xCE, 0xCF):
+        if marker in (
+            0xC0,
+            0xC1,
+            0xC2,
+            0xC3,
+            0xC5,
+            0xC6,
+            0xC7,
+            0xC9,
+            0xCA,
+            0xCB,
+            0xCD,
+            0xCE,
+            0xCF,
+        ):
             if i + 9 > len(data):
                 break
             height = int.from_bytes(data[i + 5 : i + 7], "big")
@@ -244,7 +262,9 @@ def _decode(path: Path) -> np.ndarray:
     try:
         img = cv2.imdecode(buf, cv2.IMREAD_COLOR) if buf.size else None
     except cv2.error as exc:
-        raise ValueError(f"cannot decode image {path}: {str(exc).strip().splitlines()[-1]}") from None
+        raise ValueError(
+            f"cannot decode image {path}: {str(exc).strip().splitlines()[-1]}"
+        ) from None
     if img is None:
         raise ValueError(f"cannot decode image {path} (corrupt, empty or not an image)")
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
@@ -331,7 +351,9 @@ class Dataset:
                     )
                 i = int(p.stem)
                 if i in by_index:
-                    raise ValueError(f"{folder}: index {i} appears twice ({by_index[i].name}, {p.name})")
+                    raise ValueError(
+                        f"{folder}: index {i} appears twice ({by_index[i].name}, {p.name})"
+                    )
                 by_index[i] = p
             if not by_index:
                 raise ValueError(f"condition folder {folder} holds no .png/.jpg images")
@@ -375,14 +397,18 @@ class Dataset:
                     f"<condition>/<label>/<name>{stray[0].suffix}"
                 )
             groups[cond] = {}
-            for sub in sorted(p for p in folder.iterdir() if p.is_dir() and not p.name.startswith(".")):
+            for sub in sorted(
+                p for p in folder.iterdir() if p.is_dir() and not p.name.startswith(".")
+            ):
                 if sub.is_symlink():
                     self._inside(sub)
                 files = sorted(self._images_of(sub), key=lambda p: _natural_key(p.name))
                 if files:
                     groups[cond][sub.name] = files
             if not groups[cond]:
-                raise ValueError(f"condition folder {folder} holds no <label>/ folders with images")
+                raise ValueError(
+                    f"condition folder {folder} holds no <label>/ folders with images"
+                )
         names = sorted({n for g in groups.values() for n in g}, key=_natural_key)
         numeric = all(re.fullmatch(r"[0-9]+", n) for n in names)
         code = {n: (int(n) if numeric else k) for k, n in enumerate(names)}
@@ -467,7 +493,9 @@ class Dataset:
         if size is not None:
             if (
                 len(size) != 2
-                or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in size)
+                or not all(
+                    isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in size
+                )
                 or min(size) < 1
             ):
                 raise ValueError(f"size must be (width, height) positive integers; got {size!r}")
@@ -485,7 +513,9 @@ class Dataset:
             imgs = [_decode(p) for p in paths]
         if size is not None:
             imgs = [
-                im if im.shape[1::-1] == size else cv2.resize(im, size, interpolation=cv2.INTER_AREA)
+                im
+                if im.shape[1::-1] == size
+                else cv2.resize(im, size, interpolation=cv2.INTER_AREA)
                 for im in imgs
             ]
         else:
@@ -506,9 +536,7 @@ class Dataset:
         folder = self.path / _DESCRIPTORS
         if not folder.is_dir():
             return []
-        return sorted(
-            p.name for p in folder.iterdir() if p.is_dir() and any(p.glob("*.npy"))
-        )
+        return sorted(p.name for p in folder.iterdir() if p.is_dir() and any(p.glob("*.npy")))
 
     def descriptors(self, method: str, condition: str) -> np.ndarray | None:
         """Return stored descriptors of ``condition`` computed by ``method``.
@@ -603,8 +631,10 @@ class Dataset:
         Unlike the repr it leaves out the folder, a path of the machine that ran it.
         """
         counts = ", ".join(f"{c}={len(self._files[c])}" for c in self.conditions)
-        return (f"{self.name} ({self.kind}): {self.n_places} places, tolerance {self.tolerance}, "
-                f"images: {counts}")
+        return (
+            f"{self.name} ({self.kind}): {self.n_places} places, tolerance {self.tolerance}, "
+            f"images: {counts}"
+        )
 
     def __repr__(self) -> str:
         counts = ", ".join(f"{c}={len(self._files[c])}" for c in self.conditions)
@@ -632,7 +662,9 @@ def list_datasets(root=None) -> list[str]:
     return sorted({p.name for r in data_roots(root) for p in _candidates(r)})
 
 
-def load_dataset(name_or_path: str | os.PathLike, root=None, *, allow_external_links: bool = False) -> Dataset:
+def load_dataset(
+    name_or_path: str | os.PathLike, root=None, *, allow_external_links: bool = False
+) -> Dataset:
     """Open a dataset by folder path or by name.
 
     Parameters
@@ -662,8 +694,10 @@ def load_dataset(name_or_path: str | os.PathLike, root=None, *, allow_external_l
         return name_or_path
     text = os.fspath(name_or_path)
     direct = Path(text).expanduser()
-    looks_like_path = isinstance(name_or_path, os.PathLike) or os.sep in text or (
-        os.altsep is not None and os.altsep in text
+    looks_like_path = (
+        isinstance(name_or_path, os.PathLike)
+        or os.sep in text
+        or (os.altsep is not None and os.altsep in text)
     )
     if looks_like_path or (direct / "dataset.json").is_file():
         if not direct.is_dir():

@@ -44,7 +44,9 @@ class Watchdog:
 
     def remaining(self, timeout: float) -> float:
         """``timeout``, or less when the deadline is nearer (at least 1 ms)."""
-        return timeout if self.end is None else max(min(timeout, self.end - time.monotonic()), 1e-3)
+        return (
+            timeout if self.end is None else max(min(timeout, self.end - time.monotonic()), 1e-3)
+        )
 
     def track(self, sock):
         with self._lock:

@@ -39,8 +39,8 @@ import tarfile
 import urllib.error
 import urllib.request
 import zipfile
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 from .deadline import Watchdog, watched_opener
 
@@ -96,7 +96,6 @@ def _sidecar(dest: Path) -> Path:
     return dest.with_name(dest.name + ".sha256")
 
 
-
 # ----------------------------------------------------------------------- network
 
 
@@ -107,7 +106,10 @@ def _explain_network(url: str, reason, hint: str) -> str:
         host = url
     if isinstance(reason, socket.gaierror):
         why = "the host name could not be resolved (no network or DNS failure)"
-    elif isinstance(reason, ConnectionRefusedError) or getattr(reason, "errno", None) == errno.ECONNREFUSED:
+    elif (
+        isinstance(reason, ConnectionRefusedError)
+        or getattr(reason, "errno", None) == errno.ECONNREFUSED
+    ):
         why = "the connection was refused"
     elif isinstance(reason, (socket.timeout, TimeoutError)):
         why = "the connection timed out"
@@ -121,7 +123,13 @@ def _explain_network(url: str, reason, hint: str) -> str:
     return f"cannot download {url}: {why} (host {host}). {hint}"
 
 
-def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str, watchdog: Watchdog | None = None):
+def _open(
+    url: str,
+    headers: Mapping[str, str],
+    timeout: float,
+    hint: str,
+    watchdog: Watchdog | None = None,
+):
     watchdog = watchdog or Watchdog(None)
     try:
         request = urllib.request.Request(url, headers={"User-Agent": USER_AGENT, **headers})
@@ -133,7 +141,7 @@ def _open(url: str, headers: Mapping[str, str], timeout: float, hint: str, watch
         raise DownloadError(f"cannot download {url}: HTTP {exc.code} {exc.reason}") from None
     except urllib.error.URLError as exc:
         raise NetworkError(_explain_network(url, exc.reason, hint)) from None
-    except (ConnectionError, socket.timeout, TimeoutError, OSError, http.client.HTTPException) as exc:
+    except (ConnectionError, TimeoutError, OSError, http.client.HTTPException) as exc:
         if watchdog.expired:
             raise NetworkError(_explain_network(url, watchdog.reason(), hint)) from None
         raise NetworkError(_explain_network(url, exc, hint)) from None
@@ -240,8 +248,19 @@ def download(
     """
     watchdog = Watchdog(deadline)
     try:
-        return _download(url, Path(dest), sha256, size, headers, progress, timeout, watchdog,
-                         size if size is not None else max_bytes, record_checksum, network_hint)
+        return _download(
+            url,
+            Path(dest),
+            sha256,
+            size,
+            headers,
+            progress,
+            timeout,
+            watchdog,
+            size if size is not None else max_bytes,
+            record_checksum,
+            network_hint,
+        )
     finally:
         watchdog.cancel()
 
@@ -254,8 +273,19 @@ def _too_long(url: str, limit: int, part: Path) -> ChecksumError:
     )
 
 
-def _download(url, dest, sha256, size, headers, progress, timeout, watchdog, limit, record_checksum,
-              network_hint) -> Path:
+def _download(
+    url,
+    dest,
+    sha256,
+    size,
+    headers,
+    progress,
+    timeout,
+    watchdog,
+    limit,
+    record_checksum,
+    network_hint,
+) -> Path:
     """:func:`download`'s body; ``limit`` is the most bytes the file may have."""
     dest.parent.mkdir(parents=True, exist_ok=True)
     expected = sha256
@@ -268,7 +298,10 @@ def _download(url, dest, sha256, size, headers, progress, timeout, watchdog, lim
             _verify(dest, url, size, expected)
             return dest
         except ChecksumError:
-            print(f"warning: {dest} failed verification and was removed; downloading again", file=sys.stderr)
+            print(
+                f"warning: {dest} failed verification and was removed; downloading again",
+                file=sys.stderr,
+            )
 
     part = dest.with_name(dest.name + ".part")
     headers = dict(headers or {})
@@ -337,8 +370,14 @@ def _download(url, dest, sha256, size, headers, progress, timeout, watchdog, lim
                 from tqdm.auto import tqdm
 
                 bar = tqdm(
-                    total=total if total is not None else size, initial=offset, unit="B",
-                    unit_scale=True, unit_divisor=1024, desc=dest.name, file=sys.stderr, leave=False,
+                    total=total if total is not None else size,
+                    initial=offset,
+                    unit="B",
+                    unit_scale=True,
+                    unit_divisor=1024,
+                    desc=dest.name,
+                    file=sys.stderr,
+                    leave=False,
                 )
             try:
                 # read1: what has arrived, so that a stall keeps every byte received
@@ -348,8 +387,12 @@ def _download(url, dest, sha256, size, headers, progress, timeout, watchdog, lim
                     while True:
                         try:
                             chunk = read(_CHUNK)
-                        except (ConnectionError, socket.timeout, TimeoutError, OSError,
-                                http.client.HTTPException) as exc:
+                        except (
+                            ConnectionError,
+                            TimeoutError,
+                            OSError,
+                            http.client.HTTPException,
+                        ) as exc:
                             chunk, error = b"", exc
                         else:
                             error = None
@@ -414,7 +457,9 @@ def _check_member_name(archive: Path, name: str, base: Path) -> None:
         or ".." in parts
         or not _is_within(base, base / name)
     ):
-        raise DataError(f"{archive}: refusing member {name!r}: its path is absolute or outside the target folder")
+        raise DataError(
+            f"{archive}: refusing member {name!r}: its path is absolute or outside the target folder"
+        )
 
 
 def _archive_kind(path: Path) -> str:
@@ -426,7 +471,9 @@ def _archive_kind(path: Path) -> str:
     raise DataError(f"{path} is not a zip or tar archive (name {name!r})")
 
 
-def extract_members(archive: str | os.PathLike, folder: str | os.PathLike, *, links: bool = True) -> None:
+def extract_members(
+    archive: str | os.PathLike, folder: str | os.PathLike, *, links: bool = True
+) -> None:
     """Unpack a zip or tar(.gz/.bz2/.xz) archive into the existing folder ``folder``.
 
     Every member is checked before anything is written: a member with an absolute
@@ -455,7 +502,9 @@ def extract_members(archive: str | os.PathLike, folder: str | os.PathLike, *, li
                     _check_member_name(archive, member.filename, folder)
                     if (member.external_attr >> 16) & 0o170000 == 0o120000:
                         # zipfile would write the link's target path as the file's content
-                        raise DataError(f"{archive}: refusing member {member.filename!r}: a symbolic link")
+                        raise DataError(
+                            f"{archive}: refusing member {member.filename!r}: a symbolic link"
+                        )
                 zf.extractall(folder)
             return
         with tarfile.open(archive) as tf:
@@ -484,7 +533,9 @@ def extract_members(archive: str | os.PathLike, folder: str | os.PathLike, *, li
         raise DataError(f"cannot extract {archive}: {type(exc).__name__}: {exc}") from None
 
 
-def extract(archive: str | os.PathLike, dest: str | os.PathLike, *, strip_single_root: bool = False) -> Path:
+def extract(
+    archive: str | os.PathLike, dest: str | os.PathLike, *, strip_single_root: bool = False
+) -> Path:
     """Extract a zip or tar(.gz/.bz2/.xz) archive into ``dest``, atomically.
 
     The archive is unpacked (:func:`extract_members`) into a temporary folder beside

@@ -60,8 +60,15 @@ import numpy as np
 from .cache import atomic_dir, atomic_path, cache_dir
 from .download import DataError, NetworkError, download, progress_disabled, sha256_file
 
-__all__ = ["FORMAT", "URL_VARIABLE", "MirrorWarning", "cache_entries", "publish", "fetch_entry",
-           "entry_deadline"]
+__all__ = [
+    "FORMAT",
+    "URL_VARIABLE",
+    "MirrorWarning",
+    "cache_entries",
+    "publish",
+    "fetch_entry",
+    "entry_deadline",
+]
 
 #: Version of the manifest layout; a mirror with another one is not used.
 FORMAT = 1
@@ -163,7 +170,9 @@ def _folder_members(folder: Path) -> list[tuple[str, Path]]:
         if any(not _is_entry_name(part) for part in rel.parts):
             continue  # a temporary inside the folder (e.g. of stored descriptors)
         if path.is_symlink() or not (path.is_dir() or path.is_file()):
-            raise ValueError(f"{path} is not a regular file or folder; the entry {folder} is not published")
+            raise ValueError(
+                f"{path} is not a regular file or folder; the entry {folder} is not published"
+            )
         members.append((rel.as_posix(), path))
     return sorted(members, key=lambda m: m[0].split("/"))
 
@@ -228,10 +237,17 @@ def publish(dest: str | os.PathLike, cache: str | os.PathLike | None = None) -> 
                 shutil.copyfile(path, tmp)
             else:
                 _write_tar(path, tmp)
-            listed[rel] = {"file": file, "size": tmp.stat().st_size, "sha256": sha256_file(tmp), "kind": kind}
+            listed[rel] = {
+                "file": file,
+                "size": tmp.stat().st_size,
+                "sha256": sha256_file(tmp),
+                "kind": kind,
+            }
     manifest = dest / MANIFEST
     with atomic_path(manifest) as tmp:
-        tmp.write_text(json.dumps({"format": FORMAT, "entries": listed}, indent=1, sort_keys=True) + "\n")
+        tmp.write_text(
+            json.dumps({"format": FORMAT, "entries": listed}, indent=1, sort_keys=True) + "\n"
+        )
     return manifest
 
 
@@ -243,7 +259,13 @@ _manifest_lock = threading.Lock()
 
 def _safe_relative(path) -> bool:
     """A relative ``/``-separated path with no empty, ``.``, ``..`` or hidden part."""
-    if not isinstance(path, str) or not path or "\\" in path or "\x00" in path or path.startswith("/"):
+    if (
+        not isinstance(path, str)
+        or not path
+        or "\\" in path
+        or "\x00" in path
+        or path.startswith("/")
+    ):
         return False
     parts = path.split("/")
     return ":" not in parts[0] and all(part and _is_entry_name(part) for part in parts)
@@ -314,9 +336,16 @@ def _manifest(base: str) -> dict | None:
             _check_base_url(base)
             url = _entry_url(base, MANIFEST)
             with tempfile.TemporaryDirectory(prefix="hopslite-manifest-") as tmp:
-                path = download(url, Path(tmp) / MANIFEST, progress=False, timeout=READ_TIMEOUT_S,
-                                deadline=MANIFEST_DEADLINE_S, max_bytes=MANIFEST_MAX_BYTES,
-                                record_checksum=False, network_hint=f"Check {URL_VARIABLE}")
+                path = download(
+                    url,
+                    Path(tmp) / MANIFEST,
+                    progress=False,
+                    timeout=READ_TIMEOUT_S,
+                    deadline=MANIFEST_DEADLINE_S,
+                    max_bytes=MANIFEST_MAX_BYTES,
+                    record_checksum=False,
+                    network_hint=f"Check {URL_VARIABLE}",
+                )
                 try:
                     doc = json.loads(path.read_text(encoding="utf-8"))
                 except (UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -324,8 +353,11 @@ def _manifest(base: str) -> dict | None:
                 entries = _checked_entries(doc)
         except Exception as exc:  # noqa: BLE001 - whatever went wrong, the chapter computes
             entries = None
-            _warn(f"the published cache {url} cannot be used ({_reason(exc)}); every entry "
-                  "is computed locally in this session", stacklevel=4)
+            _warn(
+                f"the published cache {url} cannot be used ({_reason(exc)}); every entry "
+                "is computed locally in this session",
+                stacklevel=4,
+            )
         _manifests[base] = entries
         return entries
 
@@ -353,17 +385,26 @@ def _progress_wanted(size: int) -> bool:
 
 def _download_entry(url: str, entry: dict, rel: str) -> Path:
     """Download one entry into the staging folder, verified; resume a broken transfer."""
-    name = hashlib.sha256(rel.encode()).hexdigest()[:32] + (".npy" if entry["kind"] == "npy" else ".tar")
+    name = hashlib.sha256(rel.encode()).hexdigest()[:32] + (
+        ".npy" if entry["kind"] == "npy" else ".tar"
+    )
     staged = cache_dir(STAGING) / name
     part = staged.with_name(staged.name + ".part")
     end = time.monotonic() + entry_deadline(entry["size"])
     for attempt in range(1, ATTEMPTS + 1):
         before = part.stat().st_size if part.is_file() else 0
         try:
-            return download(url, staged, sha256=entry["sha256"], size=entry["size"],
-                            progress=_progress_wanted(entry["size"]), record_checksum=False,
-                            timeout=READ_TIMEOUT_S, deadline=max(end - time.monotonic(), 0.0),
-                            network_hint=f"Check {URL_VARIABLE}")
+            return download(
+                url,
+                staged,
+                sha256=entry["sha256"],
+                size=entry["size"],
+                progress=_progress_wanted(entry["size"]),
+                record_checksum=False,
+                timeout=READ_TIMEOUT_S,
+                deadline=max(end - time.monotonic(), 0.0),
+                network_hint=f"Check {URL_VARIABLE}",
+            )
         except NetworkError:
             grew = part.is_file() and part.stat().st_size > before
             if attempt == ATTEMPTS or not grew or time.monotonic() >= end:
@@ -379,8 +420,12 @@ def _unpack_published_tar(archive: Path, folder: Path) -> None:
     """
     with open(archive, "rb") as f:
         head = f.read(512)
-    if head.startswith((b"\x1f\x8b", b"BZh", b"\xfd7zXZ\x00", b"PK\x03\x04")):  # gzip, bzip2, xz, zip
-        raise DataError("the archive is compressed or a zip; the published format is an uncompressed tar")
+    if head.startswith(
+        (b"\x1f\x8b", b"BZh", b"\xfd7zXZ\x00", b"PK\x03\x04")
+    ):  # gzip, bzip2, xz, zip
+        raise DataError(
+            "the archive is compressed or a zip; the published format is an uncompressed tar"
+        )
     try:
         with tarfile.open(archive, mode="r:") as tar:
             members = tar.getmembers()
@@ -388,19 +433,32 @@ def _unpack_published_tar(archive: Path, folder: Path) -> None:
             for member in members:
                 name = member.name.rstrip("/") if member.isdir() else member.name
                 if not _safe_relative(name):
-                    raise DataError(f"refusing member {member.name!r}: its path is absolute or "
-                                    "outside the target folder")
-                if not (member.isdir() or (member.type in (tarfile.REGTYPE, tarfile.AREGTYPE)
-                                           and not member.issparse())):
-                    what = "a link" if member.issym() or member.islnk() else "not a regular file or folder"
+                    raise DataError(
+                        f"refusing member {member.name!r}: its path is absolute or "
+                        "outside the target folder"
+                    )
+                if not (
+                    member.isdir()
+                    or (
+                        member.type in (tarfile.REGTYPE, tarfile.AREGTYPE)
+                        and not member.issparse()
+                    )
+                ):
+                    what = (
+                        "a link"
+                        if member.issym() or member.islnk()
+                        else "not a regular file or folder"
+                    )
                     raise DataError(f"refusing member {member.name!r}: {what}")
                 if name in seen:
                     raise DataError(f"refusing member {member.name!r}: it appears twice")
                 seen.add(name)
                 total += member.size
             if total > archive.stat().st_size:
-                raise DataError(f"its members claim {total} bytes, more than the archive's "
-                                f"{archive.stat().st_size}")
+                raise DataError(
+                    f"its members claim {total} bytes, more than the archive's "
+                    f"{archive.stat().st_size}"
+                )
             for member in members:
                 target = folder / member.name.rstrip("/")
                 if member.isdir():
@@ -412,8 +470,9 @@ def _unpack_published_tar(archive: Path, folder: Path) -> None:
                 if target.stat().st_size != member.size:
                     raise DataError(f"member {member.name!r} is truncated")
     except (tarfile.TarError, EOFError, OSError) as exc:
-        raise DataError(f"the archive cannot be read as an uncompressed tar "
-                        f"({type(exc).__name__}: {exc})") from None
+        raise DataError(
+            f"the archive cannot be read as an uncompressed tar ({type(exc).__name__}: {exc})"
+        ) from None
 
 
 def _check_world(folder: Path, name: str) -> None:
@@ -449,14 +508,18 @@ def _check_world(folder: Path, name: str) -> None:
             data = image.read_bytes()
             complete = data.startswith(b"\xff\xd8") and data.endswith(b"\xff\xd9")  # SOI ... EOI
             if image.suffix.lower() not in (".jpg", ".jpeg") or not complete:
-                raise DataError(f"{image.relative_to(folder).as_posix()} is not a complete JPEG file")
+                raise DataError(
+                    f"{image.relative_to(folder).as_posix()} is not a complete JPEG file"
+                )
         try:
             pixels = dataset.images(condition)  # decodes every image; a failure names the file
         except ValueError as exc:
             raise DataError(f"an image does not decode ({hide(exc)})") from None
         if size is not None and pixels.shape[2:0:-1] != tuple(size):
-            raise DataError(f"the images of {condition} are {pixels.shape[2]} x {pixels.shape[1]} pixels; "
-                            f"{COMPLETE_MARKER} says {size[0]} x {size[1]}")
+            raise DataError(
+                f"the images of {condition} are {pixels.shape[2]} x {pixels.shape[1]} pixels; "
+                f"{COMPLETE_MARKER} says {size[0]} x {size[1]}"
+            )
 
 
 def _place(staged: Path, path: Path, kind: str) -> None:
@@ -523,16 +586,23 @@ def fetch_entry(path: str | os.PathLike, kind: str) -> bool:
         if entry["kind"] != kind:
             raise ValueError(f"the manifest lists it as {entry['kind']!r}, not {kind!r}")
         if entry["size"] > MAX_ENTRY_BYTES:
-            raise ValueError(f"the manifest lists {entry['size']} bytes, more than the "
-                             f"{MAX_ENTRY_BYTES} the mirror fetches (MAX_ENTRY_BYTES)")
+            raise ValueError(
+                f"the manifest lists {entry['size']} bytes, more than the "
+                f"{MAX_ENTRY_BYTES} the mirror fetches (MAX_ENTRY_BYTES)"
+            )
         _place(_download_entry(url, entry, rel), path, kind)
     except NetworkError as exc:  # unreachable, stalled or too slow: not tried again
         _give_up(base)
-        _warn(f"cannot fetch the cache entry {rel} from {url} ({_reason(exc)}); it is computed "
-              "locally, and so is every entry in this session", stacklevel=3)
+        _warn(
+            f"cannot fetch the cache entry {rel} from {url} ({_reason(exc)}); it is computed "
+            "locally, and so is every entry in this session",
+            stacklevel=3,
+        )
         return False
     except Exception as exc:  # noqa: BLE001 - whatever went wrong, the caller computes
-        _warn(f"cannot fetch the cache entry {rel} from {url} ({_reason(exc)}); it is computed locally",
-              stacklevel=3)
+        _warn(
+            f"cannot fetch the cache entry {rel} from {url} ({_reason(exc)}); it is computed locally",
+            stacklevel=3,
+        )
         return False
     return True

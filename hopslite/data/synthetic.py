@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import inspect
 import zlib
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -28,8 +28,13 @@ from . import augment
 from .cache import content_key
 from .features import as_image_list, describe, describe_cached
 
-__all__ = ["AUGMENTATIONS", "augmentation_params", "augment_images", "augmented_sets",
-           "describe_augmented"]
+__all__ = [
+    "AUGMENTATIONS",
+    "augmentation_params",
+    "augment_images",
+    "augmented_sets",
+    "describe_augmented",
+]
 
 #: The augmentations of the paper's Table 4, by name (functions of :mod:`hopslite.data.augment`).
 AUGMENTATIONS = {
@@ -90,8 +95,9 @@ def _image_seed(seed: int, name: str, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence([int(seed), zlib.crc32(name.encode()), int(index)])
 
 
-
-def augment_images(images, name: str, *, seed: int = 0, params: Mapping | None = None) -> np.ndarray:
+def augment_images(
+    images, name: str, *, seed: int = 0, params: Mapping | None = None
+) -> np.ndarray:
     """Apply augmentation ``name`` to every image, each with its own seed.
 
     Parameters
@@ -114,8 +120,10 @@ def augment_images(images, name: str, *, seed: int = 0, params: Mapping | None =
     imgs = as_image_list(images)
     fn = AUGMENTATIONS[name]
     takes_seed = "seed" in inspect.signature(fn).parameters
-    out = [fn(im, seed=_image_seed(seed, name, i), **kwargs) if takes_seed else fn(im, **kwargs)
-           for i, im in enumerate(imgs)]
+    out = [
+        fn(im, seed=_image_seed(seed, name, i), **kwargs) if takes_seed else fn(im, **kwargs)
+        for i, im in enumerate(imgs)
+    ]
     try:
         return np.stack(out)
     except ValueError:
@@ -166,7 +174,9 @@ def _check_params(params, names) -> dict:
     if params is None:
         return {}
     if not isinstance(params, Mapping):
-        raise TypeError(f"params must be a mapping {{augmentation: {{parameter: value}}}}; got {params!r}")
+        raise TypeError(
+            f"params must be a mapping {{augmentation: {{parameter: value}}}}; got {params!r}"
+        )
     extra = sorted(set(params) - set(names))
     if extra:
         raise ValueError(f"params names augmentation(s) {extra} that are not in {names}")
@@ -228,6 +238,9 @@ def describe_augmented(
         key = ("synthetic", _VERSION, source, a, full, seed)
         out[a] = describe_cached(
             lambda a=a: augment_images(imgs, a, seed=seed, params=params.get(a)),
-            extractor, key_parts=key, n_images=len(imgs), progress=progress,
+            extractor,
+            key_parts=key,
+            n_images=len(imgs),
+            progress=progress,
         )
     return out

@@ -90,13 +90,18 @@ def duplicate_level(reference_sets) -> float:
     -------
     float: ``max over pairs (k, l) of mean_i cos(x_ik, x_il)``; 1 for two identical sets.
     """
-    sets = [check_matrix(x, f"reference_sets[{i}]", nonzero_rows=True) for i, x in enumerate(reference_sets)]
+    sets = [
+        check_matrix(x, f"reference_sets[{i}]", nonzero_rows=True)
+        for i, x in enumerate(reference_sets)
+    ]
     if len(sets) < 2:
         raise ValueError(f"reference_sets must hold >= 2 sets; got {len(sets)}")
     for i, x in enumerate(sets[1:], 1):
         if x.shape != sets[0].shape:
-            raise ValueError(f"reference_sets[{i}] has shape {x.shape}; expected {sets[0].shape} "
-                             "like reference_sets[0]")
+            raise ValueError(
+                f"reference_sets[{i}] has shape {x.shape}; expected {sets[0].shape} "
+                "like reference_sets[0]"
+            )
     return float(max(paired_cosine(a, b).mean() for a, b in itertools.combinations(sets, 2)))
 
 

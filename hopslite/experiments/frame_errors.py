@@ -20,14 +20,20 @@ dataset's tolerance; it is an argument everywhere, never a hidden constant.
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
 from .._optional import optional_import
 from .._validation import check_labels, check_positive_int, check_tolerance
 
-__all__ = ["ERROR_CLASSES", "classify_errors", "error_transitions", "error_summary", "error_histogram"]
+__all__ = [
+    "ERROR_CLASSES",
+    "classify_errors",
+    "error_transitions",
+    "error_summary",
+    "error_histogram",
+]
 
 #: The three error classes, in order of increasing error.
 ERROR_CLASSES = ("exact", "near", "far")

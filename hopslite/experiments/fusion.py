@@ -15,7 +15,7 @@ regime model move HOPS against pooling.
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -23,8 +23,15 @@ from ..metrics import holm
 from .gardens_point import PREDICTIONS, PREREGISTRATION, prediction_outcomes
 from .preregistration import GARDENS_POINT_URL as PREREGISTRATION_URL
 
-__all__ = ["curve_summary", "holm_counts", "gardens_point_outcomes", "PREDICTIONS", "PREREGISTRATION",
-           "PREREGISTRATION_URL", "factor_effects"]
+__all__ = [
+    "curve_summary",
+    "holm_counts",
+    "gardens_point_outcomes",
+    "PREDICTIONS",
+    "PREREGISTRATION",
+    "PREREGISTRATION_URL",
+    "factor_effects",
+]
 
 
 def curve_summary(curves: Mapping[str, object]) -> dict:
@@ -37,8 +44,15 @@ def curve_summary(curves: Mapping[str, object]) -> dict:
     and the largest single-step drop: ``drop`` (points, 0 if none), ``drop_query``,
     ``drop_added`` (the set whose fusion caused it).
     """
-    out = {"curves": len(curves), "at_end": 0, "never_fall": 0, "above": 0,
-           "drop": 0.0, "drop_query": None, "drop_added": None}
+    out = {
+        "curves": len(curves),
+        "at_end": 0,
+        "never_fall": 0,
+        "above": 0,
+        "drop": 0.0,
+        "drop_query": None,
+        "drop_added": None,
+    }
     for q, p in curves.items():
         hops = p["hops"].to_numpy()
         out["at_end"] += int(hops[-1] == hops.max())
@@ -70,8 +84,11 @@ def holm_counts(table, key: str = "hops_vs_best_single", alpha: float = 0.05) ->
     ok = tests[f"{side}: p"].notna()
     diff = tests.loc[ok, f"{side}: points"].to_numpy(dtype=float)
     adjusted = holm(tests.loc[ok, f"{side}: p"].to_numpy(dtype=float))
-    return {"wins": int(((diff > 0) & (adjusted < alpha)).sum()),
-            "losses": int(((diff < 0) & (adjusted < alpha)).sum()), "cases": int(ok.sum())}
+    return {
+        "wins": int(((diff > 0) & (adjusted < alpha)).sum()),
+        "losses": int(((diff < 0) & (adjusted < alpha)).sum()),
+        "cases": int(ok.sum()),
+    }
 
 
 #: Where the predictions are published, and the file's path in the repository.
@@ -117,7 +134,11 @@ def factor_effects(model, spread, values: Mapping[str, list], gap: str = "hops -
         order = list(values[factor])  # the sweep's order, not the pivot's
         g, sd = model.loc[factor, gap].reindex(order), spread.loc[factor, gap].reindex(order)
         change, margin = float(g.iloc[-1] - g.iloc[0]), 2 * max(float(sd.max()), 0.5)
-        rows[factor] = {"change": change, "margin": margin, "moves": abs(change) > margin,
-                        "flips": bool((np.sign(g) != np.sign(g.iloc[0])).any()),
-                        "pooling wins": bool((g < 0).any())}
+        rows[factor] = {
+            "change": change,
+            "margin": margin,
+            "moves": abs(change) > margin,
+            "flips": bool((np.sign(g) != np.sign(g.iloc[0])).any()),
+            "pooling wins": bool((g < 0).any()),
+        }
     return pd.DataFrame.from_dict(rows, orient="index").rename_axis("factor")

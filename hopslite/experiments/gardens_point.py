@@ -12,17 +12,22 @@ items 1-6); :func:`prediction_outcomes` measures each of them on the tables.
 
 from __future__ import annotations
 
-from typing import Mapping
-
-import numpy as np
+from collections.abc import Mapping
 
 from .._optional import optional_import
 from .preregistration import GARDENS_POINT
 from .tables import multi_reference_table
 from .verdicts import BEST_SINGLE, paired_differences, verdict
 
-__all__ = ["NAME", "DESCRIPTORS", "ALL_METHODS", "PREREGISTRATION", "PREDICTIONS", "tables",
-           "prediction_outcomes"]
+__all__ = [
+    "NAME",
+    "DESCRIPTORS",
+    "ALL_METHODS",
+    "PREREGISTRATION",
+    "PREDICTIONS",
+    "tables",
+    "prediction_outcomes",
+]
 
 #: The dataset's folder name in the data roots.
 NAME = "gardens-point"
@@ -61,20 +66,23 @@ def tables(dataset, *, descriptors=tuple(DESCRIPTORS), methods=ALL_METHODS) -> d
     dict {descriptor: MultiReferenceTable}, in the order of ``descriptors``.
     """
     from ..data.corpus import dataset_descriptors
+
     stored = set(dataset.descriptor_methods())
     out = {}
     for name in descriptors:
         if name != "default" and name not in stored:
             continue
-        out[name] = multi_reference_table(dataset_descriptors(dataset, name), dataset.tolerance,
-                                          methods=list(methods))
+        out[name] = multi_reference_table(
+            dataset_descriptors(dataset, name), dataset.tolerance, methods=list(methods)
+        )
     return out
 
 
 def _cells(tabs, side):
     pd = optional_import("pandas")
-    return pd.concat({d: paired_differences(t, against=[side]) for d, t in tabs.items()},
-                     names=["descriptor"])
+    return pd.concat(
+        {d: paired_differences(t, against=[side]) for d, t in tabs.items()}, names=["descriptor"]
+    )
 
 
 def prediction_outcomes(tabs: Mapping[str, object], *, alpha: float = 0.05):
@@ -103,12 +111,16 @@ def prediction_outcomes(tabs: Mapping[str, object], *, alpha: float = 0.05):
     pd = optional_import("pandas")
 
     if set(tabs) != set(DESCRIPTORS):
-        raise ValueError(f"the predictions cover the descriptors {list(DESCRIPTORS)}; got {list(tabs)}")
+        raise ValueError(
+            f"the predictions cover the descriptors {list(DESCRIPTORS)}; got {list(tabs)}"
+        )
     for name, t in tabs.items():
         missing = [r for r in ("dMat mean", "Pooling", "HOPS") if r not in t.multi_rows]
         if missing or len(t.recall.columns) != 3:
-            raise ValueError(f"the {name} table needs the rows dMat mean, Pooling and HOPS and three "
-                             f"query conditions; it lacks {missing or 'query conditions'}")
+            raise ValueError(
+                f"the {name} table needs the rows dMat mean, Pooling and HOPS and three "
+                f"query conditions; it lacks {missing or 'query conditions'}"
+            )
     single = _cells(tabs, BEST_SINGLE)
     pooling = _cells(tabs, "Pooling")
     mean = _cells(tabs, "dMat mean")
@@ -121,31 +133,49 @@ def prediction_outcomes(tabs: Mapping[str, object], *, alpha: float = 0.05):
     geq, gt = int((single["points"] >= 0).sum()), int((single["points"] > 0).sum())
     gains = single["points"].droplevel("side")
     largest = {d: gains.loc[d].idxmax() for d in tabs}
-    rows[1] = ("HOPS against the best single reference",
-               f"HOPS >= best single in {geq} of {n} cells, strictly higher in {gt}; largest gain on "
-               + ", ".join(f"{q} ({DESCRIPTORS[d]})" for d, q in largest.items()),
-               yes(geq == n and gt >= 4 and all(q == "day_left" for q in largest.values())))
+    rows[1] = (
+        "HOPS against the best single reference",
+        f"HOPS >= best single in {geq} of {n} cells, strictly higher in {gt}; largest gain on "
+        + ", ".join(f"{q} ({DESCRIPTORS[d]})" for d, q in largest.items()),
+        yes(geq == n and gt >= 4 and all(q == "day_left" for q in largest.values())),
+    )
     hp = int((pooling["points"] >= 0).sum())
     rows[2] = ("HOPS against pooling", f"HOPS >= pooling in {hp} of {n} cells", yes(hp >= 4))
     gap = mean["points"].abs()
     within = int((gap <= 3).sum())
-    rows[3] = ("HOPS against dMat mean",
-               f"within 3 points in {within} of {n} cells (largest gap {gap.max():.1f})", yes(within == n))
+    rows[3] = (
+        "HOPS against dMat mean",
+        f"within 3 points in {within} of {n} cells (largest gap {gap.max():.1f})",
+        yes(within == n),
+    )
     weakest = 0
     for d, t in tabs.items():
         r = t.recall.round(1)
-        weakest += int(((r.loc["Pooling"] < r.loc["HOPS"]) & (r.loc["Pooling"] < r.loc["dMat mean"])).sum())
-    rows[4] = ("Pooling the weakest multi-reference method",
-               f"below HOPS and dMat mean in {weakest} of {n} cells", yes(weakest >= 4))
+        weakest += int(
+            ((r.loc["Pooling"] < r.loc["HOPS"]) & (r.loc["Pooling"] < r.loc["dMat mean"])).sum()
+        )
+    rows[4] = (
+        "Pooling the weakest multi-reference method",
+        f"below HOPS and dMat mean in {weakest} of {n} cells",
+        yes(weakest >= 4),
+    )
     v = verdict(pooling, alpha=alpha, side="Pooling")
-    rows[5] = ("Significance, HOPS against pooling",
-               f"{v.significant_higher} significant in favour of HOPS, {v.significant_lower} in favour "
-               f"of pooling (Holm over {v.tests} tests)",
-               yes(v.significant_higher >= 1 and v.significant_lower == 0))
+    rows[5] = (
+        "Significance, HOPS against pooling",
+        f"{v.significant_higher} significant in favour of HOPS, {v.significant_lower} in favour "
+        f"of pooling (Holm over {v.tests} tests)",
+        yes(v.significant_higher >= 1 and v.significant_lower == 0),
+    )
     above = 0
     for t in tabs.values():
         above += int((t.oracle.round(1) > t.recall.loc["HOPS"].round(1)).sum())
-    rows[6] = ("Oracle against HOPS", f"oracle above HOPS in {above} of {n} cells", yes(above >= 4))
-    frame = pd.DataFrame.from_dict(rows, orient="index", columns=["prediction", "what came", "as predicted"])
+    rows[6] = (
+        "Oracle against HOPS",
+        f"oracle above HOPS in {above} of {n} cells",
+        yes(above >= 4),
+    )
+    frame = pd.DataFrame.from_dict(
+        rows, orient="index", columns=["prediction", "what came", "as predicted"]
+    )
     frame.index.name = "item"
     return frame

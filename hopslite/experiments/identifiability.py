@@ -30,7 +30,7 @@ distance-matrix averaging and the best single set per variant.
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -63,8 +63,14 @@ __all__ = [
 PERTURBATION_SIZES = (0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
 
 #: The variants of :func:`study`, in display order, and their number of random draws.
-VARIANTS = {"book's world": 1, "independent perturbation": 2, "common perturbation": 2,
-            "norm scales": 5, "affine scores": 5, "standardised scores": 1}
+VARIANTS = {
+    "book's world": 1,
+    "independent perturbation": 2,
+    "common perturbation": 2,
+    "norm scales": 5,
+    "affine scores": 5,
+    "standardised scores": 1,
+}
 
 #: The paper's dataset each procedural world stands for.
 PAPER_DATASET = {"urban": "robotcar", "railway": "nordland", "forest": "sfu"}
@@ -171,7 +177,9 @@ class ReferenceGeometry:
         self.refs = {c: np.asarray(x, dtype=np.float32) for c, x in descriptors.items()}
         shapes = {x.shape for x in self.refs.values()}
         if len(shapes) != 1 or len(next(iter(shapes))) != 2:
-            raise ValueError(f"descriptors must be (M, D) arrays of one shape; got {sorted(shapes)}")
+            raise ValueError(
+                f"descriptors must be (M, D) arrays of one shape; got {sorted(shapes)}"
+            )
         self.n_places, self.dim = next(iter(shapes))
         self.norms = {c: np.linalg.norm(x, axis=1) for c, x in self.refs.items()}
         self._units = {c: _unit_rows(x) for c, x in self.refs.items()}
@@ -187,19 +195,34 @@ class ReferenceGeometry:
         key = (condition, common, draw)
         if key not in self._noise:
             stream = [self.seed, draw] + ([] if common else [1 + self.names.index(condition)])
-            g = np.random.default_rng(stream).standard_normal((self.n_places, self.dim), dtype=np.float32)
-            self._noise[key] = g * (self.norms[condition] / np.sqrt(self.dim))[:, None].astype(np.float32)
+            g = np.random.default_rng(stream).standard_normal(
+                (self.n_places, self.dim), dtype=np.float32
+            )
+            self._noise[key] = g * (self.norms[condition] / np.sqrt(self.dim))[:, None].astype(
+                np.float32
+            )
         return self._noise[key]
 
     def _dot(self, query: str, condition: str, what: str, draw: int = 0) -> np.ndarray:
         key = (query, condition, what, 0 if what == "ref" else draw)
         if key not in self._dots:
-            other = self.refs[condition] if what == "ref" else self.noise(condition, what == "common", draw)
+            other = (
+                self.refs[condition]
+                if what == "ref"
+                else self.noise(condition, what == "common", draw)
+            )
             self._dots[key] = self._units[query] @ other.T
         return self._dots[key]
 
-    def references(self, query: str, references: Sequence[str], size: float = 0.0,
-                   common: bool = False, scales=None, draw: int = 0):
+    def references(
+        self,
+        query: str,
+        references: Sequence[str],
+        size: float = 0.0,
+        common: bool = False,
+        scales=None,
+        draw: int = 0,
+    ):
         """Cosine stack, reference norms and HOPS signature norms of perturbed, scaled references.
 
         Returns
@@ -208,17 +231,25 @@ class ReferenceGeometry:
         reference_norms : (K, M) float32
         signature_norms : (M,) float32, ``|sum_k scale_k (r_k + size g_k)|``
         """
-        scales = np.ones(len(references)) if scales is None else np.asarray(scales, dtype=np.float64)
+        scales = (
+            np.ones(len(references)) if scales is None else np.asarray(scales, dtype=np.float64)
+        )
         what = "common" if common else "independent"
         sims, norms, signature = [], [], np.zeros((self.n_places, self.dim), np.float32)
         for c, scale in zip(references, scales):
             vectors = self.refs[c] + size * self.noise(c, common, draw) if size else self.refs[c]
             n = np.linalg.norm(vectors, axis=1)
-            dots = self._dot(query, c, "ref") + (size * self._dot(query, c, what, draw) if size else 0.0)
+            dots = self._dot(query, c, "ref") + (
+                size * self._dot(query, c, what, draw) if size else 0.0
+            )
             sims.append((dots / n[None, :]).astype(np.float32))
             norms.append((scale * n).astype(np.float32))
             signature += np.float32(scale) * vectors
-        return np.stack(sims), np.stack(norms), np.linalg.norm(signature, axis=1).astype(np.float32)
+        return (
+            np.stack(sims),
+            np.stack(norms),
+            np.linalg.norm(signature, axis=1).astype(np.float32),
+        )
 
 
 def _recall(scores: np.ndarray, tolerance: int) -> float:
@@ -226,8 +257,14 @@ def _recall(scores: np.ndarray, tolerance: int) -> float:
     return 100.0 * recall_at_n(ranked, np.arange(len(scores)), n=1, tolerance=tolerance)[1]
 
 
-def evaluate_query(similarities, reference_norms, signature_norms, references: Sequence[str],
-                   tolerance: int, score_change=None) -> dict[str, float]:
+def evaluate_query(
+    similarities,
+    reference_norms,
+    signature_norms,
+    references: Sequence[str],
+    tolerance: int,
+    score_change=None,
+) -> dict[str, float]:
     """Recall@1 (%) of each single set, pooling, standardised pooling, dMat mean and HOPS.
 
     ``score_change`` (optional) maps the (K, Q, M) cosines to the scores that the
@@ -239,10 +276,15 @@ def evaluate_query(similarities, reference_norms, signature_norms, references: S
     out = {f"single {c}": _recall(scores[k], tolerance) for k, c in enumerate(references)}
     out["best single"] = max(out.values())
     out["pooling"] = _recall(Pooling.scores_from_similarities(scores), tolerance)
-    out["standardised pooling"] = _recall(StandardizedPooling.scores_from_similarities(scores), tolerance)
-    out["dmat mean"] = _recall(DistanceMatrixAggregation.scores_from_similarities(scores, "mean"), tolerance)
-    out["hops"] = _recall(HOPS.scores_from_similarities(similarities, reference_norms, signature_norms),
-                          tolerance)
+    out["standardised pooling"] = _recall(
+        StandardizedPooling.scores_from_similarities(scores), tolerance
+    )
+    out["dmat mean"] = _recall(
+        DistanceMatrixAggregation.scores_from_similarities(scores, "mean"), tolerance
+    )
+    out["hops"] = _recall(
+        HOPS.scores_from_similarities(similarities, reference_norms, signature_norms), tolerance
+    )
     return out
 
 
@@ -253,11 +295,20 @@ def _affine_change(rng: np.random.Generator):
         a = 2.0 ** rng.uniform(-1, 1, size=(k, q, 1))
         b = sd * rng.standard_normal((k, q, 1))
         return (a * similarities + b).astype(np.float32)
+
     return change
 
 
-def _run(geometry: ReferenceGeometry, tolerance: int, queries, references, *, variant: str,
-         draw: int, size: float):
+def _run(
+    geometry: ReferenceGeometry,
+    tolerance: int,
+    queries,
+    references,
+    *,
+    variant: str,
+    draw: int,
+    size: float,
+):
     """Per-query records of one variant and draw."""
     rng = np.random.default_rng([geometry.seed, draw, list(VARIANTS).index(variant)])
     scales = dict(zip(geometry.names, 2.0 ** rng.uniform(-1, 1, size=len(geometry.names))))
@@ -280,12 +331,24 @@ def _run(geometry: ReferenceGeometry, tolerance: int, queries, references, *, va
 
 def single_reference_cells(records) -> dict[tuple[str, str], float]:
     """{(reference, query): Recall@1 %} from the per-query records of :func:`study`."""
-    return {(key[len("single "):], r["query"]): v for r in records
-            for key, v in r.items() if key.startswith("single ")}
+    return {
+        (key[len("single ") :], r["query"]): v
+        for r in records
+        for key, v in r.items()
+        if key.startswith("single ")
+    }
 
 
-def world_rmse(descriptors: Mapping[str, np.ndarray], tolerance: int, world: str, *,
-               size: float = 0.0, common: bool = False, seed: int = 0, geometry=None) -> float:
+def world_rmse(
+    descriptors: Mapping[str, np.ndarray],
+    tolerance: int,
+    world: str,
+    *,
+    size: float = 0.0,
+    common: bool = False,
+    seed: int = 0,
+    geometry=None,
+) -> float:
     """RMSE (points) of a world's single-reference Recall@1 against the paper's NetVLAD matrix.
 
     With ``size > 0`` the references are perturbed as in :class:`ReferenceGeometry`
@@ -302,9 +365,13 @@ def world_rmse(descriptors: Mapping[str, np.ndarray], tolerance: int, world: str
     return paper.single_reference_rmse(cells, PAPER_DATASET[world])[0]
 
 
-def choose_perturbation_size(worlds: Mapping[str, tuple], allowed: Mapping[str, tuple[float, float]],
-                             sizes: Sequence[float] = PERTURBATION_SIZES, seed: int = 0,
-                             geometries=None):
+def choose_perturbation_size(
+    worlds: Mapping[str, tuple],
+    allowed: Mapping[str, tuple[float, float]],
+    sizes: Sequence[float] = PERTURBATION_SIZES,
+    seed: int = 0,
+    geometries=None,
+):
     """The largest size whose single-reference RMSE stays in ``allowed`` on every world.
 
     Parameters
@@ -325,7 +392,9 @@ def choose_perturbation_size(worlds: Mapping[str, tuple], allowed: Mapping[str, 
         ok = True
         for w, (d, tol) in worlds.items():
             for kind in ("independent", "common"):
-                rmse = world_rmse(d, tol, w, size=size, common=kind == "common", geometry=geometries[w])
+                rmse = world_rmse(
+                    d, tol, w, size=size, common=kind == "common", geometry=geometries[w]
+                )
                 tried[(w, size, kind)] = rmse
                 ok &= allowed[w][0] <= rmse <= allowed[w][1]
         if not ok:
@@ -334,7 +403,9 @@ def choose_perturbation_size(worlds: Mapping[str, tuple], allowed: Mapping[str, 
     return chosen, tried
 
 
-def study(worlds: Mapping[str, tuple], size: float, seed: int = 0, variants=VARIANTS, geometries=None):
+def study(
+    worlds: Mapping[str, tuple], size: float, seed: int = 0, variants=VARIANTS, geometries=None
+):
     """Every variant of :data:`VARIANTS` on every world: per-query Recall@1 (%).
 
     Parameters
@@ -356,10 +427,22 @@ def study(worlds: Mapping[str, tuple], size: float, seed: int = 0, variants=VARI
         geometry = (geometries or {}).get(w) or ReferenceGeometry(d, seed)
         for variant, draws in variants.items():
             for draw in range(draws):
-                records = _run(geometry, tol, queries, references, variant=variant, draw=draw, size=size)
-                rmse = paper.single_reference_rmse(single_reference_cells(records), PAPER_DATASET[w])[0]
-                rows += [{"world": w, "variant": variant, "draw": draw, **r, "single-reference RMSE": rmse}
-                         for r in records]
+                records = _run(
+                    geometry, tol, queries, references, variant=variant, draw=draw, size=size
+                )
+                rmse = paper.single_reference_rmse(
+                    single_reference_cells(records), PAPER_DATASET[w]
+                )[0]
+                rows += [
+                    {
+                        "world": w,
+                        "variant": variant,
+                        "draw": draw,
+                        **r,
+                        "single-reference RMSE": rmse,
+                    }
+                    for r in records
+                ]
     return pd.DataFrame(rows)
 
 
@@ -372,12 +455,21 @@ def verdicts(results):
     ``"pooling"``, ``"dmat mean"`` and ``"best single"``: the number of query conditions
     where HOPS is strictly higher (min-max over draws, of ``cases``) and the mean gap.
     """
-    frame = results.assign(**{f"gap {m}": results["hops"] - results[m]
-                              for m in ("pooling", "dmat mean", "best single")})
+    frame = results.assign(
+        **{
+            f"gap {m}": results["hops"] - results[m]
+            for m in ("pooling", "dmat mean", "best single")
+        }
+    )
     per_draw = frame.groupby(["world", "variant", "draw"], sort=False).agg(
-        cases=("query", "size"), rmse=("single-reference RMSE", "first"),
-        **{f"wins {m}": (f"gap {m}", lambda g: int((g > 0).sum())) for m in ("pooling", "dmat mean", "best single")},
-        **{f"mean {m}": (f"gap {m}", "mean") for m in ("pooling", "dmat mean", "best single")})
+        cases=("query", "size"),
+        rmse=("single-reference RMSE", "first"),
+        **{
+            f"wins {m}": (f"gap {m}", lambda g: int((g > 0).sum()))
+            for m in ("pooling", "dmat mean", "best single")
+        },
+        **{f"mean {m}": (f"gap {m}", "mean") for m in ("pooling", "dmat mean", "best single")},
+    )
     return per_draw.groupby(level=["world", "variant"], sort=False).agg(["min", "max"])
 
 
@@ -394,7 +486,9 @@ def allowed_rmse(rmse_by_seed: Mapping[int, float], book_seed: int = 0) -> tuple
     (4.5, 7.5)
     """
     if book_seed not in rmse_by_seed or len(rmse_by_seed) < 2:
-        raise ValueError(f"rmse_by_seed needs the book seed {book_seed} and another; got {sorted(rmse_by_seed)}")
+        raise ValueError(
+            f"rmse_by_seed needs the book seed {book_seed} and another; got {sorted(rmse_by_seed)}"
+        )
     values = list(rmse_by_seed.values())
     spread = max(values) - min(values)
     return rmse_by_seed[book_seed] - spread, rmse_by_seed[book_seed] + spread
@@ -421,21 +515,31 @@ class Identifiability:
         return verdicts(self.results)
 
     def __repr__(self) -> str:
-        return (f"Identifiability(size={self.size}, worlds={list(self.allowed)}, "
-                f"{len(self.results)} per-query records)")
+        return (
+            f"Identifiability(size={self.size}, worlds={list(self.allowed)}, "
+            f"{len(self.results)} per-query records)"
+        )
 
 
 def _compute(seeded, sizes, seed):
-    pd = _pandas()
+    _pandas()  # a missing pandas fails before the computation, not after it
     book = min(seeded)
-    rmse = {(w, s): world_rmse(d, tol, w, seed=seed) for s, ws in seeded.items() for w, (d, tol) in ws.items()}
+    rmse = {
+        (w, s): world_rmse(d, tol, w, seed=seed)
+        for s, ws in seeded.items()
+        for w, (d, tol) in ws.items()
+    }
     allowed = {w: allowed_rmse({s: rmse[(w, s)] for s in seeded}, book) for w in seeded[book]}
     geometries = {w: ReferenceGeometry(d, seed) for w, (d, _) in seeded[book].items()}
     size, tried = choose_perturbation_size(seeded[book], allowed, sizes, seed, geometries)
     worlds = {w: (d, tol, list(d), list(d)) for w, (d, tol) in seeded[book].items()}
-    return {"rmse": [[w, s, v] for (w, s), v in rmse.items()], "allowed": allowed, "size": size,
-            "tried": [[w, z, k, v] for (w, z, k), v in tried.items()],
-            "results": study(worlds, size, seed, geometries=geometries).to_dict(orient="records")}
+    return {
+        "rmse": [[w, s, v] for (w, s), v in rmse.items()],
+        "allowed": allowed,
+        "size": size,
+        "tried": [[w, z, k, v] for (w, z, k), v in tried.items()],
+        "results": study(worlds, size, seed, geometries=geometries).to_dict(orient="records"),
+    }
 
 
 def _pandas():
@@ -444,9 +548,13 @@ def _pandas():
     return optional_import("pandas")
 
 
-def identifiability_study(seeded: Mapping[int, Mapping[str, tuple]], *,
-                          sizes: Sequence[float] = PERTURBATION_SIZES, seed: int = 0,
-                          cache: bool = True) -> Identifiability:
+def identifiability_study(
+    seeded: Mapping[int, Mapping[str, tuple]],
+    *,
+    sizes: Sequence[float] = PERTURBATION_SIZES,
+    seed: int = 0,
+    cache: bool = True,
+) -> Identifiability:
     """Fit the perturbation size on single references, then run every variant on the book seed.
 
     Parameters
@@ -468,13 +576,24 @@ def identifiability_study(seeded: Mapping[int, Mapping[str, tuple]], *,
 
     pd = _pandas()
     if not seeded or any(set(ws) - set(PAPER_DATASET) for ws in seeded.values()):
-        raise ValueError(f"seeded must map seeds to worlds among {list(PAPER_DATASET)}; got "
-                         f"{ {s: list(ws) for s, ws in seeded.items()} }")
+        raise ValueError(
+            f"seeded must map seeds to worlds among {list(PAPER_DATASET)}; got "
+            f"{ {s: list(ws) for s, ws in seeded.items()} }"
+        )
     if len({frozenset(ws) for ws in seeded.values()}) != 1:
         raise ValueError("every seed of seeded must have the same worlds")
-    key = content_key("identifiability", 1, list(sizes), seed, VARIANTS,
-                      [[s, w, tol, sorted(d), [np.ascontiguousarray(d[c]) for c in sorted(d)]]
-                       for s, ws in sorted(seeded.items()) for w, (d, tol) in sorted(ws.items())])
+    key = content_key(
+        "identifiability",
+        1,
+        list(sizes),
+        seed,
+        VARIANTS,
+        [
+            [s, w, tol, sorted(d), [np.ascontiguousarray(d[c]) for c in sorted(d)]]
+            for s, ws in sorted(seeded.items())
+            for w, (d, tol) in sorted(ws.items())
+        ],
+    )
     path = cache_dir("identifiability") / f"{key[:24]}.json"
     found = None
     if cache:
@@ -487,11 +606,19 @@ def identifiability_study(seeded: Mapping[int, Mapping[str, tuple]], *,
                     tmp.write_text(json.dumps(found))
     else:
         found = _compute(seeded, sizes, seed)
-    rmse = pd.DataFrame(found["rmse"], columns=["world", "seed", "RMSE"]).pivot(
-        index="world", columns="seed", values="RMSE").loc[list(seeded[min(seeded)])]
+    rmse = (
+        pd.DataFrame(found["rmse"], columns=["world", "seed", "RMSE"])
+        .pivot(index="world", columns="seed", values="RMSE")
+        .loc[list(seeded[min(seeded)])]
+    )
     tried = pd.DataFrame(found["tried"], columns=["world", "size", "kind", "RMSE"])
-    return Identifiability(rmse, {w: tuple(v) for w, v in found["allowed"].items()}, found["size"], tried,
-                           pd.DataFrame(found["results"]))
+    return Identifiability(
+        rmse,
+        {w: tuple(v) for w, v in found["allowed"].items()},
+        found["size"],
+        tried,
+        pd.DataFrame(found["results"]),
+    )
 
 
 def decisions(results) -> dict:
@@ -510,8 +637,14 @@ def decisions(results) -> dict:
     totals = won.groupby(["variant", "draw"])[list(methods)].sum()
     majority = won.groupby(["world", "variant", "draw"], sort=False)[list(methods)].mean() > 0.5
     worlds = list(dict.fromkeys(results["world"]))
-    out = {m: {"book": int(totals.loc[("book's world", 0), m]), "low": int(totals[m].min()),
-               "high": int(totals[m].max()),
-               "flips": [w for w in worlds if majority.loc[w, m].nunique() > 1]} for m in methods}
+    out = {
+        m: {
+            "book": int(totals.loc[("book's world", 0), m]),
+            "low": int(totals[m].min()),
+            "high": int(totals[m].max()),
+            "flips": [w for w in worlds if majority.loc[w, m].nunique() > 1],
+        }
+        for m in methods
+    }
     out["cases"] = int(won.groupby(["variant", "draw"]).size().iloc[0])
     return out

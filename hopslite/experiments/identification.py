@@ -11,7 +11,8 @@ reference sets, a query going to the dataset that owns the most similar of them
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +20,9 @@ from .._optional import optional_import
 from .._validation import check_matrix, check_positive_int, check_seed
 from ..similarity import cosine_similarity, top_k
 from .paper import IDENTIFICATION
+
+if TYPE_CHECKING:  # annotations only; pandas is imported when a table is made
+    import pandas as pd
 
 __all__ = [
     "accuracy_summary",
@@ -91,13 +95,17 @@ def identify_dataset(queries, dataset_signatures) -> np.ndarray:
 # -- evaluation (paper, supplementary section "Dataset Identification") ---------------
 def _check_datasets(datasets) -> dict[str, dict[str, np.ndarray]]:
     """``{dataset: {condition: (N, D)}}`` with >= 2 datasets and one D throughout."""
-    if not isinstance(datasets, Mapping) or not all(isinstance(v, Mapping) for v in datasets.values()):
+    if not isinstance(datasets, Mapping) or not all(
+        isinstance(v, Mapping) for v in datasets.values()
+    ):
         raise TypeError(
             "datasets must be a mapping {dataset name: {condition: (N, D) array}}; "
             f"got a {type(datasets).__name__}"
         )
     if len(datasets) < 2:
-        raise ValueError(f"datasets holds {len(datasets)} dataset(s); identification needs at least 2")
+        raise ValueError(
+            f"datasets holds {len(datasets)} dataset(s); identification needs at least 2"
+        )
     out: dict[str, dict[str, np.ndarray]] = {}
     dim = None
     for name, conditions in datasets.items():
@@ -133,19 +141,27 @@ def _check_query(datasets, query) -> tuple[str, str]:
 
 def _condition_sums(datasets, normalize_inputs: bool) -> dict[str, dict[str, np.ndarray]]:
     """The bundle of every single condition: {dataset: {condition: (D,)}}."""
-    return {name: {c: dataset_signature(x, normalize_inputs=normalize_inputs) for c, x in conds.items()}
-            for name, conds in datasets.items()}
+    return {
+        name: {
+            c: dataset_signature(x, normalize_inputs=normalize_inputs) for c, x in conds.items()
+        }
+        for name, conds in datasets.items()
+    }
 
 
 def _signatures(sums, query) -> np.ndarray:
     """(S, D) dataset signatures from per-condition bundles, ``query`` left out."""
-    return np.stack([
-        np.sum([v for c, v in conds.items() if query is None or (name, c) != query], axis=0)
-        for name, conds in sums.items()
-    ]).astype(np.float32)
+    return np.stack(
+        [
+            np.sum([v for c, v in conds.items() if query is None or (name, c) != query], axis=0)
+            for name, conds in sums.items()
+        ]
+    ).astype(np.float32)
 
 
-def leave_one_out_signatures(datasets, query=None, *, normalize_inputs: bool = False) -> np.ndarray:
+def leave_one_out_signatures(
+    datasets, query=None, *, normalize_inputs: bool = False
+) -> np.ndarray:
     """One signature per dataset, the query condition left out of its own dataset's.
 
     Parameters
@@ -166,7 +182,9 @@ def leave_one_out_signatures(datasets, query=None, *, normalize_inputs: bool = F
     return _signatures(_condition_sums(datasets, normalize_inputs), query)
 
 
-def paper_query_sets(datasets, paper_datasets: Mapping[str, str] | None = None) -> list[tuple[str, str]]:
+def paper_query_sets(
+    datasets, paper_datasets: Mapping[str, str] | None = None
+) -> list[tuple[str, str]]:
     """The query sets of ``datasets`` that the paper's Table 9 (supplementary) evaluates.
 
     Table 9 queries RobotCar with dusk, night, overcast, overcast2 and rain (sunny is a
@@ -192,17 +210,28 @@ def paper_query_sets(datasets, paper_datasets: Mapping[str, str] | None = None) 
     """
     paper_datasets = PAPER_DATASETS if paper_datasets is None else paper_datasets
     if not isinstance(datasets, Mapping):
-        raise TypeError(f"datasets must be a mapping {{dataset: conditions}}; got a {type(datasets).__name__}")
+        raise TypeError(
+            f"datasets must be a mapping {{dataset: conditions}}; got a {type(datasets).__name__}"
+        )
     if not isinstance(paper_datasets, Mapping):
-        raise TypeError(f"paper_datasets must be a mapping {{dataset: paper dataset}}; "
-                        f"got a {type(paper_datasets).__name__}")
+        raise TypeError(
+            f"paper_datasets must be a mapping {{dataset: paper dataset}}; "
+            f"got a {type(paper_datasets).__name__}"
+        )
     table = set(next(iter(IDENTIFICATION.values())))  # (paper dataset, query condition)
     known = sorted({d for d, _ in table})
     unknown = sorted({v for v in paper_datasets.values() if v not in known})
     if unknown:
-        raise ValueError(f"paper_datasets names {unknown}, which Table 9 does not have; expected among {known}")
-    return [(name, c) for name, conds in datasets.items() if name in paper_datasets
-            for c in conds if (paper_datasets[name], c) in table]
+        raise ValueError(
+            f"paper_datasets names {unknown}, which Table 9 does not have; expected among {known}"
+        )
+    return [
+        (name, c)
+        for name, conds in datasets.items()
+        if name in paper_datasets
+        for c in conds
+        if (paper_datasets[name], c) in table
+    ]
 
 
 def _exemplars(datasets, n: int, rng: np.random.Generator, query) -> tuple[np.ndarray, np.ndarray]:
@@ -211,7 +240,9 @@ def _exemplars(datasets, n: int, rng: np.random.Generator, query) -> tuple[np.nd
         sets = [x for c, x in conds.items() if query is None or (name, c) != query]
         sizes = np.array([x.shape[0] for x in sets])
         if n > sizes.sum():
-            raise ValueError(f"n = {n} exceeds the {sizes.sum()} reference descriptors of {name!r}")
+            raise ValueError(
+                f"n = {n} exceeds the {sizes.sum()} reference descriptors of {name!r}"
+            )
         rows = rng.choice(sizes.sum(), size=n, replace=False)  # rows of the pooled sets
         which = np.searchsorted(np.cumsum(sizes), rows, side="right")
         offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]])
@@ -256,7 +287,7 @@ def identification_accuracy(
     seeds: Sequence[int] = range(10),
     random_rule: Sequence[str] = ("nearest",),
     normalize_inputs: bool = False,
-) -> "pandas.DataFrame":
+) -> pd.DataFrame:
     """Accuracy of dataset identification by HOPS signatures and by random exemplars.
 
     For every query set (one condition of one dataset), each of its descriptors is
@@ -286,7 +317,7 @@ def identification_accuracy(
 
     Returns
     -------
-    pandas.DataFrame, one row per (query set, method, seed), columns ``dataset``,
+    pd.DataFrame, one row per (query set, method, seed), columns ``dataset``,
     ``condition``, ``method``, ``seed`` (-1 for the deterministic HOPS signature),
     ``accuracy`` (fraction), ``n_queries`` and ``predicted`` (the (S,) counts of
     queries assigned to each dataset).
@@ -301,7 +332,9 @@ def identification_accuracy(
     seeds = [check_seed(s, f"seeds[{i}]") for i, s in enumerate(seeds)]
     rules = [random_rule] if isinstance(random_rule, str) else list(random_rule)
     if not set(rules) <= {"nearest", "bundle"} or len(set(rules)) != len(rules):
-        raise ValueError(f"random_rule must be distinct values from ['nearest', 'bundle']; got {rules}")
+        raise ValueError(
+            f"random_rule must be distinct values from ['nearest', 'bundle']; got {rules}"
+        )
     if n_random and not (seeds and rules):
         raise ValueError("the random baselines need at least one seed and one random_rule")
     names = list(datasets)
@@ -310,22 +343,40 @@ def identification_accuracy(
 
     def record(method, seed, predicted):
         counts = np.bincount(predicted, minlength=len(names))
-        rows.append({"dataset": name, "condition": cond, "method": method, "seed": seed,
-                     "accuracy": float(counts[truth] / predicted.size), "n_queries": predicted.size,
-                     "predicted": counts})
+        rows.append(
+            {
+                "dataset": name,
+                "condition": cond,
+                "method": method,
+                "seed": seed,
+                "accuracy": float(counts[truth] / predicted.size),
+                "n_queries": predicted.size,
+                "predicted": counts,
+            }
+        )
 
     for name, cond in queries:
         x = datasets[name][cond]
         truth = names.index(name)
         record("HOPS signature", -1, identify_dataset(x, _signatures(sums, (name, cond))))
         for n in n_random:
-            draws = [_exemplars(datasets, n, np.random.default_rng(check_seed(seed)), (name, cond)) for seed in seeds]
+            draws = [
+                _exemplars(datasets, n, np.random.default_rng(check_seed(seed)), (name, cond))
+                for seed in seeds
+            ]
             for rule in rules:
                 if rule == "nearest":
                     candidates = [e for e, _ in draws]
                 else:  # one bundle per dataset and draw; its label is the dataset index
-                    candidates = [np.stack([dataset_signature(e[lab == k], normalize_inputs=normalize_inputs)
-                                            for k in range(len(names))]) for e, lab in draws]
+                    candidates = [
+                        np.stack(
+                            [
+                                dataset_signature(e[lab == k], normalize_inputs=normalize_inputs)
+                                for k in range(len(names))
+                            ]
+                        )
+                        for e, lab in draws
+                    ]
                 # one product for all seeds: (Q, seeds, candidates) cosines, best per seed
                 sims = cosine_similarity(x, np.concatenate(candidates))
                 best = sims.reshape(x.shape[0], len(seeds), -1).argmax(axis=2)  # ties: lower index
@@ -337,7 +388,7 @@ def identification_accuracy(
     return pd.DataFrame(rows)
 
 
-def identification_table(results) -> "pandas.DataFrame":
+def identification_table(results) -> pd.DataFrame:
     """Mean and standard deviation (over seeds) of accuracy in %, one row per query set.
 
     Parameters
@@ -346,7 +397,7 @@ def identification_table(results) -> "pandas.DataFrame":
 
     Returns
     -------
-    pandas.DataFrame indexed by "dataset:condition" (in the order of ``results``), with
+    pd.DataFrame indexed by "dataset:condition" (in the order of ``results``), with
     columns (method, "mean") and (method, "std"); the std of the deterministic HOPS
     signature is 0.
     """
@@ -354,13 +405,22 @@ def identification_table(results) -> "pandas.DataFrame":
 
     need = {"dataset", "condition", "method", "accuracy"}
     if not isinstance(results, pd.DataFrame) or not need <= set(results.columns):
-        raise ValueError(f"results must be a DataFrame from identification_accuracy with columns {sorted(need)}")
+        raise ValueError(
+            f"results must be a DataFrame from identification_accuracy with columns {sorted(need)}"
+        )
     key = results["dataset"] + ":" + results["condition"]
     order = list(dict.fromkeys(key))
     methods = list(dict.fromkeys(results["method"]))
-    stats = (100 * results["accuracy"]).groupby([key, results["method"]]).agg(["mean", "std"]).fillna(0.0)
+    stats = (
+        (100 * results["accuracy"])
+        .groupby([key, results["method"]])
+        .agg(["mean", "std"])
+        .fillna(0.0)
+    )
     table = stats.unstack(1).swaplevel(axis=1)
-    table = table.reindex(index=order, columns=pd.MultiIndex.from_product([methods, ["mean", "std"]]))
+    table = table.reindex(
+        index=order, columns=pd.MultiIndex.from_product([methods, ["mean", "std"]])
+    )
     table.index.name = "query set"
     return table
 
@@ -382,9 +442,15 @@ def accuracy_summary(results, method: str = "HOPS signature") -> dict[str, float
     """
     rows = results[results["method"] == method]
     if rows.empty:
-        raise ValueError(f"method {method!r} is not in results (methods: {sorted(set(results['method']))})")
+        raise ValueError(
+            f"method {method!r} is not in results (methods: {sorted(set(results['method']))})"
+        )
     per_set = rows.groupby(["dataset", "condition"], sort=False).agg(
-        accuracy=("accuracy", "mean"), n_queries=("n_queries", "first"))
+        accuracy=("accuracy", "mean"), n_queries=("n_queries", "first")
+    )
     n = int(per_set["n_queries"].sum())
-    return {"pooled": 100 * float((per_set["accuracy"] * per_set["n_queries"]).sum() / n),
-            "per query set": 100 * float(per_set["accuracy"].mean()), "queries": n}
+    return {
+        "pooled": 100 * float((per_set["accuracy"] * per_set["n_queries"]).sum() / n),
+        "per query set": 100 * float(per_set["accuracy"].mean()),
+        "queries": n,
+    }

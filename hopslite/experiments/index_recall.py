@@ -26,9 +26,17 @@ from ..maps import build_map
 from ..metrics import recall_at_n
 from .scaling import sample_descriptor_model
 
-__all__ = ["INDEX_SETTINGS", "WORLD_SETTINGS", "METHODS", "compare_indexes", "cached_comparison",
-           "model_comparison", "world_comparison",
-           "margins_under_compression", "equal_memory_crossover"]
+__all__ = [
+    "INDEX_SETTINGS",
+    "WORLD_SETTINGS",
+    "METHODS",
+    "compare_indexes",
+    "cached_comparison",
+    "model_comparison",
+    "world_comparison",
+    "margins_under_compression",
+    "equal_memory_crossover",
+]
 
 #: (label, kind, parameters) of every index compared, exact search first.
 INDEX_SETTINGS = (
@@ -40,8 +48,11 @@ INDEX_SETTINGS = (
 )
 
 #: The indexes of the worlds' comparison (:func:`world_comparison`): two code sizes.
-WORLD_SETTINGS = tuple(s for s in INDEX_SETTINGS
-                       if s[0] in ("exact", "IVF-Flat", "IVF-PQ 16 B", "IVF-PQ 64 B", "SQ8", "HNSW"))
+WORLD_SETTINGS = tuple(
+    s
+    for s in INDEX_SETTINGS
+    if s[0] in ("exact", "IVF-Flat", "IVF-PQ 16 B", "IVF-PQ 64 B", "SQ8", "HNSW")
+)
 
 #: The maps compared, keys of :data:`hopslite.maps.METHOD_LABELS`.
 METHODS = ("single", "pooling", "hops")
@@ -53,13 +64,24 @@ _SCHEMA = 1
 def _settings(settings) -> list[tuple[str, str, dict]]:
     settings = list(settings)
     if not settings or settings[0][1] != "flat":
-        raise ValueError("settings must start with exact search (kind 'flat'): the ratios are to it")
+        raise ValueError(
+            "settings must start with exact search (kind 'flat'): the ratios are to it"
+        )
     return settings
 
 
-def compare_indexes(references, queries, true_places, *, tolerance: int = 0, settings=INDEX_SETTINGS,
-                    methods=METHODS,
-                    nprobe: int = 16, ef_search: int = 64, seed: int = 0) -> list[dict]:
+def compare_indexes(
+    references,
+    queries,
+    true_places,
+    *,
+    tolerance: int = 0,
+    settings=INDEX_SETTINGS,
+    methods=METHODS,
+    nprobe: int = 16,
+    ef_search: int = 64,
+    seed: int = 0,
+) -> list[dict]:
     """Recall@1, memory and query time of each map in each index, measured in one run.
 
     Parameters
@@ -85,33 +107,55 @@ def compare_indexes(references, queries, true_places, *, tolerance: int = 0, set
     q = check_matrix(queries, "queries", nonzero_rows=True)
     true = np.asarray(true_places)
     if true.shape != (q.shape[0],):
-        raise ValueError(f"true_places has shape {true.shape}; expected ({q.shape[0]},), one per query")
+        raise ValueError(
+            f"true_places has shape {true.shape}; expected ({q.shape[0]},), one per query"
+        )
     settings = _settings(settings)
     seed = check_seed(seed)
     records = []
     for method in methods:
         reference_map = build_map(method, sets)
         for label, kind, params in settings:
-            indexed = IndexedMap(reference_map, kind, nprobe=nprobe, ef_search=ef_search, seed=seed, **params)
+            indexed = IndexedMap(
+                reference_map, kind, nprobe=nprobe, ef_search=ef_search, seed=seed, **params
+            )
             start = time.perf_counter()
             ranked = indexed.rank(q, k=1)
             seconds = time.perf_counter() - start
-            records.append({
-                "method": method, "index": label, "factory": indexed.factory,
-                "recall": recall_at_n(ranked, true, n=1, tolerance=tolerance)[1],
-                "bytes_per_place": indexed.bytes_per_place,
-                "code_bytes_per_place": indexed.code_bytes * indexed.n_stored_vectors / indexed.n_places,
-                "seconds": seconds,
-            })
-    base = next(r for r in records if r["index"] == settings[0][0] and r["method"] == records[0]["method"])
+            records.append(
+                {
+                    "method": method,
+                    "index": label,
+                    "factory": indexed.factory,
+                    "recall": recall_at_n(ranked, true, n=1, tolerance=tolerance)[1],
+                    "bytes_per_place": indexed.bytes_per_place,
+                    "code_bytes_per_place": indexed.code_bytes
+                    * indexed.n_stored_vectors
+                    / indexed.n_places,
+                    "seconds": seconds,
+                }
+            )
+    base = next(
+        r for r in records if r["index"] == settings[0][0] and r["method"] == records[0]["method"]
+    )
     for r in records:
         r["memory_ratio"] = r["bytes_per_place"] / base["bytes_per_place"]
         r["time_ratio"] = r["seconds"] / base["seconds"]
     return records
 
 
-def cached_comparison(references, queries, true_places, *, tolerance: int = 0, settings=INDEX_SETTINGS,
-                      methods=METHODS, nprobe: int = 16, ef_search: int = 64, seed: int = 0) -> list[dict]:
+def cached_comparison(
+    references,
+    queries,
+    true_places,
+    *,
+    tolerance: int = 0,
+    settings=INDEX_SETTINGS,
+    methods=METHODS,
+    nprobe: int = 16,
+    ef_search: int = 64,
+    seed: int = 0,
+) -> list[dict]:
     """:func:`compare_indexes`, cached on disk.
 
     The records are stored as JSON under ``<cache>/index``, keyed by the arrays'
@@ -123,8 +167,14 @@ def cached_comparison(references, queries, true_places, *, tolerance: int = 0, s
     q = check_matrix(queries, "queries", nonzero_rows=True)
     true = np.ascontiguousarray(true_places, dtype=np.int64)
     settings = _settings(settings)
-    args = dict(tolerance=tolerance, settings=[list(s) for s in settings], methods=list(methods),
-                nprobe=nprobe, ef_search=ef_search, seed=seed)
+    args = dict(
+        tolerance=tolerance,
+        settings=[list(s) for s in settings],
+        methods=list(methods),
+        nprobe=nprobe,
+        ef_search=ef_search,
+        seed=seed,
+    )
     key = content_key("index-comparison", _SCHEMA, faiss.__version__, sets, q, true, args)
     path = cache_dir("index") / f"{key}.json"
     with entry_lock(path):
@@ -133,15 +183,33 @@ def cached_comparison(references, queries, true_places, *, tolerance: int = 0, s
                 return json.loads(path.read_text())["records"]
             except (ValueError, KeyError):
                 pass  # unreadable: recomputed and replaced below
-        records = compare_indexes(sets, q, true, tolerance=tolerance, settings=settings, methods=methods,
-                                  nprobe=nprobe, ef_search=ef_search, seed=seed)
+        records = compare_indexes(
+            sets,
+            q,
+            true,
+            tolerance=tolerance,
+            settings=settings,
+            methods=methods,
+            nprobe=nprobe,
+            ef_search=ef_search,
+            seed=seed,
+        )
         with atomic_path(path) as tmp:
             tmp.write_text(json.dumps({"arguments": args, "records": records}))
     return records
 
 
-def model_comparison(n_places: int, *, n_sets: int = 4, dim: int = 128, sigma_noise: float = 1.4,
-                     n_queries: int = 1000, seed: int = 0, cache: bool = True, **kwargs) -> list[dict]:
+def model_comparison(
+    n_places: int,
+    *,
+    n_sets: int = 4,
+    dim: int = 128,
+    sigma_noise: float = 1.4,
+    n_queries: int = 1000,
+    seed: int = 0,
+    cache: bool = True,
+    **kwargs,
+) -> list[dict]:
     """:func:`compare_indexes` on the descriptor model (cached by :func:`cached_comparison`).
 
     The model is :func:`hopslite.experiments.scaling.sample_descriptor_model` with
@@ -152,7 +220,9 @@ def model_comparison(n_places: int, *, n_sets: int = 4, dim: int = 128, sigma_no
     """
     m = check_positive_int(n_places, "n_places")
     n_q = check_positive_int(n_queries, "n_queries", maximum=m)
-    references, queries = sample_descriptor_model(m, n_sets, dim, sigma_noise=sigma_noise, seed=seed)
+    references, queries = sample_descriptor_model(
+        m, n_sets, dim, sigma_noise=sigma_noise, seed=seed
+    )
     chosen = np.sort(np.random.default_rng(seed).choice(m, n_q, replace=False))
     run = cached_comparison if cache else compare_indexes
     return run(references, queries[chosen], chosen, seed=seed, **kwargs)
@@ -170,8 +240,9 @@ def world_comparison(dataset, descriptors, *, settings=WORLD_SETTINGS, **kwargs)
     query = dataset.conditions[-1]
     sets = np.stack([descriptors[c] for c in dataset.conditions if c != query])
     q = descriptors[query]
-    return cached_comparison(sets, q, np.arange(len(q)), tolerance=dataset.tolerance, settings=settings,
-                             **kwargs)
+    return cached_comparison(
+        sets, q, np.arange(len(q)), tolerance=dataset.tolerance, settings=settings, **kwargs
+    )
 
 
 def _records(records) -> list[dict]:
@@ -179,7 +250,9 @@ def _records(records) -> list[dict]:
     return records.to_dict("records") if hasattr(records, "to_dict") else list(records)
 
 
-def margins_under_compression(records, *, better: str = "hops", worse: str = "pooling") -> dict[str, float]:
+def margins_under_compression(
+    records, *, better: str = "hops", worse: str = "pooling"
+) -> dict[str, float]:
     """Recall@1 of ``better`` minus ``worse`` in each index (a fraction), by index label.
 
     ``records`` is a result of :func:`compare_indexes` (a list of dicts, or a DataFrame).
@@ -187,12 +260,16 @@ def margins_under_compression(records, *, better: str = "hops", worse: str = "po
     records = _records(records)
     recall = {(r["method"], r["index"]): r["recall"] for r in records}
     labels = dict.fromkeys(r["index"] for r in records)
-    return {label: recall[better, label] - recall[worse, label] for label in labels
-            if (better, label) in recall and (worse, label) in recall}
+    return {
+        label: recall[better, label] - recall[worse, label]
+        for label in labels
+        if (better, label) in recall and (worse, label) in recall
+    }
 
 
-def equal_memory_crossover(records, *, better: str = "hops", worse: str = "pooling",
-                           size: str = "bytes_per_place") -> dict:
+def equal_memory_crossover(
+    records, *, better: str = "hops", worse: str = "pooling", size: str = "bytes_per_place"
+) -> dict:
     """Where ``better`` beats every ``worse`` index of no more memory per place.
 
     For each index of ``better`` (HOPS), the best Recall@1 of the ``worse`` (pooling)
@@ -213,9 +290,15 @@ def equal_memory_crossover(records, *, better: str = "hops", worse: str = "pooli
     for r in mine:
         fitting = [t for t in theirs if t[size] <= r[size]]
         best = max(fitting, key=lambda t: t["recall"], default=None)
-        points.append({"index": r["index"], "bytes": r[size], "recall": r["recall"],
-                       "best_worse_recall": None if best is None else best["recall"],
-                       "best_worse_index": None if best is None else best["index"],
-                       "beats": best is None or r["recall"] > best["recall"]})
+        points.append(
+            {
+                "index": r["index"],
+                "bytes": r[size],
+                "recall": r["recall"],
+                "best_worse_recall": None if best is None else best["recall"],
+                "best_worse_index": None if best is None else best["index"],
+                "beats": best is None or r["recall"] > best["recall"],
+            }
+        )
     beating = [p["bytes"] for p in points if p["beats"]]
     return {"points": points, "smallest_beating_bytes": min(beating) if beating else None}

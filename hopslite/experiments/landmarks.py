@@ -26,7 +26,7 @@ The landmarks chapter's experiments on the paper's ranking, built from these, ar
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -38,8 +38,16 @@ from ..metrics import recall_at_n
 from ..similarity import l2_normalize
 from .reduction import fit_pca, pca_project
 
-__all__ = ["landmark_signatures", "landmark_recall", "compression_table", "equal_memory_comparison",
-           "first_per_label", "shares_query_condition", "centre_on_references", "mean_cosines"]
+__all__ = [
+    "landmark_signatures",
+    "landmark_recall",
+    "compression_table",
+    "equal_memory_comparison",
+    "first_per_label",
+    "shares_query_condition",
+    "centre_on_references",
+    "mean_cosines",
+]
 
 _MIB = 2.0**20
 
@@ -87,7 +95,9 @@ def landmark_signatures(descriptors, labels, *, normalize_inputs: bool = False):
     out = sig.signatures.copy()
     zero = np.flatnonzero(~np.any(out != 0, axis=1))
     if zero.size:
-        raise ValueError(f"the signature of label {unique[zero[0]]} is zero: its descriptors cancel out")
+        raise ValueError(
+            f"the signature of label {unique[zero[0]]} is zero: its descriptors cancel out"
+        )
     return unique, out
 
 
@@ -180,13 +190,25 @@ def compression_table(
 
     def row(name, n_vec, dim, recalls, basis=0):
         recalls = 100.0 * np.asarray(recalls, dtype=float)
-        return {"reference set": name, "n_vectors": n_vec, "dim": dim,
-                "memory_mib": n_vec * dim * 4 / _MIB, "basis_mib": basis * 4 / _MIB, "recall@1": recalls.mean(),
-                "recall_std": recalls.std() if recalls.size > 1 else 0.0}
+        return {
+            "reference set": name,
+            "n_vectors": n_vec,
+            "dim": dim,
+            "memory_mib": n_vec * dim * 4 / _MIB,
+            "basis_mib": basis * 4 / _MIB,
+            "recall@1": recalls.mean(),
+            "recall_std": recalls.std() if recalls.size > 1 else 0.0,
+        }
 
-    rows = [row("all references", n, d, [landmark_recall(refs, r_lab, queries, q_lab)]),
-            row("HOPS, one per landmark", len(labels), d,
-                [landmark_recall(signatures, labels, queries, q_lab)])]
+    rows = [
+        row("all references", n, d, [landmark_recall(refs, r_lab, queries, q_lab)]),
+        row(
+            "HOPS, one per landmark",
+            len(labels),
+            d,
+            [landmark_recall(signatures, labels, queries, q_lab)],
+        ),
+    ]
     if one_per_landmark:
         picks = []
         for s in seeds:
@@ -198,13 +220,27 @@ def compression_table(
     for s in seeds:
         g = gaussian_projection(d, projected_dim, seed=s)
         reduced.append(landmark_recall(project(refs, g), r_lab, project(queries, g), q_lab))
-    rows.append(row(f"all references, Gaussian projection to {projected_dim} D", n, projected_dim, reduced))
+    rows.append(
+        row(f"all references, Gaussian projection to {projected_dim} D", n, projected_dim, reduced)
+    )
     if pca:
         mean, comps = fit_pca(refs, projected_dim)  # the references only: queries are unseen
-        rows.append(row(f"all references, PCA to {projected_dim} D", n, projected_dim,
-                        [landmark_recall(pca_project(refs, mean, comps), r_lab,
-                                         pca_project(queries, mean, comps), q_lab)],
-                        basis=(projected_dim + 1) * d))
+        rows.append(
+            row(
+                f"all references, PCA to {projected_dim} D",
+                n,
+                projected_dim,
+                [
+                    landmark_recall(
+                        pca_project(refs, mean, comps),
+                        r_lab,
+                        pca_project(queries, mean, comps),
+                        q_lab,
+                    )
+                ],
+                basis=(projected_dim + 1) * d,
+            )
+        )
     return pd.DataFrame(rows).set_index("reference set")
 
 
@@ -227,7 +263,9 @@ def first_per_label(labels, k: int) -> np.ndarray:
     if unique.size == 0:
         raise ValueError("labels is empty")
     if counts.min() < k:
-        raise ValueError(f"label {unique[counts.argmin()]} has {counts.min()} rows; k = {k} needs at least {k}")
+        raise ValueError(
+            f"label {unique[counts.argmin()]} has {counts.min()} rows; k = {k} needs at least {k}"
+        )
     order = np.argsort(inverse, kind="stable")
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     rank = np.empty_like(inverse)
@@ -235,7 +273,9 @@ def first_per_label(labels, k: int) -> np.ndarray:
     return np.flatnonzero(rank < k)
 
 
-def shares_query_condition(ref_labels, ref_conditions, query_labels, query_conditions) -> np.ndarray:
+def shares_query_condition(
+    ref_labels, ref_conditions, query_labels, query_conditions
+) -> np.ndarray:
     """Which references were taken under the condition of their landmark's query.
 
     Parameters
@@ -253,11 +293,18 @@ def shares_query_condition(ref_labels, ref_conditions, query_labels, query_condi
     r_lab = check_labels(ref_labels, "ref_labels")
     q_lab = check_labels(query_labels, "query_labels")
     r_cond, q_cond = np.asarray(ref_conditions), np.asarray(query_conditions)
-    for name, cond, lab in (("ref_conditions", r_cond, r_lab), ("query_conditions", q_cond, q_lab)):
+    for name, cond, lab in (
+        ("ref_conditions", r_cond, r_lab),
+        ("query_conditions", q_cond, q_lab),
+    ):
         if cond.shape != lab.shape:
-            raise ValueError(f"{name} has shape {cond.shape}; expected {lab.shape} like its labels")
+            raise ValueError(
+                f"{name} has shape {cond.shape}; expected {lab.shape} like its labels"
+            )
     pairs = set(zip(q_lab.tolist(), q_cond.tolist()))
-    return np.array([(lab, c) in pairs for lab, c in zip(r_lab.tolist(), r_cond.tolist())], dtype=bool)
+    return np.array(
+        [(lab, c) in pairs for lab, c in zip(r_lab.tolist(), r_cond.tolist())], dtype=bool
+    )
 
 
 def centre_on_references(ref_desc, query_desc) -> tuple[np.ndarray, np.ndarray]:
@@ -288,7 +335,9 @@ def centre_on_references(ref_desc, query_desc) -> tuple[np.ndarray, np.ndarray]:
     for name, x in (("ref_desc", refs), ("query_desc", queries)):
         c = x - mean
         if not np.all(np.any(c != 0, axis=1)):
-            raise ValueError(f"a row of {name} equals the references' mean; it has no direction once centred")
+            raise ValueError(
+                f"a row of {name} equals the references' mean; it has no direction once centred"
+            )
         out.append(l2_normalize(c))
     return out[0], out[1]
 
@@ -316,24 +365,38 @@ def equal_memory_comparison(cases, *, seeds: Sequence[int] = (0, 1, 2), projecte
     projected_dims = dict(projected_dims or {})
     unknown = set(projected_dims) - set(cases)
     if not cases:
-        raise ValueError("cases is empty; give at least one (ref_desc, ref_labels, query_desc, query_labels)")
+        raise ValueError(
+            "cases is empty; give at least one (ref_desc, ref_labels, query_desc, query_labels)"
+        )
     if unknown:
         raise ValueError(f"projected_dims names cases that do not exist: {sorted(unknown)}")
     rows = {}
     for name, case in cases.items():
         if len(case) != 4:
-            raise ValueError(f"cases[{name!r}] has {len(case)} items; expected (ref_desc, ref_labels, "
-                             "query_desc, query_labels)")
-        t = compression_table(*case, seeds=seeds, projected_dim=projected_dims.get(name),
-                              one_per_landmark=False, pca=False)
+            raise ValueError(
+                f"cases[{name!r}] has {len(case)} items; expected (ref_desc, ref_labels, "
+                "query_desc, query_labels)"
+            )
+        t = compression_table(
+            *case,
+            seeds=seeds,
+            projected_dim=projected_dims.get(name),
+            one_per_landmark=False,
+            pca=False,
+        )
         proj = t.index[-1]
         n, d = (int(v) for v in t.loc["all references", ["n_vectors", "dim"]])
         n_lab = int(t.loc["HOPS, one per landmark", "n_vectors"])
-        rows[name] = {"references": n, "landmarks": n_lab, "per_landmark": n / n_lab, "dim": d,
-                      "projected_dim": int(t.loc[proj, "dim"]),
-                      "all": t.loc["all references", "recall@1"],
-                      "hops": t.loc["HOPS, one per landmark", "recall@1"],
-                      "projection": t.loc[proj, "recall@1"]}
+        rows[name] = {
+            "references": n,
+            "landmarks": n_lab,
+            "per_landmark": n / n_lab,
+            "dim": d,
+            "projected_dim": int(t.loc[proj, "dim"]),
+            "all": t.loc["all references", "recall@1"],
+            "hops": t.loc["HOPS, one per landmark", "recall@1"],
+            "projection": t.loc[proj, "recall@1"],
+        }
         rows[name]["hops_minus_projection"] = rows[name]["hops"] - rows[name]["projection"]
     return pd.DataFrame.from_dict(rows, orient="index")
 
@@ -357,8 +420,10 @@ def mean_cosines(descriptors, labels) -> tuple[float, float]:
     x = l2_normalize(x).astype(np.float64)
     unique, inverse, counts = np.unique(y, return_inverse=True, return_counts=True)
     if unique.size < 2 or counts.max() < 2:
-        raise ValueError("mean_cosines needs two labels and a label with two rows; got "
-                         f"{unique.size} labels of at most {counts.max()} rows")
+        raise ValueError(
+            "mean_cosines needs two labels and a label with two rows; got "
+            f"{unique.size} labels of at most {counts.max()} rows"
+        )
     order = np.argsort(inverse, kind="stable")
     sums = np.add.reduceat(x[order], np.concatenate([[0], np.cumsum(counts)[:-1]]), axis=0)
     n = x.shape[0]

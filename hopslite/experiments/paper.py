@@ -40,16 +40,23 @@ SYNTHETIC = _TABLES["synthetic"]
 
 LANDMARKS = _TABLES["landmarks"]
 
-IDENTIFICATION = {method: {(dataset, query): value
-                           for dataset, cells in per_dataset.items() for query, value in cells.items()}
-                  for method, per_dataset in _TABLES["identification"].items()}
+IDENTIFICATION = {
+    method: {
+        (dataset, query): value
+        for dataset, cells in per_dataset.items()
+        for query, value in cells.items()
+    }
+    for method, per_dataset in _TABLES["identification"].items()
+}
 
 AGGREGATION = _TABLES["aggregation"]
 
 MULTI_ROWS = tuple(_TABLES["multi_rows"])
 
 
-def single_reference_matrix(dataset: str, descriptor: str) -> tuple[list[str], list[str], np.ndarray]:
+def single_reference_matrix(
+    dataset: str, descriptor: str
+) -> tuple[list[str], list[str], np.ndarray]:
     """The single-reference block of one of Tables 1-3 as a matrix.
 
     Parameters
@@ -81,12 +88,16 @@ def single_reference_matrix(dataset: str, descriptor: str) -> tuple[list[str], l
     rows = table["recall"][descriptor]
     references = [r for r in rows if r not in MULTI_ROWS]
     queries = list(table["queries"])
-    recall = np.array([[np.nan if rows[r][q] is None else rows[r][q] for q in queries]
-                       for r in references], dtype=np.float64)
+    recall = np.array(
+        [[np.nan if rows[r][q] is None else rows[r][q] for q in queries] for r in references],
+        dtype=np.float64,
+    )
     return references, queries, recall
 
 
-def single_reference_rmse(measured, dataset: str, descriptor: str = "NetVLAD") -> tuple[float, int]:
+def single_reference_rmse(
+    measured, dataset: str, descriptor: str = "NetVLAD"
+) -> tuple[float, int]:
     """Root-mean-square difference between measured and published single-reference Recall@1.
 
     Parameters
@@ -110,10 +121,16 @@ def single_reference_rmse(measured, dataset: str, descriptor: str = "NetVLAD") -
     (4.0, 2)
     """
     references, queries, paper = single_reference_matrix(dataset, descriptor)
-    diffs = [float(value) - paper[references.index(r), queries.index(q)]
-             for (r, q), value in measured.items()
-             if r in references and q in queries and not np.isnan(paper[references.index(r), queries.index(q)])]
+    diffs = [
+        float(value) - paper[references.index(r), queries.index(q)]
+        for (r, q), value in measured.items()
+        if r in references
+        and q in queries
+        and not np.isnan(paper[references.index(r), queries.index(q)])
+    ]
     if not diffs:
-        raise ValueError(f"measured has no (reference, query) cell that {dataset} {descriptor} has; "
-                         f"the paper's references are {references}, its queries {queries}")
+        raise ValueError(
+            f"measured has no (reference, query) cell that {dataset} {descriptor} has; "
+            f"the paper's references are {references}, its queries {queries}"
+        )
     return float(np.sqrt(np.mean(np.square(diffs)))), len(diffs)

@@ -9,12 +9,15 @@ random vectors uses to ask whether bundling capacity limits small descriptors.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-import pandas as pd
 
+from .._optional import optional_import
 from . import paper, scaling
+
+if TYPE_CHECKING:  # annotations only; pandas is imported when a table is made
+    import pandas as pd
 
 __all__ = [
     "DATASET_NAMES",
@@ -149,6 +152,7 @@ def gains_against_dimension_and_baseline(gains: pd.DataFrame) -> pd.DataFrame:
     >>> int(t.loc["robotcar", "more_than_both"]), t.loc["robotcar", "counterexample"]
     (4, 'SALAD')
     """
+    pd = optional_import("pandas")
     missing = {"dataset", "descriptor", "dim", "gain", "best_single"} - set(gains.columns)
     if missing:
         raise ValueError(f"gains lacks the columns {sorted(missing)}")

@@ -19,18 +19,37 @@ descriptors (no projection).
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._optional import optional_import
-from .._validation import assume_checked, check_condition_names, check_condition_sets, check_matrix, check_positive_int
+from .._validation import (
+    assume_checked,
+    check_condition_names,
+    check_condition_sets,
+    check_matrix,
+    check_positive_int,
+)
 from ..hdc import gaussian_projection, project
 from ..maps import BEST_SINGLE, HOPS, METHOD_LABELS, SingleReference
 from ..metrics import recall_at_n
 
-__all__ = ["best_single_reference", "fit_pca", "pca_project", "projection_sweep", "smallest_matching_dim",
-           "dims_between", "refined_sweep", "pool_grid_cells", "reference_margins"]
+if TYPE_CHECKING:  # annotations only; pandas is imported when a table is made
+    import pandas as pd
+
+__all__ = [
+    "best_single_reference",
+    "fit_pca",
+    "pca_project",
+    "projection_sweep",
+    "smallest_matching_dim",
+    "dims_between",
+    "refined_sweep",
+    "pool_grid_cells",
+    "reference_margins",
+]
 
 
 _HOPS = METHOD_LABELS["hops"]  # the method column holds the printed labels
@@ -121,7 +140,9 @@ def _gaussian_rows(dim_in: int, dim_out: int, seed: int) -> np.ndarray:
     return widest[:dim_out]
 
 
-def best_single_reference(descriptors, query: str, *, tolerance: int = 0, n: int = 1) -> tuple[str, float]:
+def best_single_reference(
+    descriptors, query: str, *, tolerance: int = 0, n: int = 1
+) -> tuple[str, float]:
     """The single reference condition with the highest Recall@n for ``query``.
 
     Parameters
@@ -206,9 +227,15 @@ def projection_sweep(
         raise ValueError("dims and seeds must each hold at least one value")
     methods = [methods] if isinstance(methods, str) else list(methods)
     if not set(methods) <= {BEST_SINGLE, _HOPS} or len(set(methods)) != len(methods):
-        raise ValueError(f"methods must be distinct names from ['best single', 'HOPS']; got {methods}")
+        raise ValueError(
+            f"methods must be distinct names from ['best single', 'HOPS']; got {methods}"
+        )
     need_best = BEST_SINGLE in methods
-    chosen = {q: best_single_reference(sets, q, tolerance=tolerance, n=n) for q in queries} if need_best else {}
+    chosen = (
+        {q: best_single_reference(sets, q, tolerance=tolerance, n=n) for q in queries}
+        if need_best
+        else {}
+    )
     best = {q: reference for q, (reference, _) in chosen.items()}
 
     # gaussian_projection(D, o, seed) is the first o rows of gaussian_projection(D, O, seed)
@@ -225,8 +252,14 @@ def projection_sweep(
             if o == full:
                 projected = sets
             else:  # finite (project checks the range); every row is checked for zeros once, here
-                projected = {c: check_matrix(np.ascontiguousarray(x[:, :o]), f"{c!r} projected to {o} dimensions",
-                                             nonzero_rows=True) for c, x in widest.items()}
+                projected = {
+                    c: check_matrix(
+                        np.ascontiguousarray(x[:, :o]),
+                        f"{c!r} projected to {o} dimensions",
+                        nonzero_rows=True,
+                    )
+                    for c, x in widest.items()
+                }
             for q in queries:
                 others = [c for c in sets if c != q]
                 maps = {}
@@ -236,27 +269,50 @@ def projection_sweep(
                     if _HOPS in methods:
                         maps[_HOPS] = ("all others", HOPS([projected[c] for c in others]))
                     if all_singles:
-                        maps.update({f"single: {c}": (c, SingleReference(projected[c])) for c in others})
+                        maps.update(
+                            {f"single: {c}": (c, SingleReference(projected[c])) for c in others}
+                        )
                 for method, (reference, ref_map) in maps.items():
-                    if o == full and seed != seeds[0]:  # no projection: every seed gives the same recall
-                        recall = next(r["recall"] for r in rows if r["dim"] == o and r["query"] == q
-                                      and r["method"] == method)
+                    if (
+                        o == full and seed != seeds[0]
+                    ):  # no projection: every seed gives the same recall
+                        recall = next(
+                            r["recall"]
+                            for r in rows
+                            if r["dim"] == o and r["query"] == q and r["method"] == method
+                        )
                     elif o == full and method == BEST_SINGLE:  # measured when it was chosen
                         recall = chosen[q][1]
                     else:
                         recall = _recall(ref_map, projected[q], n, tolerance)
-                    rows.append({
-                        "dataset": dataset, "query": q, "dim": o, "seed": seed, "method": method,
-                        "reference": reference, "recall": recall,
-                        "full_dim": full, "n_references": len(others), "projected": o != full,
-                    })
+                    rows.append(
+                        {
+                            "dataset": dataset,
+                            "query": q,
+                            "dim": o,
+                            "seed": seed,
+                            "method": method,
+                            "reference": reference,
+                            "recall": recall,
+                            "full_dim": full,
+                            "n_references": len(others),
+                            "projected": o != full,
+                        }
+                    )
     out = pd.DataFrame(rows)
-    order = {o: i for i, o in enumerate(dims)}  # rows by dimension (as given), then seed, query, method
+    order = {
+        o: i for i, o in enumerate(dims)
+    }  # rows by dimension (as given), then seed, query, method
     return out.sort_values("dim", key=lambda d: d.map(order), kind="stable").reset_index(drop=True)
 
 
-def smallest_matching_dim(sweep: pd.DataFrame, *, method: str = METHOD_LABELS["hops"], target: str = BEST_SINGLE,
-                          atol: float = 1e-9) -> pd.DataFrame:
+def smallest_matching_dim(
+    sweep: pd.DataFrame,
+    *,
+    method: str = METHOD_LABELS["hops"],
+    target: str = BEST_SINGLE,
+    atol: float = 1e-9,
+) -> pd.DataFrame:
     """Smallest projected dimension at which ``method`` still matches full-size ``target``.
 
     For every (dataset, query) of a :func:`projection_sweep`, the target is the recall
@@ -284,10 +340,14 @@ def smallest_matching_dim(sweep: pd.DataFrame, *, method: str = METHOD_LABELS["h
     pd = optional_import("pandas")
     need = {"dataset", "query", "dim", "seed", "method", "recall", "full_dim"}
     if not isinstance(sweep, pd.DataFrame) or not need <= set(sweep.columns):
-        raise ValueError(f"sweep must be a DataFrame from projection_sweep with columns {sorted(need)}")
+        raise ValueError(
+            f"sweep must be a DataFrame from projection_sweep with columns {sorted(need)}"
+        )
     for name, value in (("method", method), ("target", target)):
         if value not in set(sweep["method"]):
-            raise ValueError(f"{name} {value!r} is not a method of the sweep: {sorted(set(sweep['method']))}")
+            raise ValueError(
+                f"{name} {value!r} is not a method of the sweep: {sorted(set(sweep['method']))}"
+            )
     mean = sweep.groupby(["dataset", "query", "method", "dim"])["recall"].mean()
     out = []
     for (ds, q), part in sweep.groupby(["dataset", "query"], sort=False):
@@ -297,11 +357,22 @@ def smallest_matching_dim(sweep: pd.DataFrame, *, method: str = METHOD_LABELS["h
         goal = mean[(ds, q, target, full)]
         curve = mean[(ds, q, method)].sort_index()
         ok = (curve.to_numpy() >= goal - atol)[::-1]
-        ok_from_top = np.logical_and.accumulate(ok)[::-1]  # True where this and all larger dims match
+        ok_from_top = np.logical_and.accumulate(ok)[
+            ::-1
+        ]  # True where this and all larger dims match
         smallest = curve.index[ok_from_top].min() if ok_from_top.any() else np.nan
         below = curve.index[curve.index < smallest]
-        out.append({"dataset": ds, "query": q, "target_recall": goal, "smallest_dim": smallest,
-                    "dim_below": below.max() if below.size else np.nan, "full_dim": full, "reduction_percent": 100.0 * (1 - smallest / full)})
+        out.append(
+            {
+                "dataset": ds,
+                "query": q,
+                "target_recall": goal,
+                "smallest_dim": smallest,
+                "dim_below": below.max() if below.size else np.nan,
+                "full_dim": full,
+                "reduction_percent": 100.0 * (1 - smallest / full),
+            }
+        )
     return pd.DataFrame(out).set_index(["dataset", "query"])
 
 
@@ -363,7 +434,9 @@ def refined_sweep(
     """
     pd = optional_import("pandas")
     per_octave = check_positive_int(per_octave, "per_octave")
-    coarse = projection_sweep(descriptors, queries, dims, seeds, tolerance=tolerance, n=n, dataset=dataset)
+    coarse = projection_sweep(
+        descriptors, queries, dims, seeds, tolerance=tolerance, n=n, dataset=dataset
+    )
     parts = [coarse.assign(refined=False)]
     found = smallest_matching_dim(coarse)
     fines: dict[str, tuple[int, ...]] = {}
@@ -381,8 +454,16 @@ def refined_sweep(
     refined = {}
     for fine in dict.fromkeys(fines.values()):
         group = [q for q in fines if fines[q] == fine]
-        part = projection_sweep(descriptors, group, list(fine), seeds, tolerance=tolerance, n=n,
-                                methods=[_HOPS], dataset=dataset)
+        part = projection_sweep(
+            descriptors,
+            group,
+            list(fine),
+            seeds,
+            tolerance=tolerance,
+            n=n,
+            methods=[_HOPS],
+            dataset=dataset,
+        )
         refined.update({q: part[part["query"] == q] for q in group})
     parts += [refined[q].assign(refined=True) for q in fines]
     return pd.concat(parts, ignore_index=True)
@@ -407,12 +488,16 @@ def pool_grid_cells(descriptors, grid: tuple[int, int], into: tuple[int, int]) -
     (N, C * into[0] * into[1]) float32 array of unit rows.
     """
     x = check_matrix(descriptors, "descriptors")
-    (gr, gc), (ir, ic) = ([check_positive_int(v, f"{name}[{i}]") for i, v in enumerate(pair)]
-                          for name, pair in (("grid", grid), ("into", into)))
+    (gr, gc), (ir, ic) = (
+        [check_positive_int(v, f"{name}[{i}]") for i, v in enumerate(pair)]
+        for name, pair in (("grid", grid), ("into", into))
+    )
     if gr % ir or gc % ic:
         raise ValueError(f"into {(ir, ic)} must divide grid {(gr, gc)} cell-wise")
     if x.shape[1] % (gr * gc):
-        raise ValueError(f"descriptors have {x.shape[1]} dimensions, not a multiple of the {gr * gc} grid cells")
+        raise ValueError(
+            f"descriptors have {x.shape[1]} dimensions, not a multiple of the {gr * gc} grid cells"
+        )
     c = x.shape[1] // (gr * gc)
     pooled = x.reshape(len(x), c, ir, gr // ir, ic, gc // ic).mean(axis=(3, 5)).reshape(len(x), -1)
     norms = np.linalg.norm(pooled, axis=1, keepdims=True)
@@ -421,7 +506,9 @@ def pool_grid_cells(descriptors, grid: tuple[int, int], into: tuple[int, int]) -
     return (pooled / norms).astype(np.float32)
 
 
-def reference_margins(descriptors, queries=None, *, tolerance: int = 0, dataset: str = "") -> pd.DataFrame:
+def reference_margins(
+    descriptors, queries=None, *, tolerance: int = 0, dataset: str = ""
+) -> pd.DataFrame:
     """How far the true place lies above the best wrong place: best single set against HOPS.
 
     For every query condition, the references are all the other conditions; the best
@@ -454,16 +541,26 @@ def reference_margins(descriptors, queries=None, *, tolerance: int = 0, dataset:
     pd = optional_import("pandas")
     sets = check_condition_sets(descriptors)
     if len(sets) < 3:
-        raise ValueError(f"descriptors has {len(sets)} conditions; HOPS needs two references besides the query")
-    queries = _check_queries(queries, sets)
+        raise ValueError(
+            f"descriptors has {len(sets)} conditions; HOPS needs two references besides the query"
+        )
+    queries = check_condition_names(list(sets) if queries is None else queries, sets, "queries")
     rows = []
     for q in queries:
         best, _ = best_single_reference(sets, q, tolerance=tolerance)
         others = [c for c in sets if c != q]
         single = margins(cosine_similarity(sets[q], sets[best]), tolerance)
-        fused = margins(cosine_similarity(sets[q], HOPS([sets[c] for c in others]).references), tolerance)
-        rows.append({"dataset": dataset, "query": q, "best single": best,
-                     "median margin: best single": float(np.median(single)),
-                     "median margin: HOPS": float(np.median(fused)),
-                     "HOPS margin larger (%)": 100 * float(np.mean(fused > single))})
+        fused = margins(
+            cosine_similarity(sets[q], HOPS([sets[c] for c in others]).references), tolerance
+        )
+        rows.append(
+            {
+                "dataset": dataset,
+                "query": q,
+                "best single": best,
+                "median margin: best single": float(np.median(single)),
+                "median margin: HOPS": float(np.median(fused)),
+                "HOPS margin larger (%)": 100 * float(np.mean(fused > single)),
+            }
+        )
     return pd.DataFrame(rows)

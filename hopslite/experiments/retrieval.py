@@ -19,14 +19,25 @@ frame tolerance. Ranking lives in :mod:`hopslite.maps` and Recall@N in
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 
 from .._validation import check_int, check_matrix, check_positive_int, check_seed
 from ..metrics import match_errors, recall_at_n
 
-__all__ = ["recall_curve", "recall_vs_tolerance", "offset_profile", "pick_examples",
-           "matrix_cells", "world_matrix_findings", "paper_agreement"]
+if TYPE_CHECKING:  # annotations only
+    import pandas as pd
+
+__all__ = [
+    "recall_curve",
+    "recall_vs_tolerance",
+    "offset_profile",
+    "pick_examples",
+    "matrix_cells",
+    "world_matrix_findings",
+    "paper_agreement",
+]
 
 
 def _int_list(values, name: str, *, minimum: int) -> list[int]:
@@ -37,7 +48,9 @@ def _int_list(values, name: str, *, minimum: int) -> list[int]:
         vals = [values]
     elif isinstance(values, np.ndarray):
         if values.ndim != 1:
-            raise ValueError(f"{name} must be an integer or a 1-D sequence; got shape {values.shape}")
+            raise ValueError(
+                f"{name} must be an integer or a 1-D sequence; got shape {values.shape}"
+            )
         vals = list(values)
     elif not hasattr(values, "__iter__"):
         raise TypeError(f"{name} must be an integer or a sequence of integers; got {values!r}")
@@ -131,7 +144,6 @@ def offset_profile(similarity, offsets) -> np.ndarray:
     return np.array([np.diagonal(s, offset=o).mean() for o in offsets], dtype=np.float64)
 
 
-
 def pick_examples(
     ranked_places, true_places, tolerance: int, n_correct: int, n_wrong: int, seed: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -178,8 +190,10 @@ def pick_examples(
     is_correct = np.abs(errors) <= tolerance
     rng = np.random.default_rng(check_seed(seed))
     chosen = []
-    for want, pool, what in ((n_correct, np.flatnonzero(is_correct), "correct"),
-                             (n_wrong, np.flatnonzero(~is_correct), "wrong")):
+    for want, pool, what in (
+        (n_correct, np.flatnonzero(is_correct), "correct"),
+        (n_wrong, np.flatnonzero(~is_correct), "wrong"),
+    ):
         if want > pool.size:
             raise ValueError(
                 f"asked for {want} {what} queries but only {pool.size} of {errors.size} are {what} "
@@ -195,6 +209,7 @@ def matrix_cells(matrix: pd.DataFrame, rows, cols) -> list[float]:
 
     Examples
     --------
+    >>> import pandas as pd
     >>> m = pd.DataFrame([[np.nan, 1.0], [2.0, np.nan]], index=["a", "b"], columns=["a", "b"])
     >>> matrix_cells(m, ["a", "b"], ["a", "b"])
     [1.0, 2.0]
@@ -202,12 +217,21 @@ def matrix_cells(matrix: pd.DataFrame, rows, cols) -> list[float]:
     missing = [x for x in [*rows, *cols] if x not in matrix.index and x not in matrix.columns]
     if missing:
         raise ValueError(f"conditions {missing} are not in the matrix ({list(matrix.index)})")
-    return [float(matrix.loc[a, b]) for a in rows for b in cols
-            if a != b and not np.isnan(matrix.loc[a, b])]
+    return [
+        float(matrix.loc[a, b])
+        for a in rows
+        for b in cols
+        if a != b and not np.isnan(matrix.loc[a, b])
+    ]
 
 
-def world_matrix_findings(urban: pd.DataFrame, railway: pd.DataFrame, forest: pd.DataFrame,
-                          *, daylight=("sunny", "overcast", "overcast2", "rain")) -> dict:
+def world_matrix_findings(
+    urban: pd.DataFrame,
+    railway: pd.DataFrame,
+    forest: pd.DataFrame,
+    *,
+    daylight=("sunny", "overcast", "overcast2", "rain"),
+) -> dict:
     """What the single-reference Recall@1 matrices of the three worlds show.
 
     Parameters
@@ -235,33 +259,46 @@ def world_matrix_findings(urban: pd.DataFrame, railway: pd.DataFrame, forest: pd
         absent = [c for c in needed if c not in m.index]
         if absent:
             raise ValueError(f"the {name} matrix lacks the conditions {absent}")
-    night_urban = (matrix_cells(urban, ["night"], urban.columns)
-                   + matrix_cells(urban, urban.index, ["night"]))
+    night_urban = matrix_cells(urban, ["night"], urban.columns) + matrix_cells(
+        urban, urban.index, ["night"]
+    )
     day_urban = matrix_cells(urban, daylight, daylight)
     no_night = urban.columns.drop("night")
     dusk_urban = matrix_cells(urban, ["dusk"], no_night) + matrix_cells(urban, no_night, ["dusk"])
-    night_forest = (matrix_cells(forest, ["night"], forest.columns)
-                    + matrix_cells(forest, forest.index, ["night"]))
+    night_forest = matrix_cells(forest, ["night"], forest.columns) + matrix_cells(
+        forest, forest.index, ["night"]
+    )
     day_f = [x for x in forest.index if x != "night"]
 
     def both(x):
         return matrix_cells(forest, [x], day_f) + matrix_cells(forest, day_f, [x])
 
     weakest = min(day_f, key=lambda x: np.mean(both(x)))
-    seasons = {(a, b): float(railway.loc[a, b])
-               for a in railway.index for b in railway.columns if a != b}
+    seasons = {
+        (a, b): float(railway.loc[a, b]) for a in railway.index for b in railway.columns if a != b
+    }
     return {
-        "night_urban": night_urban, "day_urban": day_urban, "dusk_urban": dusk_urban,
-        "night_forest": night_forest, "night_hardest": bool(max(night_urban) < min(day_urban)),
-        "weakest_forest": weakest, "weakest_forest_cells": both(weakest),
+        "night_urban": night_urban,
+        "day_urban": day_urban,
+        "dusk_urban": dusk_urban,
+        "night_forest": night_forest,
+        "night_hardest": bool(max(night_urban) < min(day_urban)),
+        "weakest_forest": weakest,
+        "weakest_forest_cells": both(weakest),
         "best_seasons": max(seasons, key=lambda k: seasons[k] + seasons[k[::-1]]),
         "worst_seasons": min(seasons, key=seasons.get),
-        "winter": [v for k, v in seasons.items() if "winter" in k], "seasons": seasons,
+        "winter": [v for k, v in seasons.items() if "winter" in k],
+        "seasons": seasons,
     }
 
 
-def paper_agreement(table: pd.DataFrame, *, book: str = "this book", low: str = "paper NetVLAD",
-                    high: str = "paper SALAD") -> dict:
+def paper_agreement(
+    table: pd.DataFrame,
+    *,
+    book: str = "this book",
+    low: str = "paper NetVLAD",
+    high: str = "paper SALAD",
+) -> dict:
     """Where the book's single-reference cells sit against the paper's two networks.
 
     Parameters
@@ -285,6 +322,7 @@ def paper_agreement(table: pd.DataFrame, *, book: str = "this book", low: str = 
 
     Examples
     --------
+    >>> import pandas as pd
     >>> t = pd.DataFrame({"paper NetVLAD": [79.1, 25.5, 9.8, 35.2, 61.1, 15.5, 11.9, 43.9, 25.5],
     ...                   "paper SALAD": [88.6, 73.6, 70.5, 76.8, 80.0, 71.1, 69.3, 99.0, 92.5],
     ...                   "this book": [72.1, 21.4, 10.7, 32.8, 49.9, 14.5, 24.5, 36.9, 25.2]},
@@ -303,18 +341,26 @@ def paper_agreement(table: pd.DataFrame, *, book: str = "this book", low: str = 
     winter = [("summer", "winter"), ("winter", "summer")]
     forest = [("dry", "dusk"), ("dry", "jan")]
     night = ("sunny", "night")
-    position = ("between NetVLAD and SALAD" if all(net[k] < b[k] < sal[k] for k in forest) else
-                "below NetVLAD" if all(b[k] < net[k] for k in forest) else
-                "above SALAD" if all(b[k] > sal[k] for k in forest) else
-                "not consistently between the two networks")
+    position = (
+        "between NetVLAD and SALAD"
+        if all(net[k] < b[k] < sal[k] for k in forest)
+        else "below NetVLAD"
+        if all(b[k] < net[k] for k in forest)
+        else "above SALAD"
+        if all(b[k] > sal[k] for k in forest)
+        else "not consistently between the two networks"
+    )
     return {
-        "night_closer_to": ("NetVLAD" if abs(b[night] - net[night]) < abs(b[night] - sal[night])
-                            else "SALAD"),
-        "day_between": int(sum(bool(min(net[k], sal[k]) <= b[k] <= max(net[k], sal[k]))
-                               for k in day)),
+        "night_closer_to": (
+            "NetVLAD" if abs(b[night] - net[night]) < abs(b[night] - sal[night]) else "SALAD"
+        ),
+        "day_between": int(
+            sum(bool(min(net[k], sal[k]) <= b[k] <= max(net[k], sal[k])) for k in day)
+        ),
         "day_cells": len(day),
-        "winter_weakest": bool(max(b[k] for k in winter)
-                               < min(b[("spring", "summer")], b[("summer", "fall")])),
+        "winter_weakest": bool(
+            max(b[k] for k in winter) < min(b[("spring", "summer")], b[("summer", "fall")])
+        ),
         "winter_above_netvlad": bool(all(b[k] > net[k] for k in winter)),
         "fall_below_netvlad": bool(b[("summer", "fall")] < net[("summer", "fall")]),
         "forest_position": position,

@@ -18,16 +18,26 @@ from __future__ import annotations
 
 import functools
 import time
-from typing import Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .. import maps
 from .._optional import optional_import
 from .._validation import check_matrix, check_positive_int, check_real, check_seed
-from .. import maps
-from ..maps import DistanceMatrixAggregation, build_map, memory_bytes, method_key, vectors_per_place
+from ..maps import (
+    DistanceMatrixAggregation,
+    build_map,
+    memory_bytes,
+    method_key,
+    vectors_per_place,
+)
 from ..metrics import recall_at_n
 from ..similarity import cosine_similarity
+
+if TYPE_CHECKING:  # annotations only; pandas is imported when a table is made
+    import pandas as pd
 
 __all__ = [
     "METHODS",
@@ -179,14 +189,18 @@ def sample_regime_model(
     if h > 0:
         places *= np.exp(h * z - h * h).astype(np.float32)[:, None]
     if delta > 0:
-        noise[:n_dup] = np.float32(np.sqrt(delta)) * group + np.float32(np.sqrt(1 - delta)) * noise[:n_dup]
+        noise[:n_dup] = (
+            np.float32(np.sqrt(delta)) * group + np.float32(np.sqrt(1 - delta)) * noise[:n_dup]
+        )
     if rho > 0:
         noise = np.float32(np.sqrt(rho)) * common + np.float32(np.sqrt(1 - rho)) * noise
     if np.any(w != 1):
         noise *= w.astype(np.float32)[:, None, None]
     if query_rho > 0:
-        query_noise = (np.float32(np.sqrt(query_rho)) * noise[0] / np.float32(w[0])
-                       + np.float32(np.sqrt(1 - query_rho)) * query_noise)
+        query_noise = (
+            np.float32(np.sqrt(query_rho)) * noise[0] / np.float32(w[0])
+            + np.float32(np.sqrt(1 - query_rho)) * query_noise
+        )
     references = places[None] + shifts[:k] + noise
     queries = places + query_noise
     if query_shift:
@@ -230,8 +244,16 @@ def sample_descriptor_model(
     references : (K, M, n) float32 array; ``references[k, i]`` is place i under k.
     queries : (M, n) float32 array; row i is place i.
     """
-    return sample_regime_model(n_places, n_sets, dim, sigma_place=sigma_place, sigma_shift=sigma_shift,
-                               sigma_noise=sigma_noise, query_shift=query_shift, seed=seed)
+    return sample_regime_model(
+        n_places,
+        n_sets,
+        dim,
+        sigma_place=sigma_place,
+        sigma_shift=sigma_shift,
+        sigma_noise=sigma_noise,
+        query_shift=query_shift,
+        seed=seed,
+    )
 
 
 def simulated_recall_at_1(
@@ -272,9 +294,7 @@ def simulated_recall_at_1(
     if n_queries is not None:
         queries = queries[: check_positive_int(n_queries, "n_queries", maximum=refs.shape[1])]
     truth = np.arange(queries.shape[0])
-    return {
-        m: recall_at_n(METHODS[m](refs).rank(queries, 1), truth, n=(1,))[1] for m in methods
-    }
+    return {m: recall_at_n(METHODS[m](refs).rank(queries, 1), truth, n=(1,))[1] for m in methods}
 
 
 def empirical_snr(queries, signatures) -> float:
@@ -368,14 +388,20 @@ def time_maps(
         for k in ks:
             for method in methods:
                 ref_map = METHODS[method](all_sets[:k])
-                seconds = _best_time(lambda: ref_map.rank(queries, 1), repeats)
-                rows.append({
-                    "method": method, "n_places": m, "n_sets": k, "dim": dim,
-                    "n_queries": n_queries, "seconds": seconds,
-                    "ms_per_query": 1e3 * seconds / n_queries,
-                    "memory_bytes": ref_map.memory_bytes,
-                    "dot_products_per_query": ref_map.dot_products_per_query,
-                })
+                seconds = _best_time(lambda: ref_map.rank(queries, 1), repeats)  # noqa: F821 (ref_map is deleted below)
+                rows.append(
+                    {
+                        "method": method,
+                        "n_places": m,
+                        "n_sets": k,
+                        "dim": dim,
+                        "n_queries": n_queries,
+                        "seconds": seconds,
+                        "ms_per_query": 1e3 * seconds / n_queries,
+                        "memory_bytes": ref_map.memory_bytes,
+                        "dot_products_per_query": ref_map.dot_products_per_query,
+                    }
+                )
                 del ref_map
         del all_sets
     return pd.DataFrame(rows)
@@ -403,8 +429,15 @@ def scaling_exponent(x, y) -> float:
     return float(np.polyfit(np.log(x), np.log(y), 1)[0])
 
 
-def measure_matmul_rate(dim: int = 2560, n_rows: int = 4000, n_queries: int = 500, *,
-                        stream_rows: int = 20000, repeats: int = 3, seed: int = 0) -> dict[str, float]:
+def measure_matmul_rate(
+    dim: int = 2560,
+    n_rows: int = 4000,
+    n_queries: int = 500,
+    *,
+    stream_rows: int = 20000,
+    repeats: int = 3,
+    seed: int = 0,
+) -> dict[str, float]:
     """Float32 rates of this machine for exact search (best of ``repeats``).
 
     ``flops_per_second``: a (Q, D) x (D, N) matrix product, 2 Q N D floating-point
@@ -425,7 +458,7 @@ def measure_matmul_rate(dim: int = 2560, n_rows: int = 4000, n_queries: int = 50
     rng = np.random.default_rng(check_seed(seed))
     refs = rng.standard_normal((n_rows, dim), dtype=np.float32)
     queries = rng.standard_normal((n_queries, dim), dtype=np.float32)
-    t_mm = _best_time(lambda: queries @ refs.T, repeats)
+    t_mm = _best_time(lambda: queries @ refs.T, repeats)  # noqa: F821 (refs is deleted below)
     del refs
     stream = np.ones((stream_rows, dim), dtype=np.float32)
     one = queries[0]
@@ -496,15 +529,23 @@ def extrapolate(
                     for d in dims:
                         mem = float(memory_bytes(m, k, d, method, nbytes))
                         flops = float(query_flops(m, k, d, method))
-                        rows.append({
-                            "method": method, "code": code, "n_places": int(m),
-                            "n_sets": int(k), "dim": int(d), "memory_bytes": mem,
-                            "memory_gib": mem / 2**30, "fits": mem <= ram_bytes,
-                            "flops_per_query": flops,
-                            "batch_seconds_per_query": (
-                                flops / flops_per_second if code == "float32" else np.nan),
-                            "latency_seconds": mem / bytes_per_second,
-                        })
+                        rows.append(
+                            {
+                                "method": method,
+                                "code": code,
+                                "n_places": int(m),
+                                "n_sets": int(k),
+                                "dim": int(d),
+                                "memory_bytes": mem,
+                                "memory_gib": mem / 2**30,
+                                "fits": mem <= ram_bytes,
+                                "flops_per_query": flops,
+                                "batch_seconds_per_query": (
+                                    flops / flops_per_second if code == "float32" else np.nan
+                                ),
+                                "latency_seconds": mem / bytes_per_second,
+                            }
+                        )
     return pd.DataFrame(rows)
 
 
@@ -530,9 +571,14 @@ def paper_hops_gains():
         for descriptor, dim in table["descriptors"].items():
             _, queries, single = paper.single_reference_matrix(dataset, descriptor)
             best = np.nanmax(single, axis=0)
-            hops = np.array([table["recall"][descriptor]["hops"][q] for q in queries], dtype=np.float64)
-            rows[(dataset, descriptor)] = {"dim": int(dim), "best_single": float(best.mean()),
-                                           "gain": float((hops - best).mean())}
+            hops = np.array(
+                [table["recall"][descriptor]["hops"][q] for q in queries], dtype=np.float64
+            )
+            rows[(dataset, descriptor)] = {
+                "dim": int(dim),
+                "best_single": float(best.mean()),
+                "gain": float((hops - best).mean()),
+            }
     frame = pd.DataFrame.from_dict(rows, orient="index")
     frame.index.names = ["dataset", "descriptor"]
     return frame

@@ -34,18 +34,29 @@ near-exact ties (the maps compute their similarities block by block).
 from __future__ import annotations
 
 import os
-from typing import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
 from .._optional import optional_import
-from .._validation import (check_condition_names, check_condition_sets, check_nonzero_norms, check_positive_int,
-                           check_tolerance)
+from .._validation import (
+    check_condition_names,
+    check_condition_sets,
+    check_nonzero_norms,
+    check_positive_int,
+    check_tolerance,
+)
 from ..maps import HOPS, METHODS, method_key, method_label
 from ..metrics import recall_at_n
 from ..similarity import DEFAULT_BLOCK_BYTES, block_rows, iter_blocks, select_top_k
 
-__all__ = ["MultiReferenceTable", "multi_reference_table", "fusion_progression", "from_stored", "ORACLE_ROW"]
+__all__ = [
+    "MultiReferenceTable",
+    "multi_reference_table",
+    "fusion_progression",
+    "from_stored",
+    "ORACLE_ROW",
+]
 
 
 #: The rows of a table when ``methods`` is not given: the paper's Tables 1-3.
@@ -66,7 +77,9 @@ def _parse_methods(methods) -> list[str]:
             raise TypeError(f"methods must be strings; got {m!r}")
         key = method_key(m)
         if key != "single" and not METHODS[key].multi_reference:
-            raise ValueError(f"method {m!r} has no scores_from_similarities, so a table cannot show it")
+            raise ValueError(
+                f"method {m!r} has no scores_from_similarities, so a table cannot show it"
+            )
         if key in out:
             raise ValueError(f"method {m!r} is listed twice in {list(methods)}")
         out.append(key)
@@ -81,7 +94,9 @@ class _Similarities:
 
     def __init__(self, descriptors: dict[str, np.ndarray]):
         self.raw = descriptors
-        self.norms = {c: np.linalg.norm(x, axis=1).astype(np.float32) for c, x in descriptors.items()}
+        self.norms = {
+            c: np.linalg.norm(x, axis=1).astype(np.float32) for c, x in descriptors.items()
+        }
         self._inverse = {c: 1.0 / v for c, v in self.norms.items()}
         self._cache: dict[tuple[str, str], np.ndarray] = {}
 
@@ -123,14 +138,19 @@ def _multi_scores(sims: _Similarities, query: str, refs: list[str], multi: list[
         for r in refs:
             total += sims.raw[r]
         shared["signature_norms"] = np.linalg.norm(total, axis=1)
-        check_nonzero_norms(shared["signature_norms"],
-                            f"the HOPS signatures of {refs} (the reference sets cancel out)")
+        check_nonzero_norms(
+            shared["signature_norms"],
+            f"the HOPS signatures of {refs} (the reference sets cancel out)",
+        )
     ranked = {key: np.empty((m, n), dtype=np.int64) for key in multi}
     matrices = [sims.cos(query, r) for r in refs]
     rows = block_rows(m, 4 * (3 * len(refs) + 2), DEFAULT_BLOCK_BYTES)  # stack, dists, sort
     for block in iter_blocks(m, rows):
         stack = np.stack([c[block] for c in matrices])  # (K', B, M)
-        for key, meth in methods.items():  # the maps' own scoring, on the shared similarity matrices
+        for (
+            key,
+            meth,
+        ) in methods.items():  # the maps' own scoring, on the shared similarity matrices
             scores = meth.scores(stack, **shared)
             ranked[key][block] = select_top_k(np.ascontiguousarray(scores), n)[0]
     return ranked
@@ -145,7 +165,7 @@ def multi_reference_table(
     methods: Sequence[str] = DEFAULT_METHODS,
     queries: Sequence[str] | None = None,
     references: Sequence[str] | None = None,
-) -> "MultiReferenceTable":
+) -> MultiReferenceTable:
     """Recall@n of single and multi-reference maps for every query condition (Tables 1-3).
 
     Parameters
@@ -205,12 +225,16 @@ def multi_reference_table(
     n = check_positive_int(n, "n", maximum=n_places)
     methods = _parse_methods(methods)
     query_conds = conds if queries is None else check_condition_names(queries, conds, "queries")
-    ref_conds = conds if references is None else check_condition_names(references, conds, "references")
+    ref_conds = (
+        conds if references is None else check_condition_names(references, conds, "references")
+    )
     multi = [m for m in methods if m != "single"]
     labels = {m: method_label(m) for m in multi}
     clash = set(conds).intersection(labels.values()) if "single" in methods else set()
     if clash:
-        raise ValueError(f"condition name(s) {sorted(clash)} clash with the method rows {list(labels.values())}")
+        raise ValueError(
+            f"condition name(s) {sorted(clash)} clash with the method rows {list(labels.values())}"
+        )
     if multi:
         for q in query_conds:
             if not [r for r in ref_conds if r != q]:
@@ -223,8 +247,12 @@ def multi_reference_table(
     row_labels: list[str] = []
     for m in methods:
         row_labels += single_rows if m == "single" else [labels[m]]
-    recall = pd.DataFrame(np.nan, index=pd.Index(row_labels, name="reference"),
-                          columns=pd.Index(query_conds, name="query"), dtype=float)
+    recall = pd.DataFrame(
+        np.nan,
+        index=pd.Index(row_labels, name="reference"),
+        columns=pd.Index(query_conds, name="query"),
+        dtype=float,
+    )
     oracle = pd.Series(np.nan, index=recall.columns, name="oracle", dtype=float)
 
     sims = _Similarities(descs)
@@ -243,7 +271,7 @@ def multi_reference_table(
             refs = [r for r in ref_conds if r != q]
             for meth, ranked in _multi_scores(sims, q, refs, multi, n).items():
                 recall.loc[labels[meth], q], hits[labels[meth]][q] = _recall(ranked, tolerance, n)
-        sims.release(query_conds[i + 1:])
+        sims.release(query_conds[i + 1 :])
     return MultiReferenceTable(
         recall,
         single_rows=single_rows,
@@ -291,8 +319,9 @@ class MultiReferenceTable:
         self.tolerance = tolerance
         self.hits = {} if hits is None else hits
 
-    def subset(self, methods: Sequence[str] | None = None, *, queries: Sequence[str] | None = None
-               ) -> "MultiReferenceTable":
+    def subset(
+        self, methods: Sequence[str] | None = None, *, queries: Sequence[str] | None = None
+    ) -> MultiReferenceTable:
         """The same table with fewer multi-reference rows and/or query columns.
 
         Lets one computation with every method serve both the paper's main tables
@@ -315,15 +344,27 @@ class MultiReferenceTable:
             wanted = [method_label(m) for m in _parse_methods(methods) if m != "single"]
         missing = [m for m in wanted if m not in self.multi_rows]
         if missing:
-            raise ValueError(f"the table has no row(s) {missing}; its multi-reference rows are {self.multi_rows}")
+            raise ValueError(
+                f"the table has no row(s) {missing}; its multi-reference rows are {self.multi_rows}"
+            )
         columns = list(self.recall.columns)
         if queries is not None:
             columns = check_condition_names(queries, columns, "queries")
         rows = self.single_rows + wanted
-        hits = {r: {q: v for q, v in self.hits[r].items() if q in columns} for r in rows if r in self.hits}
-        return MultiReferenceTable(self.recall.loc[rows, columns].copy(), single_rows=self.single_rows,
-                                   multi_rows=wanted, oracle=self.oracle[columns].copy(), n=self.n,
-                                   tolerance=self.tolerance, hits=hits)
+        hits = {
+            r: {q: v for q, v in self.hits[r].items() if q in columns}
+            for r in rows
+            if r in self.hits
+        }
+        return MultiReferenceTable(
+            self.recall.loc[rows, columns].copy(),
+            single_rows=self.single_rows,
+            multi_rows=wanted,
+            oracle=self.oracle[columns].copy(),
+            n=self.n,
+            tolerance=self.tolerance,
+            hits=hits,
+        )
 
     # -- summaries ----------------------------------------------------------------
     @property
@@ -404,8 +445,10 @@ class MultiReferenceTable:
         """
         text = f"Recall@{self.n} (%), tolerance {self.tolerance} frame{'' if self.tolerance == 1 else 's'}."
         strict, paper = self.win_counts("loss"), self.win_counts("win")
-        what = {"hops_vs_best_single": "the best single reference",
-                "hops_vs_other_multi": "the other multi-reference methods"}
+        what = {
+            "hops_vs_best_single": "the best single reference",
+            "hops_vs_other_multi": "the other multi-reference methods",
+        }
         parts = [f"{what[k]} in {w}/{c} cases" for k, (w, c) in strict.items()]
         if not parts:
             return text
@@ -446,9 +489,13 @@ class MultiReferenceTable:
         from ..metrics import mcnemar
 
         if "HOPS" not in self.multi_rows:
-            raise ValueError(f"the table has no HOPS row; its multi-reference rows are {self.multi_rows}")
+            raise ValueError(
+                f"the table has no HOPS row; its multi-reference rows are {self.multi_rows}"
+            )
         if "HOPS" not in self.hits:
-            raise ValueError("the table has no per-query hits (hits is empty); make it with multi_reference_table")
+            raise ValueError(
+                "the table has no per-query hits (hits is empty); make it with multi_reference_table"
+            )
         sides = {}
         if self.single_rows:
             sides["best single"] = self.single_rows
@@ -461,15 +508,28 @@ class MultiReferenceTable:
             hops = self.hits["HOPS"].get(q)
             for side, rows in sides.items():
                 values = self.recall.loc[rows, q]
-                rec.update({side: None, f"{side}: points": np.nan, f"{side}: only HOPS": np.nan,
-                            f"{side}: only other": np.nan, f"{side}: p": np.nan})
+                rec.update(
+                    {
+                        side: None,
+                        f"{side}: points": np.nan,
+                        f"{side}: only HOPS": np.nan,
+                        f"{side}: only other": np.nan,
+                        f"{side}: p": np.nan,
+                    }
+                )
                 if hops is None or values.isna().all():
                     continue
                 best = values.idxmax()
                 (only_hops, only_other), p = mcnemar(hops, self.hits[best][q])
-                rec.update({side: best, f"{side}: points": self.recall.loc["HOPS", q] - values[best],
-                            f"{side}: only HOPS": only_hops, f"{side}: only other": only_other,
-                            f"{side}: p": p})
+                rec.update(
+                    {
+                        side: best,
+                        f"{side}: points": self.recall.loc["HOPS", q] - values[best],
+                        f"{side}: only HOPS": only_hops,
+                        f"{side}: only other": only_other,
+                        f"{side}: p": p,
+                    }
+                )
             records[q] = rec
         frame = pd.DataFrame.from_dict(records, orient="index")
         frame.index.name = "query"
@@ -495,8 +555,11 @@ class MultiReferenceTable:
                 continue
             ok = tests[f"{side}: p"].notna()
             diff, p = tests.loc[ok, f"{side}: points"], tests.loc[ok, f"{side}: p"]
-            out[key] = {"wins": int(((diff > 0) & (p < alpha)).sum()),
-                        "losses": int(((diff < 0) & (p < alpha)).sum()), "cases": int(ok.sum())}
+            out[key] = {
+                "wins": int(((diff > 0) & (p < alpha)).sum()),
+                "losses": int(((diff < 0) & (p < alpha)).sum()),
+                "cases": int(ok.sum()),
+            }
         return out
 
     def marks(self, oracle: bool = False) -> tuple[np.ndarray, np.ndarray]:
@@ -513,8 +576,10 @@ class MultiReferenceTable:
         underline = np.zeros(values.shape, dtype=bool)
         bold = np.zeros(values.shape, dtype=bool)
         index = list(self.recall.index)
-        for rows, mask, best in ((self.single_rows, underline, self.best_single),
-                                 (self.multi_rows, bold, self.best_multi)):
+        for rows, mask, best in (
+            (self.single_rows, underline, self.best_single),
+            (self.multi_rows, bold, self.best_multi),
+        ):
             for r in rows:
                 i = index.index(r)
                 mask[i] = values[i] == best.to_numpy()  # NaN compares False
@@ -614,14 +679,18 @@ def fusion_progression(
         weighted = term if weighted is None else weighted + term
         total += descs[r]
         norms = np.linalg.norm(total, axis=1)
-        check_nonzero_norms(norms, f"the HOPS signatures after fusing {r!r} (the reference sets cancel out)")
+        check_nonzero_norms(
+            norms, f"the HOPS signatures after fusing {r!r} (the reference sets cancel out)"
+        )
         # HOPS's scoring on the running weighted sum, passed as one set of unit norms
         # (the sum grows by one term per step instead of being recomputed over k)
         scores = HOPS.scores_from_similarities(weighted[None], unit_norms, norms)
         hops = _recall(select_top_k(scores, n)[0], tolerance, n)[0]
         records.append({"added": r, "single": single, "best_single": best, "hops": hops})
         sims.release([])
-    frame = pd.DataFrame.from_records(records, index=pd.RangeIndex(1, len(order) + 1, name="n_fused"))
+    frame = pd.DataFrame.from_records(
+        records, index=pd.RangeIndex(1, len(order) + 1, name="n_fused")
+    )
     frame.attrs.update(query=query, n=n, tolerance=tolerance)
     return frame
 
@@ -645,7 +714,9 @@ def _stored_descriptors(dataset, method: str, conditions: Sequence[str]) -> dict
     if missing:
         raise FileNotFoundError(
             f"dataset {name!r}, method {method!r}: no stored descriptors for condition(s) "
-            f"{missing} (expected " + ", ".join(f"descriptors/{method}/{c}.npy" for c in missing) + ")"
+            f"{missing} (expected "
+            + ", ".join(f"descriptors/{method}/{c}.npy" for c in missing)
+            + ")"
         )
     return out
 

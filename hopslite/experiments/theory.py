@@ -54,7 +54,7 @@ def random_cosine_pdf(c, dim: int) -> np.ndarray:
     log_norm = special.gammaln(n / 2) - 0.5 * np.log(np.pi) - special.gammaln((n - 1) / 2)
     inside = np.abs(c) < 1
     out = np.zeros_like(c)
-    out[inside] = np.exp(log_norm + (n - 3) / 2 * np.log1p(-c[inside] ** 2))
+    out[inside] = np.exp(log_norm + (n - 3) / 2 * np.log1p(-(c[inside] ** 2)))
     return out
 
 
@@ -157,8 +157,9 @@ def _nonnegative(value, name: str) -> np.ndarray:
     return value
 
 
-def signature_score_moments(n_sets, dim, sigma_place=1.0, sigma_noise=1.0, sigma_query=None,
-                            sigma_shift=0.0) -> ScoreMoments:
+def signature_score_moments(
+    n_sets, dim, sigma_place=1.0, sigma_noise=1.0, sigma_query=None, sigma_shift=0.0
+) -> ScoreMoments:
     """Mean and spread of own-place and impostor scores against K-view signatures.
 
     Model (see the module comment): query q = p_i + d with d the query's non-place
@@ -196,7 +197,9 @@ def signature_score_moments(n_sets, dim, sigma_place=1.0, sigma_noise=1.0, sigma
     n = 1.0 / random_cosine_std(dim) ** 2
     sp2 = _nonnegative(sigma_place, "sigma_place") ** 2
     if np.any(sp2 == 0):
-        raise ValueError("sigma_place must be > 0 (without place signal nothing can be recognised)")
+        raise ValueError(
+            "sigma_place must be > 0 (without place signal nothing can be recognised)"
+        )
     se2 = _nonnegative(sigma_noise, "sigma_noise") ** 2
     sd2 = se2 if sigma_query is None else _nonnegative(sigma_query, "sigma_query") ** 2
     ss2 = _nonnegative(sigma_shift, "sigma_shift") ** 2
@@ -229,7 +232,9 @@ def signature_snr_limit(dim, sigma_place=1.0, sigma_query=1.0) -> np.ndarray:
     return np.sqrt(n) * sp / np.sqrt(sp**2 + sd**2)
 
 
-def recall_at_1_gaussian(own_mean, own_std, impostor_std, n_places, *, n_grid: int = 2001) -> np.ndarray:
+def recall_at_1_gaussian(
+    own_mean, own_std, impostor_std, n_places, *, n_grid: int = 2001
+) -> np.ndarray:
     """P(own score > the best of M - 1 impostor scores), Gaussian scores.
 
     With T ~ N(mu, s_T^2) and M - 1 independent F_j ~ N(0, s_F^2),
@@ -259,14 +264,15 @@ def recall_at_1_gaussian(own_mean, own_std, impostor_std, n_places, *, n_grid: i
         raise ValueError(f"n_places must be >= 1; got {m}")
     mu, s_t, s_f, m = np.broadcast_arrays(mu, s_t, s_f, m)
     z = np.linspace(-8.0, 8.0, n_grid)
-    weights = np.exp(-z**2 / 2) / np.sqrt(2 * np.pi) * (z[1] - z[0])
+    weights = np.exp(-(z**2) / 2) / np.sqrt(2 * np.pi) * (z[1] - z[0])
     arg = (mu[..., None] + s_t[..., None] * z) / s_f[..., None]
     log_p = (m[..., None] - 1.0) * special.log_ndtr(arg)
     return np.clip((np.exp(log_p) * weights).sum(axis=-1), 0.0, 1.0)
 
 
-def predicted_recall_at_1(n_sets, dim, n_places, sigma_place=1.0, sigma_noise=1.0,
-                          sigma_query=None) -> np.ndarray:
+def predicted_recall_at_1(
+    n_sets, dim, n_places, sigma_place=1.0, sigma_noise=1.0, sigma_query=None
+) -> np.ndarray:
     """Recall@1 of a K-view signature map over M places under the descriptor model
     (:func:`signature_score_moments` fed to :func:`recall_at_1_gaussian`); K = 1 is a
     single reference. Returns a float64 array broadcast from K, n and M."""
@@ -413,8 +419,10 @@ def signature_nonmember_cosine(n_bundled, dim, mean_share, mean_alignment=1.0) -
         raise ValueError(f"mean_alignment must lie in [-1, 1]; got {c}")
     norm2 = big_n**2 * rho + big_n * (1 - rho)
     share = big_n**2 * rho / norm2
-    var = ((big_n**2 * rho * (1 - rho) * (1 - 2 * rho * c**2 + rho**2 * c**2)
-            + big_n * rho * (1 - rho) * (1 - 2 * c**2 * share + c**2 * share**2)
-            + big_n * (1 - rho) ** 2
-            + c**2 * big_n**2 * rho**2 * (1 - rho) ** 2 * (1 + big_n**2 / norm2**2) / 2) / (n * norm2))
+    var = (
+        big_n**2 * rho * (1 - rho) * (1 - 2 * rho * c**2 + rho**2 * c**2)
+        + big_n * rho * (1 - rho) * (1 - 2 * c**2 * share + c**2 * share**2)
+        + big_n * (1 - rho) ** 2
+        + c**2 * big_n**2 * rho**2 * (1 - rho) ** 2 * (1 + big_n**2 / norm2**2) / 2
+    ) / (n * norm2)
     return NonmemberCosine(big_n * rho * c / np.sqrt(norm2), np.sqrt(var))

@@ -20,11 +20,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_matrix, check_positive_int, check_real, check_reference_sets, check_seed
-from ..hdc import PlaceSignatures, normalize_rows, bind, bundle
+from .._validation import (
+    check_matrix,
+    check_positive_int,
+    check_real,
+    check_reference_sets,
+    check_seed,
+)
+from ..hdc import PlaceSignatures, bind, bundle, normalize_rows
 from ..maps import ReferenceMap
-from .tables import multi_reference_table
 from ..similarity import DEFAULT_BLOCK_BYTES, blocked_top_k
+from .tables import multi_reference_table
 
 __all__ = [
     "weighted_bundle",
@@ -49,7 +55,9 @@ __all__ = [
 def _check_weights(weights, n_sets: int, name: str = "weights") -> np.ndarray:
     w = np.asarray(weights, dtype=np.float64)
     if w.ndim != 1 or w.shape[0] != n_sets:
-        raise ValueError(f"{name} must be 1-D with one entry per reference set ({n_sets}); got shape {w.shape}")
+        raise ValueError(
+            f"{name} must be 1-D with one entry per reference set ({n_sets}); got shape {w.shape}"
+        )
     if not np.all(np.isfinite(w)):
         raise ValueError(f"{name} must be finite; got {w.tolist()}")
     if np.any(w < 0):
@@ -150,7 +158,6 @@ def center_sets(reference_sets) -> tuple[np.ndarray, np.ndarray]:
     return sets - means[:, None, :], means
 
 
-
 def decayed_bundle(reference_sets, decay: float, *, normalize_inputs: bool = False) -> np.ndarray:
     """HOPS with exponential forgetting: ``sum_k decay**(K-1-k) r_i^k``.
 
@@ -210,7 +217,7 @@ class ForgettingSignatures(PlaceSignatures):
             sig._add_checked(descriptors, f"reference_sets[{k}]")
         return sig
 
-    def _add_checked(self, x: np.ndarray, name: str) -> "ForgettingSignatures":
+    def _add_checked(self, x: np.ndarray, name: str) -> ForgettingSignatures:
         self._sum *= np.float32(self.decay)
         return super()._add_checked(x, name)
 
@@ -243,7 +250,9 @@ def quantize_int8(x, scale=None) -> tuple[np.ndarray, np.ndarray]:
     else:
         scale = np.asarray(scale, dtype=np.float32)
         if scale.shape != (x.shape[1],) or not np.all(np.isfinite(scale)) or np.any(scale <= 0):
-            raise ValueError(f"scale must be ({x.shape[1]},) positive and finite; got shape {scale.shape}")
+            raise ValueError(
+                f"scale must be ({x.shape[1]},) positive and finite; got shape {scale.shape}"
+            )
     codes = np.clip(np.rint(x / scale), -127, 127).astype(np.int8)
     return codes, scale.astype(np.float32)
 
@@ -387,8 +396,13 @@ def hamming_top_k(queries, references, k: int = 1, *, block_bytes: int = DEFAULT
     if n_bits > 2**24:  # beyond the integers float32 holds exactly: count the bits
         use_lut = not hasattr(np, "bitwise_count")
         idx, neg = blocked_top_k(
-            q.shape[0], r.shape[0], lambda rows: -_popcount_xor(q[rows], r, use_lut), k,
-            block_bytes=block_bytes, itemsize=8 * (r.shape[1] // 8 + 1), dtype=np.int32,
+            q.shape[0],
+            r.shape[0],
+            lambda rows: -_popcount_xor(q[rows], r, use_lut),
+            k,
+            block_bytes=block_bytes,
+            itemsize=8 * (r.shape[1] // 8 + 1),
+            dtype=np.int32,
         )
         return idx, -neg
     # The same distances from one matrix product: with bits as signs +-1, the dot product
@@ -399,8 +413,9 @@ def hamming_top_k(queries, references, k: int = 1, *, block_bytes: int = DEFAULT
         dots = _signs(q[rows]) @ r_signs.T
         return -((n_bits - dots) * 0.5).astype(np.int32)
 
-    idx, neg = blocked_top_k(q.shape[0], r.shape[0], score, k, block_bytes=block_bytes, itemsize=8,
-                             dtype=np.int32)
+    idx, neg = blocked_top_k(
+        q.shape[0], r.shape[0], score, k, block_bytes=block_bytes, itemsize=8, dtype=np.int32
+    )
     return idx, -neg
 
 

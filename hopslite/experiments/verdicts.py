@@ -22,8 +22,8 @@ makes the claim one verdict:
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -31,8 +31,18 @@ from .._optional import optional_import
 from ..maps import BEST_SINGLE
 from ..metrics import holm
 
-__all__ = ["paired_differences", "Verdict", "verdict", "verdict_table", "CLAIMS", "agreement",
-           "paper_counts", "agreement_phrase", "BEST_SINGLE", "BEST_OTHER_MULTI"]
+__all__ = [
+    "paired_differences",
+    "Verdict",
+    "verdict",
+    "verdict_table",
+    "CLAIMS",
+    "agreement",
+    "paper_counts",
+    "agreement_phrase",
+    "BEST_SINGLE",
+    "BEST_OTHER_MULTI",
+]
 
 #: The compared sides: :data:`BEST_SINGLE` (``hopslite.maps``, "best single") is the best
 #: single reference set of each query; this one "the best of the other multi-reference methods" (per query).
@@ -78,7 +88,9 @@ def paired_differences(table, *, against: Sequence[str] | None = None, decimals:
     from ..metrics import mcnemar
 
     if "HOPS" not in table.multi_rows:
-        raise ValueError(f"the table has no HOPS row; its multi-reference rows are {table.multi_rows}")
+        raise ValueError(
+            f"the table has no HOPS row; its multi-reference rows are {table.multi_rows}"
+        )
     if "HOPS" not in table.hits:
         raise ValueError("the table has no per-query hits; make it with multi_reference_table")
     if isinstance(decimals, bool) or not isinstance(decimals, (int, np.integer)) or decimals < 0:
@@ -91,8 +103,10 @@ def paired_differences(table, *, against: Sequence[str] | None = None, decimals:
     known = [BEST_SINGLE, BEST_OTHER_MULTI, *table.recall.index]
     unknown = [a for a in against if a not in known or a == "HOPS"]
     if unknown:
-        raise ValueError(f"against names unknown side(s) {unknown}; choose from "
-                         f"{[k for k in known if k != 'HOPS']}")
+        raise ValueError(
+            f"against names unknown side(s) {unknown}; choose from "
+            f"{[k for k in known if k != 'HOPS']}"
+        )
     records, index = [], []
     for q in table.recall.columns:
         hops = table.hits["HOPS"].get(q)
@@ -104,12 +118,21 @@ def paired_differences(table, *, against: Sequence[str] | None = None, decimals:
             row = values.idxmax()
             (only_hops, only_other), p = mcnemar(hops, table.hits[row][q])
             h, o = float(table.recall.loc["HOPS", q]), float(values[row])
-            records.append({"row": row, "HOPS": h, "other": o,
-                            "points": _displayed(h, decimals) - _displayed(o, decimals),
-                            "only HOPS": only_hops, "only other": only_other, "p": p})
+            records.append(
+                {
+                    "row": row,
+                    "HOPS": h,
+                    "other": o,
+                    "points": _displayed(h, decimals) - _displayed(o, decimals),
+                    "only HOPS": only_hops,
+                    "only other": only_other,
+                    "p": p,
+                }
+            )
             index.append((q, side))
-    frame = pd.DataFrame.from_records(records, columns=["row", "HOPS", "other", "points", "only HOPS",
-                                                        "only other", "p"])
+    frame = pd.DataFrame.from_records(
+        records, columns=["row", "HOPS", "other", "points", "only HOPS", "only other", "p"]
+    )
     frame.index = pd.MultiIndex.from_tuples(index, names=["query", "side"])
     frame["points"] = frame["points"].round(decimals)
     return frame
@@ -209,12 +232,17 @@ def verdict(differences, *, alpha: float = 0.05, side: str | None = None) -> Ver
     if not (isinstance(alpha, (int, float)) and 0 < alpha < 1):
         raise ValueError(f"alpha must be a number in (0, 1); got {alpha!r}")
     if "points" not in differences or "p" not in differences:
-        raise ValueError("differences must have the columns 'points' and 'p' (see paired_differences)")
+        raise ValueError(
+            "differences must have the columns 'points' and 'p' (see paired_differences)"
+        )
     if len(differences) == 0:
         raise ValueError("differences is empty: a verdict needs at least one cell")
     if side is None:
-        names = differences.index.get_level_values("side").unique() if "side" in (differences.index.names or []) \
+        names = (
+            differences.index.get_level_values("side").unique()
+            if "side" in (differences.index.names or [])
             else []
+        )
         side = str(names[0]) if len(names) == 1 else "other"
     points = differences["points"].to_numpy(dtype=float)
     p = differences["p"].to_numpy(dtype=float)
@@ -227,10 +255,17 @@ def verdict(differences, *, alpha: float = 0.05, side: str | None = None) -> Ver
         tests = int((~np.isnan(p)).sum())
         sig_up = int((significant & (points > 0)).sum())
         sig_down = int((significant & (points < 0)).sum())
-    return Verdict(side=side, cells=len(points), higher=int((points > 0).sum()),
-                   level=int((points == 0).sum()), lower=int((points < 0).sum()),
-                   significant_higher=sig_up, significant_lower=sig_down, tests=tests,
-                   alpha=float(alpha))
+    return Verdict(
+        side=side,
+        cells=len(points),
+        higher=int((points > 0).sum()),
+        level=int((points == 0).sum()),
+        lower=int((points < 0).sum()),
+        significant_higher=sig_up,
+        significant_lower=sig_down,
+        tests=tests,
+        alpha=float(alpha),
+    )
 
 
 def verdict_table(differences, *, by: str | None = None, alpha: float = 0.05):
@@ -274,9 +309,14 @@ def verdict_table(differences, *, by: str | None = None, alpha: float = 0.05):
     records = {}
     for key, group in frame.groupby(level=keys, sort=False):
         pts, sig = group["points"], group["adjusted"] < alpha
-        rec = {"cells": len(group), "higher": int((pts > 0).sum()), "higher or level": int((pts >= 0).sum()),
-               "lower": int((pts < 0).sum()), "significant higher": int((sig & (pts > 0)).sum()),
-               "significant lower": int((sig & (pts < 0)).sum())}
+        rec = {
+            "cells": len(group),
+            "higher": int((pts > 0).sum()),
+            "higher or level": int((pts >= 0).sum()),
+            "lower": int((pts < 0).sum()),
+            "significant higher": int((sig & (pts > 0)).sum()),
+            "significant lower": int((sig & (pts < 0)).sum()),
+        }
         if by is None:
             rec["verdict"] = verdict(group, alpha=alpha).word
         records[key[0] if by is None and isinstance(key, tuple) else key] = rec
@@ -289,8 +329,10 @@ def verdict_table(differences, *, by: str | None = None, alpha: float = 0.05):
 
 
 #: The two claims of the paper's captions: label -> the compared side.
-CLAIMS = {"HOPS above the best single reference set": BEST_SINGLE,
-          "HOPS above the other multi-reference methods": BEST_OTHER_MULTI}
+CLAIMS = {
+    "HOPS above the best single reference set": BEST_SINGLE,
+    "HOPS above the other multi-reference methods": BEST_OTHER_MULTI,
+}
 
 
 def paper_counts(side: str, descriptors: Sequence[str] | None = None):
@@ -308,10 +350,13 @@ def paper_counts(side: str, descriptors: Sequence[str] | None = None):
         raise ValueError(f"side must be {BEST_SINGLE!r} or {BEST_OTHER_MULTI!r}; got {side!r}")
     points = []
     for dataset, spec in paper.MULTI_REFERENCE.items():
-        for descriptor in (descriptors or list(spec["recall"])):
+        for descriptor in descriptors or list(spec["recall"]):
             t = paper_table(dataset, descriptor)
-            other = t.best_single if side == BEST_SINGLE else \
-                t.recall.loc[[r for r in t.multi_rows if r != "HOPS"]].max(axis=0)
+            other = (
+                t.best_single
+                if side == BEST_SINGLE
+                else t.recall.loc[[r for r in t.multi_rows if r != "HOPS"]].max(axis=0)
+            )
             diff = (t.recall.loc["HOPS"] - other).dropna().round(1)
             points.extend(diff.tolist())
     return pd.DataFrame({"points": points, "p": np.nan})
@@ -350,29 +395,43 @@ def agreement(worlds: Sequence, real: Mapping[str, object] | None = None, *, alp
     rows = {}
     for claim, side in CLAIMS.items():
         theirs = verdict(paper_counts(side), alpha=alpha, side=side)
-        ours = verdict(pd.concat([paired_differences(t, against=[side]) for t in worlds]),
-                       alpha=alpha, side=side)
+        ours = verdict(
+            pd.concat([paired_differences(t, against=[side]) for t in worlds]),
+            alpha=alpha,
+            side=side,
+        )
         measured = None
         if real:
-            measured = verdict(pd.concat([paired_differences(t, against=[side]) for t in real.values()]),
-                               alpha=alpha, side=side)
-        deciding = [v for v in ((ours, measured) if side == BEST_SINGLE else (measured,)) if v is not None]
+            measured = verdict(
+                pd.concat([paired_differences(t, against=[side]) for t in real.values()]),
+                alpha=alpha,
+                side=side,
+            )
+        deciding = [
+            v for v in ((ours, measured) if side == BEST_SINGLE else (measured,)) if v is not None
+        ]
         if not deciding:
             agree = "needs real data"
         else:
             directions = {v.direction for v in deciding}
             if directions == {theirs.direction}:
                 agree = "yes"
-            elif directions <= {"ahead", "behind"} and theirs.direction in ("ahead", "behind") \
-                    and theirs.direction not in directions:
+            elif (
+                directions <= {"ahead", "behind"}
+                and theirs.direction in ("ahead", "behind")
+                and theirs.direction not in directions
+            ):
                 agree = "no"
             else:
                 agree = "partly"
-        rows[claim] = {"paper": f"{theirs.higher} of {theirs.cells}",
-                       "worlds": f"{ours.higher} of {ours.cells} ({ours.word})",
-                       "real data": "not installed" if measured is None else
-                       f"{measured.higher} of {measured.cells} ({measured.word})",
-                       "agrees with the paper": agree}
+        rows[claim] = {
+            "paper": f"{theirs.higher} of {theirs.cells}",
+            "worlds": f"{ours.higher} of {ours.cells} ({ours.word})",
+            "real data": "not installed"
+            if measured is None
+            else f"{measured.higher} of {measured.cells} ({measured.word})",
+            "agrees with the paper": agree,
+        }
     frame = pd.DataFrame.from_dict(rows, orient="index")
     frame.index.name = "claim"
     return frame

@@ -9,7 +9,7 @@
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -45,21 +45,37 @@ def paper_table(dataset: str, descriptor: str) -> MultiReferenceTable:
         raise ValueError(f"dataset must be one of {list(paper.MULTI_REFERENCE)}; got {dataset!r}")
     spec = paper.MULTI_REFERENCE[dataset]
     if descriptor not in spec["recall"]:
-        raise ValueError(f"descriptor must be one of {list(spec['recall'])} for {dataset!r}; got {descriptor!r}")
+        raise ValueError(
+            f"descriptor must be one of {list(spec['recall'])} for {dataset!r}; got {descriptor!r}"
+        )
     rows = spec["recall"][descriptor]
     singles = [r for r in rows if r not in paper.MULTI_ROWS]
     multi = [method_label(m) for m in paper.MULTI_ROWS]
-    recall = pd.DataFrame({label: rows[r] for label, r in zip(singles + multi, singles + list(paper.MULTI_ROWS))},
-                          dtype=float).T[spec["queries"]]
+    recall = pd.DataFrame(
+        {label: rows[r] for label, r in zip(singles + multi, singles + list(paper.MULTI_ROWS))},
+        dtype=float,
+    ).T[spec["queries"]]
     recall.index.name, recall.columns.name = "reference", "query"
     oracle = pd.Series(np.nan, index=recall.columns, name="oracle", dtype=float)
-    return MultiReferenceTable(recall, single_rows=singles, multi_rows=multi, oracle=oracle, n=1,
-                               tolerance=spec["tolerance"])
+    return MultiReferenceTable(
+        recall,
+        single_rows=singles,
+        multi_rows=multi,
+        oracle=oracle,
+        n=1,
+        tolerance=spec["tolerance"],
+    )
 
 
 # -- win counts over seeds -------------------------------------------------------------
 #: Columns of :attr:`MultiSeedWins.per_seed` for each comparison (the first level).
-SEED_MEASURES = ("wins (ties win)", "wins (strict)", "significant wins", "significant losses", "cases")
+SEED_MEASURES = (
+    "wins (ties win)",
+    "wins (strict)",
+    "significant wins",
+    "significant losses",
+    "cases",
+)
 
 
 class MultiSeedWins:
@@ -90,8 +106,9 @@ class MultiSeedWins:
         return f"{type(self).__name__}(alpha={self.alpha}, seeds={list(self.tables)})\n{self.per_seed}"
 
 
-def multi_seed_wins(descriptors, seeds: Sequence[int] | None = None, *, alpha: float = 0.05,
-                    **table_kwargs) -> MultiSeedWins:
+def multi_seed_wins(
+    descriptors, seeds: Sequence[int] | None = None, *, alpha: float = 0.05, **table_kwargs
+) -> MultiSeedWins:
     """HOPS win counts per seed, under both tie conventions, with their significance.
 
     Parameters
@@ -130,24 +147,32 @@ def multi_seed_wins(descriptors, seeds: Sequence[int] | None = None, *, alpha: f
 
     if callable(descriptors):
         if seeds is None:
-            raise ValueError("seeds is required when descriptors is a callable seed -> descriptors")
+            raise ValueError(
+                "seeds is required when descriptors is a callable seed -> descriptors"
+            )
         seeds = list(seeds)
         get = descriptors
     elif isinstance(descriptors, Mapping):
         seeds = list(descriptors) if seeds is None else list(seeds)
         missing = [sd for sd in seeds if sd not in descriptors]
         if missing:
-            raise ValueError(f"seeds {missing} are not keys of descriptors (keys: {list(descriptors)})")
+            raise ValueError(
+                f"seeds {missing} are not keys of descriptors (keys: {list(descriptors)})"
+            )
         get = descriptors.__getitem__
     elif isinstance(descriptors, Sequence) and not isinstance(descriptors, str):
         given = list(descriptors)
         seeds = list(range(len(given))) if seeds is None else list(seeds)
         if len(seeds) != len(given):
-            raise ValueError(f"seeds has {len(seeds)} entries; expected {len(given)}, one per descriptor dict")
+            raise ValueError(
+                f"seeds has {len(seeds)} entries; expected {len(given)}, one per descriptor dict"
+            )
         get = dict(zip(seeds, given)).__getitem__
     else:
-        raise TypeError("descriptors must be a callable seed -> {condition: array}, a mapping "
-                        f"{{seed: {{condition: array}}}} or a sequence of such mappings; got {type(descriptors).__name__}")
+        raise TypeError(
+            "descriptors must be a callable seed -> {condition: array}, a mapping "
+            f"{{seed: {{condition: array}}}} or a sequence of such mappings; got {type(descriptors).__name__}"
+        )
     if not seeds:
         raise ValueError("seeds is empty; give at least one seed")
     if len(set(seeds)) != len(seeds):
@@ -155,17 +180,29 @@ def multi_seed_wins(descriptors, seeds: Sequence[int] | None = None, *, alpha: f
     tables, records = {}, {}
     for seed in seeds:
         entry = get(seed)
-        t = entry if isinstance(entry, MultiReferenceTable) else multi_reference_table(entry, **table_kwargs)
+        t = (
+            entry
+            if isinstance(entry, MultiReferenceTable)
+            else multi_reference_table(entry, **table_kwargs)
+        )
         ties, strict = t.win_counts("win"), t.win_counts("loss")
         if not ties:
-            raise ValueError("the tables have no win counts: methods must include 'hops' and "
-                             "'single' or another multi-reference method")
+            raise ValueError(
+                "the tables have no win counts: methods must include 'hops' and "
+                "'single' or another multi-reference method"
+            )
         significant = t.significant_wins(alpha)
         rec = {}
         for key in ties:
-            rec.update({(key, "wins (ties win)"): ties[key][0], (key, "wins (strict)"): strict[key][0],
-                        (key, "significant wins"): significant[key]["wins"],
-                        (key, "significant losses"): significant[key]["losses"], (key, "cases"): ties[key][1]})
+            rec.update(
+                {
+                    (key, "wins (ties win)"): ties[key][0],
+                    (key, "wins (strict)"): strict[key][0],
+                    (key, "significant wins"): significant[key]["wins"],
+                    (key, "significant losses"): significant[key]["losses"],
+                    (key, "cases"): ties[key][1],
+                }
+            )
         tables[seed], records[seed] = t, rec
     per_seed = pd.DataFrame.from_dict(records, orient="index")
     per_seed.columns = pd.MultiIndex.from_tuples(per_seed.columns, names=["comparison", "measure"])

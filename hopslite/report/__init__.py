@@ -25,7 +25,17 @@ from .markdown import pipe_table
 from .markup import NumberedTable, table
 from .multi_reference import markdown_cells, styled, to_latex, to_markdown
 
-__all__ = ["prose", "gains", "glue", "NumberedTable", "table", "pipe_table", "styled", "to_markdown",
-           "to_latex", "markdown_cells"]
+__all__ = [
+    "prose",
+    "gains",
+    "glue",
+    "NumberedTable",
+    "table",
+    "pipe_table",
+    "styled",
+    "to_markdown",
+    "to_latex",
+    "markdown_cells",
+]
 
 __getattr__ = submodule_getattr(__name__)  # hl.report.<module>, imported on first use

@@ -16,7 +16,7 @@ Colours come from :data:`hopslite.report.plotting.METHOD_COLORS`; the data from
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -32,8 +32,9 @@ ORACLE_COLOR = PALETTE[3]
 BAR_ROWS = (BEST_SINGLE, "dMat mean", "Pooling", "HOPS")
 
 
-def recall_bars(tables: Mapping[str, object], *, rows=BAR_ROWS, oracle: bool = True,
-                ylabel: str | None = None):
+def recall_bars(
+    tables: Mapping[str, object], *, rows=BAR_ROWS, oracle: bool = True, ylabel: str | None = None
+):
     """Grouped bars of Recall@n per query condition, one panel per table.
 
     Parameters
@@ -57,25 +58,45 @@ def recall_bars(tables: Mapping[str, object], *, rows=BAR_ROWS, oracle: bool = T
         raise ValueError(f"tables must hold 1 to 4 tables; got {len(tables)}")
     ncols = min(2, len(tables))
     nrows = -(-len(tables) // ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(6.9, 3.0 * nrows + 0.6), sharey=True,
-                             layout="constrained", squeeze=False)
+    fig, axes = plt.subplots(
+        nrows,
+        ncols,
+        figsize=(6.9, 3.0 * nrows + 0.6),
+        sharey=True,
+        layout="constrained",
+        squeeze=False,
+    )
     width = 0.8 / len(rows)
     for ax, (title, table) in zip(axes.flat, tables.items()):
         queries = list(table.recall.columns)
         x = np.arange(len(queries))
         for k, row in enumerate(rows):
             values = table.best_single if row == BEST_SINGLE else table.recall.loc[row]
-            ax.bar(x + (k - (len(rows) - 1) / 2) * width, values[queries].to_numpy(), width,
-                   color=METHOD_COLORS.get(row, PALETTE[k]), label=row,
-                   edgecolor="white", linewidth=0.5)
+            ax.bar(
+                x + (k - (len(rows) - 1) / 2) * width,
+                values[queries].to_numpy(),
+                width,
+                color=METHOD_COLORS.get(row, PALETTE[k]),
+                label=row,
+                edgecolor="white",
+                linewidth=0.5,
+            )
         if oracle:
-            ax.scatter(x, table.oracle[queries].to_numpy(), marker="_", s=600, color=ORACLE_COLOR,
-                       linewidths=2.5, label="oracle", zorder=3)
+            ax.scatter(
+                x,
+                table.oracle[queries].to_numpy(),
+                marker="_",
+                s=600,
+                color=ORACLE_COLOR,
+                linewidths=2.5,
+                label="oracle",
+                zorder=3,
+            )
         ax.set_xticks(x, [q.replace("_", " ") for q in queries])
         ax.set_title(title)
         ax.set_ylim(0, 100)
         ax.grid(axis="x", visible=False)
-    for ax in list(axes.flat)[len(tables):]:
+    for ax in list(axes.flat)[len(tables) :]:
         ax.set_visible(False)
     # the panels share their bars' colours and meaning: one legend, below them all
     handles = dict(zip(*reversed(axes.flat[0].get_legend_handles_labels())))
@@ -87,8 +108,9 @@ def recall_bars(tables: Mapping[str, object], *, rows=BAR_ROWS, oracle: bool = T
     return fig
 
 
-def difference_dots(panels: Mapping[str, object], *, alpha: float = 0.05,
-                    xlabel: str = "Recall@1 points"):
+def difference_dots(
+    panels: Mapping[str, object], *, alpha: float = 0.05, xlabel: str = "Recall@1 points"
+):
     """HOPS minus the compared side per cell, significant cells filled (Holm per panel).
 
     Parameters
@@ -113,19 +135,35 @@ def difference_dots(panels: Mapping[str, object], *, alpha: float = 0.05,
     frames = list(panels.values())
     labels = [str(i) for i in frames[0].index]
     if any([str(i) for i in f.index] != labels for f in frames):
-        raise ValueError("every panel must have the same rows in the same order (they share the y axis)")
+        raise ValueError(
+            "every panel must have the same rows in the same order (they share the y axis)"
+        )
     height = max(3.0, 0.26 * len(labels) + 2.0)
-    fig, axes = plt.subplots(1, len(panels), figsize=(6.9, height), sharey=True,
-                             layout="constrained", squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(6.9, height), sharey=True, layout="constrained", squeeze=False
+    )
     y = np.arange(len(labels))
     for ax, (title, frame) in zip(axes[0], panels.items()):
         points = frame["points"].to_numpy(dtype=float)
         significant = holm(frame["p"].to_numpy(dtype=float)) < alpha
         ax.axvline(0, color="0.4", lw=1)
-        ax.scatter(points[significant], y[significant], color=HOPS_COLOR, s=40, zorder=3,
-                   label=f"significant (Holm, {int(np.isfinite(frame['p']).sum())} tests)")
-        ax.scatter(points[~significant], y[~significant], facecolors="none", edgecolors=HOPS_COLOR,
-                   s=40, zorder=3, label="not significant")
+        ax.scatter(
+            points[significant],
+            y[significant],
+            color=HOPS_COLOR,
+            s=40,
+            zorder=3,
+            label=f"significant (Holm, {int(np.isfinite(frame['p']).sum())} tests)",
+        )
+        ax.scatter(
+            points[~significant],
+            y[~significant],
+            facecolors="none",
+            edgecolors=HOPS_COLOR,
+            s=40,
+            zorder=3,
+            label="not significant",
+        )
         ax.set_title(title)
         ax.set_xlabel(xlabel)
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), fontsize=9, ncols=1)
@@ -154,17 +192,23 @@ def book_and_paper_gains(comparison, *, paper_label: str = "paper (NetVLAD)"):
 
     labels = [f"{w} {q}" for w, q in comparison.index]
     y = np.arange(len(labels))
-    fig, axes = plt.subplots(1, 2, figsize=(6.9, max(3.0, 0.26 * len(labels) + 1.6)), sharey=True,
-                             layout="constrained")
-    panels = ((["best single"], "HOPS minus best single"),
-              (["dMat mean", "Pooling"], "HOPS minus best other\nmulti-reference method"))
+    fig, axes = plt.subplots(
+        1, 2, figsize=(6.9, max(3.0, 0.26 * len(labels) + 1.6)), sharey=True, layout="constrained"
+    )
+    panels = (
+        (["best single"], "HOPS minus best single"),
+        (["dMat mean", "Pooling"], "HOPS minus best other\nmulti-reference method"),
+    )
     for ax, (other, title) in zip(axes, panels):
         for source, marker, colour, face, label in (
-                ("book", "o", HOPS_COLOR, HOPS_COLOR, "book (world)"),
-                ("paper", "s", PALETTE[1], "none", paper_label)):
+            ("book", "o", HOPS_COLOR, HOPS_COLOR, "book (world)"),
+            ("paper", "s", PALETTE[1], "none", paper_label),
+        ):
             side = comparison[source]
             gain = side["HOPS"] - side[other].max(axis=1)
-            ax.scatter(gain, y, marker=marker, edgecolors=colour, facecolors=face, s=36, label=label)
+            ax.scatter(
+                gain, y, marker=marker, edgecolors=colour, facecolors=face, s=36, label=label
+            )
         ax.axvline(0, color="0.4", lw=1)
         ax.set_title(title)
         ax.set_xlabel("Recall@1 points")

@@ -89,5 +89,7 @@ def scrolling_table(frame):
     import html
 
     table = frame.to_html(border=0, classes=["table"], escape=True, index_names=False)
-    return _HTML(f'<div style="overflow-x: auto; max-width: 100%;">{table}</div>',
-                 html.unescape(frame.to_string()))
+    return _HTML(
+        f'<div style="overflow-x: auto; max-width: 100%;">{table}</div>',
+        html.unescape(frame.to_string()),
+    )

@@ -22,6 +22,7 @@ def _is_number(cell: str) -> bool:
 
 def pipe_table(header, rows) -> str:
     """A Markdown pipe table: numeric columns right-aligned, the others (and the first) left."""
+
     def line(cells):
         return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
 

@@ -20,7 +20,7 @@ import html
 import math
 import numbers
 import re
-from typing import Mapping
+from collections.abc import Mapping
 
 from .._optional import optional_import
 from ..experiments.tables import MultiReferenceTable
@@ -35,8 +35,10 @@ _NAME = re.compile(r"^[a-z][a-z0-9]*(?:-[a-z0-9]+)*$")
 
 def _check_name(name: str) -> str:
     if not isinstance(name, str) or not _NAME.match(name):
-        raise ValueError(f"name must be a lowercase label such as 'tab-urban-night' "
-                         f"(letters, digits and single hyphens), got {name!r}")
+        raise ValueError(
+            f"name must be a lowercase label such as 'tab-urban-night' "
+            f"(letters, digits and single hyphens), got {name!r}"
+        )
     return name
 
 
@@ -49,7 +51,9 @@ def _check_caption(caption: str) -> str:
 
 
 def _format_value(value, fmt: str, na_rep: str) -> str:
-    if value is None or (isinstance(value, numbers.Real) and math.isnan(value)):  # NumPy floats too
+    if value is None or (
+        isinstance(value, numbers.Real) and math.isnan(value)
+    ):  # NumPy floats too
         return na_rep
     try:
         return fmt.format(value)
@@ -87,8 +91,10 @@ class NumberedTable:
         self.rows = [[str(c) for c in row] for row in rows]
         bad = [i for i, row in enumerate(self.rows) if len(row) != len(self.header)]
         if bad:
-            raise ValueError(f"row {bad[0]} has {len(self.rows[bad[0]])} cells, "
-                             f"the header has {len(self.header)}")
+            raise ValueError(
+                f"row {bad[0]} has {len(self.rows[bad[0]])} cells, "
+                f"the header has {len(self.header)}"
+            )
         if not self.rows:
             raise ValueError("a table needs at least one row")
         self.caption = _check_caption(caption)
@@ -97,8 +103,10 @@ class NumberedTable:
 
     def to_markdown(self) -> str:
         """The MyST source: a ``{table}`` directive (colon fence: the caption may hold backticks)."""
-        return (f"::::{{table}} {self.caption}\n:name: {self.name}\n\n"
-                f"{pipe_table(self.header, self.rows)}::::\n")
+        return (
+            f"::::{{table}} {self.caption}\n:name: {self.name}\n\n"
+            f"{pipe_table(self.header, self.rows)}::::\n"
+        )
 
     def _repr_markdown_(self) -> str:
         return self.to_markdown()
@@ -108,8 +116,10 @@ class NumberedTable:
             body = self._html_body
         else:
             head = "".join(f"<th>{html.escape(h)}</th>" for h in self.header)
-            rows = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
-                           for row in self.rows)
+            rows = "".join(
+                "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
+                for row in self.rows
+            )
             body = f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>"
         return f"<p><b>Table ({html.escape(self.name)}).</b> {html.escape(self.caption)}</p>{body}"
 
@@ -117,9 +127,17 @@ class NumberedTable:
         return f"NumberedTable(name={self.name!r}, {len(self.rows)} rows x {len(self.header)} columns)"
 
 
-def table(data, caption: str, *, name: str, fmt: str | Mapping[str, str] = "{:.1f}",
-          na_rep: str = "-", index: bool = True, decimals: int = 1, oracle: bool = False
-          ) -> NumberedTable:
+def table(
+    data,
+    caption: str,
+    *,
+    name: str,
+    fmt: str | Mapping[str, str] = "{:.1f}",
+    na_rep: str = "-",
+    index: bool = True,
+    decimals: int = 1,
+    oracle: bool = False,
+) -> NumberedTable:
     """A numbered table from a pandas DataFrame or a :class:`~hopslite.experiments.tables.MultiReferenceTable`.
 
     Parameters
@@ -146,24 +164,35 @@ def table(data, caption: str, *, name: str, fmt: str | Mapping[str, str] = "{:.1
         for row in rows:  # the paper's HOPS colour, as in the styled HTML
             if row[0] == "HOPS":
                 row[0] = f'<span style="color: {HOPS_COLOR}; font-weight: bold">HOPS</span>'
-        return NumberedTable(header, rows, caption=caption, name=name,
-                             html_body=multi_reference.styled(data, decimals, oracle=oracle).to_html())
+        return NumberedTable(
+            header,
+            rows,
+            caption=caption,
+            name=name,
+            html_body=multi_reference.styled(data, decimals, oracle=oracle).to_html(),
+        )
 
     pd = optional_import("pandas")
 
     if isinstance(data, pd.Series):
         data = data.to_frame()
     if not isinstance(data, pd.DataFrame):
-        raise TypeError(f"data must be a pandas DataFrame or a MultiReferenceTable, "
-                        f"got {type(data).__name__}")
+        raise TypeError(
+            f"data must be a pandas DataFrame or a MultiReferenceTable, got {type(data).__name__}"
+        )
     if data.empty:
         raise ValueError("data is an empty DataFrame")
-    formats = ({c: fmt.get(c, "{}") for c in data.columns} if isinstance(fmt, Mapping)
-               else {c: fmt for c in data.columns})
+    formats = (
+        {c: fmt.get(c, "{}") for c in data.columns}
+        if isinstance(fmt, Mapping)
+        else {c: fmt for c in data.columns}
+    )
     if isinstance(fmt, Mapping):
         unknown = set(fmt) - set(data.columns)
         if unknown:
-            raise ValueError(f"fmt names columns that are not in the table: {sorted(map(str, unknown))}")
+            raise ValueError(
+                f"fmt names columns that are not in the table: {sorted(map(str, unknown))}"
+            )
     levels = data.index.nlevels if index else 0
     index_names = [_label(n) for n in data.index.names] if index else []
     if index_names and data.columns.nlevels == 1 and data.columns.name is not None:
@@ -173,10 +202,13 @@ def table(data, caption: str, *, name: str, fmt: str | Mapping[str, str] = "{:.1
     rows = []
     for key, values in zip(data.index, data.itertuples(index=False, name=None)):
         keys = (list(key) if isinstance(key, tuple) else [key])[:levels]
-        rows.append([str(k) for k in keys] +
-                    [_format_value(v, formats[c], na_rep) for c, v in zip(data.columns, values)])
-    styler = data.style.format({c: (lambda v, f=formats[c]: _format_value(v, f, na_rep))
-                                for c in data.columns})
+        rows.append(
+            [str(k) for k in keys]
+            + [_format_value(v, formats[c], na_rep) for c, v in zip(data.columns, values)]
+        )
+    styler = data.style.format(
+        {c: (lambda v, f=formats[c]: _format_value(v, f, na_rep)) for c in data.columns}
+    )
     if not index:
         styler = styler.hide(axis="index")
     return NumberedTable(header, rows, caption=caption, name=name, html_body=styler.to_html())

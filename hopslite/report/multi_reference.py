@@ -24,8 +24,11 @@ MAX_DECIMALS = 15
 
 
 def _cells(table, decimals: int, fmt_under, fmt_bold, oracle: bool = False) -> list[list[str]]:
-    if (isinstance(decimals, bool) or not isinstance(decimals, (int, np.integer))
-            or not 0 <= decimals <= MAX_DECIMALS):
+    if (
+        isinstance(decimals, bool)
+        or not isinstance(decimals, (int, np.integer))
+        or not 0 <= decimals <= MAX_DECIMALS
+    ):
         raise ValueError(f"decimals must be an integer from 0 to {MAX_DECIMALS}; got {decimals!r}")
     underline, bold = table.marks(oracle)  # the oracle row is never marked: a ceiling
     out = []
@@ -45,8 +48,9 @@ def _cells(table, decimals: int, fmt_under, fmt_bold, oracle: bool = False) -> l
     return out
 
 
-def markdown_cells(table, decimals: int = 1, *, highlight: bool = True,
-                   oracle: bool = False) -> tuple[list[str], list[list[str]]]:
+def markdown_cells(
+    table, decimals: int = 1, *, highlight: bool = True, oracle: bool = False
+) -> tuple[list[str], list[list[str]]]:
     """(header, rows) of :func:`to_markdown`: cell text with the Markdown marks.
 
     Parameters
@@ -83,13 +87,29 @@ def to_markdown(table, decimals: int = 1, *, highlight: bool = True, oracle: boo
 
 
 def _latex_escape(text: str) -> str:
-    table = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
-             "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
+    table = {
+        "\\": r"\textbackslash{}",
+        "&": r"\&",
+        "%": r"\%",
+        "$": r"\$",
+        "#": r"\#",
+        "_": r"\_",
+        "{": r"\{",
+        "}": r"\}",
+        "~": r"\textasciitilde{}",
+        "^": r"\textasciicircum{}",
+    }
     return "".join(table.get(ch, ch) for ch in str(text))
 
 
-def to_latex(table, decimals: int = 1, *, caption: bool = False, label: str | None = None,
-             color_hops: bool = False) -> str:
+def to_latex(
+    table,
+    decimals: int = 1,
+    *,
+    caption: bool = False,
+    label: str | None = None,
+    color_hops: bool = False,
+) -> str:
     """A booktabs LaTeX table: best single ``\\underline``, best multi ``\\textbf``.
 
     Parameters
@@ -123,7 +143,11 @@ def to_latex(table, decimals: int = 1, *, caption: bool = False, label: str | No
     lines += [r"\bottomrule", r"\end{tabular}"]
     body = "\n".join(lines)
     if caption:
-        head = [r"\begin{table}[t]", r"\centering", rf"\caption{{{_latex_escape(table.caption())}}}"]
+        head = [
+            r"\begin{table}[t]",
+            r"\centering",
+            rf"\caption{{{_latex_escape(table.caption())}}}",
+        ]
         if label:
             head.append(rf"\label{{{label}}}")
         body = "\n".join(head + [body, r"\end{table}"])
@@ -150,8 +174,9 @@ def styled(table, decimals: int = 1, *, oracle: bool = False):
     styler = frame.style.format(precision=decimals, na_rep="-")
     styler = styler.apply(lambda _: css_frame, axis=None)
     styler = styler.apply_index(
-        lambda labels: [f"color: {HOPS_COLOR}; font-weight: bold;" if v == "HOPS" else ""
-                        for v in labels],
+        lambda labels: [
+            f"color: {HOPS_COLOR}; font-weight: bold;" if v == "HOPS" else "" for v in labels
+        ],
         axis=0,
     )
     return styler.set_caption(table.caption())

@@ -20,17 +20,40 @@ from collections.abc import Mapping
 from .._optional import optional_import
 from ..maps import BEST_SINGLE, METHODS
 
-__all__ = ["METHOD_COLORS", "HOPS_COLOR", "CORRECT_COLOR", "WRONG_COLOR", "PALETTE", "COLUMN_PX",
-           "COLUMN_IN", "MIN_TEXT_PX", "IllegibleFigureWarning", "use_book_style", "palette",
-           "illegible_text", "heatmap", "show_matches", "plot_projection_sweep"]
+__all__ = [
+    "METHOD_COLORS",
+    "HOPS_COLOR",
+    "CORRECT_COLOR",
+    "WRONG_COLOR",
+    "PALETTE",
+    "COLUMN_PX",
+    "COLUMN_IN",
+    "MIN_TEXT_PX",
+    "IllegibleFigureWarning",
+    "use_book_style",
+    "palette",
+    "illegible_text",
+    "heatmap",
+    "show_matches",
+    "plot_projection_sweep",
+]
 
 #: The paper's HOPS colour, RGB(31, 119, 180) (its entry in :data:`hopslite.maps.METHODS`).
 HOPS_COLOR = METHODS["hops"].color
 
 #: Distinguishable colours for the lines of one figure, HOPS's first: Okabe-Ito's orange,
 #: bluish green, vermillion, reddish purple, sky blue, yellow-brown, black and grey.
-PALETTE = [HOPS_COLOR, "#e69f00", "#009e73", "#d55e00", "#cc79a7", "#56b4e9", "#a08000", "#000000",
-           "#999999"]
+PALETTE = [
+    HOPS_COLOR,
+    "#e69f00",
+    "#009e73",
+    "#d55e00",
+    "#cc79a7",
+    "#56b4e9",
+    "#a08000",
+    "#000000",
+    "#999999",
+]
 
 #: Colours of the lines that are no method.
 _OTHER_COLORS = {
@@ -187,7 +210,9 @@ def _check_figures_on_display() -> None:
             warnings.warn(
                 f"{len(small)} text(s) below {MIN_TEXT_PX:g} px at the book's {COLUMN_PX} px "
                 f"column: {shown}; make the figure narrower or its fonts larger, or split it",
-                IllegibleFigureWarning, stacklevel=2)
+                IllegibleFigureWarning,
+                stacklevel=2,
+            )
         return original(fig, *args, **kwargs)
 
     checked._hopslite_checked = True
@@ -199,8 +224,18 @@ CORRECT_COLOR = "#009e73"
 WRONG_COLOR = "#d55e00"
 
 
-def heatmap(values, row_labels, col_labels, *, ax=None, fmt="{:.1f}", cmap="viridis",
-            vmin=None, vmax=None, colorbar_label=None):
+def heatmap(
+    values,
+    row_labels,
+    col_labels,
+    *,
+    ax=None,
+    fmt="{:.1f}",
+    cmap="viridis",
+    vmin=None,
+    vmax=None,
+    colorbar_label=None,
+):
     """Annotated heat map of a (R, C) table (NaN cells left blank).
 
     Parameters
@@ -232,15 +267,29 @@ def heatmap(values, row_labels, col_labels, *, ax=None, fmt="{:.1f}", cmap="viri
         for (r, c), v in np.ndenumerate(values):
             if np.isfinite(v):
                 light = (v - lo) / (hi - lo + 1e-12) < 0.5
-                ax.text(c, r, fmt.format(v), ha="center", va="center",
-                        color="white" if light else "black")
+                ax.text(
+                    c,
+                    r,
+                    fmt.format(v),
+                    ha="center",
+                    va="center",
+                    color="white" if light else "black",
+                )
     if colorbar_label is not None:
         ax.figure.colorbar(image, ax=ax, label=colorbar_label)
     return image
 
 
-def show_matches(queries, matches, truths, correct, *, titles=("query", "best match", "ground truth"),
-                 row_labels=None, figsize_per_image=(2.2, 1.5)):
+def show_matches(
+    queries,
+    matches,
+    truths,
+    correct,
+    *,
+    titles=("query", "best match", "ground truth"),
+    row_labels=None,
+    figsize_per_image=(2.2, 1.5),
+):
     """Qualitative figure: one row per query with its best match and its true place.
 
     The best-match image gets a green border when the match is correct, red otherwise.

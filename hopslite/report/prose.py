@@ -111,8 +111,13 @@ def count_of(hits: int, total: int) -> str:
     return f"{hits} of {total}"
 
 
-def compare(value: float, other: float, *, tie: float = 0.0,
-            words: tuple[str, str, str] = ("above", "below", "level with")) -> str:
+def compare(
+    value: float,
+    other: float,
+    *,
+    tie: float = 0.0,
+    words: tuple[str, str, str] = ("above", "below", "level with"),
+) -> str:
     """Where ``value`` stands against ``other``: ``'above'``, ``'below'`` or ``'level with'``.
 
     Differences of at most ``tie`` (absolute) count as level.
@@ -133,8 +138,13 @@ def compare(value: float, other: float, *, tie: float = 0.0,
     return level if abs(diff) <= tie else (above if diff > 0 else below)
 
 
-def prediction_box(prediction: str, outcome: str, *, source: str,
-                   title: str = "Prediction, written before the computation") -> str:
+def prediction_box(
+    prediction: str,
+    outcome: str,
+    *,
+    source: str,
+    title: str = "Prediction, written before the computation",
+) -> str:
     """A MyST admonition that sets a committed prediction beside what was measured.
 
     Parameters
@@ -171,5 +181,7 @@ def prediction_box(prediction: str, outcome: str, *, source: str,
             raise ValueError(f"{name} must be one line; got {text!r}")
         if ":::" in text:
             raise ValueError(f"{name} must not contain ':::', which would close the box")
-    return (f":::{{admonition}} {title.strip()}\n:class: note\n*Prediction* ({source.strip()}): "
-            f"{prediction.strip()}\n\n*Outcome*: {outcome.strip()}\n:::")
+    return (
+        f":::{{admonition}} {title.strip()}\n:class: note\n*Prediction* ({source.strip()}): "
+        f"{prediction.strip()}\n\n*Outcome*: {outcome.strip()}\n:::"
+    )

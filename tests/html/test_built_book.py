@@ -22,24 +22,31 @@ import pytest
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO_ROOT / "tools"))
-from stage_book import toc_files  # noqa: E402
-
 import yaml  # noqa: E402
+from stage_book import toc_files  # noqa: E402
 
 HTML = os.environ.get("HOPSLITE_BUILT_HTML")
 pytestmark = pytest.mark.skipif(not HTML, reason="HOPSLITE_BUILT_HTML not set (make test sets it)")
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 BROWSER_FLAGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
     "--allow-file-access-from-files",
 ]
 
 
 def _pages() -> list[Path]:
     toc = yaml.safe_load((REPO_ROOT / "_toc.yml").read_text())
-    stems = [entry.rsplit(".", 1)[0] if entry.endswith((".md", ".ipynb")) else entry
-             for entry in toc_files(toc)]
+    stems = [
+        entry.rsplit(".", 1)[0] if entry.endswith((".md", ".ipynb")) else entry
+        for entry in toc_files(toc)
+    ]
     return [Path(HTML) / f"{stem}.html" for stem in stems]
 
 
@@ -64,7 +71,7 @@ def _parse(path: Path) -> _Refs:
     return refs
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _ids(path: Path) -> frozenset:
     """The ids of a built page, parsed once (a page links to a few others hundreds of times)."""
     return frozenset(_parse(path).ids)
@@ -134,9 +141,14 @@ class _Figures(HTMLParser):
 def test_plots_are_numbered_figures(page):
     found = _Figures()
     found.feed(page.read_text(encoding="utf-8"))
-    assert not found.loose_images, f"{page.name}: plots outside a numbered figure: {found.loose_images}"
-    unnumbered = [n for n in found.numbers if n and n.startswith(("Fig", "Table"))
-                  and not re.match(r"^(Fig\.|Table) \d+\.\d+ ?$", n)]
+    assert not found.loose_images, (
+        f"{page.name}: plots outside a numbered figure: {found.loose_images}"
+    )
+    unnumbered = [
+        n
+        for n in found.numbers
+        if n and n.startswith(("Fig", "Table")) and not re.match(r"^(Fig\.|Table) \d+\.\d+ ?$", n)
+    ]
     assert not unnumbered, f"{page.name}: figure/table numbers without the chapter: {unnumbered}"
 
 
@@ -164,19 +176,22 @@ def test_page_loads_in_a_browser_and_equations_render(browser, page):
     source = page.read_text(encoding="utf-8")
     if re.search(r'class="math', source):
         assert "mjx-container" in dom, f"{page.name}: equations were not rendered by MathJax"
-        assert "math notranslate nohighlight\">\\[" not in dom.replace("\n", "")
+        assert 'math notranslate nohighlight">\\[' not in dom.replace("\n", "")
     # Exercises show; their solutions are collapsed until the reader opens them.
     solutions = re.findall(r'<div class="([^"]*\bsolution\b[^"]*)"', dom)
     if page in _notebook_pages():
         assert re.search(r'<div class="[^"]*\bexercise\b', dom), f"{page.name} has no exercise"
         assert solutions, f"{page.name} has no solution"
     hidden = [c for c in solutions if "toggle-hidden" in c.split()]
-    assert len(hidden) == len(solutions), \
+    assert len(hidden) == len(solutions), (
         f"{page.name}: {len(solutions) - len(hidden)} of {len(solutions)} solutions are shown on load"
+    )
 
 
 def _notebook_pages() -> list[Path]:
-    return [p for p in _pages() if (REPO_ROOT / p.relative_to(HTML)).with_suffix(".ipynb").is_file()]
+    return [
+        p for p in _pages() if (REPO_ROOT / p.relative_to(HTML)).with_suffix(".ipynb").is_file()
+    ]
 
 
 @pytest.mark.parametrize("page", _notebook_pages() if HTML else [], ids=lambda p: p.name)
@@ -192,8 +207,9 @@ def test_chapters_have_launch_and_download_buttons(page):
     }
     for button, url in want.items():
         assert url in links, f"{page.name}: no {button} button to {url}"
-    assert any(link.endswith(f"{Path(source).name}") and "_sources" in link for link in links), \
+    assert any(link.endswith(f"{Path(source).name}") and "_sources" in link for link in links), (
         f"{page.name}: no .ipynb download button"
+    )
 
 
 # -- Layout at a desktop and a phone width ---------------------------------------------
@@ -269,7 +285,9 @@ def _measure_layout(browser, page: Path, width: int) -> dict:
     with browser.tab(width, 900) as tab:
         tab.open(page.as_uri())
         report = tab.evaluate(LAYOUT_SCRIPT)
-    assert report["width"] == width, f"the page was laid out {report['width']} px wide, not {width}"
+    assert report["width"] == width, (
+        f"the page was laid out {report['width']} px wide, not {width}"
+    )
     return report
 
 
@@ -302,8 +320,11 @@ def test_table_captions_sit_outside_the_scrolling_box_and_are_whole(browser, pag
     assert not clipped, f"{page.name} at {width} px: captions cut: {clipped}"
 
 
-SCREENSHOTS = {"landing": "book/intro.html", "hops": "book/hops.html",
-               "scaling-equations": "book/scaling.html#equation-eq-scaling-model"}
+SCREENSHOTS = {
+    "landing": "book/intro.html",
+    "hops": "book/hops.html",
+    "scaling-equations": "book/scaling.html#equation-eq-scaling-model",
+}
 
 # Scrolls to the anchor once MathJax has typeset (a plain #fragment is followed before
 # the equations above it have their height), then waits for two frames to be painted.
@@ -324,7 +345,9 @@ def test_screenshots_for_review(browser, name, width):
     page, _, fragment = SCREENSHOTS[name].partition("#")
     page = Path(HTML) / page
     if fragment:
-        assert f'id="{fragment}"' in page.read_text(encoding="utf-8"), f"{page.name} has no anchor {fragment}"
+        assert f'id="{fragment}"' in page.read_text(encoding="utf-8"), (
+            f"{page.name} has no anchor {fragment}"
+        )
     folder = Path(HTML).parent / "screenshots"
     folder.mkdir(exist_ok=True)
     target = folder / f"{name}-{width}.png"
@@ -333,9 +356,14 @@ def test_screenshots_for_review(browser, name, width):
     with browser.tab(width, height) as tab:
         tab.open(page.as_uri())
         if fragment:
-            assert tab.evaluate(SCROLL_SCRIPT % json.dumps(fragment)), f"{page.name}: no element {fragment} to scroll to"
+            assert tab.evaluate(SCROLL_SCRIPT % json.dumps(fragment)), (
+                f"{page.name}: no element {fragment} to scroll to"
+            )
             assert tab.evaluate("window.scrollY") > 0, f"{page.name}: did not scroll to {fragment}"
         target.write_bytes(tab.screenshot())
     header = target.read_bytes()[:24]
     assert header[:8] == b"\x89PNG\r\n\x1a\n", f"no screenshot of {page}"
-    assert (int.from_bytes(header[16:20], "big"), int.from_bytes(header[20:24], "big")) == (width, height)
+    assert (int.from_bytes(header[16:20], "big"), int.from_bytes(header[20:24], "big")) == (
+        width,
+        height,
+    )

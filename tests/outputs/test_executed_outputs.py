@@ -33,12 +33,19 @@ BOOK = Path(os.environ.get("HOPSLITE_EXECUTED_BOOK", REPO_ROOT / "_test_book"))
 _HOME = re.escape(str(Path.home()))
 DEBRIS = {
     "a warning": re.compile(r"\b[A-Z]\w*Warning\b"),
-    "a traceback": re.compile(r"Traceback \(most recent call last\)|^\s*File \"[^\"]+\", line \d+", re.M),
+    "a traceback": re.compile(
+        r"Traceback \(most recent call last\)|^\s*File \"[^\"]+\", line \d+", re.M
+    ),
     "a path of the build machine": re.compile(
         rf"{_HOME}/|(?<![\w.])/(?:home|root|tmp|work|usr|opt|Users)/\w|[A-Za-z]:\\\\Users|"
-        r"site-packages|\.venv\b|~/\.cache|\.cache/hopslite"),
-    "a NumPy scalar repr": re.compile(r"\bnp\.(?:float|int|uint|bool|str|complex)\w*\(|\bnumpy\.(?:float|int)\d+\b"),
-    "progress-bar output": re.compile(r"\d+%\|[^|\n]*\||\[\d\d:\d\d<|\b\d+(?:\.\d+)?(?:it|img)/s\]"),
+        r"site-packages|\.venv\b|~/\.cache|\.cache/hopslite"
+    ),
+    "a NumPy scalar repr": re.compile(
+        r"\bnp\.(?:float|int|uint|bool|str|complex)\w*\(|\bnumpy\.(?:float|int)\d+\b"
+    ),
+    "progress-bar output": re.compile(
+        r"\d+%\|[^|\n]*\||\[\d\d:\d\d<|\b\d+(?:\.\d+)?(?:it|img)/s\]"
+    ),
 }
 WIDGET = "application/vnd.jupyter.widget-view+json"
 QUOTED = re.compile(r"""^(['"]).*\1$""", re.S)
@@ -58,7 +65,9 @@ def output_debris(nb: dict) -> list[str]:
             kind = out.get("output_type")
             texts = []
             if kind == "error":
-                found.append(f"cell {i}: an error: {out.get('ename')}: {out.get('evalue', '')[:120]}")
+                found.append(
+                    f"cell {i}: an error: {out.get('ename')}: {out.get('evalue', '')[:120]}"
+                )
                 continue
             if kind == "stream":
                 text = _text(out.get("text", ""))
@@ -78,7 +87,7 @@ def output_debris(nb: dict) -> list[str]:
                     hit = pattern.search(text)
                     if hit:
                         start = max(0, hit.start() - 40)
-                        found.append(f"cell {i}: {what}: {text[start:hit.end() + 40]!r}")
+                        found.append(f"cell {i}: {what}: {text[start : hit.end() + 40]!r}")
     return found
 
 
@@ -95,15 +104,21 @@ def _has_outputs(path: Path) -> bool:
 @pytest.mark.parametrize("path", _executed() or [None], ids=lambda p: p.name if p else "none")
 def test_executed_chapter_has_no_output_debris(path):
     if path is None or not _has_outputs(path):
-        pytest.skip(f"no executed copy of the chapters in {BOOK} (make test writes one; "
-                    "or set HOPSLITE_EXECUTED_BOOK)")
+        pytest.skip(
+            f"no executed copy of the chapters in {BOOK} (make test writes one; "
+            "or set HOPSLITE_EXECUTED_BOOK)"
+        )
     debris = output_debris(json.loads(path.read_text(encoding="utf-8")))
     assert not debris, f"{path.name} shows debris in its outputs:\n" + "\n".join(debris)
 
 
 def _nb(*outputs) -> dict:
-    return {"cells": [{"cell_type": "markdown", "source": "np.float64(1) in prose is fine"},
-                      {"cell_type": "code", "outputs": list(outputs)}]}
+    return {
+        "cells": [
+            {"cell_type": "markdown", "source": "np.float64(1) in prose is fine"},
+            {"cell_type": "code", "outputs": list(outputs)},
+        ]
+    }
 
 
 def _stream(text, name="stdout"):
@@ -111,28 +126,51 @@ def _stream(text, name="stdout"):
 
 
 def _result(**data):
-    return {"output_type": "execute_result", "data": {k.replace("_", "/", 1): v for k, v in data.items()}}
+    return {
+        "output_type": "execute_result",
+        "data": {k.replace("_", "/", 1): v for k, v in data.items()},
+    }
 
 
-@pytest.mark.parametrize("output, what", [
-    (_stream("/work/main/.venv/lib/python3.11/site-packages/tqdm/auto.py:21: TqdmWarning: "
-             "IProgress not found", "stderr"), "stderr"),
-    (_stream("describing: 40%|####      | 400/1000 [00:02<00:03, 180.2img/s]"), "progress"),
-    (_stream("saved in ~/.cache/hopslite/worlds/urban"), "path"),
-    (_stream(f"saved in {Path.home()}/x"), "path"),
-    (_stream("UserWarning: something"), "warning"),
-    (_result(text_plain="{'recall': np.float64(13.9)}"), "NumPy"),
-    (_result(text_plain="'nordland-mini not installed'"), "quoted"),
-    ({"output_type": "error", "ename": "ValueError", "evalue": "bad", "traceback": []}, "error"),
-    ({"output_type": "display_data", "data": {WIDGET: {"model_id": "x"}, "text/plain": "HBox()"}}, "widget"),
-])
+@pytest.mark.parametrize(
+    "output, what",
+    [
+        (
+            _stream(
+                "/work/main/.venv/lib/python3.11/site-packages/tqdm/auto.py:21: TqdmWarning: "
+                "IProgress not found",
+                "stderr",
+            ),
+            "stderr",
+        ),
+        (_stream("describing: 40%|####      | 400/1000 [00:02<00:03, 180.2img/s]"), "progress"),
+        (_stream("saved in ~/.cache/hopslite/worlds/urban"), "path"),
+        (_stream(f"saved in {Path.home()}/x"), "path"),
+        (_stream("UserWarning: something"), "warning"),
+        (_result(text_plain="{'recall': np.float64(13.9)}"), "NumPy"),
+        (_result(text_plain="'nordland-mini not installed'"), "quoted"),
+        (
+            {"output_type": "error", "ename": "ValueError", "evalue": "bad", "traceback": []},
+            "error",
+        ),
+        (
+            {
+                "output_type": "display_data",
+                "data": {WIDGET: {"model_id": "x"}, "text/plain": "HBox()"},
+            },
+            "widget",
+        ),
+    ],
+)
 def test_debris_is_found(output, what):
     found = output_debris(_nb(output))
     assert found and what.lower() in found[0].lower(), found
 
 
 def test_clean_outputs_pass():
-    clean = _nb(_stream("nordland-mini is not installed ($HOPSLITE_DATA): skipped\n"),
-                _result(text_plain="recall 13.9 %, 100 places, 50% of 1/2", text_markdown="| a | 1.0 |"),
-                {"output_type": "display_data", "data": {"image/png": "iVBOR", "text/plain": "<Figure>"}})
+    clean = _nb(
+        _stream("nordland-mini is not installed ($HOPSLITE_DATA): skipped\n"),
+        _result(text_plain="recall 13.9 %, 100 places, 50% of 1/2", text_markdown="| a | 1.0 |"),
+        {"output_type": "display_data", "data": {"image/png": "iVBOR", "text/plain": "<Figure>"}},
+    )
     assert output_debris(clean) == []

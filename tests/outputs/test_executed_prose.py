@@ -36,9 +36,13 @@ def _executed(stem: str) -> Path | None:
 def test_converted_chapter_explains_every_number_of_its_prose(stem):
     path = _executed(stem)
     if path is None:
-        pytest.skip(f"no executed copy of {stem}.ipynb in {BOOK} (make test writes one; "
-                    "or set HOPSLITE_EXECUTED_BOOK)")
+        pytest.skip(
+            f"no executed copy of {stem}.ipynb in {BOOK} (make test writes one; "
+            "or set HOPSLITE_EXECUTED_BOOK)"
+        )
     found = prose_numbers.check_notebook(path, prose_numbers.paper_numbers())
-    assert not found, (f"{stem}.ipynb quotes numbers that none of its outputs shows, that are not "
-                       "the paper's, and that the allow-list does not explain:\n"
-                       + "\n".join(f"  cell {i}: {n}   ...{c}..." for i, n, c in found))
+    assert not found, (
+        f"{stem}.ipynb quotes numbers that none of its outputs shows, that are not "
+        "the paper's, and that the allow-list does not explain:\n"
+        + "\n".join(f"  cell {i}: {n}   ...{c}..." for i, n, c in found)
+    )

@@ -58,5 +58,12 @@ from .landmarks import LANDMARK_VERSION, landmark_views, render_landmarks
 from .presets import PRESETS
 from .render import GENERATOR_VERSION, render_world
 
-__all__ = ["PRESETS", "GENERATOR_VERSION", "IMAGE_SIZE", "LANDMARK_VERSION", "render_world",
-           "render_landmarks", "landmark_views"]
+__all__ = [
+    "PRESETS",
+    "GENERATOR_VERSION",
+    "IMAGE_SIZE",
+    "LANDMARK_VERSION",
+    "render_world",
+    "render_landmarks",
+    "landmark_views",
+]

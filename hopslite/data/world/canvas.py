@@ -22,11 +22,29 @@ _HS = _H + 2 * _VM  # strip height
 _PAD = 2 * _W  # horizontal margin at both ends of every strip
 
 # Materials ----------------------------------------------------------------------------
-(M_WALL, M_FOLIAGE, M_CONIFER, M_WINDOW, M_GROUND, M_GRASS, M_ROOF, M_LAMP, M_HILL,
- M_TRUNK, M_ROCK, M_SNOWCAP, M_WATER, M_METAL, M_PAINT, M_LIGHT) = range(16)
+(
+    M_WALL,
+    M_FOLIAGE,
+    M_CONIFER,
+    M_WINDOW,
+    M_GROUND,
+    M_GRASS,
+    M_ROOF,
+    M_LAMP,
+    M_HILL,
+    M_TRUNK,
+    M_ROCK,
+    M_SNOWCAP,
+    M_WATER,
+    M_METAL,
+    M_PAINT,
+    M_LIGHT,
+) = range(16)
 # texture amplitude per material (relative brightness variation)
-_TEX_AMP = np.array([0.10, 0.45, 0.40, 0.10, 0.22, 0.35, 0.12, 0.0, 0.18,
-                     0.25, 0.30, 0.08, 0.10, 0.05, 0.04, 0.0], np.float32)
+_TEX_AMP = np.array(
+    [0.10, 0.45, 0.40, 0.10, 0.22, 0.35, 0.12, 0.0, 0.18, 0.25, 0.30, 0.08, 0.10, 0.05, 0.04, 0.0],
+    np.float32,
+)
 _SNOW_CATCH = (M_GROUND, M_GRASS, M_ROOF, M_HILL, M_SNOWCAP, M_ROCK)
 _NO_SNOW_EDGE = (M_WINDOW, M_LAMP, M_LIGHT, M_WATER)
 # materials of the terrain itself: never part of the objects a traverse may miss
@@ -90,30 +108,45 @@ class _Layer:
     def _shape_mask(self, bbox, draw):
         cv2 = optional_import("cv2")
 
-        x0, y0, x1, y1 = (int(math.floor(bbox[0])), int(math.floor(bbox[1])),
-                          int(math.ceil(bbox[2])) + 1, int(math.ceil(bbox[3])) + 1)
+        x0, y0, x1, y1 = (
+            int(math.floor(bbox[0])),
+            int(math.floor(bbox[1])),
+            int(math.ceil(bbox[2])) + 1,
+            int(math.ceil(bbox[3])) + 1,
+        )
         sl = self._region(x0, y0, x1, y1)
         if sl is None:
             return None, None
         m = np.zeros((y1 - y0, x1 - x0), np.uint8)
         draw(m, x0, y0, cv2)
         oy = self.y0 - y0
-        m = m[sl[0].start + oy: sl[0].stop + oy, sl[1].start - x0: sl[1].stop - x0] > 0
+        m = m[sl[0].start + oy : sl[0].stop + oy, sl[1].start - x0 : sl[1].stop - x0] > 0
         return sl, m
 
     def poly(self, pts, rgb, mat, oid=0):
         pts = np.asarray(pts, np.float64)
         bbox = (pts[:, 0].min(), pts[:, 1].min(), pts[:, 0].max(), pts[:, 1].max())
-        sl, m = self._shape_mask(bbox, lambda m, x0, y0, cv2: cv2.fillPoly(
-            m, [np.round(pts - (x0, y0)).astype(np.int32)], 1))
+        sl, m = self._shape_mask(
+            bbox,
+            lambda m, x0, y0, cv2: cv2.fillPoly(m, [np.round(pts - (x0, y0)).astype(np.int32)], 1),
+        )
         self.paint(sl, m, rgb, mat, oid)
 
     def ellipse(self, cx, cy, rx, ry, rgb, mat, oid=0):
         rx, ry = max(rx, 1), max(ry, 1)
-        sl, m = self._shape_mask((cx - rx, cy - ry, cx + rx, cy + ry),
-                                 lambda m, x0, y0, cv2: cv2.ellipse(
-                                     m, (int(round(cx - x0)), int(round(cy - y0))),
-                                     (int(round(rx)), int(round(ry))), 0, 0, 360, 1, -1))
+        sl, m = self._shape_mask(
+            (cx - rx, cy - ry, cx + rx, cy + ry),
+            lambda m, x0, y0, cv2: cv2.ellipse(
+                m,
+                (int(round(cx - x0)), int(round(cy - y0))),
+                (int(round(rx)), int(round(ry))),
+                0,
+                0,
+                360,
+                1,
+                -1,
+            ),
+        )
         self.paint(sl, m, rgb, mat, oid)
 
     def branches(self, cx, top, bottom, spread, rng, n):
@@ -135,7 +168,9 @@ class _Layer:
 
         if not texture:
             return
-        coarse = rng.standard_normal((self.height // 6 + 2, self.length // 6 + 2)).astype(np.float32)
+        coarse = rng.standard_normal((self.height // 6 + 2, self.length // 6 + 2)).astype(
+            np.float32
+        )
         coarse = cv2.resize(coarse, (self.length, self.height), interpolation=cv2.INTER_LINEAR)
         fine = rng.standard_normal((self.height, self.length), dtype=np.float32)
         noise = np.clip(0.6 * coarse + 0.5 * fine, -2.5, 2.5)
@@ -152,11 +187,17 @@ class _Layer:
         tex = self.tex.ravel()
         order = np.argsort(mat, kind="stable")
         bounds = np.searchsorted(mat[order], np.arange(len(_TEX_AMP) + 1))
-        idx = {m: order[bounds[m]:bounds[m + 1]] for m in range(len(_TEX_AMP))}
+        idx = {m: order[bounds[m] : bounds[m + 1]] for m in range(len(_TEX_AMP))}
         texf = 1.0 + _TEX_AMP[mat] * tex.astype(np.float32) / 100.0
-        p = {"idx": idx, "var": {m: _hash01(oid[idx[m]], 17) for m in (M_FOLIAGE, M_CONIFER, M_GRASS, M_HILL, M_SNOWCAP)},
-             "texf": {m: texf[idx[m]] for m in (M_FOLIAGE, M_CONIFER, M_GRASS, M_HILL, M_SNOWCAP)},
-             "shade": (2.0 * _hash01(oid, 5) - 1.0).astype(np.float32)}
+        p = {
+            "idx": idx,
+            "var": {
+                m: _hash01(oid[idx[m]], 17)
+                for m in (M_FOLIAGE, M_CONIFER, M_GRASS, M_HILL, M_SNOWCAP)
+            },
+            "texf": {m: texf[idx[m]] for m in (M_FOLIAGE, M_CONIFER, M_GRASS, M_HILL, M_SNOWCAP)},
+            "shade": (2.0 * _hash01(oid, 5) - 1.0).astype(np.float32),
+        }
         f = idx[M_FOLIAGE]
         p["fol_bare"] = _hash01(oid[f], 99)
         p["fol_branch"] = self.branch.ravel()[f] > 0
@@ -197,16 +238,32 @@ def _tree(layer: _Layer, rng, x, base, height, conifer=None, scale=1.0):
             y_top = base - height + t * height * 0.2
             y_bot = base - height * 0.18 - (tiers - 1 - t) * height * 0.12
             ww = w * (0.55 + 0.45 * (t + 1) / tiers)
-            layer.poly([(x, y_top), (x - ww, y_bot), (x + ww, y_bot)], (40, 85, 48), M_CONIFER, oid)
+            layer.poly(
+                [(x, y_top), (x - ww, y_bot), (x + ww, y_bot)], (40, 85, 48), M_CONIFER, oid
+            )
     else:
         crown_h = height * rng.uniform(0.45, 0.65)
-        layer.rect(x - tw / 2, base - height + crown_h * 0.5, x + tw / 2 + 1, base, trunk_col, M_TRUNK, oid)
+        layer.rect(
+            x - tw / 2,
+            base - height + crown_h * 0.5,
+            x + tw / 2 + 1,
+            base,
+            trunk_col,
+            M_TRUNK,
+            oid,
+        )
         rx = crown_h * rng.uniform(0.4, 0.7)
         cy = base - height + crown_h / 2
         for _ in range(int(rng.integers(2, 5))):
-            layer.ellipse(x + rng.uniform(-0.5, 0.5) * rx, cy + rng.uniform(-0.25, 0.25) * crown_h,
-                          rx * rng.uniform(0.55, 0.9), crown_h * rng.uniform(0.3, 0.5),
-                          (70, 120, 45), M_FOLIAGE, oid)
+            layer.ellipse(
+                x + rng.uniform(-0.5, 0.5) * rx,
+                cy + rng.uniform(-0.25, 0.25) * crown_h,
+                rx * rng.uniform(0.55, 0.9),
+                crown_h * rng.uniform(0.3, 0.5),
+                (70, 120, 45),
+                M_FOLIAGE,
+                oid,
+            )
         layer.branches(x, base - height, base - height + crown_h, rx, rng, int(rng.integers(4, 9)))
 
 
@@ -230,8 +287,6 @@ def _window_grid(layer: _Layer, rng, x0, x1, y0, y1, glass, frame=None):
     layer.rgb[sl][mask] = glass
     layer.mat[sl][mask] = M_WINDOW
     layer.oid[sl][mask] = ids[mask]
-
-
 
 
 def _hash01(oid: np.ndarray, salt: int) -> np.ndarray:

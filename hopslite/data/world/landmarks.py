@@ -18,7 +18,12 @@ from ..datasets import Dataset
 from .canvas import _W, IMAGE_SIZE
 from .presets import PRESETS
 from .render import (
-    GENERATOR_VERSION, _render_once, _Renderer, _run_parallel, _target, _write_image,
+    GENERATOR_VERSION,
+    _render_once,
+    _Renderer,
+    _run_parallel,
+    _target,
+    _write_image,
     _write_meta,
 )
 from .scenes import _Scene, _seed
@@ -42,9 +47,13 @@ def _landmark_view(rng: np.random.Generator, preset: str) -> dict:
     a quarter of the view width (``dx``, pixels), a vertical offset within 5 pixels
     (``dy``), a zoom in [0.9, 1.15] and a roll within 3 degrees.
     """
-    return {"condition": str(rng.choice(_LANDMARK_REF_CONDITIONS[preset])),
-            "dx": float(rng.uniform(-0.25, 0.25) * _W), "dy": float(rng.uniform(-5, 5)),
-            "scale": float(rng.uniform(0.9, 1.15)), "roll": float(rng.uniform(-3, 3))}
+    return {
+        "condition": str(rng.choice(_LANDMARK_REF_CONDITIONS[preset])),
+        "dx": float(rng.uniform(-0.25, 0.25) * _W),
+        "dy": float(rng.uniform(-5, 5)),
+        "scale": float(rng.uniform(0.9, 1.15)),
+        "roll": float(rng.uniform(-3, 3)),
+    }
 
 
 def _landmark_plan(seed: int, lab: int) -> dict:
@@ -67,10 +76,14 @@ def _landmark_plan(seed: int, lab: int) -> dict:
     views = [_landmark_view(rng, preset) for _ in range(int(rng.integers(8, 11)))]
     held_out = int(rng.integers(len(views)))
     conditions = sorted({v["condition"] for v in views})
-    return {"preset": preset, "scene_seed": scene_seed,
-            "references": views[:held_out] + views[held_out + 1:], "queries": [views[held_out]],
-            "held_out": held_out,
-            "renderer_seeds": {c: int(rng.integers(1 << 31)) for c in conditions}}
+    return {
+        "preset": preset,
+        "scene_seed": scene_seed,
+        "references": views[:held_out] + views[held_out + 1 :],
+        "queries": [views[held_out]],
+        "held_out": held_out,
+        "renderer_seeds": {c: int(rng.integers(1 << 31)) for c in conditions},
+    }
 
 
 def landmark_views(n_landmarks: int, seed: int = 0) -> dict[str, dict[str, np.ndarray]]:
@@ -100,10 +113,19 @@ def landmark_views(n_landmarks: int, seed: int = 0) -> dict[str, dict[str, np.nd
         plan = _landmark_plan(seed, lab)
         for split, out in rows.items():
             out += [dict(v, label=lab, preset=plan["preset"]) for v in plan[split]]
-    kinds = {"label": np.int64, "preset": str, "condition": str, "dx": np.float64, "dy": np.float64,
-             "scale": np.float64, "roll": np.float64}
-    return {split: {key: np.array([v[key] for v in views], dtype=kind) for key, kind in kinds.items()}
-            for split, views in rows.items()}
+    kinds = {
+        "label": np.int64,
+        "preset": str,
+        "condition": str,
+        "dx": np.float64,
+        "dy": np.float64,
+        "scale": np.float64,
+        "roll": np.float64,
+    }
+    return {
+        split: {key: np.array([v[key] for v in views], dtype=kind) for key, kind in kinds.items()}
+        for split, views in rows.items()
+    }
 
 
 def _render_landmark(seed: int, lab: int, root: Path) -> tuple[int, int]:
@@ -117,13 +139,17 @@ def _render_landmark(seed: int, lab: int, root: Path) -> tuple[int, int]:
     preset = plan["preset"]
     scene = _Scene(preset, 6, plan["scene_seed"], step=0.25)
     centre = _W / 2 + 2.5 * 0.25 * _W
-    renderers = {c: _Renderer(scene, c, PRESETS[preset]["params"][c], s)
-                 for c, s in plan["renderer_seeds"].items()}
+    renderers = {
+        c: _Renderer(scene, c, PRESETS[preset]["params"][c], s)
+        for c, s in plan["renderer_seeds"].items()
+    }
     for split in ("references", "queries"):
         folder = root / split / f"{lab:05d}"
         folder.mkdir(parents=True)
         for j, v in enumerate(plan[split]):
-            img = renderers[v["condition"]].view(centre + v["dx"], v["dy"], v["scale"], math.radians(v["roll"]))
+            img = renderers[v["condition"]].view(
+                centre + v["dx"], v["dy"], v["scale"], math.radians(v["roll"])
+            )
             _write_image(folder / f"{j:02d}.jpg", img)
     return len(plan["references"]), len(plan["queries"])
 
@@ -158,8 +184,15 @@ def render_landmarks(n_landmarks: int, seed: int = 0, root=None) -> Dataset:
     n_landmarks = check_positive_int(n_landmarks, "n_landmarks")
     seed = check_seed(seed, allow_sequence=False)
     name = f"landmarks-{n_landmarks}-s{seed}"
-    key = content_key("landmarks", GENERATOR_VERSION, LANDMARK_VERSION, n_landmarks, seed, IMAGE_SIZE,
-                      {p: PRESETS[p]["params"] for p in PRESETS})
+    key = content_key(
+        "landmarks",
+        GENERATOR_VERSION,
+        LANDMARK_VERSION,
+        n_landmarks,
+        seed,
+        IMAGE_SIZE,
+        {p: PRESETS[p]["params"] for p in PRESETS},
+    )
     target = _target(root, name, key)
     return _render_once(target, lambda: _render_landmarks_into(target, n_landmarks, seed, key))
 
@@ -168,19 +201,28 @@ def _render_landmarks_into(target: Path, n_landmarks: int, seed: int, key: str) 
     with atomic_dir(target) as tmp:
         views = _run_parallel(_render_landmark, [(seed, lab, tmp) for lab in range(n_landmarks)])
         counts = {"references": sum(r for r, _ in views), "queries": sum(q for _, q in views)}
-        _write_meta(tmp, {
-            "name": target.name,
-            "kind": "landmarks",
-            "conditions": ["references", "queries"],
-            "tolerance": 0,
-            "image_size": list(IMAGE_SIZE),
-            "places": n_landmarks,
-            "images": counts,
-            "source": f"hopslite.data.world.render_landmarks, procedural landmarks (world generator "
-                      f"v{GENERATOR_VERSION}, landmark generator v{LANDMARK_VERSION}), seed {seed}",
-            "license": "CC0-1.0 (generated)",
-            "generator": {"module": "hopslite.data.world", "function": "render_landmarks",
-                          "version": GENERATOR_VERSION,
-                          "landmark_version": LANDMARK_VERSION, "n_landmarks": n_landmarks, "seed": seed, "key": key},
-        })
+        _write_meta(
+            tmp,
+            {
+                "name": target.name,
+                "kind": "landmarks",
+                "conditions": ["references", "queries"],
+                "tolerance": 0,
+                "image_size": list(IMAGE_SIZE),
+                "places": n_landmarks,
+                "images": counts,
+                "source": f"hopslite.data.world.render_landmarks, procedural landmarks (world generator "
+                f"v{GENERATOR_VERSION}, landmark generator v{LANDMARK_VERSION}), seed {seed}",
+                "license": "CC0-1.0 (generated)",
+                "generator": {
+                    "module": "hopslite.data.world",
+                    "function": "render_landmarks",
+                    "version": GENERATOR_VERSION,
+                    "landmark_version": LANDMARK_VERSION,
+                    "n_landmarks": n_landmarks,
+                    "seed": seed,
+                    "key": key,
+                },
+            },
+        )
     return Dataset(target)

@@ -21,7 +21,18 @@ from ..cache import atomic_dir, cache_dir, content_key, entry_lock
 from ..datasets import Dataset
 from ..mirror import fetch_entry
 from .canvas import (
-    _H, _HS, _PAD, _W, IMAGE_SIZE, M_FOLIAGE, M_LAMP, M_LIGHT, M_WATER, M_WINDOW, _hash01, _Layer,
+    _H,
+    _HS,
+    _PAD,
+    _W,
+    IMAGE_SIZE,
+    M_FOLIAGE,
+    M_LAMP,
+    M_LIGHT,
+    M_WATER,
+    M_WINDOW,
+    _hash01,
+    _Layer,
 )
 from .presets import _BARE, _SEASONS, _SNOW, PRESETS
 from .scenes import _BAND, _Scene, _seed, _transients
@@ -75,7 +86,9 @@ def _bake(layer: _Layer, cond: dict, salt: int):
         rgb[branch_px[::2]] = (225, 228, 235)
         rgb[water] = (200, 205, 212)
     elif water.size:
-        rgb[water] = 0.5 * rgb[water] + 0.5 * np.asarray(cond["sky"][1], np.float32) / max(cond["gain"], 0.05)
+        rgb[water] = 0.5 * rgb[water] + 0.5 * np.asarray(cond["sky"][1], np.float32) / max(
+            cond["gain"], 0.05
+        )
     if cond["wet"]:
         rgb[p["wet"]] *= 0.6
     light = np.asarray(cond["tint"], np.float32) * cond["gain"]
@@ -89,7 +102,9 @@ def _bake(layer: _Layer, cond: dict, salt: int):
             w = idx[M_WINDOW]
             lit = _hash01(p["win_oid"], salt) < cond["lights"]
             warm = _hash01(p["win_oid"][lit], salt + 1)[:, None]
-            rgb[w[lit]] = np.asarray((235, 190, 110), np.float32) + warm * np.asarray((20, 40, 60), np.float32)
+            rgb[w[lit]] = np.asarray((235, 190, 110), np.float32) + warm * np.asarray(
+                (20, 40, 60), np.float32
+            )
             emis[w[lit]] = 0.35
         if cond["lamps"]:
             rgb[idx[M_LAMP]] = (255, 240, 200)
@@ -126,8 +141,11 @@ def _sky(length: int, cond: dict, rng) -> np.ndarray:
     if cond["clouds"] > 0:
         n = rng.standard_normal((_HS // 12 + 2, length // 24 + 2)).astype(np.float32)
         n = cv2.resize(n, (length, _HS), interpolation=cv2.INTER_CUBIC)
-        n += 0.4 * cv2.resize(rng.standard_normal((_HS // 4 + 2, length // 8 + 2)).astype(np.float32),
-                              (length, _HS), interpolation=cv2.INTER_LINEAR)
+        n += 0.4 * cv2.resize(
+            rng.standard_normal((_HS // 4 + 2, length // 8 + 2)).astype(np.float32),
+            (length, _HS),
+            interpolation=cv2.INTER_LINEAR,
+        )
         thresh = 1.2 - 2.0 * cond["clouds"]
         c = np.clip((n - thresh) * 0.8, 0, 1)[..., None] * 0.9
         sky = sky * (1 - c) + np.asarray(cond["cloud_col"], np.float32) * c
@@ -143,17 +161,25 @@ def _warp(strip: np.ndarray, cx: float, cy: float, scale: float, roll: float, bo
     x1 = min(int(cx) + half, strip.shape[1])
     view = strip[:, x0:x1]
     c, s = math.cos(roll) / scale, math.sin(roll) / scale
-    m = np.array([[c, -s, cx - x0 - (c * _W / 2 - s * _H / 2)],
-                  [s, c, cy - (s * _W / 2 + c * _H / 2)]], np.float64)
-    return cv2.warpAffine(view, m, (_W, _H), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                          borderMode=border, borderValue=value)
+    m = np.array(
+        [[c, -s, cx - x0 - (c * _W / 2 - s * _H / 2)], [s, c, cy - (s * _W / 2 + c * _H / 2)]],
+        np.float64,
+    )
+    return cv2.warpAffine(
+        view,
+        m,
+        (_W, _H),
+        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+        borderMode=border,
+        borderValue=value,
+    )
 
 
 def _over_band(base: np.ndarray, top: np.ndarray) -> None:
     """Composite premultiplied ``top`` over premultiplied ``base`` in place (same shape)."""
     inv_t = top[..., 3:4].astype(np.float32) * (1.0 / 255.0)
     rgb = base[..., :3] * inv_t + top[..., :3]
-    inv = (base[..., 3:4].astype(np.float32) * inv_t)
+    inv = base[..., 3:4].astype(np.float32) * inv_t
     base[..., :3] = np.clip(rgb, 0, 255)
     base[..., 3:4] = np.clip(inv + 0.5, 0, 255)
 
@@ -171,14 +197,17 @@ class _Renderer:
         far, mid, near = scene.layers
         mid_rgba, mid_glow = _bake(mid, cond, salt)
         trans_rgba, trans_glow = _bake(_transients(scene.preset, mid.length, rng), cond, salt)
-        _over_band(mid_rgba[_BAND[0]:], trans_rgba)
+        _over_band(mid_rgba[_BAND[0] :], trans_rgba)
         if trans_glow is not None:
             if mid_glow is None:
                 mid_glow = np.zeros(mid_rgba.shape[:2], np.uint8)
-            band = mid_glow[_BAND[0]:]
+            band = mid_glow[_BAND[0] :]
             band[...] = np.minimum(band.astype(np.uint16) + trans_glow, 255)
-        self.baked = [(far.parallax,) + _bake(far, cond, salt), (mid.parallax, mid_rgba, mid_glow),
-                      (near.parallax,) + _bake(near, cond, salt)]
+        self.baked = [
+            (far.parallax,) + _bake(far, cond, salt),
+            (mid.parallax, mid_rgba, mid_glow),
+            (near.parallax,) + _bake(near, cond, salt),
+        ]
         self.sky = _sky(int(0.05 * scene.x_end) + 2 * _PAD, cond, rng)
         self.banks = self._effect_banks(rng)
         yy, xx = np.mgrid[0:_H, 0:_W].astype(np.float32)
@@ -189,8 +218,10 @@ class _Renderer:
         if cond["glare"] is not None:
             gx, gy = cond["glare"]
             d2 = (xx - gx * _W) ** 2 + (yy - gy * _H) ** 2
-            g = np.exp(-d2 / (2 * 14.0 ** 2)) * 230 + np.exp(-d2 / (2 * 45.0 ** 2)) * 60
-            self.glare = (g[..., None] * np.asarray((1.0, 0.85, 0.6), np.float32)).astype(np.float32)
+            g = np.exp(-d2 / (2 * 14.0**2)) * 230 + np.exp(-d2 / (2 * 45.0**2)) * 60
+            self.glare = (g[..., None] * np.asarray((1.0, 0.85, 0.6), np.float32)).astype(
+                np.float32
+            )
         self.glow_col = np.asarray((1.0, 0.9, 0.7), np.float32)
         self._cv2 = cv2
 
@@ -198,12 +229,17 @@ class _Renderer:
         cv2 = optional_import("cv2")
 
         cond = self.cond
-        banks = {"noise": rng.standard_normal((n, _H, _W, 3), dtype=np.float32) * np.float32(cond["noise"])}
+        banks = {
+            "noise": rng.standard_normal((n, _H, _W, 3), dtype=np.float32)
+            * np.float32(cond["noise"])
+        }
         if cond["rain"] > 0 or cond["snowfall"] > 0:
             keep, add = [], []
             level = 200.0 * min(1.0, cond["gain"] * 1.5) if cond["rain"] else 245.0
             for _ in range(n):
-                pts = (rng.random((_H, _W)) < 0.012 * max(cond["rain"], cond["snowfall"])).astype(np.float32)
+                pts = (rng.random((_H, _W)) < 0.012 * max(cond["rain"], cond["snowfall"])).astype(
+                    np.float32
+                )
                 if cond["rain"] > 0:
                     k = np.zeros((9, 9), np.float32)
                     cv2.line(k, (3, 0), (5, 8), 1.0, 1)
@@ -216,7 +252,9 @@ class _Renderer:
             banks["streak_keep"], banks["streak_add"] = keep, add
         return banks
 
-    def view(self, cx: float, dy: float = 0.0, scale: float = 1.0, roll: float = 0.0) -> np.ndarray:
+    def view(
+        self, cx: float, dy: float = 0.0, scale: float = 1.0, roll: float = 0.0
+    ) -> np.ndarray:
         """Render the (H, W, 3) uint8 RGB view centred on ``cx`` (street-layer pixels)."""
         cv2 = self._cv2
         cond, rng = self.cond, self.rng
@@ -242,7 +280,9 @@ class _Renderer:
             frame = cv2.add(frame, self.glare)
         if "streak_keep" in self.banks:
             j = int(rng.integers(len(self.banks["streak_keep"])))
-            frame = cv2.add(cv2.multiply(frame, self.banks["streak_keep"][j]), self.banks["streak_add"][j])
+            frame = cv2.add(
+                cv2.multiply(frame, self.banks["streak_keep"][j]), self.banks["streak_add"][j]
+            )
         if cond["motion"]:  # long exposure while driving: horizontal smear
             frame = cv2.blur(frame, (int(cond["motion"]), 1))
         if cond["blur"] > 0:
@@ -260,7 +300,9 @@ class _Renderer:
             mix = c * (s * np.eye(3) + (1 - s) / 3.0)
             frame = cv2.transform(frame, np.hstack([mix, np.full((3, 1), (1 - c) * mean)]))
         if cond["gamma"] != 1.0:
-            frame = cv2.pow(cv2.max(frame, 0.0) * np.float32(1.0 / 255.0), cond["gamma"]) * np.float32(255.0)
+            frame = cv2.pow(
+                cv2.max(frame, 0.0) * np.float32(1.0 / 255.0), cond["gamma"]
+            ) * np.float32(255.0)
         noise = self.banks["noise"][int(rng.integers(len(self.banks["noise"])))]
         return cv2.add(frame, noise, dtype=cv2.CV_8U)  # rounds and saturates to 0..255
 
@@ -282,7 +324,9 @@ def _write_image(path: Path, rgb: np.ndarray) -> None:
     and 8x slower to encode, because of the sensor noise)."""
     cv2 = optional_import("cv2")
 
-    ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(rgb[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, _JPEG_QUALITY])
+    ok, buf = cv2.imencode(
+        ".jpg", np.ascontiguousarray(rgb[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, _JPEG_QUALITY]
+    )
     if not ok:  # pragma: no cover
         raise OSError(f"cannot encode {path}")
     buf.tofile(path)
@@ -331,13 +375,19 @@ def _traverse_views(scene: _Scene, cond_name: str, cond: dict, seed: int):
     renderer = _Renderer(scene, cond_name, cond, seed)
     rng = _seed(seed, scene.preset, "camera", cond_name)
     spec = PRESETS[scene.preset]
-    ox = (rng.uniform(-1, 1) * spec["offset"] + cond["pose_shift"]) * scene.step  # along-route offset
-    s0 = 1.0 + rng.uniform(-1, 1) * spec["zoom"] + cond["pose_scale"]  # lateral offset: closer / farther
+    ox = (
+        rng.uniform(-1, 1) * spec["offset"] + cond["pose_shift"]
+    ) * scene.step  # along-route offset
+    s0 = (
+        1.0 + rng.uniform(-1, 1) * spec["zoom"] + cond["pose_scale"]
+    )  # lateral offset: closer / farther
     dy0, roll0 = rng.uniform(-3, 3) + cond["pose_dy"], rng.uniform(-1.0, 1.0) + cond["pose_roll"]
     ph = rng.uniform(0, 2 * np.pi, 3)
     for i in range(scene.n_places):
-        jitter = scene.step * (0.5 * spec["offset"] * math.sin(2 * math.pi * i / 37 + ph[0])
-                               + rng.normal(0, spec["jitter"]))
+        jitter = scene.step * (
+            0.5 * spec["offset"] * math.sin(2 * math.pi * i / 37 + ph[0])
+            + rng.normal(0, spec["jitter"])
+        )
         cx = _W / 2 + i * scene.step + ox + jitter
         scale = s0 + 0.015 * math.sin(2 * math.pi * i / 53 + ph[1])
         dy = dy0 + 1.5 * math.sin(2 * math.pi * i / 29 + ph[2])
@@ -395,9 +445,16 @@ def render_world(preset: str, n_places: int, seed: int = 0, root=None) -> Datase
     seed = check_seed(seed, allow_sequence=False)
     spec = PRESETS[preset]
     name = f"{preset}-{n_places}-s{seed}"
-    key = content_key("world", GENERATOR_VERSION, preset, n_places, seed, IMAGE_SIZE,
-                      {k: v for k, v in spec.items() if k != "params"},
-                      {c: spec["params"][c] for c in spec["conditions"]})
+    key = content_key(
+        "world",
+        GENERATOR_VERSION,
+        preset,
+        n_places,
+        seed,
+        IMAGE_SIZE,
+        {k: v for k, v in spec.items() if k != "params"},
+        {c: spec["params"][c] for c in spec["conditions"]},
+    )
     target = _target(root, name, key)
     return _render_once(target, lambda: _render_world_into(target, preset, n_places, seed, key))
 
@@ -408,18 +465,27 @@ def _render_world_into(target: Path, preset: str, n_places: int, seed: int, key:
     with atomic_dir(target) as tmp:
         jobs = [(scene, c, spec["params"][c], seed, tmp / c) for c in spec["conditions"]]
         _run_parallel(_render_traverse, jobs)
-        _write_meta(tmp, {
-            "name": target.name,
-            "kind": "sequence",
-            "conditions": list(spec["conditions"]),
-            "tolerance": spec["tolerance"],
-            "image_size": list(IMAGE_SIZE),
-            "places": n_places,
-            "source": f"hopslite.data.world procedural generator v{GENERATOR_VERSION}: "
-                      f"preset {preset!r} ({spec['description']}), seed {seed}, "
-                      f"camera step {spec['step']} of the view width per place",
-            "license": "CC0-1.0 (generated)",
-            "generator": {"module": "hopslite.data.world", "version": GENERATOR_VERSION,
-                          "preset": preset, "n_places": n_places, "seed": seed,
-                          "step": spec["step"], "key": key},
-        })
+        _write_meta(
+            tmp,
+            {
+                "name": target.name,
+                "kind": "sequence",
+                "conditions": list(spec["conditions"]),
+                "tolerance": spec["tolerance"],
+                "image_size": list(IMAGE_SIZE),
+                "places": n_places,
+                "source": f"hopslite.data.world procedural generator v{GENERATOR_VERSION}: "
+                f"preset {preset!r} ({spec['description']}), seed {seed}, "
+                f"camera step {spec['step']} of the view width per place",
+                "license": "CC0-1.0 (generated)",
+                "generator": {
+                    "module": "hopslite.data.world",
+                    "version": GENERATOR_VERSION,
+                    "preset": preset,
+                    "n_places": n_places,
+                    "seed": seed,
+                    "step": spec["step"],
+                    "key": key,
+                },
+            },
+        )

@@ -13,22 +13,64 @@ import numpy as np
 
 from ..._optional import optional_import
 from .canvas import (
-    _HS, _PAD, _W, M_CONIFER, M_FOLIAGE, M_GRASS, M_GROUND, M_HILL, M_LAMP, M_LIGHT, M_METAL,
-    M_PAINT, M_ROCK, M_ROOF, M_SNOWCAP, M_TRUNK, M_WALL, M_WATER, M_WINDOW, _jit, _Layer, _tree,
+    _HS,
+    _PAD,
+    _W,
+    M_CONIFER,
+    M_FOLIAGE,
+    M_GRASS,
+    M_GROUND,
+    M_HILL,
+    M_LAMP,
+    M_LIGHT,
+    M_METAL,
+    M_PAINT,
+    M_ROCK,
+    M_ROOF,
+    M_SNOWCAP,
+    M_TRUNK,
+    M_WALL,
+    M_WATER,
+    M_WINDOW,
+    _jit,
+    _Layer,
+    _tree,
     _window_grid,
 )
 from .presets import PRESETS
 
-_FACADES = [(150, 70, 55), (190, 170, 140), (140, 140, 145), (220, 215, 200), (70, 80, 110),
-            (200, 180, 90), (110, 130, 100), (170, 110, 80), (95, 95, 100), (210, 195, 170),
-            (120, 60, 50), (160, 160, 175)]
-_SIGNS = [(200, 40, 40), (40, 90, 180), (240, 200, 40), (40, 150, 80), (230, 120, 30),
-          (150, 50, 150), (250, 250, 250), (30, 30, 30)]
+_FACADES = [
+    (150, 70, 55),
+    (190, 170, 140),
+    (140, 140, 145),
+    (220, 215, 200),
+    (70, 80, 110),
+    (200, 180, 90),
+    (110, 130, 100),
+    (170, 110, 80),
+    (95, 95, 100),
+    (210, 195, 170),
+    (120, 60, 50),
+    (160, 160, 175),
+]
+_SIGNS = [
+    (200, 40, 40),
+    (40, 90, 180),
+    (240, 200, 40),
+    (40, 150, 80),
+    (230, 120, 30),
+    (150, 50, 150),
+    (250, 250, 250),
+    (30, 30, 30),
+]
 
 
 def _urban_scene(rng, lengths):
-    far, mid, near = (_Layer(lengths[0], 0.3, 3.0), _Layer(lengths[1], 1.0, 1.0),
-                      _Layer(lengths[2], 1.4, 0.4))
+    far, mid, near = (
+        _Layer(lengths[0], 0.3, 3.0),
+        _Layer(lengths[1], 1.0, 1.0),
+        _Layer(lengths[2], 1.4, 0.4),
+    )
     # distant skyline
     x = 0.0
     while x < far.length:
@@ -52,25 +94,69 @@ def _urban_scene(rng, lengths):
             mid.rect(x, top, x + w, gy, col, M_WALL, oid)
             roof = rng.integers(3)
             if roof == 0:  # pitched
-                mid.poly([(x - 2, top), (x + w / 2, top - rng.uniform(8, 25)), (x + w + 2, top)],
-                         _jit(rng, (110, 60, 50), 25), M_ROOF, oid)
+                mid.poly(
+                    [(x - 2, top), (x + w / 2, top - rng.uniform(8, 25)), (x + w + 2, top)],
+                    _jit(rng, (110, 60, 50), 25),
+                    M_ROOF,
+                    oid,
+                )
             elif roof == 1:  # parapet
                 mid.rect(x - 1, top - 3, x + w + 1, top, _jit(rng, (80, 80, 85)), M_ROOF, oid)
             else:
-                mid.rect(x + w * 0.2, top - rng.uniform(4, 10), x + w * 0.4, top, (90, 90, 95), M_ROOF, oid)
+                mid.rect(
+                    x + w * 0.2,
+                    top - rng.uniform(4, 10),
+                    x + w * 0.4,
+                    top,
+                    (90, 90, 95),
+                    M_ROOF,
+                    oid,
+                )
             shop = rng.random() < 0.5
             ground_h = 20 if shop else 4
-            _window_grid(mid, rng, x, x + w, top, gy - ground_h, _jit(rng, (55, 65, 85), 15),
-                         frame=_jit(rng, (230, 230, 225), 20) if rng.random() < 0.5 else None)
+            _window_grid(
+                mid,
+                rng,
+                x,
+                x + w,
+                top,
+                gy - ground_h,
+                _jit(rng, (55, 65, 85), 15),
+                frame=_jit(rng, (230, 230, 225), 20) if rng.random() < 0.5 else None,
+            )
             if shop:
-                mid.rect(x + 2, gy - 19, x + w - 2, gy - 14, _SIGNS[int(rng.integers(len(_SIGNS)))], M_PAINT, oid)
+                mid.rect(
+                    x + 2,
+                    gy - 19,
+                    x + w - 2,
+                    gy - 14,
+                    _SIGNS[int(rng.integers(len(_SIGNS)))],
+                    M_PAINT,
+                    oid,
+                )
                 sw = mid.new_id()
                 mid.rect(x + 3, gy - 12, x + w * 0.7, gy - 2, (60, 75, 90), M_WINDOW, sw)
-                mid.rect(x + w * 0.75, gy - 12, x + w * 0.75 + 5, gy, _jit(rng, (70, 50, 40)), M_WALL, oid)
+                mid.rect(
+                    x + w * 0.75,
+                    gy - 12,
+                    x + w * 0.75 + 5,
+                    gy,
+                    _jit(rng, (70, 50, 40)),
+                    M_WALL,
+                    oid,
+                )
             x += w + (rng.uniform(0, 3) if rng.random() < 0.7 else 0)
         elif kind == "gap":
             w = rng.uniform(10, 40)
-            mid.rect(x, gy - rng.uniform(5, 15), x + w, gy, _jit(rng, (130, 125, 115)), M_WALL, mid.new_id())
+            mid.rect(
+                x,
+                gy - rng.uniform(5, 15),
+                x + w,
+                gy,
+                _jit(rng, (130, 125, 115)),
+                M_WALL,
+                mid.new_id(),
+            )
             x += w
         else:
             w = rng.uniform(30, 80)
@@ -117,8 +203,11 @@ def _urban_scene(rng, lengths):
 def _railway_scene(rng, lengths):
     cv2 = optional_import("cv2")
 
-    far, mid, near = (_Layer(lengths[0], 0.12, 6.0), _Layer(lengths[1], 1.0, 1.2),
-                      _Layer(lengths[2], 1.5, 0.4))
+    far, mid, near = (
+        _Layer(lengths[0], 0.12, 6.0),
+        _Layer(lengths[1], 1.0, 1.2),
+        _Layer(lengths[2], 1.5, 0.4),
+    )
     # two mountain ridges (random walks), snow-capped above a line
     for k, (lo, hi, col) in enumerate([(25, 70, (110, 125, 140)), (50, 88, (85, 105, 95))]):
         n = far.length // 8 + 2
@@ -150,24 +239,46 @@ def _railway_scene(rng, lengths):
         if kind == "forest":
             conif = rng.uniform(0.2, 0.9)
             for tx in np.arange(x, x + w, rng.uniform(4, 9)):
-                _tree(mid, rng, tx + rng.uniform(-2, 2), gy + rng.uniform(0, 4), rng.uniform(25, 60),
-                      conifer=rng.random() < conif)
+                _tree(
+                    mid,
+                    rng,
+                    tx + rng.uniform(-2, 2),
+                    gy + rng.uniform(0, 4),
+                    rng.uniform(25, 60),
+                    conifer=rng.random() < conif,
+                )
         elif kind == "sparse":
             for tx in rng.uniform(x, x + w, int(rng.integers(1, 5))):
                 _tree(mid, rng, tx, gy + 2, rng.uniform(20, 55))
         elif kind == "house":
             for hx in np.arange(x + rng.uniform(0, 20), x + w - 20, rng.uniform(30, 60)):
                 hw, hh = rng.uniform(16, 34), rng.uniform(10, 22)
-                col = [(160, 40, 35), (230, 225, 210), (210, 180, 80), (150, 110, 60)][int(rng.integers(4))]
+                col = [(160, 40, 35), (230, 225, 210), (210, 180, 80), (150, 110, 60)][
+                    int(rng.integers(4))
+                ]
                 oid = mid.new_id()
                 mid.rect(hx, gy - hh, hx + hw, gy + 2, _jit(rng, col, 12), M_WALL, oid)
-                mid.poly([(hx - 2, gy - hh), (hx + hw / 2, gy - hh - rng.uniform(6, 12)),
-                          (hx + hw + 2, gy - hh)], _jit(rng, (60, 55, 55), 15), M_ROOF, oid)
-                _window_grid(mid, rng, hx, hx + hw, gy - hh, gy - 2, (50, 60, 75), frame=(240, 240, 235))
+                mid.poly(
+                    [
+                        (hx - 2, gy - hh),
+                        (hx + hw / 2, gy - hh - rng.uniform(6, 12)),
+                        (hx + hw + 2, gy - hh),
+                    ],
+                    _jit(rng, (60, 55, 55), 15),
+                    M_ROOF,
+                    oid,
+                )
+                _window_grid(
+                    mid, rng, hx, hx + hw, gy - hh, gy - 2, (50, 60, 75), frame=(240, 240, 235)
+                )
         elif kind == "lake":
             mid.rect(x, gy + 3, x + w, _HS, (95, 120, 140), M_WATER, mid.new_id())
         elif kind == "rock":
-            pts = [(x, gy + 2)] + [(x + t * w, gy - rng.uniform(5, 30)) for t in (0.2, 0.5, 0.8)] + [(x + w, gy + 2)]
+            pts = (
+                [(x, gy + 2)]
+                + [(x + t * w, gy - rng.uniform(5, 30)) for t in (0.2, 0.5, 0.8)]
+                + [(x + w, gy + 2)]
+            )
             mid.poly(pts, _jit(rng, (120, 115, 110)), M_ROCK, mid.new_id())
         x += w
     # near: embankment, rails, regular catenary poles, occasional bushes and signs
@@ -182,19 +293,28 @@ def _railway_scene(rng, lengths):
         near.rect(px - 14, 18, px + 3, 20, (95, 95, 90), M_METAL, oid)
         if rng.random() < 0.15:
             near.rect(px + 6, 100, px + 8, 126, (90, 90, 90), M_METAL, oid)
-            near.rect(px + 2, 92, px + 12, 101, _SIGNS[int(rng.integers(len(_SIGNS)))], M_PAINT, oid)
+            near.rect(
+                px + 2, 92, px + 12, 101, _SIGNS[int(rng.integers(len(_SIGNS)))], M_PAINT, oid
+            )
     for bx in rng.uniform(0, near.length, near.length // 70):
-        near.ellipse(bx, 124, rng.uniform(5, 14), rng.uniform(4, 9), (70, 120, 45), M_FOLIAGE, near.new_id())
+        near.ellipse(
+            bx, 124, rng.uniform(5, 14), rng.uniform(4, 9), (70, 120, 45), M_FOLIAGE, near.new_id()
+        )
     return [far, mid, near]
 
 
 def _forest_scene(rng, lengths):
     cv2 = optional_import("cv2")
 
-    far, mid, near = (_Layer(lengths[0], 0.2, 4.0), _Layer(lengths[1], 1.0, 1.0),
-                      _Layer(lengths[2], 1.4, 0.35))
+    far, mid, near = (
+        _Layer(lengths[0], 0.2, 4.0),
+        _Layer(lengths[1], 1.0, 1.0),
+        _Layer(lengths[2], 1.4, 0.35),
+    )
     n = far.length // 10 + 2
-    walk = cv2.GaussianBlur((np.cumsum(rng.standard_normal(n)) * 3).reshape(1, -1), (0, 0), 2).ravel()
+    walk = cv2.GaussianBlur(
+        (np.cumsum(rng.standard_normal(n)) * 3).reshape(1, -1), (0, 0), 2
+    ).ravel()
     walk = 40 + (walk - walk.min()) / (np.ptp(walk) + 1e-9) * 35
     ridge = np.interp(np.arange(far.length), np.arange(n) * 10, walk)
     rows = np.arange(_HS)[:, None]
@@ -221,28 +341,58 @@ def _forest_scene(rng, lengths):
         if kind in ("dense", "mixed"):
             conif = rng.uniform(0.4, 0.95) if kind == "dense" else rng.uniform(0.0, 0.4)
             for tx in np.arange(x, x + w, rng.uniform(5, 14)):
-                _tree(mid, rng, tx + rng.uniform(-3, 3), g + rng.uniform(0, 5), rng.uniform(45, 100),
-                      conifer=rng.random() < conif, scale=rng.uniform(1.0, 2.2))
+                _tree(
+                    mid,
+                    rng,
+                    tx + rng.uniform(-3, 3),
+                    g + rng.uniform(0, 5),
+                    rng.uniform(45, 100),
+                    conifer=rng.random() < conif,
+                    scale=rng.uniform(1.0, 2.2),
+                )
         elif kind == "clearing":
             for bx in rng.uniform(x, x + w, int(rng.integers(1, 4))):
-                mid.ellipse(bx, g, rng.uniform(4, 12), rng.uniform(3, 8), (60, 110, 40), M_FOLIAGE, mid.new_id())
+                mid.ellipse(
+                    bx,
+                    g,
+                    rng.uniform(4, 12),
+                    rng.uniform(3, 8),
+                    (60, 110, 40),
+                    M_FOLIAGE,
+                    mid.new_id(),
+                )
         elif kind == "rocks":
             for rx in rng.uniform(x, x + w, int(rng.integers(1, 4))):
                 rw = rng.uniform(8, 25)
-                mid.poly([(rx, g + 3), (rx + rw * 0.2, g - rw * 0.5), (rx + rw * 0.7, g - rw * 0.6),
-                          (rx + rw, g + 3)], _jit(rng, (125, 120, 112)), M_ROCK, mid.new_id())
+                mid.poly(
+                    [
+                        (rx, g + 3),
+                        (rx + rw * 0.2, g - rw * 0.5),
+                        (rx + rw * 0.7, g - rw * 0.6),
+                        (rx + rw, g + 3),
+                    ],
+                    _jit(rng, (125, 120, 112)),
+                    M_ROCK,
+                    mid.new_id(),
+                )
         elif kind == "sign":
             oid = mid.new_id()
             mid.rect(x + 5, g - 30, x + 8, g + 2, (100, 75, 50), M_TRUNK, oid)
-            mid.rect(x - 3, g - 36, x + 16, g - 26, _SIGNS[int(rng.integers(len(_SIGNS)))], M_PAINT, oid)
+            mid.rect(
+                x - 3, g - 36, x + 16, g - 26, _SIGNS[int(rng.integers(len(_SIGNS)))], M_PAINT, oid
+            )
             for tx in np.arange(x + 20, x + w, rng.uniform(6, 12)):
                 _tree(mid, rng, tx, g + 3, rng.uniform(45, 90), conifer=True)
         else:  # hut
             hw, hh = rng.uniform(20, 40), rng.uniform(14, 24)
             oid = mid.new_id()
             mid.rect(x, g - hh, x + hw, g + 2, _jit(rng, (120, 85, 55)), M_WALL, oid)
-            mid.poly([(x - 3, g - hh), (x + hw / 2, g - hh - 10), (x + hw + 3, g - hh)],
-                     _jit(rng, (70, 60, 55)), M_ROOF, oid)
+            mid.poly(
+                [(x - 3, g - hh), (x + hw / 2, g - hh - 10), (x + hw + 3, g - hh)],
+                _jit(rng, (70, 60, 55)),
+                M_ROOF,
+                oid,
+            )
             _window_grid(mid, rng, x, x + hw, g - hh, g - 4, (45, 50, 60))
         x += w
     near.rect(0, 126, near.length, _HS, (125, 100, 70), M_GROUND, near.new_id())  # trail
@@ -254,9 +404,25 @@ def _forest_scene(rng, lengths):
             tw = rng.uniform(6, 16)
             near.rect(x, 0, x + tw, 130, _jit(rng, (70, 55, 45), 15), M_TRUNK, oid)
         elif r < 0.8:
-            near.ellipse(x, 128, rng.uniform(6, 18), rng.uniform(5, 14), (65, 115, 45), M_FOLIAGE, near.new_id())
+            near.ellipse(
+                x,
+                128,
+                rng.uniform(6, 18),
+                rng.uniform(5, 14),
+                (65, 115, 45),
+                M_FOLIAGE,
+                near.new_id(),
+            )
         else:
-            near.rect(x, 120, x + rng.uniform(20, 50), 127, _jit(rng, (95, 75, 55)), M_TRUNK, near.new_id())
+            near.rect(
+                x,
+                120,
+                x + rng.uniform(20, 50),
+                127,
+                _jit(rng, (95, 75, 55)),
+                M_TRUNK,
+                near.new_id(),
+            )
         x += rng.uniform(25, 90)
     return [far, mid, near]
 
@@ -281,8 +447,10 @@ class _Scene:
         self.step = (PRESETS[preset]["step"] if step is None else step) * _W
         self.x_end = (n_places - 1) * self.step + _W
         rng = _seed(seed, preset, "scene")
-        lengths = [int(p * self.x_end) + 2 * _PAD
-                   for p in (_FAR_PARALLAX[preset], 1.0, _NEAR_PARALLAX[preset])]
+        lengths = [
+            int(p * self.x_end) + 2 * _PAD
+            for p in (_FAR_PARALLAX[preset], 1.0, _NEAR_PARALLAX[preset])
+        ]
         self.layers = _SCENES[preset](rng, lengths)
         for layer in self.layers:
             layer.finish(rng)
@@ -299,11 +467,26 @@ def _transients(preset: str, length: int, rng) -> _Layer:
             w, h = rng.uniform(26, 42), rng.uniform(11, 16)
             base = rng.uniform(128, 138)
             oid = layer.new_id()
-            col = _jit(rng, _SIGNS[int(rng.integers(len(_SIGNS)))] if rng.random() < 0.6 else (200, 200, 205), 30)
+            col = _jit(
+                rng,
+                _SIGNS[int(rng.integers(len(_SIGNS)))] if rng.random() < 0.6 else (200, 200, 205),
+                30,
+            )
             layer.rect(x, base - h, x + w, base - 3, col, M_PAINT, oid)
-            layer.poly([(x + w * 0.2, base - h), (x + w * 0.3, base - h - 7), (x + w * 0.75, base - h - 7),
-                        (x + w * 0.85, base - h)], col, M_PAINT, oid)
-            layer.rect(x + w * 0.32, base - h - 6, x + w * 0.72, base - h, (40, 50, 60), M_WINDOW, 0)
+            layer.poly(
+                [
+                    (x + w * 0.2, base - h),
+                    (x + w * 0.3, base - h - 7),
+                    (x + w * 0.75, base - h - 7),
+                    (x + w * 0.85, base - h),
+                ],
+                col,
+                M_PAINT,
+                oid,
+            )
+            layer.rect(
+                x + w * 0.32, base - h - 6, x + w * 0.72, base - h, (40, 50, 60), M_WINDOW, 0
+            )
             for wx in (x + w * 0.2, x + w * 0.8):
                 layer.ellipse(wx, base - 3, 3.5, 3.5, (20, 20, 20), M_METAL)
             layer.rect(x + w - 2, base - h + 1, x + w, base - h + 4, (255, 230, 200), M_LIGHT)

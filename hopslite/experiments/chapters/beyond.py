@@ -19,8 +19,17 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["HOPS_ROW", "BEST_ROW", "TRANSDUCTIVE_ROW", "MARGIN", "normalisation_summary",
-           "weighting_summary", "compression_summary", "stacking_summary", "forgetting_summary"]
+__all__ = [
+    "HOPS_ROW",
+    "BEST_ROW",
+    "TRANSDUCTIVE_ROW",
+    "MARGIN",
+    "normalisation_summary",
+    "weighting_summary",
+    "compression_summary",
+    "stacking_summary",
+    "forgetting_summary",
+]
 
 HOPS_ROW = "HOPS (raw sum)"
 BEST_ROW = "best single"
@@ -48,16 +57,20 @@ def normalisation_summary(norm_table) -> dict:
     """
     rows = list(norm_table.index)
     if len(rows) != 4:
-        raise ValueError(f"norm_table needs 4 rows (HOPS, raw sum, normalised sum, the set "
-                         f"alone); got {rows}")
+        raise ValueError(
+            f"norm_table needs 4 rows (HOPS, raw sum, normalised sum, the set alone); got {rows}"
+        )
     unit, raw, normalised, alone = (norm_table.loc[r] for r in rows)
     gap = float((normalised - unit).abs().max())
-    return {"norm_shift": float((raw - unit).abs().max()),
-            "norm_towards": int(((raw - alone).abs() < (unit - alone).abs()).sum()),
-            "norm_queries": len(unit),
-            "norm_gap": gap,
-            "norm_restored": "restores plain HOPS exactly" if np.isclose(gap, 0)
-            else "does not restore plain HOPS exactly"}
+    return {
+        "norm_shift": float((raw - unit).abs().max()),
+        "norm_towards": int(((raw - alone).abs() < (unit - alone).abs()).sum()),
+        "norm_queries": len(unit),
+        "norm_gap": gap,
+        "norm_restored": "restores plain HOPS exactly"
+        if np.isclose(gap, 0)
+        else "does not restore plain HOPS exactly",
+    }
 
 
 def weighting_summary(variant_tables: dict, weights) -> dict:
@@ -78,43 +91,72 @@ def weighting_summary(variant_tables: dict, weights) -> dict:
     rule_cells = np.concatenate([d.loc[rules].to_numpy().ravel() for d in deltas.values()])
     hard = [float(deltas[n].loc[r, c]) for n, c in hardest.items() for r in rules]
     centre = {n: d.loc["centred"] for n, d in deltas.items()}
-    worst = min(((n, c) for n in centre for c in centre[n].index), key=lambda nc: centre[nc[0]][nc[1]])
+    worst = min(
+        ((n, c) for n in centre for c in centre[n].index), key=lambda nc: centre[nc[0]][nc[1]]
+    )
     lowest = weights.stack().idxmin()
     transductive = [float(deltas[n].loc[TRANSDUCTIVE_ROW, c]) for n, c in hardest.items()]
-    candidates = [(float(d.loc[v].mean()), v, n) for n, d in deltas.items()
-                  for v in d.index if v != TRANSDUCTIVE_ROW]
+    candidates = [
+        (float(d.loc[v].mean()), v, n)
+        for n, d in deltas.items()
+        for v in d.index
+        if v != TRANSDUCTIVE_ROW
+    ]
     best_gain, best_variant, best_world = max(candidates)
-    return {"rule_mean_lo": min(rule_means), "rule_mean_hi": max(rule_means),
-            "rule_cases": int(rule_cells.size), "rule_wins": int((rule_cells > MARGIN).sum()),
-            "rule_losses": int((rule_cells < -MARGIN).sum()),
-            "lowest_weight": float(weights.loc[lowest[:2], lowest[2]]),
-            "lowest_weight_set": f"{lowest[1]} on {lowest[0]}, {lowest[2]} rule",
-            "hardest_change": float(np.max(np.abs(hard))),
-            "centre_lo": float(min(c.mean() for c in centre.values())),
-            "centre_hi": float(max(c.mean() for c in centre.values())),
-            "centre_worst": f"{worst[0]} {worst[1]}",
-            "centre_worst_hops": float(variant_tables[worst[0]].loc[HOPS_ROW, worst[1]]),
-            "centre_worst_centred": float(variant_tables[worst[0]].loc["centred", worst[1]]),
-            "transductive_lo": min(transductive), "transductive_hi": max(transductive),
-            "best_variant": "plain HOPS stays the best simple choice" if best_gain <= MARGIN
-            else f"{best_variant} is the variant to try ({best_world})"}
+    return {
+        "rule_mean_lo": min(rule_means),
+        "rule_mean_hi": max(rule_means),
+        "rule_cases": int(rule_cells.size),
+        "rule_wins": int((rule_cells > MARGIN).sum()),
+        "rule_losses": int((rule_cells < -MARGIN).sum()),
+        "lowest_weight": float(weights.loc[lowest[:2], lowest[2]]),
+        "lowest_weight_set": f"{lowest[1]} on {lowest[0]}, {lowest[2]} rule",
+        "hardest_change": float(np.max(np.abs(hard))),
+        "centre_lo": float(min(c.mean() for c in centre.values())),
+        "centre_hi": float(max(c.mean() for c in centre.values())),
+        "centre_worst": f"{worst[0]} {worst[1]}",
+        "centre_worst_hops": float(variant_tables[worst[0]].loc[HOPS_ROW, worst[1]]),
+        "centre_worst_centred": float(variant_tables[worst[0]].loc["centred", worst[1]]),
+        "transductive_lo": min(transductive),
+        "transductive_hi": max(transductive),
+        "best_variant": "plain HOPS stays the best simple choice"
+        if best_gain <= MARGIN
+        else f"{best_variant} is the variant to try ({best_world})",
+    }
 
 
 def compression_summary(compressed, worlds) -> dict:
     """float32, int8 and 1-bit signatures; ``compressed`` is indexed by (format, method)
     with one column of mean Recall@1 per dataset; ``worlds`` are the columns compared."""
-    _check_rows(compressed, [(f, m) for f in ("float32", "int8", "1 bit") for m in ("HOPS", BEST_ROW)]
-                + [("1 bit", "majority vote")], "compressed")
-    at = lambda fmt, method: compressed.loc[(fmt, method), list(worlds)]
+    _check_rows(
+        compressed,
+        [(f, m) for f in ("float32", "int8", "1 bit") for m in ("HOPS", BEST_ROW)]
+        + [("1 bit", "majority vote")],
+        "compressed",
+    )
+
+    def at(fmt, method):
+        return compressed.loc[(fmt, method), list(worlds)]
+
     int8 = max(float((at("float32", m) - at("int8", m)).abs().max()) for m in ("HOPS", BEST_ROW))
-    bit = np.concatenate([(at("float32", m) - at("1 bit", m)).to_numpy() for m in ("HOPS", BEST_ROW)])
+    bit = np.concatenate(
+        [(at("float32", m) - at("1 bit", m)).to_numpy() for m in ("HOPS", BEST_ROW)]
+    )
     beats = at("1 bit", "HOPS") > at("float32", BEST_ROW)
     vote = at("1 bit", "HOPS") - at("1 bit", "majority vote")
-    return {"int8_loss": int8, "bit_loss_lo": float(bit.min()), "bit_loss_hi": float(bit.max()),
-            "bit_beats": "beats" if beats.all() else "does not beat" if not beats.any()
-            else "beats on " + " and ".join(beats.index[beats]) + " only",
-            "vote_lo": float(vote.min()), "vote_hi": float(vote.max()),
-            "vote_verdict": "beats" if (vote > 0).all() else "does not always beat"}
+    return {
+        "int8_loss": int8,
+        "bit_loss_lo": float(bit.min()),
+        "bit_loss_hi": float(bit.max()),
+        "bit_beats": "beats"
+        if beats.all()
+        else "does not beat"
+        if not beats.any()
+        else "beats on " + " and ".join(beats.index[beats]) + " only",
+        "vote_lo": float(vote.min()),
+        "vote_hi": float(vote.max()),
+        "vote_verdict": "beats" if (vote > 0).all() else "does not always beat",
+    }
 
 
 def stacking_summary(stack_table, cross) -> dict:
@@ -126,8 +168,14 @@ def stacking_summary(stack_table, cross) -> dict:
     for kind in ("plain", "bound"):
         t = stack_table.xs(kind, level=1)
         one, every = t[2] - t[1], t[last] - t[1]
-        out.update({f"{kind}_one_lo": float(one.min()), f"{kind}_one_hi": float(one.max()),
-                    f"{kind}_all_lo": float(every.min()), f"{kind}_all_hi": float(every.max())})
+        out.update(
+            {
+                f"{kind}_one_lo": float(one.min()),
+                f"{kind}_one_hi": float(one.max()),
+                f"{kind}_all_lo": float(every.min()),
+                f"{kind}_all_hi": float(every.max()),
+            }
+        )
     off = cross.to_numpy()[~np.eye(len(cross), dtype=bool)]
     out.update({"cross_lo": float(off.min()), "cross_hi": float(off.max())})
     return out
@@ -143,11 +191,19 @@ def forgetting_summary(curves, points, gain_column: str) -> dict:
     label_a, label_b, *others = curves.index
     best = gains.loc[label_a].idxmax()
     fixed = points[gain_column]
-    return {"a_best_lambda": float(best), "a_best": float(curves.loc[label_a, best]),
-            "a_hops": float(curves.loc[label_a, 1.0]),
-            "b_verdict": "loses at every" if (gains.loc[label_b] < 0).all() else "does not lose at every",
-            "b_best_gain": float(gains.loc[label_b].max()),
-            "others_best_gain": float(gains.loc[others].max().max()),
-            "fixed_wins": int((fixed > MARGIN).sum()), "fixed_losses": int((fixed < -MARGIN).sum()),
-            "fixed_pairs": len(fixed), "fixed_worst": float(-fixed.min()),
-            "best_case_gain": float(gains.max(axis=1).max()), "best_case": str(gains.max(axis=1).idxmax())}
+    return {
+        "a_best_lambda": float(best),
+        "a_best": float(curves.loc[label_a, best]),
+        "a_hops": float(curves.loc[label_a, 1.0]),
+        "b_verdict": "loses at every"
+        if (gains.loc[label_b] < 0).all()
+        else "does not lose at every",
+        "b_best_gain": float(gains.loc[label_b].max()),
+        "others_best_gain": float(gains.loc[others].max().max()),
+        "fixed_wins": int((fixed > MARGIN).sum()),
+        "fixed_losses": int((fixed < -MARGIN).sum()),
+        "fixed_pairs": len(fixed),
+        "fixed_worst": float(-fixed.min()),
+        "best_case_gain": float(gains.max(axis=1).max()),
+        "best_case": str(gains.max(axis=1).idxmax()),
+    }

@@ -12,21 +12,32 @@ from the paper's, on the seed they were fitted on and on the book's.
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
 from ..._optional import optional_import
 from .. import paper
 
-__all__ = ["WORLD_DATASET", "COMPARED_METHODS", "paper_comparison", "win_summary", "real_rows",
-           "calibration_distance"]
+__all__ = [
+    "WORLD_DATASET",
+    "COMPARED_METHODS",
+    "paper_comparison",
+    "win_summary",
+    "real_rows",
+    "calibration_distance",
+]
 
 #: The paper's data set each procedural world stands for.
 WORLD_DATASET = {"urban": "robotcar", "railway": "nordland", "forest": "sfu"}
 
 #: Columns compared, as (label in a MultiReferenceTable, key in ``paper.MULTI_REFERENCE``).
-COMPARED_METHODS = {"best single": None, "dMat mean": "dmat mean", "Pooling": "pooling", "HOPS": "hops"}
+COMPARED_METHODS = {
+    "best single": None,
+    "dMat mean": "dmat mean",
+    "Pooling": "pooling",
+    "HOPS": "hops",
+}
 
 
 def paper_comparison(tables: Mapping[str, object], descriptor: str = "NetVLAD"):
@@ -65,27 +76,44 @@ def paper_comparison(tables: Mapping[str, object], descriptor: str = "NetVLAD"):
             raise ValueError(f"unknown world {world!r}; expected one of {sorted(WORLD_DATASET)}")
         spec = paper.MULTI_REFERENCE[WORLD_DATASET[world]]
         if descriptor not in spec["recall"]:
-            raise ValueError(f"the paper's {spec['table']} has no descriptor {descriptor!r}; "
-                             f"it has {list(spec['recall'])}")
+            raise ValueError(
+                f"the paper's {spec['table']} has no descriptor {descriptor!r}; "
+                f"it has {list(spec['recall'])}"
+            )
         theirs = spec["recall"][descriptor]
         missing = [m for m in COMPARED_METHODS if m != "best single" and m not in table.multi_rows]
         if missing or not table.single_rows:
-            raise ValueError(f"the {world} table lacks the rows {missing or ['(single reference sets)']}")
+            raise ValueError(
+                f"the {world} table lacks the rows {missing or ['(single reference sets)']}"
+            )
         singles = [r for r in theirs if r not in COMPARED_METHODS.values()]
         queries = [q for q in table.recall.columns if q in spec["queries"]]
         if not queries:
-            raise ValueError(f"the {world} table has no query condition of the paper's "
-                             f"{spec['table']} ({spec['queries']})")
+            raise ValueError(
+                f"the {world} table has no query condition of the paper's "
+                f"{spec['table']} ({spec['queries']})"
+            )
         best = table.best_single
         for q in queries:
-            book = [float(best[q])] + [float(table.recall.loc[m, q]) for m in COMPARED_METHODS if m != "best single"]
-            ref = [max(theirs[s][q] for s in singles if s != q and np.isfinite(theirs[s].get(q, np.nan)))]
+            book = [float(best[q])] + [
+                float(table.recall.loc[m, q]) for m in COMPARED_METHODS if m != "best single"
+            ]
+            ref = [
+                max(
+                    theirs[s][q]
+                    for s in singles
+                    if s != q and np.isfinite(theirs[s].get(q, np.nan))
+                )
+            ]
             ref += [float(theirs[key][q]) for key in COMPARED_METHODS.values() if key is not None]
             rows.append(book + ref)
             index.append((world, q))
-    columns = pd.MultiIndex.from_product([["book", "paper"], list(COMPARED_METHODS)], names=["source", "method"])
-    return pd.DataFrame(rows, index=pd.MultiIndex.from_tuples(index, names=["world", "query"]),
-                        columns=columns)
+    columns = pd.MultiIndex.from_product(
+        [["book", "paper"], list(COMPARED_METHODS)], names=["source", "method"]
+    )
+    return pd.DataFrame(
+        rows, index=pd.MultiIndex.from_tuples(index, names=["world", "query"]), columns=columns
+    )
 
 
 def win_summary(comparison, *, ties: str = "loss"):
@@ -116,7 +144,10 @@ def win_summary(comparison, *, ties: str = "loss"):
         single = side["best single"].to_numpy()
         beats = (lambda a, b: a >= b) if ties == "win" else (lambda a, b: a > b)
         n = len(side)
-        out[source] = [f"{int(beats(hops, single).sum())}/{n}", f"{int(beats(hops, others).sum())}/{n}"]
+        out[source] = [
+            f"{int(beats(hops, single).sum())}/{n}",
+            f"{int(beats(hops, others).sum())}/{n}",
+        ]
     return pd.DataFrame(out, index=["HOPS > best single", "HOPS > other multi-reference"])
 
 
@@ -140,22 +171,34 @@ def real_rows(tables: Mapping[str, object]):
     for label, table in tables.items():
         missing = [m for m in COMPARED_METHODS if m != "best single" and m not in table.multi_rows]
         if missing or not table.single_rows:
-            raise ValueError(f"the {label} table lacks the rows {missing or ['(single reference sets)']}")
+            raise ValueError(
+                f"the {label} table lacks the rows {missing or ['(single reference sets)']}"
+            )
         for q in table.recall.columns:
-            rows.append([float(table.best_single[q])]
-                        + [float(table.recall.loc[m, q]) for m in COMPARED_METHODS if m != "best single"])
+            rows.append(
+                [float(table.best_single[q])]
+                + [float(table.recall.loc[m, q]) for m in COMPARED_METHODS if m != "best single"]
+            )
             index.append((label, q))
-    return pd.DataFrame(rows, index=pd.MultiIndex.from_tuples(index, names=["descriptor", "query"]),
-                        columns=list(COMPARED_METHODS))
+    return pd.DataFrame(
+        rows,
+        index=pd.MultiIndex.from_tuples(index, names=["descriptor", "query"]),
+        columns=list(COMPARED_METHODS),
+    )
 
 
 def _single_cells(table) -> dict:
-    return {(r, q): float(table.recall.loc[r, q]) for r in table.single_rows
-            for q in table.recall.columns if r != q}
+    return {
+        (r, q): float(table.recall.loc[r, q])
+        for r in table.single_rows
+        for q in table.recall.columns
+        if r != q
+    }
 
 
-def calibration_distance(tables: Mapping[str, object], calibration: Mapping[str, object],
-                         descriptor: str = "NetVLAD"):
+def calibration_distance(
+    tables: Mapping[str, object], calibration: Mapping[str, object], descriptor: str = "NetVLAD"
+):
     """How far each world's single-reference Recall@1 is from the paper's, on two seeds.
 
     Parameters
@@ -186,12 +229,22 @@ def calibration_distance(tables: Mapping[str, object], calibration: Mapping[str,
         book_rmse, cells = paper.single_reference_rmse(book, dataset, descriptor)
         fit_rmse, _ = paper.single_reference_rmse(fitted, dataset, descriptor)
         refs, queries, theirs = paper.single_reference_matrix(dataset, descriptor)
-        shared = [k for k in fitted if k in book and k[0] in refs and k[1] in queries
-                  and np.isfinite(theirs[refs.index(k[0]), queries.index(k[1])])]
+        shared = [
+            k
+            for k in fitted
+            if k in book
+            and k[0] in refs
+            and k[1] in queries
+            and np.isfinite(theirs[refs.index(k[0]), queries.index(k[1])])
+        ]
         spread = float(np.sqrt(np.mean([(fitted[k] - book[k]) ** 2 for k in shared])))
-        records[world] = {"paper's data set": paper.MULTI_REFERENCE[dataset]["table"] + f" ({dataset})",
-                          "cells": cells, "RMSE, calibration seed": fit_rmse,
-                          "RMSE, book's seed": book_rmse, "between the seeds": spread}
+        records[world] = {
+            "paper's data set": paper.MULTI_REFERENCE[dataset]["table"] + f" ({dataset})",
+            "cells": cells,
+            "RMSE, calibration seed": fit_rmse,
+            "RMSE, book's seed": book_rmse,
+            "between the seeds": spread,
+        }
     out = pd.DataFrame.from_dict(records, orient="index")
     out.index.name = "world"
     return out

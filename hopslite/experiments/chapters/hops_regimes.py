@@ -23,18 +23,23 @@ This is the book's own analysis, beyond the paper. Two kinds of evidence:
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from ..._optional import optional_import
-from ..._validation import (check_condition_sets, check_matrix, check_positive_int, check_real, check_seed,
-                            check_tolerance)
+from ..._validation import (
+    check_condition_sets,
+    check_matrix,
+    check_positive_int,
+    check_seed,
+    check_tolerance,
+)
 from ...maps import HOPS, DistanceMatrixAggregation, Pooling
 from ...metrics import recall_at_n
 from ...similarity import cosine_similarity
 from ..diagnostics import duplicate_level, margin_correlation, margins, participation_ratio
-from ..scaling import noise_scales, sample_regime_model  # the descriptor model, re-exported here
+from ..scaling import sample_regime_model  # the descriptor model (experiments.scaling)
 
 __all__ = [
     "FACTORS",
@@ -61,14 +66,28 @@ FACTORS = {
 }
 
 #: The base point of the chapter's sweeps: the scaling chapter's sigmas, K = 4, n = 128, M = 300.
-BASE_MODEL = dict(n_places=300, n_sets=4, dim=128, sigma_place=1.0, sigma_shift=1.0, sigma_noise=2.0,
-                  n_duplicates=2)
+BASE_MODEL = dict(
+    n_places=300,
+    n_sets=4,
+    dim=128,
+    sigma_place=1.0,
+    sigma_shift=1.0,
+    sigma_noise=2.0,
+    n_duplicates=2,
+)
 
 #: The quantities of :func:`evaluate_references`, in order.
-QUANTITIES = ("best single", "pooling", "hops", "dmat mean", "hops - pooling", "margin correlation",
-              "duplicate level", "participation ratio", "single spread")
-
-
+QUANTITIES = (
+    "best single",
+    "pooling",
+    "hops",
+    "dmat mean",
+    "hops - pooling",
+    "margin correlation",
+    "duplicate level",
+    "participation ratio",
+    "single spread",
+)
 
 
 def evaluate_references(references, queries, tolerance: int = 0) -> dict[str, float]:
@@ -95,12 +114,16 @@ def evaluate_references(references, queries, tolerance: int = 0) -> dict[str, fl
     over the reference sets) and ``"single spread"`` (best minus mean single Recall@1,
     points: how unequal the references are for this query).
     """
-    sets = [check_matrix(x, f"references[{i}]", nonzero_rows=True) for i, x in enumerate(references)]
+    sets = [
+        check_matrix(x, f"references[{i}]", nonzero_rows=True) for i, x in enumerate(references)
+    ]
     if len(sets) < 2:
         raise ValueError(f"references must hold >= 2 sets; got {len(sets)}")
     for i, x in enumerate(sets[1:], 1):
         if x.shape != sets[0].shape:
-            raise ValueError(f"references[{i}] has shape {x.shape}; expected {sets[0].shape} like references[0]")
+            raise ValueError(
+                f"references[{i}] has shape {x.shape}; expected {sets[0].shape} like references[0]"
+            )
     m, d = sets[0].shape
     q = check_matrix(queries, "queries", n_cols=d, nonzero_rows=True)
     if q.shape[0] > m:
@@ -137,11 +160,7 @@ def _evaluate(stack: np.ndarray, sets: list, tol: int, ratios: list) -> dict[str
 
 # -- the model sweep ------------------------------------------------------------------
 def sweep_factor(
-    factor: str,
-    values: Sequence,
-    *,
-    base: Mapping | None = None,
-    seeds: Sequence[int] = (0, 1, 2),
+    factor: str, values: Sequence, *, base: Mapping | None = None, seeds: Sequence[int] = (0, 1, 2)
 ):
     """Vary one factor of :func:`sample_regime_model` from a base point.
 
@@ -183,12 +202,22 @@ def sweep_factor(
     for value in values:
         runs = []
         for s in seeds:
-            refs, queries = sample_regime_model(n_places, n_sets, dim, seed=s, **{factor: value}, **base)
+            refs, queries = sample_regime_model(
+                n_places, n_sets, dim, seed=s, **{factor: value}, **base
+            )
             runs.append(evaluate_references(refs, queries))
         for quantity in QUANTITIES:
             x = np.array([r[quantity] for r in runs])
-            rows.append({"factor": factor, "value": value, "quantity": quantity, "mean": float(x.mean()),
-                         "sd": float(x.std(ddof=1)) if len(x) > 1 else 0.0, "n_seeds": len(x)})
+            rows.append(
+                {
+                    "factor": factor,
+                    "value": value,
+                    "quantity": quantity,
+                    "mean": float(x.mean()),
+                    "sd": float(x.std(ddof=1)) if len(x) > 1 else 0.0,
+                    "n_seeds": len(x),
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -219,8 +248,9 @@ def evaluate_conditions(
     pandas.DataFrame indexed by query condition, one column per quantity of
     :data:`QUANTITIES`, plus ``n_references``.
     """
-    return evaluate_without(descriptors, tolerance, {"all": []}, queries=queries,
-                            references=references).droplevel("variant")
+    return evaluate_without(
+        descriptors, tolerance, {"all": []}, queries=queries, references=references
+    ).droplevel("variant")
 
 
 def evaluate_without(
@@ -251,12 +281,17 @@ def evaluate_without(
     conds = list(descs)
     tol = check_tolerance(tolerance)
     if not without:
-        raise ValueError("without is empty; give at least one variant ({name: []} keeps every condition)")
+        raise ValueError(
+            "without is empty; give at least one variant ({name: []} keeps every condition)"
+        )
     for name, chosen in [("queries", queries), ("references", references)] + [
-            (f"without[{v!r}]", drop) for v, drop in without.items()]:
+        (f"without[{v!r}]", drop) for v, drop in without.items()
+    ]:
         unknown = [] if chosen is None else [c for c in chosen if c not in descs]
         if isinstance(chosen, str) or unknown:
-            raise ValueError(f"{name} has unknown condition(s) {unknown or chosen!r}; known: {conds}")
+            raise ValueError(
+                f"{name} has unknown condition(s) {unknown or chosen!r}; known: {conds}"
+            )
     plans = {}
     for variant, drop in without.items():
         keep = [c for c in conds if c not in set(drop)]
@@ -265,9 +300,11 @@ def evaluate_without(
         for q in qs:
             refs = [r for r in rs if r != q]
             if len(refs) < 2:
-                raise ValueError(f"query condition {q!r} has {len(refs)} reference condition(s) {refs}"
-                                 f" in variant {variant!r}; "
-                                 "pooling against HOPS needs >= 2")
+                raise ValueError(
+                    f"query condition {q!r} has {len(refs)} reference condition(s) {refs}"
+                    f" in variant {variant!r}; "
+                    "pooling against HOPS needs >= 2"
+                )
         plans[variant] = (qs, rs)
     cos, ratios, rows = {}, {}, {}
     for variant, (qs, rs) in plans.items():
@@ -325,7 +362,9 @@ def fit_whitening(x, dim: int) -> tuple[np.ndarray, np.ndarray]:
     if d <= n_rows:  # the top dim eigenpairs of the (D, D) covariance only, in float32
         from scipy.linalg import eigh
 
-        evals, evecs = eigh((c.T @ c) / np.float32(n_rows - 1), subset_by_index=[d - dim, d - 1], driver="evr")
+        evals, evecs = eigh(
+            (c.T @ c) / np.float32(n_rows - 1), subset_by_index=[d - dim, d - 1], driver="evr"
+        )
         evals, axes = evals[::-1].astype(np.float64), evecs[:, ::-1]
     else:
         _, s, vt = np.linalg.svd(c.astype(np.float64), full_matrices=False)
@@ -350,8 +389,12 @@ def whiten(descriptors: Mapping[str, np.ndarray], mean, projection) -> dict[str,
     """
     proj = check_matrix(projection, "projection")
     d = proj.shape[0]
-    descs = {c: check_matrix(x, f"descriptors[{c!r}]", n_cols=d) for c, x in dict(descriptors).items()}
+    descs = {
+        c: check_matrix(x, f"descriptors[{c!r}]", n_cols=d) for c, x in dict(descriptors).items()
+    }
     mu = np.asarray(mean, dtype=np.float32)
     if mu.shape != (d,):
-        raise ValueError(f"mean has shape {mu.shape}; expected ({d},) like projection's rows {proj.shape}")
+        raise ValueError(
+            f"mean has shape {mu.shape}; expected ({d},) like projection's rows {proj.shape}"
+        )
     return {c: ((x - mu) @ proj).astype(np.float32) for c, x in descs.items()}

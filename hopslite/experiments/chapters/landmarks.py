@@ -13,19 +13,32 @@ landmark collection:
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from ..._optional import optional_import
 from ..._validation import check_descriptors_labels, check_matrix, check_positive_int
 from ..diagnostics import participation_ratio
-from ..landmarks import (centre_on_references, equal_memory_comparison, first_per_label, mean_cosines,
-                         shares_query_condition)
+from ..landmarks import (
+    centre_on_references,
+    equal_memory_comparison,
+    first_per_label,
+    mean_cosines,
+    shares_query_condition,
+)
 from ..reduction import pool_grid_cells
 
-__all__ = ["FACTOR_ROWS", "per_landmark_sweep", "collection_factors", "native_dimension_sweep", "margin_effects"]
+__all__ = [
+    "FACTOR_ROWS",
+    "per_landmark_sweep",
+    "collection_factors",
+    "native_dimension_sweep",
+    "margin_effects",
+]
 
 
-def per_landmark_sweep(ref_desc, ref_labels, query_desc, query_labels, ks, *, seeds: Sequence[int] = (0, 1, 2)):
+def per_landmark_sweep(
+    ref_desc, ref_labels, query_desc, query_labels, ks, *, seeds: Sequence[int] = (0, 1, 2)
+):
     """:func:`equal_memory_comparison` with the first k references of every landmark, per k.
 
     Parameters
@@ -58,12 +71,21 @@ FACTOR_ROWS = {
     "no near-duplicate": "every reference taken under its landmark's query condition dropped",
     "centred": "every descriptor centred on the references' mean, then L2-normalised",
     "projected to the paper's dimension": "the projection keeps the paper's absolute dimension "
-                                          "(more memory than HOPS)",
+    "(more memory than HOPS)",
 }
 
 
-def collection_factors(ref_desc, ref_labels, query_desc, query_labels, ref_conditions, query_conditions,
-                         *, paper_dim: int = 1024, seeds: Sequence[int] = (0, 1, 2)):
+def collection_factors(
+    ref_desc,
+    ref_labels,
+    query_desc,
+    query_labels,
+    ref_conditions,
+    query_conditions,
+    *,
+    paper_dim: int = 1024,
+    seeds: Sequence[int] = (0, 1, 2),
+):
     """All references, HOPS and the projection with one factor of the collection changed per row.
 
     Parameters
@@ -88,19 +110,30 @@ def collection_factors(ref_desc, ref_labels, query_desc, query_labels, ref_condi
     if not keep.any():
         raise ValueError("every reference shares its query's condition; nothing is left to match")
     c_refs, c_queries = centre_on_references(refs, queries)
-    cases = {"as rendered": (refs, r_lab, queries, q_lab),
-             "no near-duplicate": (refs[keep], r_lab[keep], queries, q_lab),
-             "centred": (c_refs, r_lab, c_queries, q_lab),
-             "projected to the paper's dimension": (refs, r_lab, queries, q_lab)}
-    out = equal_memory_comparison(cases, seeds=seeds,
-                                  projected_dims={"projected to the paper's dimension": paper_dim})
+    cases = {
+        "as rendered": (refs, r_lab, queries, q_lab),
+        "no near-duplicate": (refs[keep], r_lab[keep], queries, q_lab),
+        "centred": (c_refs, r_lab, c_queries, q_lab),
+        "projected to the paper's dimension": (refs, r_lab, queries, q_lab),
+    }
+    out = equal_memory_comparison(
+        cases, seeds=seeds, projected_dims={"projected to the paper's dimension": paper_dim}
+    )
     cos = [mean_cosines(case[0], case[1]) for case in cases.values()]
     out["within"], out["between"] = [w for w, _ in cos], [b for _, b in cos]
     return out
 
 
-def native_dimension_sweep(ref_desc, ref_labels, query_desc, query_labels, grid: tuple[int, int], intos,
-                           *, seeds: Sequence[int] = (0, 1, 2)):
+def native_dimension_sweep(
+    ref_desc,
+    ref_labels,
+    query_desc,
+    query_labels,
+    grid: tuple[int, int],
+    intos,
+    *,
+    seeds: Sequence[int] = (0, 1, 2),
+):
     """:func:`equal_memory_comparison` of one grid feature pooled to coarser grids.
 
     Parameters
@@ -125,8 +158,12 @@ def native_dimension_sweep(ref_desc, ref_labels, query_desc, query_labels, grid:
     queries = check_matrix(query_desc, "query_desc", n_cols=refs.shape[1])
     cases = {}
     for into in intos:
-        cases[f"{into[0]} x {into[1]}"] = (pool_grid_cells(refs, grid, into), ref_labels,
-                                           pool_grid_cells(queries, grid, into), query_labels)
+        cases[f"{into[0]} x {into[1]}"] = (
+            pool_grid_cells(refs, grid, into),
+            ref_labels,
+            pool_grid_cells(queries, grid, into),
+            query_labels,
+        )
     out = equal_memory_comparison(cases, seeds=seeds)
     out["d_eff"] = [participation_ratio(case[0]) for case in cases.values()]
     out.index.name = "grid"
@@ -154,7 +191,9 @@ def margin_effects(factors, native=None):
     pd = optional_import("pandas")
     for name, frame in (("factors", factors), ("native", native)):
         if frame is not None and (len(frame) == 0 or "hops_minus_projection" not in frame):
-            raise ValueError(f"{name} must be a non-empty table with a hops_minus_projection column")
+            raise ValueError(
+                f"{name} must be a non-empty table with a hops_minus_projection column"
+            )
     base = float(factors["hops_minus_projection"].iloc[0])
     margins = {}
     for name in factors.index[1:]:
@@ -162,7 +201,8 @@ def margin_effects(factors, native=None):
             margins[name] = float(factors.loc[name, "hops_minus_projection"])
     if native is not None:
         for name in native.index[1:]:
-            margins[f"pooled to {name} ({int(native.loc[name, 'dim'])} D)"] = \
-                float(native.loc[name, "hops_minus_projection"])
+            margins[f"pooled to {name} ({int(native.loc[name, 'dim'])} D)"] = float(
+                native.loc[name, "hops_minus_projection"]
+            )
     out = pd.DataFrame({"margin": margins}).assign(effect=lambda t: t["margin"] - base)
     return out.sort_values("effect", ascending=False)

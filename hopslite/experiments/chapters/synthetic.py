@@ -18,7 +18,7 @@ at a time, what decides whether such a fusion beats the best single reference se
 from __future__ import annotations
 
 import itertools
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -29,12 +29,18 @@ from ...metrics import recall_at_n
 from ...similarity import cosine_similarity
 from ..diagnostics import margins
 
-__all__ = ["DISAGREEMENT_FACTORS", "paper_gain", "fusion_subsets", "margin_correlations", "disagreement_factors"]
+__all__ = [
+    "DISAGREEMENT_FACTORS",
+    "paper_gain",
+    "fusion_subsets",
+    "margin_correlations",
+    "disagreement_factors",
+]
 
 #: The factors :func:`disagreement_factors` can name, with their rule (checked in order).
 DISAGREEMENT_FACTORS = {
     "resolution": "McNemar p >= alpha for HOPS against the best single set, and the paper's gain is "
-                  "below `resolution` points: a difference the data cannot resolve",
+    "below `resolution` points: a difference the data cannot resolve",
     "a copy is the better reference": "the best single set is a copy, and HOPS beats the original",
     "dilution": "otherwise: HOPS is not above the original, the copies dilute its signature",
 }
@@ -60,8 +66,10 @@ def paper_gain():
 def _split(references, queries, original, *, shared: bool):
     """Checked ``(references, queries)``; ``shared``: a query may also be a reference set."""
     if not isinstance(references, Mapping) or len(references) < 2:
-        raise ValueError("references must be a mapping holding the original and at least one other set; "
-                         f"got {references if not isinstance(references, Mapping) else list(references)!r}")
+        raise ValueError(
+            "references must be a mapping holding the original and at least one other set; "
+            f"got {references if not isinstance(references, Mapping) else list(references)!r}"
+        )
     refs = check_condition_sets(references, "references")
     if not isinstance(original, str) or original not in refs:
         raise ValueError(f"original={original!r} is not a key of references {list(refs)}")
@@ -72,8 +80,10 @@ def _split(references, queries, original, *, shared: bool):
     for q, x in queries.items():
         qs[q] = check_matrix(x, f"queries[{q!r}]", nonzero_rows=True)
         if qs[q].shape != shape:
-            raise ValueError(f"queries[{q!r}] has shape {qs[q].shape}; expected {shape} like the "
-                             f"reference set {original!r} (row i must be place i)")
+            raise ValueError(
+                f"queries[{q!r}] has shape {qs[q].shape}; expected {shape} like the "
+                f"reference set {original!r} (row i must be place i)"
+            )
     clash = sorted(set(qs) & set(refs))
     if original in qs or (clash and not shared):
         raise ValueError(f"condition name(s) {clash} are both a query and a reference set")
@@ -86,8 +96,13 @@ def _recall(scores: np.ndarray, tolerance: int) -> float:
     return 100.0 * recall_at_n(ranked, np.arange(scores.shape[0]), n=1, tolerance=tolerance)[1]
 
 
-def fusion_subsets(references: Mapping[str, np.ndarray], queries: Mapping[str, np.ndarray],
-                   tolerance: int = 0, *, original: str):
+def fusion_subsets(
+    references: Mapping[str, np.ndarray],
+    queries: Mapping[str, np.ndarray],
+    tolerance: int = 0,
+    *,
+    original: str,
+):
     """Recall@1 of HOPS of the original and every subset of its copies, per query condition.
 
     Parameters
@@ -127,18 +142,33 @@ def fusion_subsets(references: Mapping[str, np.ndarray], queries: Mapping[str, n
                 total = np.zeros_like(refs[original])
                 for r in fused:
                     total += refs[r]
-                scores = HOPS.scores_from_similarities(np.stack([sims[r] for r in fused]),
-                                                       np.stack([norms[r] for r in fused]),
-                                                       np.linalg.norm(total, axis=1))
+                scores = HOPS.scores_from_similarities(
+                    np.stack([sims[r] for r in fused]),
+                    np.stack([norms[r] for r in fused]),
+                    np.linalg.norm(total, axis=1),
+                )
                 best = max(fused, key=lambda r: single[r])  # the first of the maxima
-                rows.append({"query": q, "copies": " + ".join(subset), "k": k,
-                             "hops": _recall(scores, tol) if k else single[original],
-                             "original": single[original], "best single": single[best], "best set": best})
+                rows.append(
+                    {
+                        "query": q,
+                        "copies": " + ".join(subset),
+                        "k": k,
+                        "hops": _recall(scores, tol) if k else single[original],
+                        "original": single[original],
+                        "best single": single[best],
+                        "best set": best,
+                    }
+                )
     return pd.DataFrame(rows)
 
 
-def margin_correlations(references: Mapping[str, np.ndarray], queries: Mapping[str, np.ndarray],
-                        tolerance: int = 0, *, original: str):
+def margin_correlations(
+    references: Mapping[str, np.ndarray],
+    queries: Mapping[str, np.ndarray],
+    tolerance: int = 0,
+    *,
+    original: str,
+):
     """Correlation of each reference set's per-query margins with the original's.
 
     Parameters
@@ -178,8 +208,14 @@ def margin_correlations(references: Mapping[str, np.ndarray], queries: Mapping[s
     return out
 
 
-def disagreement_factors(table, paper_gain: Mapping[str, float], *, original: str,
-                         alpha: float = 0.05, resolution: float = 1.0):
+def disagreement_factors(
+    table,
+    paper_gain: Mapping[str, float],
+    *,
+    original: str,
+    alpha: float = 0.05,
+    resolution: float = 1.0,
+):
     """Where the book's verdict differs from the paper's, and the factor a fixed rule names.
 
     Parameters
@@ -208,9 +244,13 @@ def disagreement_factors(table, paper_gain: Mapping[str, float], *, original: st
     alpha = check_real(alpha, "alpha", low=0, high=1, low_open=True, high_open=True)
     resolution = check_real(resolution, "resolution", low=0, low_open=True)
     if original not in table.single_rows:
-        raise ValueError(f"original={original!r} is not a single row of the table {table.single_rows}")
+        raise ValueError(
+            f"original={original!r} is not a single row of the table {table.single_rows}"
+        )
     if not isinstance(paper_gain, Mapping):
-        raise TypeError(f"paper_gain must be a mapping {{query condition: points}}; got {type(paper_gain).__name__}")
+        raise TypeError(
+            f"paper_gain must be a mapping {{query condition: points}}; got {type(paper_gain).__name__}"
+        )
     queries = list(table.recall.columns)
     missing = [q for q in queries if q not in paper_gain]
     if missing:
@@ -231,10 +271,20 @@ def disagreement_factors(table, paper_gain: Mapping[str, float], *, original: st
                 factor = "a copy is the better reference"
             else:
                 factor = "dilution"
-        rows[q] = {"paper gain": paper, "book gain": book, "book vs original": vs_original,
-                   "best single": best, "p": p, "paper wins": paper > 0, "book wins": book > 0,
-                   "disagree": disagree, "factor": factor}
+        rows[q] = {
+            "paper gain": paper,
+            "book gain": book,
+            "book vs original": vs_original,
+            "best single": best,
+            "p": p,
+            "paper wins": paper > 0,
+            "book wins": book > 0,
+            "disagree": disagree,
+            "factor": factor,
+        }
     frame = pd.DataFrame.from_dict(rows, orient="index")
-    frame["factor"] = pd.Series([rows[q]["factor"] for q in queries], index=frame.index, dtype=object)
+    frame["factor"] = pd.Series(
+        [rows[q]["factor"] for q in queries], index=frame.index, dtype=object
+    )
     frame.index.name = "query"
     return frame
