@@ -18,15 +18,64 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _results  # noqa: E402
+
 from hopslite.experiments.index_recall import INDEX_SETTINGS, METHODS, model_comparison
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = _results.RESULTS
+COLUMNS = ["method", "index", "R@1 (%)", "bytes/place", "memory/exact", "time/exact"]
+
+
+def result_file(
+    records, *, model, threads, wall_seconds, faiss_version, date, machine, command
+) -> dict:
+    """The results file: the performance page's form (``benchmarks/_results.py``, schema 1)
+    with the per-map records the chapter "HOPS in a vector index" reads beside it."""
+    n = model["n_places"]
+    rows = [
+        [
+            r["method"],
+            r["index"],
+            100 * r["recall"],
+            r["bytes_per_place"],
+            r["memory_ratio"],
+            r["time_ratio"],
+        ]
+        for r in records
+    ]
+    return {
+        "schema": _results.SCHEMA,
+        "benchmark": f"index_{n}",
+        "title": f"Single, pooled and HOPS maps in faiss indexes, {n:,} places",
+        "description": "The descriptor model of the scaling chapter (K reference sets, "
+        "independent noise) in exact, IVF-Flat, IVF-PQ, 8-bit scalar and HNSW indexes; "
+        "memory and query time as ratios to exact search of one reference set in the same run.",
+        "date": date,
+        "machine": machine,
+        "command": command,
+        "settings": {
+            "places": n,
+            "reference sets": model["n_sets"],
+            "dimensions": model["dim"],
+            "noise sigma": model["sigma_noise"],
+            "queries": model["n_queries"],
+            "seed": model["seed"],
+            "threads": threads,
+            "faiss": faiss_version,
+            "wall seconds": round(wall_seconds),
+        },
+        "tables": [{"caption": f"M = {n:,} places", "columns": COLUMNS, "rows": rows}],
+        "notes": [],
+        "model": model,
+        "index_settings": [list(s) for s in INDEX_SETTINGS],
+        "methods": list(METHODS),
+        "records": records,
+    }
 
 
 def main(argv=None) -> dict:
@@ -62,15 +111,9 @@ def main(argv=None) -> dict:
         cache=False,
     )
     wall = time.perf_counter() - start
-    result = {
-        "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-        "machine": f"{platform.machine()}, {os.cpu_count()} logical CPUs, {platform.system()}, "
-        f"Python {platform.python_version()}, faiss {faiss.__version__}",
-        "command": "python benchmarks/bench_index.py "
-        + " ".join(argv if argv is not None else sys.argv[1:]),
-        "threads": args.threads,
-        "wall_seconds": wall,
-        "model": {
+    result = result_file(
+        records,
+        model={
             "n_places": args.places,
             "n_sets": args.sets,
             "dim": args.dim,
@@ -78,10 +121,13 @@ def main(argv=None) -> dict:
             "n_queries": args.queries,
             "seed": args.seed,
         },
-        "settings": [list(s) for s in INDEX_SETTINGS],
-        "methods": list(METHODS),
-        "records": records,
-    }
+        threads=args.threads,
+        wall_seconds=wall,
+        faiss_version=faiss.__version__,
+        date=datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%MZ"),
+        machine=_results.machine(),
+        command=_results.command("bench_index.py", argv),
+    )
     out = args.out or RESULTS / f"index_{args.places}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1) + "\n")

@@ -192,7 +192,13 @@ def test_bench_index_writes_ratios_for_every_map_and_index(tmp_path, capsys):
     stored = json.loads(out_file.read_text())
     assert stored["records"] == result["records"] and stored["model"]["n_places"] == 600
     pairs = {(r["method"], r["index"]) for r in stored["records"]}
-    assert pairs == {(m, s[0]) for m in stored["methods"] for s in stored["settings"]}
+    assert pairs == {(m, s[0]) for m in stored["methods"] for s in stored["index_settings"]}
+    sys.path.insert(0, str(BENCH.parent / "tools"))
+    from performance_page import load, section  # the page reads it like every other result
+
+    assert load(out_file)["benchmark"] == "index_600"
+    (table,) = stored["tables"]
+    assert len(table["rows"]) == len(stored["records"]) and "## " in section(stored)[0]
     exact_single = next(
         r for r in stored["records"] if (r["method"], r["index"]) == ("single", "exact")
     )

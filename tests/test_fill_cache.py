@@ -15,6 +15,9 @@ sys.path.insert(0, str(REPO_ROOT / "tools"))
 import fill_cache  # noqa: E402
 from stage_book import chapter_code  # noqa: E402
 
+#: Descriptors a dataset stores (descriptors/<method>/): read from its folder, never extracted.
+STORED = ("hdc-delf",)
+
 CACHED = {
     "render_world",
     "render_landmarks",
@@ -57,10 +60,9 @@ def test_chapters_describe_only_through_the_planned_helpers(calls):
 
 
 def test_worlds_and_landmarks_are_the_planned_ones(calls):
-    for chapter, name, node, _ in calls:
-        if (
-            name == "book_worlds"
-        ):  # seed 0, or a planned seed (a literal, or a loop over the plan's)
+    for chapter, name, node, source in calls:
+        # seed 0, or a planned seed (a literal, or a loop over the plan's)
+        if name == "book_worlds":
             seeds = [*node.args, *(k.value for k in node.keywords)]
             assert len(seeds) <= 1, f"{chapter}: {ast.unparse(node)}"
             if seeds and isinstance(seeds[0], ast.Constant):
@@ -80,9 +82,14 @@ def test_worlds_and_landmarks_are_the_planned_ones(calls):
                     ast.Constant("default"),
                 )
             )
-            assert isinstance(extractor, ast.Constant) and extractor.value == "default", (
-                f"{chapter}: {ast.unparse(node)}"
-            )
+            if isinstance(extractor, ast.Name):  # a loop over the default and stored ones
+                loop = f'for {extractor.id} in ("default", {", ".join(map(repr, STORED))})'
+                assert loop.replace("'", '"') in source, f"{chapter}: {ast.unparse(node)}"
+                continue
+            assert isinstance(extractor, ast.Constant) and extractor.value in (
+                "default",
+                *STORED,
+            ), f"{chapter}: {ast.unparse(node)}"
 
 
 def test_augmentations_are_the_planned_ones(calls):
@@ -99,10 +106,17 @@ def test_augmentations_are_the_planned_ones(calls):
                 chapter
             )
             seen.update({("nordland-mini", "summer"), ("nordland-mini", "winter")})
-            assert 'nordland = hl.real_datasets().get("nordland-mini")' in "".join(
-                "".join(c["source"])
-                for c in json.loads((REPO_ROOT / "book" / f"{chapter}.ipynb").read_text())["cells"]
+            assert (
+                'nordland, gp = real.get("nordland-mini"), real.get("gardens-point")'
+                in "".join(
+                    "".join(c["source"])
+                    for c in json.loads((REPO_ROOT / "book" / f"{chapter}.ipynb").read_text())[
+                        "cells"
+                    ]
+                )
             )
+        elif call == "synthetic.describe_augmented(gp.images('day_right'), original='day_right')":
+            seen.add(("gardens-point", "day_right"))
         elif call.startswith(
             "synthetic.describe_augmented(urban.images('sunny')[subset], ('darken',)"
         ):

@@ -53,8 +53,6 @@ NUMBER = re.compile(r"[-+\u2212]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:[eE][-+]
 
 #: (notebook file name, cell id) -> why its numbers depend on the wall clock.
 TIMING_CELLS: dict[tuple[str, str], str] = {
-    ("hops.ipynb", "75e84fcc"): "prints the seconds the four tables took",
-    ("hops_fusion.ipynb", "99adc1a4"): "says how many seconds the world seeds 1 and 2 took",
     ("scaling_cost.ipynb", "9b2e4f17"): "slopes fitted to measured query times",
     ("scaling_cost.ipynb", "a8d57cf5"): "says the slopes fitted to measured query times",
     ("scaling_cost.ipynb", "5f29b208"): "measured ms per query, time ratios and GFLOP/s, GB/s",

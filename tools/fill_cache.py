@@ -11,7 +11,8 @@ order the chapters need it, with a progress bar per step:
 * the default descriptors of every condition of each of them, and of the real
   datasets found in ``$HOPSLITE_DATA`` (nordland-mini here);
 * the synthetic reference sets of the synthetic chapter (the urban world's sunny
-  traverse and both nordland-mini seasons, each with its three augmentations, and the
+  traverse, both nordland-mini seasons and Gardens Point's day_right walk, each with its
+  three augmentations, and the
   exercise's darkened copies of the first 300 sunny places at three exposures);
 * the index comparisons of the vector-index chapter (descriptor model at 10,000 places,
   each book world), when faiss is installed.
@@ -46,7 +47,12 @@ WORLD_SEEDS = (0, 1, 2)
 LANDMARKS = 500
 #: The synthetic chapter: (dataset, reference condition) pairs given to
 #: ``synthetic.describe_augmented(ds.images(condition), original=condition)``.
-AUGMENTED = [("urban", "sunny"), ("nordland-mini", "summer"), ("nordland-mini", "winter")]
+AUGMENTED = [
+    ("urban", "sunny"),
+    ("nordland-mini", "summer"),
+    ("nordland-mini", "winter"),
+    ("gardens-point", "day_right"),
+]
 #: The synthetic chapter's exercise: the first 300 sunny places darkened at these exposures.
 EXERCISE_SUBSET, EXERCISE_EXPOSURES = slice(0, 300), (0.5, 0.2, 0.05)
 

@@ -39,7 +39,7 @@ from ...maps import HOPS, DistanceMatrixAggregation, Pooling
 from ...metrics import recall_at_n
 from ...similarity import cosine_similarity
 from ..diagnostics import duplicate_level, margin_correlation, margins, participation_ratio
-from ..scaling import sample_regime_model  # the descriptor model (experiments.scaling)
+from ..scaling import noise_scales, sample_regime_model  # noqa: F401 (the descriptor model, re-exported)
 
 __all__ = [
     "FACTORS",
