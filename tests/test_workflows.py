@@ -278,3 +278,29 @@ def test_workflows_fetch_gardens_point_and_point_hopslite_data_at_it_first(name,
     assert steps[fetch].get("continue-on-error") is True
     # the Makefile keeps a HOPSLITE_DATA it is given (?=), so `make` reads that root
     assert re.search(r"^export HOPSLITE_DATA \?=", (REPO_ROOT / "Makefile").read_text(), re.M)
+
+
+@pytest.mark.parametrize("name, command", [("ci.yml", "make test"), ("pages.yml", "make book")])
+def test_workflows_fetch_the_hdc_delf_descriptors_after_the_gardens_point_images(name, command):
+    """After the images and before the README's command: data_scripts fetches the stored
+    HDC-DELF descriptors into the same root, in a step of its own whose failure does not
+    stop the build (nor the HOPSLITE_DATA line of the images' step)."""
+    sys.path.insert(0, str(REPO_ROOT))
+    from data_scripts import get_dataset, get_descriptors
+
+    steps = _steps(_load(WORKFLOWS / name))
+    runs = [s.get("run", "") for s in steps]
+    main = next(i for i, r in enumerate(runs) if r.strip() == command)
+    images = next(i for i, r in enumerate(runs) if "data_scripts.get_dataset" in r)
+    fetch = next(i for i, r in enumerate(runs) if "data_scripts.get_descriptors" in r)
+    assert images < fetch < main
+    lines = [line.strip() for line in runs[fetch].splitlines() if line.strip()]
+    assert len(lines) == 1
+    words = shlex.split(lines[0])
+    assert words[:3] == [".venv/bin/python", "-m", "data_scripts.get_descriptors"]
+    args = get_descriptors._parser().parse_args(words[3:])
+    assert (args.dataset, args.method) == ("gardens-point", "hdc-delf")
+    assert (args.dataset, args.method) in get_descriptors.SOURCES
+    image_args = get_dataset._parser().parse_args(shlex.split(runs[images].splitlines()[0])[3:])
+    assert args.root == image_args.root and args.no_progress and not args.force
+    assert steps[fetch].get("continue-on-error") is True

@@ -30,6 +30,12 @@ jobs:
         run: |
           .venv/bin/python -m data_scripts.get_dataset gardens-point --root "$RUNNER_TEMP/hopslite-data" --no-progress
           echo "HOPSLITE_DATA=$RUNNER_TEMP/hopslite-data" >> "$GITHUB_ENV"
+      - name: HDC-DELF descriptors of Gardens Point (computed and published by their authors)
+        # data_scripts downloads the three MATLAB files (11 MB, from a pinned commit, SHA-256
+        # checked) into gardens-point/descriptors/hdc-delf/; without them (or without the images
+        # above) the Gardens Point chapters show the default extractor only.
+        continue-on-error: true
+        run: .venv/bin/python -m data_scripts.get_descriptors gardens-point --method hdc-delf --root "$RUNNER_TEMP/hopslite-data" --no-progress
       - name: Build the book
         run: make book
       - name: Publish the filled cache beside the book (HOPSLITE_CACHE_URL of the Colab setup cell)
