@@ -39,7 +39,7 @@ EXCEPTIONS = {
     ],
     "hdc_basics": [
         "from hopslite.experiments import paper_gains, theory",
-        "from hopslite.report.plotting import METHOD_COLORS, palette, use_book_style",
+        "from hopslite.report.plotting import use_book_style",
         "from hopslite.report.prose import compare, listed",
     ],
     "hops": [

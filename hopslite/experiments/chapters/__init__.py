@@ -16,12 +16,35 @@ sentences of its answer, sits here, in the module of that chapter (``book/<name>
 - :mod:`~hopslite.experiments.chapters.landmarks`: why the paper's ranking of HOPS and
   the equal-memory projection differs on the procedural landmarks, one factor at a time;
 - :mod:`~hopslite.experiments.chapters.findings`: the book's multi-reference results
-  beside the paper's, query by query, with both sides' win counts.
+  beside the paper's, query by query, with both sides' win counts;
+- :mod:`~hopslite.experiments.chapters.hdc_basics`: what the simulations of the chapter on
+  random vectors say (bundles' members against outsiders, capacity at the paper's sizes,
+  the HDC operations);
+- :mod:`~hopslite.experiments.chapters.vpr_retrieval`: what the retrieval chapter's
+  similarity matrices, offset profiles, tolerances and single-reference matrices say.
 
 A chapter reaches them as ``chapters.<chapter>.<name>`` after
 ``from hopslite.experiments import chapters`` (``docs/writing_chapters.md``).
 """
 
-from . import beyond, findings, hops_regimes, landmarks, scaling_cost, synthetic
+from . import (
+    beyond,
+    findings,
+    hdc_basics,
+    hops_regimes,
+    landmarks,
+    scaling_cost,
+    synthetic,
+    vpr_retrieval,
+)
 
-__all__ = ["beyond", "findings", "hops_regimes", "landmarks", "scaling_cost", "synthetic"]
+__all__ = [
+    "beyond",
+    "findings",
+    "hdc_basics",
+    "hops_regimes",
+    "landmarks",
+    "scaling_cost",
+    "synthetic",
+    "vpr_retrieval",
+]
