@@ -106,9 +106,9 @@ EXCEPTIONS = {
         "from hopslite.report.prose import count_of, listed, prediction_box, signed",
     ],
     "vpr_retrieval": [
-        "from hopslite.experiments.retrieval import offset_profile, paper_agreement, pick_examples, recall_curve, recall_vs_tolerance, world_matrix_findings",
-        "from hopslite.report.plotting import PALETTE, heatmap, show_matches, use_book_style",
-        "from hopslite.report.prose import count_of, listed, span",
+        "from hopslite.experiments.retrieval import paper_agreement, recall_curve, recall_vs_tolerance, world_matrix_findings",
+        "from hopslite.report.plotting import PALETTE, use_book_style",
+        "from hopslite.report.prose import listed, span",
     ],
 }
 
