@@ -397,7 +397,7 @@ def chance_text(simulated: Mapping, *, places: int, tolerance: int, night) -> st
             if below
             else "The simulation and the formula agree within the sampling noise. "
         )
-        + f"The urban night queries ({r1:.1f} % at $N=1$, {r10:.1f} % at $N=10$) are "
+        + f"The urban night queries reach {r1:.1f} % at $N=1$ and {r10:.1f} % at $N=10$. That is "
         + chance
     )
 
