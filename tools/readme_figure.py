@@ -38,10 +38,7 @@ def comparison():
 
 def draw(table, out: Path) -> None:
     """Grouped bars: one group per world, book filled and paper outlined, per method."""
-    import matplotlib
-
-    matplotlib.use("svg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # savefig writes SVG from any backend
     import numpy as np
 
     from hopslite.experiments.chapters.findings import WORLD_DATASET

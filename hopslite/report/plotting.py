@@ -153,8 +153,8 @@ def illegible_text(fig, *, column_px: float = COLUMN_PX, min_px: float = MIN_TEX
     """
     from matplotlib.text import Text
 
-    renderer = fig.canvas.get_renderer()
-    width_px = (fig.get_tightbbox(renderer).width + 0.2) * fig.dpi  # 0.1 in padding each side
+    # get_tightbbox() finds a renderer for any canvas (Agg, SVG, inline), unlike get_renderer()
+    width_px = (fig.get_tightbbox().width + 0.2) * fig.dpi  # 0.1 in padding each side
     scale = min(1.0, column_px / width_px)
     found = []
     for text in fig.findobj(Text):
