@@ -122,3 +122,70 @@ def test_forgetting_summary():
     assert s["best_case"] == "A" and s["best_case_gain"] == 5.0
     with pytest.raises(ValueError, match="column 1.0"):
         beyond.forgetting_summary(curves.drop(columns=1.0), points, "gain")
+
+
+def test_real_sentences_count_or_say_what_is_missing():
+    rows = {
+        ("n", "a -> b"): {"single (= HOPS, K=1)": 50.0, "centred single": 40.0},
+        ("n", "b -> a"): {"single (= HOPS, K=1)": 50.0, "centred single": 55.0},
+    }
+    assert "lowers Recall@1 in 1 of its 2 directions" in beyond.real_centring_sentence(rows)
+    assert beyond.real_centring_sentence({}).startswith("With nordland-mini installed")
+    idx = pd.MultiIndex.from_tuples([("float32", "best single"), ("1 bit", "best single")])
+    c = pd.DataFrame({"u": [60.0, 50.0], "n": [30.0, 22.5]}, index=idx)
+    assert "loses 7.5 points" in beyond.real_bit_sentence(c, ["n"])
+    assert beyond.real_bit_sentence(c, []).startswith("With nordland-mini installed")
+
+
+def test_cross_cosine_sentence_compares_with_random_directions():
+    far = pd.DataFrame([[1.0, 0.5], [0.4, 1.0]])
+    s = beyond.cross_cosine_sentence(far, dim=2500)
+    assert s.startswith("The off-diagonal cosines lie between 0.40 and 0.50, far above the 0.02")
+    assert "2,500 dimensions" in s
+    near = pd.DataFrame([[1.0, 0.03], [0.03, 1.0]])
+    assert "not far from the 0.02" in beyond.cross_cosine_sentence(near, dim=2500)
+
+
+def test_simhash_sentence_reads_the_trend_and_the_last_length():
+    s = beyond.simhash_sentence({256: 40.0, 512: 50.0, 2560: 60.0}, raw_bits=65.0)
+    assert s.startswith("Recall grows") and "not better than the raw sign bits" in s
+    s = beyond.simhash_sentence({256: 40.0, 512: 30.0, 2560: 70.0}, raw_bits=65.0)
+    assert "does not grow steadily" in s and "are better than the raw" in s
+    assert "decorrelated" not in s
+
+
+def test_gain_correlation():
+    points = pd.DataFrame({"x": [0.0, 1.0, 2.0], "gain": [2.0, 0.0, -2.0]})
+    assert beyond.gain_correlation(points, "gain", "x") == pytest.approx(-1.0)
+
+
+def test_figures_draw_one_line_per_row():
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    curves = pd.DataFrame([[1.0, 2.0], [3.0, 4.0]], columns=[0.5, 1.0], index=["A", "B"])
+    fig = beyond.forgetting_figure(curves)
+    assert [line.get_label() for line in fig.axes[0].lines] == ["A", "B"]
+    stack = pd.DataFrame(
+        [[80.0, 70.0], [80.0, 79.0]],
+        columns=[1, 2],
+        index=pd.MultiIndex.from_tuples([("a", "plain"), ("a", "bound")]),
+    )
+    lines = beyond.stacking_figure(stack).axes[0].lines
+    assert [line.get_linestyle() for line in lines] == ["-", "--"]
+    idx = pd.MultiIndex.from_tuples(
+        [(f, m) for f in ("float32", "1 bit") for m in ("best single", "HOPS")]
+    )
+    compressed = pd.DataFrame(
+        {"bytes / place": [10240, 10240, 320, 320], "u": [60, 70, 50, 62], "n": [30, 30, 20, 20]},
+        index=idx,
+        dtype=float,
+    )
+    fig = beyond.compression_figure(compressed, ["u", "n"], single_only=["n"])
+    drawn = [[line.get_label() for line in ax.lines if len(line.get_xdata())] for ax in fig.axes]
+    assert drawn[:2] == [["best single", "HOPS"], ["best single"]] and not fig.axes[2].axison
+    points = pd.DataFrame({"world": ["w", "w", "v"], "x": [0, 1, 2], "gain": [1, 0, -1]})
+    fig = beyond.forgetting_gain_figure(points, "gain", "x")
+    assert len(fig.axes[0].collections) == 2  # one scatter per world
+    plt.close("all")
