@@ -103,7 +103,7 @@ EXCEPTIONS = {
         "from hopslite.experiments.chapters import synthetic as copies",
         "from hopslite.experiments.preregistration import gardens_point_prediction",
         "from hopslite.report.plotting import use_book_style",
-        "from hopslite.report.prose import count_of, listed, prediction_box, signed",
+        "from hopslite.report.prose import listed, prediction_box",
     ],
     "vpr_retrieval": [
         "from hopslite.experiments.retrieval import offset_profile, paper_agreement, pick_examples, recall_curve, recall_vs_tolerance, world_matrix_findings",

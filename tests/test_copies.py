@@ -168,3 +168,62 @@ def test_paper_gain_is_table_4():
         "overcast2": 0.2,
         "rain": 0.4,
     }
+
+
+class _Table:
+    """The part of a MultiReferenceTable the nordland sentence reads."""
+
+    def __init__(self, recall):
+        self.recall = recall
+
+
+def test_nordland_sentence_signs_each_direction_or_says_what_is_missing():
+    summer = _Table(pd.DataFrame({"winter": [20.0, 22.5]}, index=["summer", "HOPS"]))
+    winter = _Table(pd.DataFrame({"summer": [30.0, 29.0]}, index=["winter", "HOPS"]))
+    s = copies.nordland_sentence({"summer": summer, "winter": winter})
+    assert "by +2.5 points (summer references) and -1.0 points (winter references)." in s
+    assert copies.nordland_sentence(None).startswith("With nordland-mini installed")
+
+
+def test_gardens_point_change_applies_the_committed_test():
+    recall = pd.DataFrame(
+        {"copies": [40.0, 42.0], "real": [40.0, 50.0]}, index=["day_right", "HOPS"]
+    )
+    g = copies.gardens_point_change(recall)
+    assert (g["alone"], g["with_copies"], g["with_real"]) == (40.0, 2.0, 10.0)
+    assert g["verdict"] == "holds" and g["sentence"].endswith("the prediction holds.")
+    recall.loc["HOPS", "copies"] = 44.0  # the copies gain more than 3 points
+    assert copies.gardens_point_change(recall)["verdict"] == "does not hold"
+    bullets = copies.summary_bullets(2, 5, 4, copies.gardens_point_change(recall))
+    assert bullets.startswith("- HOPS of sunny") and "2 of 5 urban" in bullets
+    assert bullets.count("\n- ") == 1 and "by +4.0 points, the real `day_left` by +10.0" in bullets
+    assert "\n" not in copies.summary_bullets(2, 5, 4)
+
+
+def test_dose_sentence_reads_the_trend():
+    dose = pd.DataFrame(
+        {"night": [10.0, 12.0, 15.0, 8.0], "overcast": [70.0, 71.0, 72.0, 60.0]},
+        index=["exposure 0.5", "exposure 0.2", "exposure 0.05", "sunny alone"],
+    )
+    s = copies.dose_sentence(dose, full_night=9.0)
+    assert "finds 8.0 % of the night queries, against 9.0 % on the full route" in s
+    assert "darkened) grows" in s and "stays above sunny alone's 60.0 %" in s
+    assert "One query is 0.33 points" in s
+    dose.loc["exposure 0.2", ["night", "overcast"]] = [9.0, 50.0]
+    s = copies.dose_sentence(dose, full_night=9.0)
+    assert "does not grow steadily" in s and "lies on both sides of" in s
+
+
+def test_why_figure_draws_a_line_per_query_and_marks_copies_and_real_sets():
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    by_k = pd.DataFrame([[0.0, 1.0], [0.0, -1.0]], index=["a", "b"], columns=[0, 1])
+    corr = pd.DataFrame(
+        {"copy": [0.9, 0.8], "a": [np.nan, 0.3], "b": [0.2, np.nan]}, index=["a", "b"]
+    )
+    fig = copies.why_figure(by_k, corr, ["copy"], ["a", "b"])
+    assert [line.get_label() for line in fig.axes[0].lines][:2] == ["a", "b"]  # then y = 0
+    assert len(fig.axes[1].collections) == 4  # per query: the copies, the other real set
+    plt.close("all")
