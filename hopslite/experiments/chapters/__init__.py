@@ -6,6 +6,8 @@ sentences of its answer, sits here, in the module of that chapter (``book/<name>
 
 - :mod:`~hopslite.experiments.chapters.beyond`: the verdicts of the chapter beyond the
   paper (variants of the bundle, compressed signatures, superposed maps, forgetting);
+- :mod:`~hopslite.experiments.chapters.hops_fusion`: the findings of the fusion chapter
+  (error classes, what the world variants decide, the paper's win counts beside the book's);
 - :mod:`~hopslite.experiments.chapters.hops_regimes`: when HOPS beats pooling, one
   factor at a time (an extended descriptor model and the worlds' measured diagnostics);
 - :mod:`~hopslite.experiments.chapters.scaling_cost`: the verdicts of the cost chapter
@@ -22,6 +24,14 @@ A chapter reaches them as ``chapters.<chapter>.<name>`` after
 ``from hopslite.experiments import chapters`` (``docs/writing_chapters.md``).
 """
 
-from . import beyond, findings, hops_regimes, landmarks, scaling_cost, synthetic
+from . import beyond, findings, hops_fusion, hops_regimes, landmarks, scaling_cost, synthetic
 
-__all__ = ["beyond", "findings", "hops_regimes", "landmarks", "scaling_cost", "synthetic"]
+__all__ = [
+    "beyond",
+    "findings",
+    "hops_fusion",
+    "hops_regimes",
+    "landmarks",
+    "scaling_cost",
+    "synthetic",
+]
