@@ -165,14 +165,14 @@ def test_figures_draw_one_line_per_row():
     import matplotlib.pyplot as plt
 
     curves = pd.DataFrame([[1.0, 2.0], [3.0, 4.0]], columns=[0.5, 1.0], index=["A", "B"])
-    fig = beyond.forgetting_figure(curves)
+    fig = hl.report.beyond.forgetting_figure(curves)
     assert [line.get_label() for line in fig.axes[0].lines] == ["A", "B"]
     stack = pd.DataFrame(
         [[80.0, 70.0], [80.0, 79.0]],
         columns=[1, 2],
         index=pd.MultiIndex.from_tuples([("a", "plain"), ("a", "bound")]),
     )
-    lines = beyond.stacking_figure(stack).axes[0].lines
+    lines = hl.report.beyond.stacking_figure(stack).axes[0].lines
     assert [line.get_linestyle() for line in lines] == ["-", "--"]
     idx = pd.MultiIndex.from_tuples(
         [(f, m) for f in ("float32", "1 bit") for m in ("best single", "HOPS")]
@@ -182,10 +182,10 @@ def test_figures_draw_one_line_per_row():
         index=idx,
         dtype=float,
     )
-    fig = beyond.compression_figure(compressed, ["u", "n"], single_only=["n"])
+    fig = hl.report.beyond.compression_figure(compressed, ["u", "n"], single_only=["n"])
     drawn = [[line.get_label() for line in ax.lines if len(line.get_xdata())] for ax in fig.axes]
     assert drawn[:2] == [["best single", "HOPS"], ["best single"]] and not fig.axes[2].axison
     points = pd.DataFrame({"world": ["w", "w", "v"], "x": [0, 1, 2], "gain": [1, 0, -1]})
-    fig = beyond.forgetting_gain_figure(points, "gain", "x")
+    fig = hl.report.beyond.forgetting_gain_figure(points, "gain", "x")
     assert len(fig.axes[0].collections) == 2  # one scatter per world
     plt.close("all")

@@ -38,7 +38,7 @@ def test_decision_findings_names_the_worlds_that_flip():
         "best single": {"low": 10, "high": 12, "book": 12, "flips": []},
         "cases": 14,
     }
-    f = chapter.decision_findings(decided, 0.2)
+    f = hl.report.hops_fusion.decision_findings(decided, 0.2)
     assert f["var_pool"] == "3 to 9" and f["var_dmat"] == "4" and f["var_pool_book"] == 5
     assert (
         f["decide_pool"] == "no: equally good fits give a majority either way on urban and forest"

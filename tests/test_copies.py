@@ -180,9 +180,9 @@ class _Table:
 def test_nordland_sentence_signs_each_direction_or_says_what_is_missing():
     summer = _Table(pd.DataFrame({"winter": [20.0, 22.5]}, index=["summer", "HOPS"]))
     winter = _Table(pd.DataFrame({"summer": [30.0, 29.0]}, index=["winter", "HOPS"]))
-    s = copies.nordland_sentence({"summer": summer, "winter": winter})
+    s = hl.report.synthetic.nordland_sentence({"summer": summer, "winter": winter})
     assert "by +2.5 points (summer references) and -1.0 points (winter references)." in s
-    assert copies.nordland_sentence(None).startswith("With nordland-mini installed")
+    assert hl.report.synthetic.nordland_sentence(None).startswith("With nordland-mini installed")
 
 
 def test_gardens_point_change_applies_the_committed_test():
@@ -191,13 +191,17 @@ def test_gardens_point_change_applies_the_committed_test():
     )
     g = copies.gardens_point_change(recall)
     assert (g["alone"], g["with_copies"], g["with_real"]) == (40.0, 2.0, 10.0)
-    assert g["verdict"] == "holds" and g["sentence"].endswith("the prediction holds.")
+    assert g["verdict"] == "holds"
+    assert hl.report.synthetic.gardens_point_sentence(g) == (
+        "`day_right` alone finds 40.0 % of the night queries; HOPS changes that by +2.0 points "
+        "with the copies and by +10.0 with `day_left`: the prediction holds."
+    )
     recall.loc["HOPS", "copies"] = 44.0  # the copies gain more than 3 points
     assert copies.gardens_point_change(recall)["verdict"] == "does not hold"
-    bullets = copies.summary_bullets(2, 5, 4, copies.gardens_point_change(recall))
+    bullets = hl.report.synthetic.summary_bullets(2, 5, 4, copies.gardens_point_change(recall))
     assert bullets.startswith("- HOPS of sunny") and "2 of 5 urban" in bullets
     assert bullets.count("\n- ") == 1 and "by +4.0 points, the real `day_left` by +10.0" in bullets
-    assert "\n" not in copies.summary_bullets(2, 5, 4)
+    assert "\n" not in hl.report.synthetic.summary_bullets(2, 5, 4)
 
 
 def test_dose_sentence_reads_the_trend():
@@ -223,7 +227,7 @@ def test_why_figure_draws_a_line_per_query_and_marks_copies_and_real_sets():
     corr = pd.DataFrame(
         {"copy": [0.9, 0.8], "a": [np.nan, 0.3], "b": [0.2, np.nan]}, index=["a", "b"]
     )
-    fig = copies.why_figure(by_k, corr, ["copy"], ["a", "b"])
+    fig = hl.report.synthetic.why_figure(by_k, corr, ["copy"], ["a", "b"])
     assert [line.get_label() for line in fig.axes[0].lines][:2] == ["a", "b"]  # then y = 0
     assert len(fig.axes[1].collections) == 4  # per query: the copies, the other real set
     plt.close("all")

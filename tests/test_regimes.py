@@ -285,3 +285,60 @@ def test_evaluate_without_removes_conditions_as_queries_and_references():
         R.evaluate_without(descs, 0, {})
     with pytest.raises(ValueError, match="in variant 'few'"):
         R.evaluate_without(descs, 0, {"few": ["a", "b", "c"]})
+
+
+def test_world_findings_per_variant_and_world():
+    import pandas as pd
+
+    variants = list(R.URBAN_VARIANTS)
+    index = pd.MultiIndex.from_tuples(
+        [("urban", v) for v in variants] + [("railway", "all"), ("forest", "all")]
+    )
+    summary = pd.DataFrame(
+        {"hops_wins": [1, 2, 3, 4, 5, 0, 6], "queries": [6, 5, 4, 6, 6, 4, 6]}, index=index
+    ).assign(duplicate=[0.9, 0.5, 0.4, 0.1, 0.2, 0.3, 0.6])
+    f = R.world_findings(summary)
+    assert (f["urban_all"], f["urban_wo2s"], f["urban_whitened"]) == ("1/6", "3/4", "5/6")
+    assert f["urban_wo2_dup"] == 0.5 and (f["railway_wins"], f["forest_wins"]) == ("0/4", "6/6")
+
+
+def test_rank_findings_compares_signs():
+    import pandas as pd
+
+    rank = pd.DataFrame(
+        {"worlds (query conditions)": [0.2, -0.7, 0.1], "model (sweep points)": [0.5, 0.3, 0.4]},
+        index=["a", "b", "c"],
+    )
+    f = hl.report.hops_regimes.rank_findings(rank, ["a", "b", "c"])
+    assert f["rank_strongest"] == "b" and f["rank_strongest_value"] == -0.7
+    assert (f["rank_same"], f["rank_same_list"], f["rank_opposite"]) == (2, "a and c", "b")
+    rank["model (sweep points)"] = [-1.0, 1.0, -1.0]
+    assert hl.report.hops_regimes.rank_findings(rank, ["a", "b", "c"])["rank_same_list"] == "none"
+
+
+def test_repair_findings_reads_sources_and_repair():
+    import pandas as pd
+
+    shares = pd.DataFrame({"x": [80.0, 10.0], "y": [20.0, 90.0]}, index=["dusk", "night"])
+    repair = pd.DataFrame(
+        {"dusk": [50.0, 30.0, 55.0, 60.0], "night": [20.0, 25.0, 24.0, 22.0]},
+        index=["best single", "pooling", "standardised pooling", "HOPS"],
+    )
+    f = R.repair_findings(shares, repair)
+    assert (f["dusk_top_set"], f["dusk_top_share"], f["night_top_set"]) == ("x", 80.0, "y")
+    assert f["night_standardised_pooling"] == 24.0 and f["dusk_best_single"] == 50.0
+    assert (f["repaired"], f["std_beats_hops"]) == ("1/2", "1/2")
+
+
+def test_agreement_findings_in_the_worlds_range():
+    import pandas as pd
+
+    world = pd.DataFrame({"margin correlation": [0.2, 0.4], "hops - pooling": [1.0, -2.0]})
+    model = pd.DataFrame(
+        {"margin correlation": [0.1, 0.3, 0.35, 0.9], "hops - pooling": [-5.0, 2.0, 3.0, -1.0]}
+    )
+    f = hl.report.hops_regimes.agreement_findings(model, world)
+    assert f["margin_range"] == "0.20 to 0.40" and f["model_share"] == 100.0
+    assert f["world_share"] == 50.0 and f["who_wins"] == "disagree"
+    far = model.assign(**{"margin correlation": 0.95})
+    assert np.isnan(hl.report.hops_regimes.agreement_findings(far, world)["model_share"])

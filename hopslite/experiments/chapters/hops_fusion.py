@@ -9,13 +9,14 @@ computations themselves live in :mod:`hopslite.experiments.fusion`,
 
 - :func:`error_findings`: where the top-match errors go from the best single set to HOPS,
   and how similar neighbouring frames of a traverse are;
-- :func:`decision_findings`: whether the world variants that fit the paper equally well
-  decide each multi-reference comparison;
 - :func:`gardens_point_sentence`: HOPS against pooling and averaging on Gardens Point;
 - :func:`win_total` and :func:`paper_count_findings`: the paper's win counts beside the
   book's, ties counted as wins;
 - :func:`near_duplicate_findings`: the urban win counts with and without the two most
   alike traverses.
+
+Whether the world variants decide each comparison is put into words by
+:func:`hopslite.report.hops_fusion.decision_findings`.
 """
 
 from __future__ import annotations
@@ -25,20 +26,15 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from ..._optional import optional_import
-from ...report.prose import listed, span
 from ...similarity import paired_cosine
 
 __all__ = [
     "error_findings",
-    "decision_findings",
     "gardens_point_sentence",
     "win_total",
     "paper_count_findings",
     "near_duplicate_findings",
 ]
-
-#: The comparisons of :func:`decision_findings`: method of the study -> short glue name.
-DECISIONS = {"pooling": "pool", "dmat mean": "dmat", "best single": "single"}
 
 
 def error_findings(summary, moves, traverses: Sequence[np.ndarray], offset: int = 500) -> dict:
@@ -81,37 +77,6 @@ def error_findings(summary, moves, traverses: Sequence[np.ndarray], offset: int 
             np.mean([paired_cosine(x, np.roll(x, offset, 0)).mean() for x in traverses])
         ),
     }
-
-
-def decision_findings(decided: Mapping, size) -> dict:
-    """Whether equally good world variants decide each comparison of HOPS.
-
-    ``decided``: ``identifiability.decisions(...)``: per method of :data:`DECISIONS` a dict
-    with ``low`` / ``high`` (fewest and most query conditions HOPS wins over the variants),
-    ``book`` (its wins on the worlds as rendered) and ``flips`` (the worlds whose majority
-    changes between variants), and ``cases``; ``size``: the chosen perturbation size.
-
-    Returns
-    -------
-    dict
-        Per comparison ``var_<key>`` (the range, as text), ``var_<key>_book`` and
-        ``decide_<key>`` (the answer, ``"yes: ..."`` or ``"no: ..."`` naming the worlds
-        that flip), then ``var_cases`` and ``var_size``.
-    """
-    out = {}
-    for m, key in DECISIONS.items():
-        d = decided[m]
-        out[f"var_{key}"] = span([d["low"], d["high"]])
-        out[f"var_{key}_book"] = d["book"]
-        where = listed(d["flips"]) if d["flips"] else ""
-        out[f"decide_{key}"] = (
-            f"no: equally good fits give a majority either way on {where}"
-            if where
-            else "yes: every fit gives the same majority on every world"
-        )
-    out["var_cases"] = decided["cases"]
-    out["var_size"] = size
-    return out
 
 
 def gardens_point_sentence(gardens: Mapping) -> str:

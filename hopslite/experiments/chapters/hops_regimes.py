@@ -19,6 +19,11 @@ This is the book's own analysis, beyond the paper. Two kinds of evidence:
   participation ratio (:func:`~hopslite.experiments.diagnostics.participation_ratio`)
   and the spread of the single references' recall. :func:`fit_whitening` / :func:`whiten` and
   :func:`center_conditions` are the transforms the chapter applies to the worlds.
+
+The chapter's sentences quote the flat ``{name: value}`` dicts of :func:`world_findings`
+(HOPS against pooling per world and variant) and :func:`repair_findings` (pooling's
+collapse on urban dusk and night, and per-query standardisation); those that need the
+prose helpers come from :mod:`hopslite.report.hops_regimes`.
 """
 
 from __future__ import annotations
@@ -52,6 +57,9 @@ __all__ = [
     "center_conditions",
     "fit_whitening",
     "whiten",
+    "URBAN_VARIANTS",
+    "world_findings",
+    "repair_findings",
 ]
 
 #: The factors of :func:`sample_regime_model`, with their neutral value (the base
@@ -398,3 +406,65 @@ def whiten(descriptors: Mapping[str, np.ndarray], mean, projection) -> dict[str,
             f"mean has shape {mu.shape}; expected ({d},) like projection's rows {proj.shape}"
         )
     return {c: ((x - mu) @ proj).astype(np.float32) for c, x in descs.items()}
+
+
+#: The urban variants of the chapter's world table, with their short glue names.
+URBAN_VARIANTS = {
+    "all": "all",
+    "without overcast2": "wo2",
+    "without overcast2, sunny": "wo2s",
+    "centred": "centred",
+    "whitened 512 (seed 1)": "whitened",
+}
+
+
+def world_findings(summary, others=("railway", "forest")) -> dict:
+    """HOPS against pooling on the worlds and the urban variants.
+
+    ``summary``: indexed by (world, variant), with columns ``hops_wins`` (query conditions
+    where HOPS beats pooling), ``queries`` and ``duplicate`` (mean duplicate level).
+
+    Returns
+    -------
+    dict
+        Per urban variant of :data:`URBAN_VARIANTS` ``urban_<key>`` (``"wins/queries"``)
+        and ``urban_<key>_dup``, then ``<world>_wins`` for the ``others`` (variant ``all``).
+    """
+    out = {}
+    urban = summary.loc["urban"]
+    for variant, key in URBAN_VARIANTS.items():
+        row = urban.loc[variant]
+        out[f"urban_{key}"] = f"{int(row.hops_wins)}/{int(row.queries)}"
+        out[f"urban_{key}_dup"] = float(row.duplicate)
+    for world in others:
+        row = summary.loc[(world, "all")]
+        out[f"{world}_wins"] = f"{int(row.hops_wins)}/{int(row.queries)}"
+    return out
+
+
+def repair_findings(shares, repair, queries=("dusk", "night")) -> dict:
+    """Pooling's sources and what standardising each set's scores repairs.
+
+    ``shares``: per query condition (rows), the share (%) of pooling's top matches each
+    reference set supplies; ``repair``: Recall@1 (%) with rows ``best single``,
+    ``pooling``, ``standardised pooling`` and ``HOPS``, one column per query condition.
+
+    Returns
+    -------
+    dict
+        Per query of ``queries``: ``<q>_top_set``, ``<q>_top_share`` and
+        ``<q>_<method>`` (method with underscores) for every row of ``repair``; then
+        ``repaired`` (conditions where standardising raises pooling, ``"n/total"``) and
+        ``std_beats_hops`` (where standardised pooling is above HOPS).
+    """
+    out = {}
+    for q in queries:
+        out[f"{q}_top_set"] = shares.loc[q].idxmax()
+        out[f"{q}_top_share"] = float(shares.loc[q].max())
+        for method in repair.index:
+            out[f"{q}_{method.replace(' ', '_')}"] = float(repair.loc[method, q])
+    repaired = repair.loc["standardised pooling"] > repair.loc["pooling"]
+    above = int((repair.loc["standardised pooling"] > repair.loc["HOPS"]).sum())
+    out["repaired"] = f"{int(repaired.sum())}/{len(repaired)}"
+    out["std_beats_hops"] = f"{above}/{len(repair.columns)}"
+    return out

@@ -14,10 +14,9 @@ at a time, what decides whether such a fusion beats the best single reference se
   above the best single set) differs from the paper's and, where it does, the factor a
   fixed rule names from the measured numbers.
 
-The chapter's sentences that depend on a measured verdict or on the real datasets
-installed come from :func:`nordland_sentence`, :func:`gardens_point_change`,
-:func:`summary_bullets` and :func:`dose_sentence`; :func:`why_figure` draws the figure
-of the factors (the number of copies fused, the margins' correlation with the original).
+:func:`gardens_point_change` applies the committed Gardens Point prediction's test, and
+:func:`dose_sentence` answers the darkening-dose exercise; the chapter's other sentences
+and its figure of the factors are written and drawn by :mod:`hopslite.report.synthetic`.
 """
 
 from __future__ import annotations
@@ -31,7 +30,6 @@ from ..._optional import optional_import
 from ..._validation import check_condition_sets, check_matrix, check_real, check_tolerance
 from ...maps import HOPS
 from ...metrics import recall_at_n
-from ...report.prose import count_of, listed, signed
 from ...similarity import cosine_similarity
 from ..diagnostics import margins
 
@@ -41,11 +39,8 @@ __all__ = [
     "fusion_subsets",
     "margin_correlations",
     "disagreement_factors",
-    "nordland_sentence",
     "gardens_point_change",
-    "summary_bullets",
     "dose_sentence",
-    "why_figure",
 ]
 
 #: The factors :func:`disagreement_factors` can name, with their rule (checked in order).
@@ -301,31 +296,6 @@ def disagreement_factors(
     return frame
 
 
-def nordland_sentence(tables) -> str:
-    """What HOPS of one nordland-mini season and its copies does against the season alone.
-
-    ``tables``: reference season -> :class:`MultiReferenceTable` with that season's single
-    row, a HOPS row and one query column; None when nordland-mini is not installed.
-
-    Returns
-    -------
-    str
-        The change of Recall@1 (points) per direction, or what the section would show.
-    """
-    if tables is None:
-        return (
-            "With nordland-mini installed, this section runs the experiment on real seasons: "
-            "one season and its augmented copies as references, the other season as queries."
-        )
-    change = {r: t.recall.iloc[:, 0]["HOPS"] - t.recall.iloc[:, 0][r] for r, t in tables.items()}
-    return (
-        "On nordland-mini, HOPS of one season and its three copies changes Recall@1 against the "
-        "season alone by "
-        + listed(f"{signed(v)} points ({r} references)" for r, v in change.items())
-        + ". None of the copies imitates snow."
-    )
-
-
 def gardens_point_change(recall, *, original: str = "day_right") -> dict:
     """Gardens Point's night queries: the copies against a real second traverse.
 
@@ -336,50 +306,21 @@ def gardens_point_change(recall, *, original: str = "day_right") -> dict:
     Returns
     -------
     dict
-        ``alone`` (the original's Recall@1), ``with_copies`` and ``with_real`` (HOPS minus
-        it, points), ``verdict`` (``"holds"`` when the copies gain at most 3 points and less
-        than the real traverse, the committed prediction's test) and ``sentence``.
+        ``original``, ``alone`` (its Recall@1), ``with_copies`` and ``with_real`` (HOPS
+        minus it, points) and ``verdict``: ``"holds"`` when the copies gain at most 3 points
+        and less than the real traverse (the committed prediction's test), else
+        ``"does not hold"``.
     """
     alone = float(recall.loc[original].iloc[0])
     with_copies, with_real = (float(v) for v in (recall.loc["HOPS"] - alone).to_numpy())
     verdict = "holds" if with_copies <= 3 and with_copies < with_real else "does not hold"
-    sentence = (
-        f"`{original}` alone finds {alone:.1f} % of the night queries; HOPS "
-        f"changes that by {signed(with_copies)} points with the copies and by "
-        f"{signed(with_real)} with `day_left`: the prediction {verdict}."
-    )
     return {
+        "original": original,
         "alone": alone,
         "with_copies": with_copies,
         "with_real": with_real,
         "verdict": verdict,
-        "sentence": sentence,
     }
-
-
-def summary_bullets(wins: int, n_queries: int, paper_wins: int, gardens=None) -> str:
-    """The summary's bullets on HOPS of one traverse and its copies against the traverse.
-
-    ``wins`` of ``n_queries`` urban query conditions (``paper_wins`` of the paper's five);
-    ``gardens``: :func:`gardens_point_change`'s dict, or None without Gardens Point.
-
-    Returns
-    -------
-    str
-        One Markdown bullet, two with ``gardens``.
-    """
-    bullet = (
-        "- HOPS of sunny and its three copies beats the real sunny traverse alone on "
-        f"{count_of(wins, n_queries)} urban query conditions; the paper's beats it on "
-        f"{paper_wins} of its five."
-    )
-    if gardens is not None:
-        bullet += (
-            "\n- On the real Gardens Point night, the copies change HOPS against `day_right` "
-            f"alone by {signed(gardens['with_copies'])} points, the real `day_left` by "
-            f"{signed(gardens['with_real'])}."
-        )
-    return bullet
 
 
 def dose_sentence(dose, full_night: float, exposures=(0.5, 0.2, 0.05), places: int = 300):
@@ -410,48 +351,3 @@ def dose_sentence(dose, full_night: float, exposures=(0.5, 0.2, 0.05), places: i
         f"overcast recall {side} sunny alone's {alone['overcast']:.1f} %. One query is "
         f"{100 / places:.2f} points here, so read the trend, not the decimals."
     )
-
-
-def why_figure(by_k, margin_corr, copies, real):
-    """Left: HOPS minus the original against the number of copies fused, one line per
-    query condition (``by_k``: query x k); right: each reference set's margin correlation
-    with the original (``margin_corr``: query x set), ``copies`` as dots, the ``real``
-    traverses as squares (a query condition is never its own reference).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    from ...report.plotting import palette
-
-    plt = optional_import("matplotlib.pyplot")
-    queries = list(by_k.index)
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), layout="constrained")
-    for q, colour in zip(queries, palette(len(queries))):
-        axes[0].plot(by_k.columns, by_k.loc[q], "o-", color=colour, label=q)
-        others = [c for c in real if c != q]
-        axes[1].scatter(margin_corr.loc[q, copies], [q] * len(copies), color=colour, s=36)
-        axes[1].scatter(
-            margin_corr.loc[q, others],
-            [q] * len(others),
-            facecolors="none",
-            edgecolors=colour,
-            marker="s",
-            s=36,
-        )
-    axes[0].axhline(0, color="0.4", lw=1)
-    axes[0].set(
-        xlabel="augmented copies fused with sunny",
-        ylabel="HOPS minus sunny alone (points)",
-        xticks=list(by_k.columns),
-        title="Number of copies (mean over subsets)",
-    )
-    axes[1].set(
-        xlabel="correlation of per-query margins with sunny's",
-        title="copies (dots), real traverses (squares)",
-    )
-    axes[1].invert_yaxis()
-    fig.legend(
-        *axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=len(queries)
-    )
-    return fig
