@@ -216,6 +216,8 @@ def test_dose_sentence_reads_the_trend():
     dose.loc["exposure 0.2", ["night", "overcast"]] = [9.0, 50.0]
     s = copies.dose_sentence(dose, full_night=9.0)
     assert "does not grow steadily" in s and "lies on both sides of" in s
+    dose.loc[["exposure 0.5", "exposure 0.2", "exposure 0.05"], "overcast"] = [59.0, 60.0, 59.5]
+    assert "overcast recall does not rise above sunny alone's" in copies.dose_sentence(dose, 9.0)
 
 
 def test_why_figure_draws_a_line_per_query_and_marks_copies_and_real_sets():

@@ -335,14 +335,25 @@ def dose_sentence(dose, full_night: float, exposures=(0.5, 0.2, 0.05), places: i
     str
         Three sentences: sunny alone here and on the full route; whether the night recall
         grows as the darkening gets stronger and where the overcast recall lies against
-        sunny alone; what one query is worth.
+        sunny alone's (above, below, not above, not below, or on both sides); what one
+        query is worth.
     """
     rows = [f"exposure {e}" for e in exposures]
     night, overcast = dose.loc[rows, "night"], dose.loc[rows, "overcast"]
     alone = dose.loc["sunny alone"]
     grows = bool(np.all(np.diff(night.to_numpy()) > 0))
-    above, below = (overcast > alone["overcast"]).all(), (overcast < alone["overcast"]).all()
-    side = "stays above" if above else "stays below" if below else "lies on both sides of"
+    level = alone["overcast"]
+    side = (
+        "stays above"
+        if (overcast > level).all()
+        else "stays below"
+        if (overcast < level).all()
+        else "does not rise above"
+        if (overcast <= level).all()
+        else "does not fall below"
+        if (overcast >= level).all()
+        else "lies on both sides of"
+    )
     return (
         f"On the first {places} places, sunny alone finds "
         f"{alone['night']:.1f} % of the night queries, against {full_night:.1f} % on the full "
