@@ -13,6 +13,11 @@ sentence stays true when the worlds change. Nothing here computes a recall.
 - :func:`stacking_summary`: several datasets' maps superposed into one, plain and bound;
 - :func:`forgetting_summary`: the forgetting factor in the fixed scenarios and with
   :math:`\\lambda = 0.5` fixed in advance.
+
+The sentences whose wording depends on whether ``nordland-mini`` is installed, or on a
+measured verdict, come from :func:`real_centring_sentence`, :func:`real_bit_sentence`,
+:func:`cross_cosine_sentence` and :func:`simhash_sentence`. The chapter's four figures
+are drawn from the same tables by :mod:`hopslite.report.beyond`.
 """
 
 from __future__ import annotations
@@ -29,6 +34,11 @@ __all__ = [
     "compression_summary",
     "stacking_summary",
     "forgetting_summary",
+    "real_centring_sentence",
+    "real_bit_sentence",
+    "cross_cosine_sentence",
+    "simhash_sentence",
+    "gain_correlation",
 ]
 
 HOPS_ROW = "HOPS (raw sum)"
@@ -207,3 +217,109 @@ def forgetting_summary(curves, points, gain_column: str) -> dict:
         "best_case_gain": float(gains.max(axis=1).max()),
         "best_case": str(gains.max(axis=1).idxmax()),
     }
+
+
+def real_centring_sentence(rows: dict) -> str:
+    """The sentence on centring the real nordland-mini's single reference.
+
+    ``rows``: (dataset, "reference -> query") -> {``"single (= HOPS, K=1)"``: Recall@1,
+    ``"centred single"``: Recall@1}; empty when the dataset is not installed.
+
+    Returns
+    -------
+    str
+        In how many of its directions centring lowers Recall@1, or, for empty ``rows``,
+        what the paragraph would say with the dataset.
+    """
+    if not rows:
+        return (
+            "With nordland-mini installed, this paragraph "
+            "would also say what centring does on real images."
+        )
+    lower = [r["centred single"] < r["single (= HOPS, K=1)"] for r in rows.values()]
+    return (
+        f"On the real nordland-mini, centring lowers Recall@1 in {sum(lower)} of its "
+        f"{len(lower)} directions."
+    )
+
+
+def real_bit_sentence(compressed, real_names) -> str:
+    """The sentence on 1-bit signatures of the real dataset's single reference.
+
+    ``compressed`` as in :func:`compression_summary`; ``real_names``: the real datasets
+    among its columns (empty when none is installed).
+
+    Returns
+    -------
+    str
+        The points the first real dataset's best single reference loses from float32 to
+        1 bit, or what the comparison would show with the dataset.
+    """
+    real_names = list(real_names)
+    if not real_names:
+        return "With nordland-mini installed, the same comparison would be made on real images."
+    name = real_names[0]
+    loss = compressed.loc[("float32", BEST_ROW), name] - compressed.loc[("1 bit", BEST_ROW), name]
+    return (
+        f"On nordland-mini's low-resolution real images the single reference loses "
+        f"{loss:.1f} points."
+    )
+
+
+def cross_cosine_sentence(cross, dim: int = 2560) -> str:
+    """What the cosines between different datasets' signatures say.
+
+    ``cross``: square frame of mean cosines between datasets (diagonal 1); ``dim``: the
+    descriptor dimension, whose random-direction cosine :math:`1/\\sqrt{n}` they are
+    compared with.
+
+    Returns
+    -------
+    str
+        The range of the off-diagonal cosines and, when its lowest exceeds three times
+        :math:`1/\\sqrt{n}`, why a map added on top of another is not noise.
+    """
+    off = cross.to_numpy()[~np.eye(len(cross), dtype=bool)]
+    random_cos = 1 / np.sqrt(dim)
+    head = f"The off-diagonal cosines lie between {off.min():.2f} and {off.max():.2f}, "
+    if off.min() > 3 * random_cos:
+        return head + (
+            f"far above the {random_cos:.2f} of random directions in {dim:,} dimensions: "
+            "all images pass through the same network and share its typical activation "
+            'pattern, and each dataset has a strong common "look" (the reason dataset '
+            "identification is easy). A map added on top of another is therefore not "
+            "noise: it adds nearly the same vector to every row."
+        )
+    return head + f"not far from the {random_cos:.2f} of random directions in {dim:,} dimensions."
+
+
+def simhash_sentence(projected: dict, raw_bits: float) -> str:
+    """The answer of the SimHash exercise.
+
+    ``projected``: bits -> Recall@1 of binary HOPS on projected descriptors, in
+    increasing bits, the last as many bits as the descriptor has dimensions;
+    ``raw_bits``: Recall@1 of the unprojected sign bits.
+
+    Returns
+    -------
+    str
+        Whether recall grows with the bits and whether projected bits beat the raw sign
+        bits at equal length.
+    """
+    values = list(projected.values())
+    grows = all(b >= a for a, b in zip(values, values[1:]))
+    not_better = values[-1] <= raw_bits
+    return (
+        f"Recall {'grows' if grows else 'does not grow steadily'} with the number of bits: "
+        "SimHash estimates the angle with a variance that falls as $1/\\text{bits}$. "
+        f"Projected bits are {'not better than' if not_better else 'better than'} the raw "
+        "sign bits at equal length here"
+        + (" (the raw signs are already decorrelated by the network)" if not_better else "")
+        + ", but projection lets one trade memory for recall continuously."
+    )
+
+
+def gain_correlation(points, gain_column: str, against: str) -> float:
+    """Pearson correlation of two columns of ``points`` (the forgetting gain and the
+    newest set's advantage), as a float."""
+    return float(np.corrcoef(points[against], points[gain_column])[0, 1])

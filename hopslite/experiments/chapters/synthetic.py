@@ -13,6 +13,10 @@ at a time, what decides whether such a fusion beats the best single reference se
 - :func:`disagreement_factors`: per query condition, whether the book's verdict (HOPS
   above the best single set) differs from the paper's and, where it does, the factor a
   fixed rule names from the measured numbers.
+
+:func:`gardens_point_change` applies the committed Gardens Point prediction's test, and
+:func:`dose_sentence` answers the darkening-dose exercise; the chapter's other sentences
+and its figure of the factors are written and drawn by :mod:`hopslite.report.synthetic`.
 """
 
 from __future__ import annotations
@@ -35,6 +39,8 @@ __all__ = [
     "fusion_subsets",
     "margin_correlations",
     "disagreement_factors",
+    "gardens_point_change",
+    "dose_sentence",
 ]
 
 #: The factors :func:`disagreement_factors` can name, with their rule (checked in order).
@@ -288,3 +294,71 @@ def disagreement_factors(
     )
     frame.index.name = "query"
     return frame
+
+
+def gardens_point_change(recall, *, original: str = "day_right") -> dict:
+    """Gardens Point's night queries: the copies against a real second traverse.
+
+    ``recall``: frame of Recall@1 (%) with rows ``original`` and ``HOPS`` and two columns,
+    HOPS of the original with its copies and HOPS of the original with the real second
+    traverse, in that order.
+
+    Returns
+    -------
+    dict
+        ``original``, ``alone`` (its Recall@1), ``with_copies`` and ``with_real`` (HOPS
+        minus it, points) and ``verdict``: ``"holds"`` when the copies gain at most 3 points
+        and less than the real traverse (the committed prediction's test), else
+        ``"does not hold"``.
+    """
+    alone = float(recall.loc[original].iloc[0])
+    with_copies, with_real = (float(v) for v in (recall.loc["HOPS"] - alone).to_numpy())
+    verdict = "holds" if with_copies <= 3 and with_copies < with_real else "does not hold"
+    return {
+        "original": original,
+        "alone": alone,
+        "with_copies": with_copies,
+        "with_real": with_real,
+        "verdict": verdict,
+    }
+
+
+def dose_sentence(dose, full_night: float, exposures=(0.5, 0.2, 0.05), places: int = 300):
+    """The answer of the darkening-dose exercise.
+
+    ``dose``: frame with rows ``exposure <e>`` (HOPS of sunny and its copy darkened with
+    exposure e) and ``sunny alone``, columns ``night`` and ``overcast``; ``full_night``:
+    sunny alone's night Recall@1 on the full route; ``places``: the places used.
+
+    Returns
+    -------
+    str
+        Three sentences: sunny alone here and on the full route; whether the night recall
+        grows as the darkening gets stronger and where the overcast recall lies against
+        sunny alone's (above, below, not above, not below, or on both sides); what one
+        query is worth.
+    """
+    rows = [f"exposure {e}" for e in exposures]
+    night, overcast = dose.loc[rows, "night"], dose.loc[rows, "overcast"]
+    alone = dose.loc["sunny alone"]
+    grows = bool(np.all(np.diff(night.to_numpy()) > 0))
+    level = alone["overcast"]
+    side = (
+        "stays above"
+        if (overcast > level).all()
+        else "stays below"
+        if (overcast < level).all()
+        else "does not rise above"
+        if (overcast <= level).all()
+        else "does not fall below"
+        if (overcast >= level).all()
+        else "lies on both sides of"
+    )
+    return (
+        f"On the first {places} places, sunny alone finds "
+        f"{alone['night']:.1f} % of the night queries, against {full_night:.1f} % on the full "
+        f"route. As the exposure falls from {exposures[0]} to {exposures[-1]}, the night recall "
+        f"of HOPS(sunny + darkened) {'grows' if grows else 'does not grow steadily'}, and its "
+        f"overcast recall {side} sunny alone's {alone['overcast']:.1f} %. One query is "
+        f"{100 / places:.2f} points here, so read the trend, not the decimals."
+    )
