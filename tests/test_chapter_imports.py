@@ -70,7 +70,6 @@ EXCEPTIONS = {
     "landmarks": [
         "from hopslite.experiments import paper",
         "from hopslite.experiments.landmarks import compression_table, landmark_signatures",
-        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
         "from hopslite.report.prose import listed",
         "from hopslite.data.world import landmark_views",
         "from hopslite.experiments.chapters.landmarks import collection_factors, margin_effects, native_dimension_sweep, per_landmark_sweep",

@@ -8,7 +8,10 @@ landmark collection:
 - :func:`collection_factors`: one factor per row (:data:`FACTOR_ROWS`: near-duplicate
   references dropped, descriptors centred, the paper's projected dimension);
 - :func:`native_dimension_sweep`: one grid feature pooled to coarser grids;
-- :func:`margin_effects`: how much each change moves HOPS's margin over the projection.
+- :func:`margin_effects`: how much each change moves HOPS's margin over the projection;
+- :func:`memory_sweep`, :func:`memory_text`: Recall@1 of all references projected to
+  several dimensions, against the memory they take (the first exercise);
+- :func:`toy_findings`: the toy landmarks of random vectors (the second exercise).
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from ..._validation import check_descriptors_labels, check_matrix, check_positiv
 from ..diagnostics import participation_ratio
 from ..landmarks import (
     centre_on_references,
+    compression_table,
     equal_memory_comparison,
     first_per_label,
     mean_cosines,
@@ -33,6 +37,9 @@ __all__ = [
     "collection_factors",
     "native_dimension_sweep",
     "margin_effects",
+    "memory_sweep",
+    "memory_text",
+    "toy_findings",
 ]
 
 
@@ -206,3 +213,111 @@ def margin_effects(factors, native=None):
             )
     out = pd.DataFrame({"margin": margins}).assign(effect=lambda t: t["margin"] - base)
     return out.sort_values("effect", ascending=False)
+
+
+def memory_sweep(ref_desc, ref_labels, query_desc, query_labels, dims, *, seed: int = 0):
+    """All references projected to each of ``dims`` dimensions: Recall@1 against memory.
+
+    Parameters
+    ----------
+    ref_desc, ref_labels, query_desc, query_labels : as :func:`compression_table`
+    dims : sequence of int
+        Projected dimensions (each at most the descriptor's).
+    seed : the seed of every projection
+
+    Returns
+    -------
+    pandas.DataFrame indexed by ``dim`` (int, in the order of ``dims``), columns
+    ``memory_mib`` (of the float32 projected references) and ``recall@1`` (%).
+    """
+    pd = optional_import("pandas")
+    dims = [check_positive_int(d, "dims[...]") for d in dims]
+    if not dims:
+        raise ValueError("dims is empty; give at least one projected dimension")
+    points = []
+    for dim in dims:
+        t = compression_table(
+            ref_desc,
+            ref_labels,
+            query_desc,
+            query_labels,
+            seeds=[seed],
+            projected_dim=dim,
+            one_per_landmark=False,
+            pca=False,
+        )
+        points.append(t.iloc[-1][["dim", "memory_mib", "recall@1"]])
+    return pd.DataFrame(points).astype({"dim": int}).set_index("dim")
+
+
+def memory_text(points, table, *, figure: str) -> str:
+    """The sentences on :func:`memory_sweep` beside HOPS and the full set.
+
+    Parameters
+    ----------
+    points : DataFrame from :func:`memory_sweep`, its last row the descriptor's own dimension
+    table : DataFrame from :func:`compression_table`, with the rows ``all references`` and
+        ``HOPS, one per landmark``
+    figure : how the sentence refers to the figure of ``points``, e.g. ``{numref}`fig-x```
+
+    Returns
+    -------
+    str: Markdown (between two newlines): the projections' range of Recall@1, the
+    smallest dimension (and memory) at which they reach HOPS or that they never do, and
+    how close the full-dimension projection comes to the full set.
+    """
+    hops = table.loc["HOPS, one per landmark"]
+    hops_r, all_r = hops["recall@1"], table.loc["all references", "recall@1"]
+    p = points["recall@1"]
+    full = p.index[-1]
+    above = p[p >= hops_r]
+    if len(above):
+        first = above.index.min()
+        mib = points.loc[first, "memory_mib"]
+        match = (
+            f"reaches the recall of HOPS ({hops_r:.1f} %) from {first} dimensions on "
+            f"({mib:.1f} MiB, {100 * mib / hops['memory_mib']:.0f} % of the memory HOPS needs)"
+        )
+    else:
+        match = (
+            f"stays below HOPS ({hops_r:.1f} %) at every dimension tried, up to the full {full}"
+        )
+    return (
+        f"\nIn {figure} the projected references go from "
+        f"{p.iloc[-1]:.1f} % at {p.index[-1]}\ndimensions to {p.iloc[0]:.1f} % at {p.index[0]} "
+        f"({points['memory_mib'].iloc[0]:.1f} MiB). Projection {match}.\nAt {full} dimensions the "
+        "projection is a random linear map that is not quite a rotation, so it comes\nwithin "
+        f"{abs(p.iloc[-1] - all_r):.1f} points of the full set ({all_r:.1f} %).\n"
+    )
+
+
+def toy_findings(toy) -> dict:
+    """What the toy landmarks of random vectors show (``rho R, beta B`` rows).
+
+    Parameters
+    ----------
+    toy : DataFrame indexed by ``"rho <rho>, beta <beta>"``, with the columns
+        ``all references`` and ``HOPS, one per landmark`` (Recall@1)
+
+    Returns
+    -------
+    dict with ``lmk_toy_wins`` (rows with ``beta 0`` where HOPS beats all references),
+    ``lmk_toy_settings`` (rows with ``beta 0``) and ``lmk_toy_lead`` (words: from which
+    shared part beta the full set leads, in the order of the rows, or that it never does).
+    """
+    independent = toy.loc[[i for i in toy.index if i.endswith("beta 0")]]
+    shared = toy.loc[[i for i in toy.index if not i.endswith("beta 0")]]
+    if shared.empty:
+        raise ValueError("toy has no row with a shared part beta > 0")
+    leads = shared[shared["all references"] > shared["HOPS, one per landmark"]]
+    first = leads.index[0] if len(leads) else shared.index[-1]
+    beta = first.split("beta ")[1]
+    return {
+        "lmk_toy_wins": int(
+            (independent["HOPS, one per landmark"] > independent["all references"]).sum()
+        ),
+        "lmk_toy_settings": len(independent),
+        "lmk_toy_lead": f"from β = {beta} the full set leads"
+        if len(leads)
+        else f"even at β = {beta} the full set does not lead",
+    }
