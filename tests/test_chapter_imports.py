@@ -62,9 +62,8 @@ EXCEPTIONS = {
     ],
     "identification": [
         "from hopslite.experiments import paper",
-        "from hopslite.experiments.identification import accuracy_summary, identification_accuracy, identification_table, leave_one_out_signatures, paper_query_sets",
+        "from hopslite.experiments.identification import identification_accuracy, identification_table, leave_one_out_signatures, paper_query_sets",
         "from hopslite.experiments.preregistration import gardens_point_prediction",
-        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, heatmap, use_book_style",
         "from hopslite.report.prose import listed, prediction_box",
     ],
     "landmarks": [

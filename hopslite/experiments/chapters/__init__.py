@@ -16,12 +16,22 @@ sentences of its answer, sits here, in the module of that chapter (``book/<name>
 - :mod:`~hopslite.experiments.chapters.landmarks`: why the paper's ranking of HOPS and
   the equal-memory projection differs on the procedural landmarks, one factor at a time;
 - :mod:`~hopslite.experiments.chapters.findings`: the book's multi-reference results
-  beside the paper's, query by query, with both sides' win counts.
+  beside the paper's, query by query, with both sides' win counts;
+- :mod:`~hopslite.experiments.chapters.identification`: what the dataset signatures'
+  confusion, cosines and margins say (paper Sec. 4.7), in numbers and words.
 
 A chapter reaches them as ``chapters.<chapter>.<name>`` after
 ``from hopslite.experiments import chapters`` (``docs/writing_chapters.md``).
 """
 
-from . import beyond, findings, hops_regimes, landmarks, scaling_cost, synthetic
+from . import beyond, findings, hops_regimes, identification, landmarks, scaling_cost, synthetic
 
-__all__ = ["beyond", "findings", "hops_regimes", "landmarks", "scaling_cost", "synthetic"]
+__all__ = [
+    "beyond",
+    "findings",
+    "hops_regimes",
+    "identification",
+    "landmarks",
+    "scaling_cost",
+    "synthetic",
+]
