@@ -77,7 +77,6 @@ EXCEPTIONS = {
     "projection": [
         "from hopslite.experiments.preregistration import gardens_point_prediction",
         "from hopslite.experiments.reduction import pool_grid_cells, projection_sweep, reference_margins, refined_sweep, smallest_matching_dim",
-        "from hopslite.report.plotting import plot_projection_sweep, use_book_style",
         "from hopslite.report.prose import listed, prediction_box",
         "from hopslite.experiments.diagnostics import participation_ratio",
     ],

@@ -18,13 +18,24 @@ sentences of its answer, sits here, in the module of that chapter (``book/<name>
 - :mod:`~hopslite.experiments.chapters.findings`: the book's multi-reference results
   beside the paper's, query by query, with both sides' win counts;
 - :mod:`~hopslite.experiments.chapters.identification`: what the dataset signatures'
-  confusion, cosines and margins say (paper Sec. 4.7), in numbers and words.
+  confusion, cosines and margins say (paper Sec. 4.7), in numbers and words;
+- :mod:`~hopslite.experiments.chapters.projection`: the projection chapter's verdicts
+  (two implementations of the Gaussian projection, HDC-DELF on Gardens Point).
 
 A chapter reaches them as ``chapters.<chapter>.<name>`` after
 ``from hopslite.experiments import chapters`` (``docs/writing_chapters.md``).
 """
 
-from . import beyond, findings, hops_regimes, identification, landmarks, scaling_cost, synthetic
+from . import (
+    beyond,
+    findings,
+    hops_regimes,
+    identification,
+    landmarks,
+    projection,
+    scaling_cost,
+    synthetic,
+)
 
 __all__ = [
     "beyond",
@@ -32,6 +43,7 @@ __all__ = [
     "hops_regimes",
     "identification",
     "landmarks",
+    "projection",
     "scaling_cost",
     "synthetic",
 ]
