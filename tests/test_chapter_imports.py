@@ -62,15 +62,13 @@ EXCEPTIONS = {
     ],
     "identification": [
         "from hopslite.experiments import paper",
-        "from hopslite.experiments.identification import accuracy_summary, identification_accuracy, identification_table, leave_one_out_signatures, paper_query_sets",
+        "from hopslite.experiments.identification import identification_accuracy, identification_table, leave_one_out_signatures, paper_query_sets",
         "from hopslite.experiments.preregistration import gardens_point_prediction",
-        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, heatmap, use_book_style",
         "from hopslite.report.prose import listed, prediction_box",
     ],
     "landmarks": [
         "from hopslite.experiments import paper",
         "from hopslite.experiments.landmarks import compression_table, landmark_signatures",
-        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
         "from hopslite.report.prose import listed",
         "from hopslite.data.world import landmark_views",
         "from hopslite.experiments.chapters.landmarks import collection_factors, margin_effects, native_dimension_sweep, per_landmark_sweep",
@@ -79,7 +77,6 @@ EXCEPTIONS = {
     "projection": [
         "from hopslite.experiments.preregistration import gardens_point_prediction",
         "from hopslite.experiments.reduction import pool_grid_cells, projection_sweep, reference_margins, refined_sweep, smallest_matching_dim",
-        "from hopslite.report.plotting import plot_projection_sweep, use_book_style",
         "from hopslite.report.prose import listed, prediction_box",
         "from hopslite.experiments.diagnostics import participation_ratio",
     ],

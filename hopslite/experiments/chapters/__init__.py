@@ -23,7 +23,11 @@ sentences of its answer, sits here, in the module of that chapter (``book/<name>
   random vectors say (bundles' members against outsiders, capacity at the paper's sizes,
   the HDC operations);
 - :mod:`~hopslite.experiments.chapters.vpr_retrieval`: what the retrieval chapter's
-  similarity matrices, offset profiles, tolerances and single-reference matrices say.
+  similarity matrices, offset profiles, tolerances and single-reference matrices say;
+- :mod:`~hopslite.experiments.chapters.identification`: what the dataset signatures'
+  confusion, cosines and margins say (paper Sec. 4.7), in numbers and words;
+- :mod:`~hopslite.experiments.chapters.projection`: the projection chapter's verdicts
+  (two implementations of the Gaussian projection, HDC-DELF on Gardens Point).
 
 A chapter reaches them as ``chapters.<chapter>.<name>`` after
 ``from hopslite.experiments import chapters`` (``docs/writing_chapters.md``).
@@ -35,7 +39,9 @@ from . import (
     hdc_basics,
     hops_fusion,
     hops_regimes,
+    identification,
     landmarks,
+    projection,
     scaling_cost,
     synthetic,
     vpr_retrieval,
@@ -47,7 +53,9 @@ __all__ = [
     "hdc_basics",
     "hops_fusion",
     "hops_regimes",
+    "identification",
     "landmarks",
+    "projection",
     "scaling_cost",
     "synthetic",
     "vpr_retrieval",
