@@ -102,6 +102,15 @@ EXPLAINED = {
         "projection",
         r"\$2\^\{1/16\}\$,\s+about\s+\d+\.\d+\s+%",
     ): "2^(1/16) - 1, the fine grid's step (16 dimensions per factor of 2): a constant",
+    (
+        "findings",
+        r"by\s+at\s+least\s+\d+\.\d+,\s+\d+\.\d+\s+and\s+\d+\.\d+\s+points",
+    ): "the paper's own words (supplementary Sec. A): AnyLoc's smallest gains over the best "
+    "single set; its AnyLoc tables are not among the tables the package stores",
+    (
+        "findings",
+        r"Recall@1\s+on\s+Nordland\s+by\s+\d+\.\d+\s+points\s+on\s+average",
+    ): "the paper's own words (Sec. 4.3), set against its Table 2, whose mean the page computes",
 }
 
 # A paragraph that says its numbers are the paper's.

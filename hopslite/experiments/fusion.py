@@ -123,7 +123,7 @@ def factor_effects(model, spread, values: Mapping[str, list], gap: str = "hops -
     -------
     pandas.DataFrame (factor): ``change`` (last minus first value of the gap), ``margin``
     (twice the largest seed standard deviation, at least 1 point), ``moves``
-    (|change| > margin), ``flips`` (the gap's sign differs somewhere from its first
+    (``abs(change) > margin``), ``flips`` (the gap's sign differs somewhere from its first
     value's) and ``pooling wins`` (the gap is negative somewhere).
     """
     from .._optional import optional_import
