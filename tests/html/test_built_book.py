@@ -323,6 +323,7 @@ def test_table_captions_sit_outside_the_scrolling_box_and_are_whole(browser, pag
 SCREENSHOTS = {
     "landing": "book/intro.html",
     "hops": "book/hops.html",
+    "retrieval-figures": "book/vpr_retrieval.html#the-similarity-matrix",
     "scaling-equations": "book/scaling.html#equation-eq-scaling-model",
 }
 
