@@ -88,10 +88,7 @@ EXCEPTIONS = {
         "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
         "from hopslite.report.prose import count_of, listed, span",
     ],
-    "scaling_cost": [
-        "from hopslite.experiments import scaling, theory",
-        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
-    ],
+    "scaling_cost": [],
     "scaling_index": [
         "from hopslite.experiments import index_recall, theory",
         "from hopslite.index import IndexedMap",

@@ -40,7 +40,7 @@ def test_signature_summary_reads_ranges_gaps_and_failures():
     t["identified (%)"] = 90.0
     t.loc["urban (rain queries)", "own, model"] = 0.30
     s = cost.signature_summary(t)
-    assert s["unidentified"].startswith("none") and s["model_below"].startswith("not below")
+    assert s["unidentified"].startswith("none,") and s["model_below"].startswith("not below")
     with pytest.raises(ValueError, match="own, model"):
         cost.signature_summary(t.drop(columns="own, model"))
 
@@ -68,3 +68,73 @@ def test_ratio_summary_folds():
     assert s["memory_same"] and s["memory_lo"] == 8.0 and s["time_fold"] == "about and under"
     with pytest.raises(ValueError, match="no row"):
         cost.ratio_summary(r.drop(index="HOPS"), n_sets=8)
+
+
+def test_ratio_summary_names_each_baseline_and_the_memory_ratio():
+    r = pd.DataFrame(
+        {"time / HOPS": [1.0, 6.84, 8.2], "memory / HOPS": [1.0, 8.0, 8.0]},
+        index=["HOPS", "pooling", "dmat mean"],
+    )
+    s = cost.ratio_summary(r, n_sets=8)
+    assert (s["time_pooling"], s["fold_pooling"]) == (6.84, "under")
+    assert (s["time_dmat_mean"], s["fold_dmat_mean"]) == (8.2, "about")
+    assert s["memory_phrase"] == "8.00 times HOPS's for both baselines"
+    r.loc["pooling", "memory / HOPS"] = 7.5
+    assert cost.ratio_summary(r, n_sets=8)["memory_phrase"] == "7.50 to 8.00 times HOPS's"
+
+
+def test_capacity_curves_recognise_a_lone_member_and_lose_members_past_capacity():
+    points, lines, capacity = cost.capacity_curves(
+        dims=(64,), n_bundles=10, max_sets=64, n_points=4, grid_points=5
+    )
+    assert list(points.n_sets) == [1, 4, 16, 64] and set(points.dim) == {64}
+    recall = points.set_index("n_sets").recall
+    assert recall[1] == 1.0 and recall[64] < 0.9  # K* = 64 / (2 ln 10), about 14
+    assert len(lines) == 5 and lines.recall.is_monotonic_decreasing
+    assert capacity[64] == pytest.approx(hl.theory.bundle_capacity(64, 10))
+    exact, approx = cost.capacities((100, 400), n_bundles=100)
+    assert approx == {100: 10.9, 400: 43.4} and exact[400] > exact[100]
+
+
+def test_timing_runs_share_the_middle_point_and_sort_by_places():
+    by_k, by_m = cost.timing_runs(
+        dim=8, n_queries=3, repeats=1, n_places=20, n_sets=(1, 2), more_places=(10, 40), at_sets=2
+    )
+    assert sorted(set(by_k.n_sets)) == [1, 2] and set(by_k.n_places) == {20}
+    assert list(by_m.n_places) == sorted(by_m.n_places) and set(by_m.n_places) == {10, 20, 40}
+    assert set(by_m.n_sets) == {2} and len(by_m) == 3 * len(set(by_m.method))
+    with pytest.raises(ValueError, match="at_sets"):
+        cost.timing_runs(dim=8, n_queries=3, n_places=20, n_sets=(1, 2), at_sets=4)
+
+
+def _extrapolation():
+    ext = hl.scaling.extrapolate(
+        [10**6, 10**7, 10**8, 10**9],
+        [1, 10],
+        [512, 4096, 10752],
+        methods=("hops", "pooling"),
+        flops_per_second=1e11,
+        bytes_per_second=1e10,
+    )
+    ext["method"] = ext.method.map({"hops": "HOPS (any K) / single", "pooling": "pooling or dmat"})
+    return ext
+
+
+def test_memory_summary_reads_what_fits_one_machine():
+    s = cost.memory_summary(_extrapolation(), ram_gib=64)
+    assert s["city_lo"] == pytest.approx(10**6 * 512 * 4 / 2**30)
+    assert s["city_fits"] == "fits" and s["planet_ratio"] == pytest.approx(10)
+    assert s["city_pooled"] == (
+        "fits at 512 D and does not at 4,096 and 10,752 D (153 to 401 GiB), "
+        "so HOPS turns a cluster problem into a laptop problem"
+    )
+    assert (
+        s["mid_exceptions"]
+        == "with one exception shown, 512-D float32 HOPS at 10⁷ places (19 GiB)"
+    )
+    assert s["planet_exceptions"] == "except 1-bit 512-D HOPS (60 GiB)"
+    assert s["bits_per_million"] == pytest.approx(10**6 * 4096 / 8 / 2**30)
+    small = cost.memory_summary(_extrapolation(), ram_gib=1)
+    assert small["city_fits"] == "does not always fit" and "laptop" not in small["city_pooled"]
+    assert small["mid_exceptions"] == "without exception among those shown"
+    assert small["planet_exceptions"] == "without exception"

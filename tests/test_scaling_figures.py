@@ -1,0 +1,64 @@
+"""Figures of the cost chapter: one line per method or dimension, legible at the column."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+matplotlib = pytest.importorskip("matplotlib")
+matplotlib.use("Agg")
+
+import hopslite as hl  # noqa: E402
+from hopslite.report import scaling as figures  # noqa: E402
+from hopslite.report.plotting import illegible_text, use_book_style  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def style():
+    use_book_style()
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
+def test_capacity_figure_draws_theory_simulation_and_capacity_per_dimension():
+    k = np.array([1, 4, 16])
+    frame = pd.concat(
+        [pd.DataFrame({"dim": n, "n_sets": k, "recall": 1 / np.sqrt(k)}) for n in (64, 128)]
+    )
+    fig = figures.capacity_figure(frame, frame, {64: 5.0, 128: 10.0})
+    ax = fig.axes[0]
+    assert len(ax.get_lines()) == 6  # theory, points, capacity for each of two dimensions
+    assert ax.get_xscale() == "log" and not illegible_text(fig)
+    assert [t.get_text() for t in ax.get_legend().get_texts()][:2] == [
+        "theory, n = 64",
+        "simulation, n = 64",
+    ]
+
+
+def test_timing_figure_labels_the_fixed_size_of_each_panel():
+    rows = [
+        {"method": m, "n_places": p, "n_sets": s, "ms_per_query": 0.1 * s * p / 1000}
+        for m in ("hops", "pooling", "dmat mean")
+        for p, s in [(2000, 1), (2000, 2), (500, 4), (2000, 4)]
+    ]
+    t = pd.DataFrame(rows)
+    names = {"hops": "HOPS", "pooling": "pooling", "dmat mean": "dmat mean"}
+    fig = figures.timing_figure(t[t.n_places == 2000], t[t.n_sets == 4], names)
+    left, right = fig.axes
+    assert left.get_xlabel() == "K, reference sets (M = 2,000)"
+    assert right.get_xlabel() == "M, places (K = 4)"
+    assert len(left.get_lines()) == len(right.get_lines()) == 3 and not illegible_text(fig)
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == list(names.values())
+
+
+def test_memory_figure_one_line_per_method_and_dimension_and_the_machine_band():
+    ext = hl.scaling.extrapolate(
+        [10**6, 10**9], [1, 10], [512, 4096, 10752], flops_per_second=1e11, bytes_per_second=1e10
+    )
+    ext["method"] = ext.method.map({"hops": "HOPS (any K) / single", "pooling": "pooling or dmat"})
+    fig = figures.memory_figure(ext)
+    assert [ax.get_title() for ax in fig.axes] == ["float32", "1-bit"]
+    assert all(len(ax.get_lines()) == 6 for ax in fig.axes) and not illegible_text(fig)
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "pooling or dmat, K = 10, 4,096 D" in labels and "one machine, 24-64 GiB" in labels
