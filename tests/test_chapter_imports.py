@@ -83,17 +83,9 @@ EXCEPTIONS = {
         "from hopslite.report.prose import listed, prediction_box",
         "from hopslite.experiments.diagnostics import participation_ratio",
     ],
-    "scaling": [
-        "from hopslite.experiments import paper_gains, scaling, theory",
-        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
-        "from hopslite.report.prose import count_of, listed, span",
-    ],
+    "scaling": [],
     "scaling_cost": [],
-    "scaling_index": [
-        "from hopslite.experiments import index_recall, theory",
-        "from hopslite.index import IndexedMap",
-        "from hopslite.report.plotting import HOPS_COLOR, METHOD_COLORS, use_book_style",
-    ],
+    "scaling_index": [],
     "synthetic": [
         "from hopslite.data import synthetic",
         "from hopslite.experiments import paper",

@@ -62,3 +62,34 @@ def test_memory_figure_one_line_per_method_and_dimension_and_the_machine_band():
     assert all(len(ax.get_lines()) == 6 for ax in fig.axes) and not illegible_text(fig)
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "pooling or dmat, K = 10, 4,096 D" in labels and "one machine, 24-64 GiB" in labels
+
+
+def test_index_bytes_figure_one_panel_per_size_and_pq_lines():
+    rows = [
+        {"method": m, "index": i, "bytes_per_place": b * k, "recall": r}
+        for m, k, r in (("single", 1, 0.4), ("pooling", 4, 0.6), ("hops", 1, 0.7))
+        for i, b in (("exact", 512), ("IVF-PQ 8 B", 16), ("IVF-PQ 16 B", 24))
+    ]
+    model = {10**4: pd.DataFrame(rows), 3 * 10**4: pd.DataFrame(rows)}
+    fig = figures.index_bytes_figure(
+        model, {"single": "single", "pooling": "pooling", "hops": "HOPS"}
+    )
+    assert [ax.get_title() for ax in fig.axes] == ["M = 10,000", "M = 30,000"]
+    assert all(len(ax.get_lines()) == 6 for ax in fig.axes) and not illegible_text(fig)
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["single", "pooling", "HOPS"]
+
+
+def test_model_figures_of_the_scaling_chapter():
+    ch = hl.chapters.scaling
+    runs = ch.shift_noise_runs(dim=16, n_places=20, shifts=(0, 2), noises=(0.5, 2))
+    fig = figures.shift_noise_figure(runs)
+    assert len(fig.axes[0].get_lines()) == 6 and len(fig.axes[1].get_lines()) == 2
+    curves = ch.snr_curves((1, 4), dim=32, n_places=20, grid_points=10)
+    fig = figures.snr_figure(curves)
+    assert len(fig.axes[0].get_lines()) == 7  # theory, points, ceiling twice, sqrt(K)
+    points, lines = ch.recall_curves(dims=(16, 32), n_places=(20,), ks=(1, 2), max_sets=2)
+    fig = figures.recall_figure(points, lines)
+    assert [ax.get_title() for ax in fig.axes] == ["n = 16 dimensions", "n = 32 dimensions"]
+    sim, pred = ch.dimension_sweep((16, 32), n_places=20, grid_points=4)
+    fig = figures.dimension_figure(sim, pred, marked=16)
+    assert len(fig.axes[1].get_lines()) == 3 and not illegible_text(fig)

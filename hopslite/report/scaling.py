@@ -1,7 +1,10 @@
-"""Figures of the cost chapter (``scaling_cost``): capacity, query time, memory on paper.
+"""Figures of the scaling chapters: the descriptor model (``scaling``), the cost
+(``scaling_cost``: capacity, query time, memory on paper) and the vector index
+(``scaling_index``: recall against bytes per place).
 
 Each function draws one figure with the book's style (call
 :func:`hopslite.report.plotting.use_book_style` first) from the tables that
+:mod:`hopslite.experiments.chapters.scaling`,
 :mod:`hopslite.experiments.chapters.scaling_cost` and
 :func:`hopslite.experiments.scaling.extrapolate` return, and returns it; the chapter
 shows it with ``plt.show()``. Nothing here computes a result.
@@ -14,11 +17,169 @@ from collections.abc import Mapping, Sequence
 from .._optional import optional_import
 from .plotting import HOPS_COLOR, METHOD_COLORS
 
-__all__ = ["capacity_figure", "timing_figure", "memory_figure"]
+__all__ = [
+    "shift_noise_figure",
+    "snr_figure",
+    "recall_figure",
+    "dimension_figure",
+    "capacity_figure",
+    "timing_figure",
+    "memory_figure",
+    "index_bytes_figure",
+]
 
 
 def _plt():
     return optional_import("matplotlib.pyplot")
+
+
+def shift_noise_figure(runs: Mapping[str, object]):
+    """Recall@1 of HOPS against the condition shift (left) and the noise (right).
+
+    Parameters
+    ----------
+    runs : mapping
+        :func:`hopslite.experiments.chapters.scaling.shift_noise_runs`: three shift
+        placements (left panel; the first drawn wide and underneath, as the centred case
+        has the same theory curve; the one whose label says "centred" dashed, with open
+        squares), then ``"noise"`` (right panel).
+
+    Returns
+    -------
+    The matplotlib Figure (two panels sharing the Recall@1 axis).
+    """
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(9.4, 4.6), sharey=True, layout="constrained")
+    shifts = [(label, r) for label, r in runs.items() if label != "noise"]
+    colors = [HOPS_COLOR, METHOD_COLORS["pooling"], METHOD_COLORS["dmat mean"]]
+    for i, ((label, r), color) in enumerate(zip(shifts, colors)):
+        ls, mk = ("--", "s") if "centred" in label else ("-", "o")
+        wide = dict(lw=5, alpha=0.45, zorder=1) if i == 0 else {}
+        axes[0].plot(r["sigma"], r["theory"], ls, color=color, label=label, **wide)
+        mfc = "none" if mk == "s" else color
+        axes[0].plot(r["sigma"], r["simulated"], mk, color=color, mfc=mfc)
+    noise = runs["noise"]
+    axes[1].plot(noise["sigma"], noise["theory"], color=HOPS_COLOR, label="theory")
+    axes[1].plot(noise["sigma"], noise["simulated"], "o", color=HOPS_COLOR, label="simulation")
+    axes[0].set_xlabel(r"condition shift $\sigma_s$ (with $\sigma_e = 2$)")
+    axes[1].set_xlabel(r"place-and-condition noise $\sigma_e$ (with $\sigma_s = 0$)")
+    axes[0].set_ylabel("Recall@1 of HOPS (%)")
+    axes[0].legend(loc="upper center", bbox_to_anchor=(0.5, -0.2))
+    axes[1].legend()
+    return fig
+
+
+def snr_figure(curves: Mapping[str, object]):
+    """SNR of K-view signatures against K, log-log: simulation, formula, ceiling, sqrt(K).
+
+    Parameters
+    ----------
+    curves : mapping
+        :func:`hopslite.experiments.chapters.scaling.snr_curves` (``points``, ``lines``,
+        ``ceiling``, ``sqrt_k``); two noise levels, HOPS's colour then pooling's.
+
+    Returns
+    -------
+    The matplotlib Figure (one panel, legend below).
+    """
+    plt = _plt()
+    ticker = optional_import("matplotlib.ticker")
+    fig, ax = plt.subplots(figsize=(6.9, 5.4), layout="constrained")
+    points, lines = curves["points"], curves["lines"]
+    styles = [(HOPS_COLOR, "o"), (METHOD_COLORS["pooling"], "s")]
+    for (se, line), (color, marker) in zip(lines.groupby("sigma_noise", sort=False), styles):
+        point = points[points["sigma_noise"] == se]
+        ax.plot(line["n_sets"], line["snr"], color=color, label=rf"theory, $\sigma_e = {se:g}$")
+        label = rf"simulation, $\sigma_e = {se:g}$"
+        ax.plot(point["n_sets"], point["snr"], marker, ls="none", color=color, label=label)
+        ax.axhline(curves["ceiling"][se], ls=":", color=color, label=r"ceiling $K \to \infty$")
+    root = curves["sqrt_k"]
+    ax.plot(
+        root["n_sets"],
+        root["snr"],
+        "--",
+        color=METHOD_COLORS["theory"],
+        label=r"$\propto \sqrt{K}$",
+    )
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.yaxis.set_major_locator(ticker.LogLocator(base=10, subs=(1, 2, 5)))  # 1, 2, 5, 10, ...
+    ax.yaxis.set_major_formatter(ticker.ScalarFormatter())
+    ax.yaxis.set_minor_formatter(ticker.NullFormatter())
+    ax.set_xlabel("K, reference views bundled")
+    ax.set_ylabel("signal-to-noise ratio (own / impostor sd)")
+    fig.legend(loc="outside lower center", ncol=2)
+    return fig
+
+
+def recall_figure(points, lines):
+    """Recall@1 of HOPS against K, one panel per dimension, one colour per M.
+
+    Parameters
+    ----------
+    points, lines : DataFrame
+        :func:`hopslite.experiments.chapters.scaling.recall_curves` (columns ``dim``,
+        ``n_places``, ``n_sets``, ``simulated``, ``theory``); at most three M, told
+        apart by colour, line style and marker (curves that meet near 100 % stay apart).
+
+    Returns
+    -------
+    The matplotlib Figure (panels sharing the Recall@1 axis, one legend below).
+    """
+    plt = _plt()
+    dims = list(dict.fromkeys(lines["dim"]))
+    fig, axes = plt.subplots(1, len(dims), figsize=(9.4, 4.6), sharey=True, layout="constrained")
+    colors = [HOPS_COLOR, METHOD_COLORS["pooling"], METHOD_COLORS["dmat mean"]]
+    for ax, n in zip(axes, dims):
+        for m, color, ls, mk in zip(
+            dict.fromkeys(lines["n_places"]), colors, ["-", "--", "-."], "os^"
+        ):
+            line = lines[(lines["dim"] == n) & (lines["n_places"] == m)]
+            point = points[(points["dim"] == n) & (points["n_places"] == m)]
+            ax.plot(line["n_sets"], line["theory"], ls, color=color, label=f"theory, M = {m:,}")
+            label = f"simulation, M = {m:,}"
+            ax.plot(point["n_sets"], point["simulated"], mk, color=color, mfc="none", label=label)
+        ax.set_title(f"n = {n} dimensions")
+        ax.set_xlabel("K, reference views bundled")
+    axes[0].set_ylabel("Recall@1 (%)")
+    fig.legend(*axes[-1].get_legend_handles_labels(), loc="outside lower center", ncol=3)
+    return fig
+
+
+def dimension_figure(sim, pred, *, n_sets: int = 4, marked: int = 512):
+    """Single reference and HOPS against the dimension n (left) and HOPS's gain (right).
+
+    Parameters
+    ----------
+    sim, pred : DataFrame
+        :func:`hopslite.experiments.chapters.scaling.dimension_sweep` (index n, columns
+        ``single`` and ``hops``, fractions): points and lines.
+    n_sets : the K of HOPS, for the legend.
+    marked : a dimension drawn as a dotted vertical in both panels.
+
+    Returns
+    -------
+    The matplotlib Figure (two panels, the left one's legend below).
+    """
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(9.4, 4.6), layout="constrained")
+    for method, color, label in [
+        ("single", METHOD_COLORS["single"], "single reference"),
+        ("hops", HOPS_COLOR, f"HOPS, K = {n_sets}"),
+    ]:
+        axes[0].plot(pred.index, 100 * pred[method], color=color, label=f"{label}, theory")
+        axes[0].plot(sim.index, 100 * sim[method], "o", color=color, label=f"{label}, simulation")
+    gain, sim_gain = pred["hops"] - pred["single"], sim["hops"] - sim["single"]
+    axes[1].plot(pred.index, 100 * gain, color=HOPS_COLOR, label="theory")
+    axes[1].plot(sim.index, 100 * sim_gain, "o", color=HOPS_COLOR, label="simulation")
+    for ax in axes:
+        ax.set_xscale("log", base=2)
+        ax.set_xlabel("n, descriptor dimensions")
+        ax.axvline(marked, ls=":", color="k")
+    axes[0].set_ylabel("Recall@1 (%)")
+    axes[1].set_ylabel("HOPS gain over single\nreference (points of R@1)")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=2)
+    return fig
 
 
 def capacity_figure(points, lines, capacity: Mapping[int, float], colors: Sequence[str] = ()):
@@ -161,4 +322,52 @@ def memory_figure(
         ax.set_xlabel("M, places")
     axes[0].set_ylabel("stored descriptors (GiB)")
     fig.legend(loc="outside lower center", ncol=2)
+    return fig
+
+
+def index_bytes_figure(model: Mapping[int, object], labels: Mapping[str, str]):
+    """Recall@1 against the index bytes per place, one panel per number of places M.
+
+    Parameters
+    ----------
+    model : mapping
+        M -> the records of :func:`hopslite.experiments.index_recall.model_comparison`
+        as a DataFrame (``method``, ``index``, ``bytes_per_place``, ``recall``).
+    labels : mapping method -> legend label (``single``, ``pooling``, ``hops``).
+
+    Returns
+    -------
+    The matplotlib Figure: one reference set (squares), pooling (triangles), HOPS
+    (circles), a line joining each method's IVF-PQ indexes; one legend below.
+    """
+    plt = _plt()
+    sizes = sorted(model)
+    fig, axes = plt.subplots(
+        1, len(sizes), figsize=(9.4, 4.2), sharey=True, layout="constrained", squeeze=False
+    )
+    styles = {
+        "single": ("s", METHOD_COLORS.get("single", "tab:gray")),
+        "pooling": ("^", METHOD_COLORS["pooling"]),
+        "hops": ("o", HOPS_COLOR),
+    }
+    for ax, m in zip(axes[0], sizes):
+        df = model[m]
+        for method, (marker, color) in styles.items():
+            d = df[df.method == method].sort_values("bytes_per_place")
+            pq = d[d["index"].str.startswith("IVF-PQ")]
+            ax.plot(pq.bytes_per_place, 100 * pq.recall, "-", color=color, alpha=0.6)
+            ax.plot(
+                d.bytes_per_place,
+                100 * d.recall,
+                marker,
+                ls="none",
+                color=color,
+                ms=6,
+                label=labels[method] if ax is axes[0][0] else None,
+            )
+        ax.set_xscale("log")
+        ax.set_title(f"M = {m:,}")
+        ax.set_xlabel("index bytes per place")
+    axes[0][0].set_ylabel("Recall@1 (%)")
+    fig.legend(loc="outside lower center", ncol=3)
     return fig

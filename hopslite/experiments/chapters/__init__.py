@@ -8,8 +8,13 @@ sentences of its answer, sits here, in the module of that chapter (``book/<name>
   paper (variants of the bundle, compressed signatures, superposed maps, forgetting);
 - :mod:`~hopslite.experiments.chapters.hops_regimes`: when HOPS beats pooling, one
   factor at a time (an extended descriptor model and the worlds' measured diagnostics);
-- :mod:`~hopslite.experiments.chapters.scaling_cost`: the verdicts of the cost chapter
-  (dataset signature, slopes of query time, time and memory against HOPS);
+- :mod:`~hopslite.experiments.chapters.scaling`: the descriptor model simulated beside
+  its closed forms (shift and noise, SNR, Recall@1 against K, M and n);
+- :mod:`~hopslite.experiments.chapters.scaling_cost`: the cost chapter's capacity and
+  timing runs and its verdicts (dataset signature, slopes of query time, time and
+  memory against HOPS, what fits one machine);
+- :mod:`~hopslite.experiments.chapters.scaling_index`: what the vector-index runs say
+  (exact search against theory, margins under compression, equal memory, shards);
 - :mod:`~hopslite.experiments.chapters.synthetic`: augmented copies of one traverse as
   references (paper Sec. 4.6): subsets of copies, their error correlation, the factor
   behind each disagreement with the paper's Table 4;
@@ -22,6 +27,24 @@ A chapter reaches them as ``chapters.<chapter>.<name>`` after
 ``from hopslite.experiments import chapters`` (``docs/writing_chapters.md``).
 """
 
-from . import beyond, findings, hops_regimes, landmarks, scaling_cost, synthetic
+from . import (
+    beyond,
+    findings,
+    hops_regimes,
+    landmarks,
+    scaling,
+    scaling_cost,
+    scaling_index,
+    synthetic,
+)
 
-__all__ = ["beyond", "findings", "hops_regimes", "landmarks", "scaling_cost", "synthetic"]
+__all__ = [
+    "beyond",
+    "findings",
+    "hops_regimes",
+    "landmarks",
+    "scaling",
+    "scaling_cost",
+    "scaling_index",
+    "synthetic",
+]
