@@ -17,9 +17,9 @@ def test_exact_against_theory_subtracts_the_gaussian_prediction():
     )
     t = ch.exact_against_theory(recall, [10**4], n_sets=4, dim=128, sigma_noise=1.4)
     single = 100 * float(hl.theory.predicted_recall_at_1(1, 128, 10**4, 1.0, 1.4))
-    assert t.loc[10**4, "single, predicted"] == pytest.approx(single)
-    assert t.loc[10**4, "single, exact - predicted"] == pytest.approx(40.0 - single)
-    assert t.loc[10**4, "pooling, exact"] == 60.0
+    assert t.loc["10,000", "single, predicted"] == pytest.approx(single)
+    assert t.loc["10,000", "single, exact - predicted"] == pytest.approx(40.0 - single)
+    assert t.loc["10,000", "pooling, exact"] == 60.0
     gaps = ch.theory_gaps(t)
     assert gaps["gap_lo"] <= 40.0 - single <= gaps["gap_hi"]
 

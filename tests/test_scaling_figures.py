@@ -14,10 +14,11 @@ from hopslite.report.plotting import illegible_text, use_book_style  # noqa: E40
 
 @pytest.fixture(autouse=True)
 def style():
-    use_book_style()
-    yield
     import matplotlib.pyplot as plt
 
+    plt.switch_backend("Agg")  # another test may have left the SVG backend behind
+    use_book_style()
+    yield
     plt.close("all")
 
 

@@ -46,7 +46,7 @@ def exact_against_theory(
     Returns
     -------
     DataFrame
-        Index the sizes M; columns the measured Recall@1 (%) of the three methods, the
+        Index the sizes M (as ``"10,000"``); columns the measured Recall@1 (%) of the three methods, the
         prediction for one reference set (K = 1) and for HOPS (K = ``n_sets``), and
         each measurement minus its prediction (points).
     """
@@ -61,7 +61,7 @@ def exact_against_theory(
             100 * float(theory.predicted_recall_at_1(k, dim, m, 1.0, sigma_noise))
             for k in (1, n_sets)
         )
-        rows[m] = {
+        rows[f"{m:,}"] = {
             "single, exact": exact[SINGLE],
             "single, predicted": single,
             "single, exact - predicted": exact[SINGLE] - single,
