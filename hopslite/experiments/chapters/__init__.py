@@ -10,8 +10,13 @@ sentences of its answer, sits here, in the module of that chapter (``book/<name>
   (error classes, what the world variants decide, the paper's win counts beside the book's);
 - :mod:`~hopslite.experiments.chapters.hops_regimes`: when HOPS beats pooling, one
   factor at a time (an extended descriptor model and the worlds' measured diagnostics);
-- :mod:`~hopslite.experiments.chapters.scaling_cost`: the verdicts of the cost chapter
-  (dataset signature, slopes of query time, time and memory against HOPS);
+- :mod:`~hopslite.experiments.chapters.scaling`: the descriptor model simulated beside
+  its closed forms (shift and noise, SNR, Recall@1 against K, M and n);
+- :mod:`~hopslite.experiments.chapters.scaling_cost`: the cost chapter's capacity and
+  timing runs and its verdicts (dataset signature, slopes of query time, time and
+  memory against HOPS, what fits one machine);
+- :mod:`~hopslite.experiments.chapters.scaling_index`: what the vector-index runs say
+  (exact search against theory, margins under compression, equal memory, shards);
 - :mod:`~hopslite.experiments.chapters.synthetic`: augmented copies of one traverse as
   references (paper Sec. 4.6): subsets of copies, their error correlation, the factor
   behind each disagreement with the paper's Table 4;
@@ -27,7 +32,11 @@ sentences of its answer, sits here, in the module of that chapter (``book/<name>
 - :mod:`~hopslite.experiments.chapters.identification`: what the dataset signatures'
   confusion, cosines and margins say (paper Sec. 4.7), in numbers and words;
 - :mod:`~hopslite.experiments.chapters.projection`: the projection chapter's verdicts
-  (two implementations of the Gaussian projection, HDC-DELF on Gardens Point).
+  (two implementations of the Gaussian projection, HDC-DELF on Gardens Point);
+- :mod:`~hopslite.experiments.chapters.scaling`: the scaling chapter's simulations of the
+  descriptor model beside the theory (shift, noise, SNR, recall, dimension);
+- :mod:`~hopslite.experiments.chapters.scaling_index`: what the vector-index runs say
+  (exact search against theory, memory at which HOPS overtakes pooling, the worlds' margins).
 
 A chapter reaches them as ``chapters.<chapter>.<name>`` after
 ``from hopslite.experiments import chapters`` (``docs/writing_chapters.md``).
@@ -42,7 +51,9 @@ from . import (
     identification,
     landmarks,
     projection,
+    scaling,
     scaling_cost,
+    scaling_index,
     synthetic,
     vpr_retrieval,
 )
@@ -56,7 +67,9 @@ __all__ = [
     "identification",
     "landmarks",
     "projection",
+    "scaling",
     "scaling_cost",
+    "scaling_index",
     "synthetic",
     "vpr_retrieval",
 ]
