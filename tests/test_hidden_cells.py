@@ -24,29 +24,7 @@ EXEMPT = {"hopslite-setup"}
 MAX_LINES = 10
 
 #: (chapter, cell id) -> non-blank lines today, of the hidden cells over MAX_LINES (to shorten).
-LONG_CELLS: dict[tuple[str, str], int] = {
-    ("scaling", "1b34b17e"): 56,
-    ("scaling", "a325a424"): 18,
-    ("scaling", "8146ed2d"): 42,
-    ("scaling", "538e454c"): 40,
-    ("scaling", "89965803"): 28,
-    ("scaling", "98009f64"): 15,
-    ("scaling", "dbe653ba"): 29,
-    ("scaling_cost", "b40dc463"): 27,
-    ("scaling_cost", "1431708b"): 35,
-    ("scaling_cost", "ff2942b8"): 38,
-    ("scaling_cost", "a8d57cf5"): 11,
-    ("scaling_cost", "676528d6"): 13,
-    ("scaling_cost", "50d3461d"): 36,
-    ("scaling_cost", "6b19d4f0"): 71,
-    ("scaling_index", "b698984b"): 15,
-    ("scaling_index", "258bdd64"): 11,
-    ("scaling_index", "d9f837a0"): 29,
-    ("scaling_index", "a0a42caf"): 12,
-    ("scaling_index", "91e85f5a"): 16,
-    ("scaling_index", "ff2a88f3"): 19,
-    ("scaling_index", "5fe9ad38"): 11,
-}
+LONG_CELLS: dict[tuple[str, str], int] = {}
 
 
 def long_hidden_cells(notebook: dict, max_lines: int = MAX_LINES) -> dict[str, int]:

@@ -15,7 +15,11 @@ Nothing here computes a result; computing modules never import this package.
 - :mod:`~hopslite.report.glued`: :func:`glue`, a computed number or word stored for the
   chapter's prose (myst-nb's ``{glue:text}`name```);
 - :mod:`~hopslite.report.gains`: figures of the multi-reference comparison (recall per
-  method, HOPS's differences with their significance).
+  method, HOPS's differences with their significance);
+- one module per chapter that draws its figures or words its findings, named after the
+  chapter (``random_vectors`` for hdc_basics, ``retrieval``, ``fusion`` and ``hops_fusion``,
+  ``hops_regimes``, ``scaling``, ``projection``, ``synthetic``, ``landmarks``,
+  ``identification``, ``beyond``); a chapter calls them as ``hl.report.<module>.<name>``.
 """
 
 from .._optional import submodule_getattr
