@@ -258,3 +258,20 @@ def test_landing_page_reading_times_are_the_estimates_of_the_chapters():
     assert shown == {stem: str(minutes) for stem, _, minutes in rows(REPO_ROOT)}, (
         "book/intro.md's reading times differ from tools/reading_time.py: update the table"
     )
+
+
+def test_the_staged_book_holds_the_chapters_and_the_results_they_read(tmp_path):
+    """make test executes a staged copy: it must see what `make book` sees beside book/."""
+    import stage_book
+
+    stage_book.main(str(tmp_path / "staged"))
+    staged = tmp_path / "staged"
+    assert sorted(p.name for p in (staged / "benchmarks" / "results").glob("*.json")) == sorted(
+        p.name for p in (REPO_ROOT / "benchmarks" / "results").glob("*.json")
+    )
+    listed = (staged / "chapters.txt").read_text().split()
+    assert [Path(p).name for p in listed] == [p.name for p in chapter_notebooks(REPO_ROOT)]
+    assert (
+        yaml.safe_load((staged / "_config.yml").read_text())["execute"]["execute_notebooks"]
+        == "off"
+    )

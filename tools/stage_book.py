@@ -1,9 +1,9 @@
 """Stage a copy of the book for `make test`.
 
-Copies `_config.yml`, `_toc.yml` and `book/` into DEST, turns notebook execution off
-in the copy's config (nbmake executes every chapter and writes the outputs back into
-the copy), and writes DEST/chapters.txt: the notebooks listed in `_toc.yml`, in order,
-so that no chapter can be skipped.
+Copies `_config.yml`, `_toc.yml`, `book/` and `benchmarks/results/` into DEST, turns
+notebook execution off in the copy's config (nbmake executes every chapter and writes the
+outputs back into the copy), and writes DEST/chapters.txt: the notebooks listed in
+`_toc.yml`, in order, so that no chapter can be skipped.
 
 Usage: python tools/stage_book.py DEST
 """
@@ -79,6 +79,10 @@ def main(dest: str) -> None:
     if dest_path.exists():
         shutil.rmtree(dest_path)
     shutil.copytree(ROOT / "book", dest_path / "book")
+    # The results a chapter reads beside the book (../benchmarks/results/*.json: the
+    # vector-index chapter's larger runs), so that the staged chapters see what `make
+    # book` sees.
+    shutil.copytree(ROOT / "benchmarks" / "results", dest_path / "benchmarks" / "results")
     shutil.copy2(ROOT / "_toc.yml", dest_path / "_toc.yml")
     config = yaml.safe_load((ROOT / "_config.yml").read_text())
     config.setdefault("execute", {})["execute_notebooks"] = "off"
