@@ -113,7 +113,7 @@ def operation_findings(checks: Mapping, dim: int) -> dict:
     -------
     dict
         ``bundle_a`` and ``bundle_c`` (the bundle's cosines to a member and to an unrelated
-        vector), ``noise`` (``1/sqrt(dim)``), ``unrelated_sd`` (the larger |cosine| of a
+        vector), ``noise`` (``1/sqrt(dim)``), ``unrelated_sd`` (the larger absolute cosine of a
         bound and a permuted vector to its input, in noise standard deviations) and
         ``undone`` (``"exactly"`` when unbinding and shifting back restore the input to
         1e-6, else ``"to <the lower cosine>"``).
