@@ -23,17 +23,8 @@ HTML = os.environ.get("HOPSLITE_BUILT_HTML")
 MAX_NUMBERS = 5
 
 #: page stem -> sentences with more than MAX_NUMBERS numbers today (to bring down to 0).
-DENSE_SENTENCES: dict[str, int] = {
-    "hops": 2,
-    "hops_fusion": 3,
-    "identification": 1,
-    "landmarks": 3,
-    "projection": 7,
-    "scaling": 1,
-    "scaling_cost": 5,
-    "scaling_index": 5,
-    "synthetic": 2,
-}
+#: (projection: prediction 8, quoted verbatim from docs/preregistration/gardens_point.md)
+DENSE_SENTENCES: dict[str, int] = {"projection": 1}
 
 _SKIP = {"table", "figcaption", "pre", "code", "a", "script", "style", "nav", "math", "svg"}
 _SKIP_CLASSES = {"math", "cell_input", "caption", "citation", "bibliography", "toctree-wrapper"}
