@@ -100,10 +100,8 @@ def setup_source(root: Path = ROOT) -> list[str]:
     name, branch = repository(root)
     url = f"https://github.com/{name}"
     return [
-        "# Colab: fetch the worlds and descriptors from the book's published cache instead\n",
-        "# of computing them, and install hopslite from the book's repository when it is\n",
-        "# missing (where the book was set up with `make` this does nothing; on Binder,\n",
-        "# binder/start sets the address).\n",
+        "# Colab: fetch worlds and descriptors from the book's published cache, and install\n",
+        "# hopslite when it is missing (after `make` this does nothing; Binder sets the cache).\n",
         "import importlib.util\n",
         "import os\n",
         "import sys\n",
