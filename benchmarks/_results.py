@@ -89,8 +89,12 @@ def write(
     tables: list[dict],
     description: str = "",
     notes: list[str] = (),
+    extra: dict | None = None,
 ) -> Path | None:
-    """Write one result file when ``--json`` was given (``json_arg`` not None); its path."""
+    """Write one result file when ``--json`` was given (``json_arg`` not None); its path.
+
+    ``extra``: more keys after the page's, for a reader besides the page (the vector-index
+    chapter reads the per-map records of ``bench_index.py``)."""
     if json_arg is None:
         return None
     path = Path(json_arg) if json_arg else RESULTS / f"{benchmark}.json"
@@ -105,6 +109,7 @@ def write(
         "settings": settings,
         "tables": tables,
         "notes": list(notes),
+        **(extra or {}),
     }
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.with_name(path.name + ".partial")

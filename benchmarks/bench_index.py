@@ -16,7 +16,6 @@ Usage: python benchmarks/bench_index.py [--places 1000000] [--queries 1000] [--t
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import sys
 import time
@@ -27,15 +26,12 @@ import _results  # noqa: E402
 
 from hopslite.experiments.index_recall import INDEX_SETTINGS, METHODS, model_comparison
 
-RESULTS = _results.RESULTS
 COLUMNS = ["method", "index", "R@1 (%)", "bytes/place", "memory/exact", "time/exact"]
 
 
-def result_file(
-    records, *, model, threads, wall_seconds, faiss_version, date, machine, command
-) -> dict:
-    """The results file: the performance page's form (``benchmarks/_results.py``, schema 1)
-    with the per-map records the chapter "HOPS in a vector index" reads beside it."""
+def result_fields(records, *, model, threads, wall_seconds, faiss_version) -> dict:
+    """The arguments of ``_results.write`` for one run: the performance page's settings and
+    table, and the per-map records the chapter "HOPS in a vector index" reads beside them."""
     n = model["n_places"]
     rows = [
         [
@@ -49,15 +45,11 @@ def result_file(
         for r in records
     ]
     return {
-        "schema": _results.SCHEMA,
         "benchmark": f"index_{n}",
         "title": f"Single, pooled and HOPS maps in faiss indexes, {n:,} places",
         "description": "The descriptor model of the scaling chapter (K reference sets, "
         "independent noise) in exact, IVF-Flat, IVF-PQ, 8-bit scalar and HNSW indexes; "
         "memory and query time as ratios to exact search of one reference set in the same run.",
-        "date": date,
-        "machine": machine,
-        "command": command,
         "settings": {
             "places": n,
             "reference sets": model["n_sets"],
@@ -70,11 +62,12 @@ def result_file(
             "wall seconds": round(wall_seconds),
         },
         "tables": [{"caption": f"M = {n:,} places", "columns": COLUMNS, "rows": rows}],
-        "notes": [],
-        "model": model,
-        "index_settings": [list(s) for s in INDEX_SETTINGS],
-        "methods": list(METHODS),
-        "records": records,
+        "extra": {
+            "model": model,
+            "index_settings": [list(s) for s in INDEX_SETTINGS],
+            "methods": list(METHODS),
+            "records": records,
+        },
     }
 
 
@@ -111,7 +104,7 @@ def main(argv=None) -> dict:
         cache=False,
     )
     wall = time.perf_counter() - start
-    result = result_file(
+    fields = result_fields(
         records,
         model={
             "n_places": args.places,
@@ -124,13 +117,10 @@ def main(argv=None) -> dict:
         threads=args.threads,
         wall_seconds=wall,
         faiss_version=faiss.__version__,
-        date=datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%MZ"),
-        machine=_results.machine(),
-        command=_results.command("bench_index.py", argv),
     )
-    out = args.out or RESULTS / f"index_{args.places}.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1) + "\n")
+    out = _results.write(
+        str(args.out) if args.out else "", script="bench_index.py", argv=argv, **fields
+    )
     width = max(len(r["index"]) for r in records)
     print(
         f"M = {args.places:,} places, K = {args.sets}, D = {args.dim}, {args.queries} queries, "
@@ -145,8 +135,7 @@ def main(argv=None) -> dict:
             f"{r['method']:8s} {r['index']:{width}s} {100 * r['recall']:6.1f} {r['bytes_per_place']:8.0f} "
             f"{r['memory_ratio']:12.3f} {r['time_ratio']:10.2f}"
         )
-    print(f"written to {out}")
-    return result
+    return json.loads(out.read_text())
 
 
 if __name__ == "__main__":
