@@ -32,7 +32,6 @@ EXCEPTIONS = {
         "from hopslite.experiments import gardens_point, paper, verdicts",
         "from hopslite.experiments.chapters.findings import calibration_distance, paper_comparison, real_rows, win_summary",
         "from hopslite.experiments.tables import multi_reference_table",
-        "from hopslite.report import glue",
         "from hopslite.report.plotting import use_book_style",
         "from hopslite.data import synthetic",
         "from hopslite.data.world import landmark_views",
@@ -44,7 +43,6 @@ EXCEPTIONS = {
     ],
     "hops": [
         "from hopslite.experiments import gardens_point, verdicts",
-        "from hopslite.report import glue",
         "from hopslite.report.plotting import use_book_style",
     ],
     "hops_fusion": [

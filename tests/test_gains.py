@@ -91,6 +91,22 @@ def test_glue_without_myst_nb_writes_what_myst_nb_reads(monkeypatch):
         glued.glue("", 1)
 
 
+@pytest.mark.parametrize("value", [2.5, 3, "ahead", [1, 2]])
+def test_glue_writes_what_myst_nb_glue_writes(monkeypatch, value):
+    """The same display call as myst-nb's own glue (display=False), without importing it."""
+    myst_glue = pytest.importorskip("myst_nb.ext.glue")
+    import IPython.display
+
+    shown = []
+    record = lambda obj, **kw: shown.append((obj, kw))  # noqa: E731
+    monkeypatch.setattr(IPython.display, "display", record)
+    monkeypatch.setattr(myst_glue, "ipy_display", record)
+    glued.glue("gain", value)
+    myst_glue.glue("gain", value, display=False)
+    ours, theirs = shown
+    assert ours == theirs
+
+
 def test_book_and_paper_gains_plots_both_sources_in_both_panels():
     from hopslite.experiments.chapters.findings import paper_comparison
 

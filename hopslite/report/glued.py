@@ -5,10 +5,13 @@ its Markdown then shows the value with ``{glue:text}`name:.1f``` (a number with 
 format) or ``{glue:text}`name``` (a word or phrase), so that the sentence stays true
 when the computation changes and no cell has to write the sentence itself.
 
-:func:`glue` is :func:`myst_nb.glue` with ``display=False`` and with NumPy scalars turned
-into Python numbers first (``np.float64(3.5)`` would reach the page as its repr, which
-no format applies to). Where myst-nb is not installed (Colab, a plain Jupyter) it
-writes the same output itself: the book's build reads it, and Jupyter shows nothing.
+:func:`glue` writes the output of :func:`myst_nb.glue` with ``display=False`` (a display
+whose MIME types carry myst-nb's prefix, and a ``scrapbook`` name in its metadata), with
+NumPy scalars turned into Python numbers first (``np.float64(3.5)`` would reach the page
+as its repr, which no format applies to). It writes that output itself rather than
+calling myst-nb, whose glue module imports nbformat and jsonschema (about 1.5 s at every
+kernel start); it works where myst-nb is not installed (Colab, a plain Jupyter), and
+Jupyter shows nothing.
 :func:`scrolling_table` makes a DataFrame a value for another page's ``{glue:any}``: its
 HTML in a box that scrolls sideways on a narrow screen instead of being cut.
 """
@@ -52,13 +55,6 @@ def glue(name: str, value) -> None:
     if not isinstance(name, str) or not name:
         raise ValueError(f"name must be a non-empty string; got {name!r}")
     value = plain(value)
-    try:
-        from myst_nb import glue as myst_glue
-    except ImportError:
-        myst_glue = None
-    if myst_glue is not None:
-        myst_glue(name, value, display=False)
-        return
     from IPython.core.formatters import format_display_data
     from IPython.display import display
 
