@@ -119,3 +119,64 @@ def test_entry_lock_is_released_after_an_exception(tmp_path):
     thread.start()
     thread.join(timeout=20)
     assert relocked == [True], "the lock was still held after the exception"
+
+
+def test_cached_json_computes_once_and_recomputes_an_unreadable_entry():
+    from hopslite.data.cache import cache_dir, cached_json
+
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return {"pair": (1, 2.5)}
+
+    assert cached_json("results", "k", compute) == {"pair": [1, 2.5]}  # as read back
+    assert cached_json("results", "k", compute) == {"pair": [1, 2.5]} and len(calls) == 1
+    (cache_dir("results") / "k.json").write_text("{truncated")
+    assert cached_json("results", "k", compute) == {"pair": [1, 2.5]} and len(calls) == 2
+    # an entry the decoder rejects (another layout) is a miss too, and is replaced
+    (cache_dir("results") / "k.json").write_text('{"old": 1}')
+    assert cached_json("results", "k", compute, decode=lambda f: f["pair"]) == [1, 2.5]
+    assert len(calls) == 3
+    assert cached_json("results", "k", compute, decode=lambda f: f["pair"]) == [1, 2.5]
+    assert len(calls) == 3
+
+
+def test_cached_frame_round_trips_values_and_dtypes_exactly():
+    import pandas as pd
+
+    from hopslite.data.cache import cached_frame
+
+    frame = pd.DataFrame(
+        {
+            "dim": np.array([16, 32], dtype=np.int64),
+            "recall": [0.1 + 0.2, np.nan],
+            "method": ["HOPS", "best single"],
+            "projected": [True, False],
+        }
+    )
+    first = cached_frame("results", "f", lambda: frame)
+    again = cached_frame("results", "f", lambda: 1 / 0)  # read back: not computed
+    for out in (first, again):
+        pd.testing.assert_frame_equal(out, frame, check_exact=True)
+    with pytest.raises(ValueError, match="default index"):
+        cached_frame("results", "g", lambda: frame.set_index("dim"))
+    with pytest.raises(ValueError, match="dtypes"):
+        cached_frame("results", "h", lambda: frame.assign(when=pd.Timestamp(0)))
+    from hopslite.data.cache import cache_dir
+
+    assert not [p for p in cache_dir("results").iterdir() if p.stem in ("g", "h")]  # unwritten
+
+
+def test_source_key_changes_with_the_source(tmp_path, monkeypatch):
+    import types
+
+    from hopslite.data.cache import source_key
+
+    path = tmp_path / "m.py"
+    path.write_text("X = 1\n")
+    module = types.SimpleNamespace(__name__="m", __file__=str(path))
+    before = source_key(module)
+    assert source_key(module) == before
+    path.write_text("X = 2\n")
+    assert source_key(module) != before

@@ -207,3 +207,25 @@ def test_the_figures_have_a_panel_per_dataset():
     assert len(fig2.axes) == 6 and len(shown) == 4
     assert [ax.get_title() for ax in shown][-1] == "queries from corridor"
     plt.close("all")
+
+
+def test_pixel_statistics_against_float64_numpy_for_any_chunk(rng):
+    from hopslite.experiments.chapters.identification import SATURATION, pixel_statistics
+
+    images = rng.integers(0, 256, size=(7, 5, 6, 3), dtype=np.uint8)
+    x = images.astype(np.float64) / 255
+    grey = x.mean(axis=3)
+    expected = {
+        "mean R, G, B": x.mean(axis=(0, 1, 2)),
+        "mean brightness": grey.mean(),
+        "contrast (std within image)": grey.std(axis=(1, 2)).mean(),
+        SATURATION: (x.max(axis=3) - x.min(axis=3)).mean(),
+    }
+    for chunk in (1, 3, 7, 100):
+        found = pixel_statistics(images, chunk=chunk)
+        assert found.keys() == expected.keys()
+        for key, value in expected.items():
+            np.testing.assert_allclose(found[key], value, rtol=1e-12, err_msg=key)
+    for bad in (images.astype(np.float32), images[..., :2], images[:0]):
+        with pytest.raises(ValueError, match="uint8"):
+            pixel_statistics(bad)

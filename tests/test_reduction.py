@@ -285,3 +285,26 @@ def test_reference_margins_needs_three_conditions(rng):
         reference_margins({"q": x, "a": x})
     with pytest.raises(ValueError):
         reference_margins({"q": x, "a": x, "b": x}, "nope")
+
+
+@pytest.mark.parametrize("sweep", [projection_sweep, refined_sweep])
+def test_cached_sweep_equals_the_computed_one_and_is_read_back(rng, monkeypatch, sweep):
+    import hopslite.experiments.reduction as reduction
+
+    desc = _world(rng)
+    kwargs = dict(queries=["d"], dims=[16, 64, 128], seeds=[0, 1], tolerance=1, dataset="w")
+    computed = sweep(desc, **kwargs)
+    first = sweep(desc, cache=True, **kwargs)
+    pd.testing.assert_frame_equal(first, computed, check_exact=True)
+    calls = []
+    original = reduction._recall
+    monkeypatch.setattr(
+        reduction, "_recall", lambda *a: calls.append(a) or original(*a)
+    )  # counts the recalls measured
+    again = sweep(desc, cache=True, **kwargs)
+    pd.testing.assert_frame_equal(again, computed, check_exact=True)
+    assert calls == []  # read back, not measured again
+    changed = {**desc, "a": desc["a"][::-1].copy()}  # other references: another entry
+    other = sweep(changed, cache=True, **kwargs)
+    assert calls  # measured
+    pd.testing.assert_frame_equal(other, sweep(changed, **kwargs), check_exact=True)

@@ -25,7 +25,7 @@ import socket
 import tempfile
 import time
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +34,9 @@ __all__ = [
     "CacheWarning",
     "cache_dir",
     "content_key",
+    "source_key",
+    "cached_json",
+    "cached_frame",
     "atomic_path",
     "atomic_dir",
     "entry_lock",
@@ -96,6 +99,102 @@ def content_key(*parts) -> str:
     for part in parts:
         _feed(h, part)
     return h.hexdigest()
+
+
+def source_key(*modules) -> str:
+    """Hex SHA-256 of the source files of ``modules``: a key part for a cached result.
+
+    A result computed by code keyed this way is recomputed after any edit of those
+    modules, so a cache never returns what older code computed.
+
+    Examples
+    --------
+    >>> import hopslite.metrics
+    >>> len(source_key(hopslite.metrics))
+    64
+    """
+    h = hashlib.sha256()
+    for module in modules:
+        h.update(module.__name__.encode() + b"\x00" + Path(module.__file__).read_bytes())
+    return h.hexdigest()
+
+
+def cached_json(folder: str, key: str, compute: Callable[[], object], decode=None):
+    """``decode(compute())`` through a JSON entry ``cache_dir(folder)/<key>.json``.
+
+    The first call computes the value under the entry's lock (:func:`entry_lock`) and
+    writes it atomically; later calls, in any process, read it back. A miss and a hit
+    return the same thing: the value is decoded from its JSON text either way (tuples
+    come back as lists). An entry that does not parse, or that ``decode`` rejects
+    (KeyError, TypeError, ValueError), is recomputed and replaced.
+
+    Parameters
+    ----------
+    folder : str
+        Subfolder of the cache, e.g. ``"results"``.
+    key : str
+        The entry's name: a :func:`content_key` of everything that changes the value.
+    compute : callable of no arguments returning JSON-serialisable data
+    decode : callable, optional
+        Turns the parsed JSON into the returned value (default: returned as parsed).
+    """
+    decode = (lambda found: found) if decode is None else decode
+    path = cache_dir(folder) / f"{key}.json"
+    with entry_lock(path):
+        if path.is_file():
+            try:
+                return decode(json.loads(path.read_text()))
+            except (OSError, KeyError, TypeError, ValueError):
+                pass  # unreadable: recomputed and replaced below
+        text = json.dumps(compute())
+        with atomic_path(path) as tmp:
+            tmp.write_text(text)
+    return decode(json.loads(text))
+
+
+#: The column dtypes :func:`cached_frame` stores (their values are JSON numbers,
+#: booleans or strings).
+_FRAME_KINDS = "biufO"
+
+
+def cached_frame(folder: str, key: str, compute: Callable[[], object]):
+    """A pandas DataFrame through :func:`cached_json`: what ``compute()`` returns, exactly.
+
+    ``compute`` returns a DataFrame with a default index (0..n-1) and columns of
+    integers, floats, booleans or Python objects (strings); their values and dtypes
+    come back equal, floats to the bit (JSON keeps a float's shortest repr), NaN
+    included. Anything else is a ValueError before anything is written.
+    """
+    from .._optional import optional_import
+
+    pd = optional_import("pandas")
+
+    def encode():
+        frame = compute()
+        if not isinstance(frame, pd.DataFrame) or not frame.index.equals(
+            pd.RangeIndex(len(frame))
+        ):
+            raise ValueError("cached_frame needs a DataFrame with a default index (0..n-1)")
+        kinds = {str(c): t.kind for c, t in frame.dtypes.items()}
+        if len(kinds) != frame.shape[1] or set(kinds.values()) - set(_FRAME_KINDS):
+            raise ValueError(
+                f"cached_frame stores distinct column names with dtypes of kinds "
+                f"{_FRAME_KINDS!r}; got {dict(frame.dtypes.astype(str))}"
+            )
+        return {
+            "columns": [str(c) for c in frame.columns],
+            "dtypes": [str(t) for t in frame.dtypes],
+            "data": [frame[c].tolist() for c in frame.columns],
+        }
+
+    def decode(found):
+        columns, dtypes, data = found["columns"], found["dtypes"], found["data"]
+        if not len(columns) == len(dtypes) == len(data):
+            raise ValueError("columns, dtypes and data differ in length")
+        frame = pd.DataFrame(dict(zip(columns, data)), columns=columns)
+        return frame.astype(dict(zip(columns, dtypes)))
+
+    return cached_json(folder, key, encode, decode)
 
 
 def _host() -> str:

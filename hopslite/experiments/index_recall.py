@@ -13,14 +13,13 @@ runs it on the descriptor model of the scaling chapter. :func:`margins_under_com
 
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
 
 from .._optional import optional_import
 from .._validation import check_matrix, check_positive_int, check_reference_sets, check_seed
-from ..data.cache import atomic_path, cache_dir, content_key, entry_lock
+from ..data.cache import cached_json, content_key
 from ..index import IndexedMap
 from ..maps import build_map
 from ..metrics import recall_at_n
@@ -176,13 +175,8 @@ def cached_comparison(
         seed=seed,
     )
     key = content_key("index-comparison", _SCHEMA, faiss.__version__, sets, q, true, args)
-    path = cache_dir("index") / f"{key}.json"
-    with entry_lock(path):
-        if path.is_file():
-            try:
-                return json.loads(path.read_text())["records"]
-            except (ValueError, KeyError):
-                pass  # unreadable: recomputed and replaced below
+
+    def compute() -> dict:
         records = compare_indexes(
             sets,
             q,
@@ -194,9 +188,9 @@ def cached_comparison(
             ef_search=ef_search,
             seed=seed,
         )
-        with atomic_path(path) as tmp:
-            tmp.write_text(json.dumps({"arguments": args, "records": records}))
-    return records
+        return {"arguments": args, "records": records}
+
+    return cached_json("index", key, compute, decode=lambda found: found["records"])
 
 
 def model_comparison(

@@ -19,6 +19,7 @@ descriptors (no projection).
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -32,6 +33,7 @@ from .._validation import (
     check_matrix,
     check_positive_int,
 )
+from ..data.cache import cached_frame, content_key, source_key
 from ..hdc import gaussian_projection, project
 from ..maps import BEST_SINGLE, HOPS, METHOD_LABELS, SingleReference
 from ..metrics import recall_at_n
@@ -140,6 +142,15 @@ def _gaussian_rows(dim_in: int, dim_out: int, seed: int) -> np.ndarray:
     return widest[:dim_out]
 
 
+def _sweep_key(kind: str, sets: dict, queries, dims, seeds, **args) -> str:
+    """Cache key of a sweep: its kind, the computing modules' source, every input."""
+    from .. import hdc, maps, metrics, similarity
+
+    code = source_key(sys.modules[__name__], hdc, maps, metrics, similarity)
+    arrays = [[c, np.ascontiguousarray(x)] for c, x in sets.items()]
+    return content_key(kind, code, arrays, list(queries), [int(o) for o in dims], seeds, args)
+
+
 def best_single_reference(
     descriptors, query: str, *, tolerance: int = 0, n: int = 1
 ) -> tuple[str, float]:
@@ -181,6 +192,7 @@ def projection_sweep(
     methods: Sequence[str] = (BEST_SINGLE, METHOD_LABELS["hops"]),
     all_singles: bool = False,
     dataset: str = "",
+    cache: bool = False,
 ) -> pd.DataFrame:
     """Recall@n of the best single reference and of HOPS against projected dimension.
 
@@ -208,6 +220,10 @@ def projection_sweep(
         Also record every single reference set (method ``"single: <condition>"``).
     dataset : str
         Written to the ``dataset`` column (handy when concatenating sweeps).
+    cache : bool
+        Keep the result in the hopslite cache (``results/<key>.json``), keyed by every
+        descriptor (in order), every other argument and the source of the modules that
+        compute it (:func:`_sweep_key`); a later call with the same inputs reads it back.
 
     Returns
     -------
@@ -229,6 +245,14 @@ def projection_sweep(
     if not set(methods) <= {BEST_SINGLE, _HOPS} or len(set(methods)) != len(methods):
         raise ValueError(
             f"methods must be distinct names from ['best single', 'HOPS']; got {methods}"
+        )
+    if cache:
+        args = dict(tolerance=tolerance, n=n, methods=methods, all_singles=all_singles)
+        key = _sweep_key("projection-sweep", sets, queries, dims, seeds, dataset=dataset, **args)
+        return cached_frame(
+            "results",
+            key,
+            lambda: projection_sweep(sets, queries, dims, seeds, dataset=dataset, **args),
         )
     need_best = BEST_SINGLE in methods
     chosen = (
@@ -409,6 +433,7 @@ def refined_sweep(
     tolerance: int = 0,
     n: int = 1,
     dataset: str = "",
+    cache: bool = False,
 ) -> pd.DataFrame:
     """A :func:`projection_sweep` on ``dims``, refined where HOPS crosses its target.
 
@@ -422,8 +447,9 @@ def refined_sweep(
 
     Parameters
     ----------
-    descriptors, queries, dims, seeds, tolerance, n, dataset
-        As for :func:`projection_sweep` (``dims`` should include the full dimension D).
+    descriptors, queries, dims, seeds, tolerance, n, dataset, cache
+        As for :func:`projection_sweep` (``dims`` should include the full dimension D);
+        with ``cache`` the whole refined result is one cache entry.
     per_octave : int
         Fine dimensions per factor of 2 near the crossing.
 
@@ -434,6 +460,16 @@ def refined_sweep(
     """
     pd = optional_import("pandas")
     per_octave = check_positive_int(per_octave, "per_octave")
+    if cache:
+        sets = check_condition_sets(descriptors)
+        queries = check_condition_names(
+            list(sets) if queries is None else queries, sets, "queries"
+        )
+        args = dict(per_octave=per_octave, tolerance=tolerance, n=n, dataset=dataset)
+        key = _sweep_key("refined-sweep", sets, queries, dims, [int(s) for s in seeds], **args)
+        return cached_frame(
+            "results", key, lambda: refined_sweep(sets, queries, dims, seeds, **args)
+        )
     coarse = projection_sweep(
         descriptors, queries, dims, seeds, tolerance=tolerance, n=n, dataset=dataset
     )

@@ -11,6 +11,7 @@ change. Nothing here draws (the figures are :mod:`hopslite.report.identification
   leave-one-out signature, per query set and pooled per dataset;
 - :func:`extended_text`, :func:`confusion_text`, :func:`forest_night`: the extended
   query sets, the misidentified ones, and the `forest` night queries;
+- :func:`pixel_statistics`: colour, brightness, contrast and saturation of raw images;
 - :func:`cosine_findings`, :func:`between_findings`, :func:`pixel_findings`: the
   margins of the cosine figure, the cosines between signatures, the pixels' saturation;
 - :func:`real_only_findings`: the real datasets alone, against the committed prediction;
@@ -43,6 +44,7 @@ __all__ = [
     "cosines_by_dataset",
     "cosine_findings",
     "between_findings",
+    "pixel_statistics",
     "pixel_findings",
     "real_only_findings",
     "sizes_text",
@@ -336,6 +338,57 @@ def between_findings(between, *, worlds: Sequence[str], real: Sequence[str]) -> 
         "with the other signatures."
         if real
         else "With the real datasets installed, their signatures join this table.",
+    }
+
+
+def pixel_statistics(images, *, chunk: int = 16) -> dict[str, object]:
+    """Raw-pixel statistics of a set of RGB images, in units of the full range [0, 1].
+
+    The grey value of a pixel is the mean of its three channels; its colour saturation
+    is its largest channel minus its smallest.
+
+    Parameters
+    ----------
+    images : (N, H, W, 3) uint8 array
+    chunk : images summed at a time (memory stays a few chunks, whatever N)
+
+    Returns
+    -------
+    dict with ``"mean R, G, B"`` (a tuple of three floats, over every pixel), ``"mean
+    brightness"`` (the mean grey value), ``"contrast (std within image)"`` (the standard
+    deviation of each image's grey values, averaged over the images) and
+    :data:`SATURATION` (the mean saturation). Computed from exact integer sums, so
+    the chunk size changes nothing.
+
+    Examples
+    --------
+    >>> img = np.zeros((1, 1, 2, 3), dtype=np.uint8)
+    >>> img[0, 0, 1] = (255, 0, 0)  # one black pixel, one red
+    >>> stats = pixel_statistics(img)
+    >>> stats["mean R, G, B"], round(stats["mean brightness"], 4), stats[SATURATION]
+    ((0.5, 0.0, 0.0), 0.1667, 0.5)
+    """
+    x = np.asarray(images)
+    if x.dtype != np.uint8 or x.ndim != 4 or x.shape[3] != 3 or 0 in x.shape:
+        raise ValueError(
+            f"images must be a non-empty (N, H, W, 3) uint8 array; got {x.dtype} {x.shape}"
+        )
+    n, pixels = x.shape[0], x.shape[1] * x.shape[2]
+    channels, saturation, deviations = np.zeros(3, dtype=np.int64), 0, 0.0
+    for start in range(0, n, max(1, int(chunk))):
+        part = x[start : start + chunk]
+        channels += part.sum(axis=(0, 1, 2), dtype=np.int64)
+        saturation += int((part.max(axis=3) - part.min(axis=3)).sum(dtype=np.int64))
+        grey = part.sum(axis=3, dtype=np.int64)  # 3 * 255 * the grey value
+        first = grey.sum(axis=(1, 2)) / pixels
+        second = (grey * grey).sum(axis=(1, 2)) / pixels
+        deviations += float(np.sqrt(np.maximum(second - first**2, 0.0)).sum()) / (3 * 255)
+    means = channels / (n * pixels * 255)
+    return {
+        "mean R, G, B": tuple(float(v) for v in means),
+        "mean brightness": float(means.mean()),
+        "contrast (std within image)": deviations / n,
+        SATURATION: saturation / (n * pixels * 255),
     }
 
 
