@@ -4,7 +4,8 @@ Each module builds one kind of result from reference maps, rankings and metrics;
 draws or formats (that is :mod:`hopslite.report`).
 
 - :mod:`~hopslite.experiments.tables`: the multi-reference tables (paper Tables 1-3)
-  and the fusion progression (Fig. 2);
+  and the fusion progression (Fig. 2); :mod:`~hopslite.experiments.recall_table`: the
+  table as a result (win counts, paired tests, marks);
 - :mod:`~hopslite.experiments.wins`: the win counts of the paper's own tables and of
   one protocol over several world seeds;
 - :mod:`~hopslite.experiments.frame_errors`: how far the top match lands from the
