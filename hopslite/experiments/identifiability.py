@@ -22,10 +22,14 @@ one query condition (the query descriptors stay as rendered):
   ``a = 2 ** u``, ``u ~ U(-1, 1)``, and ``b`` one standard deviation of that row times a
   standard normal: single references and HOPS unchanged, pooling and averaging not;
 - ``"standardised scores"``: each row standardised (zero mean, unit variance over the
-  places), the affine change :class:`StandardizedPooling` uses.
+  places), the affine change
+  :class:`~hopslite.experiments.standardized_pooling.StandardizedPooling` uses.
 
 :func:`study` evaluates all of them; :func:`verdicts` summarises HOPS against pooling,
-distance-matrix averaging and the best single set per variant.
+distance-matrix averaging and the best single set per variant. The perturbed and
+rescaled references come from
+:class:`~hopslite.experiments.reference_geometry.ReferenceGeometry`, the standardised
+scores from :mod:`hopslite.experiments.standardized_pooling`; both are imported here.
 """
 
 from __future__ import annotations
@@ -34,11 +38,12 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .._validation import check_seed
 from ..data.cache import atomic_path, cache_dir, content_key, entry_lock
 from ..maps import DistanceMatrixAggregation, Pooling
 from ..metrics import recall_at_n
 from . import paper
+from .reference_geometry import ReferenceGeometry
+from .standardized_pooling import StandardizedPooling, source_shares, standardize_scores
 
 __all__ = [
     "PERTURBATION_SIZES",
@@ -74,182 +79,6 @@ VARIANTS = {
 
 #: The paper's dataset each procedural world stands for.
 PAPER_DATASET = {"urban": "robotcar", "railway": "nordland", "forest": "sfu"}
-
-
-def standardize_scores(similarities) -> np.ndarray:
-    """Standardise every (set, query) row of a (K, Q, M) score stack over the M places.
-
-    Each row ``similarities[k, j]`` becomes ``(s - mean) / sd``; a constant row becomes
-    zeros. The order of the places in every row, and so every single-reference result,
-    is unchanged.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> standardize_scores(np.array([[[1.0, 2.0, 3.0]]])).round(3)
-    array([[[-1.225,  0.   ,  1.225]]])
-    """
-    s = np.asarray(similarities, dtype=np.float64)
-    if s.ndim != 3:
-        raise ValueError(f"similarities must be a (K, Q, M) array; got shape {s.shape}")
-    centred = s - s.mean(axis=2, keepdims=True)
-    sd = centred.std(axis=2, keepdims=True)
-    return np.divide(centred, sd, out=np.zeros_like(centred), where=sd > 0)
-
-
-class StandardizedPooling(Pooling):
-    """Pooling after standardising each reference set's scores per query (the book's baseline).
-
-    Pooling compares raw cosines across sets; when one set's cosines run higher for a
-    query (a traverse under the query's own light), that set wins nearly every top match,
-    right or wrong. Standardising each set's row of scores first (zero mean, unit
-    variance over the places, :func:`standardize_scores`) puts the sets on one scale; a
-    place then scores its best standardised match. This is not a method of the paper.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> sims = np.array([[[0.9, 0.8, 0.7]],    # set 0: high cosines, little spread
-    ...                  [[0.1, 0.6, 0.1]]])   # set 1: low cosines, one clear match
-    >>> int(Pooling.scores_from_similarities(sims).argmax())   # raw: set 0 decides
-    0
-    >>> int(StandardizedPooling.scores_from_similarities(sims).argmax())
-    1
-    """
-
-    @staticmethod
-    def scores_from_similarities(similarities) -> np.ndarray:
-        """(K, Q, M) cosines -> (Q, M) scores: the best standardised score over the K sets."""
-        return standardize_scores(similarities).max(axis=0)
-
-
-def source_shares(similarities, standardize: bool = False) -> np.ndarray:
-    """Share of the queries whose top pooling match comes from each reference set.
-
-    Parameters
-    ----------
-    similarities : (K, Q, M) array of cosines, as for ``Pooling.scores_from_similarities``
-    standardize : bool
-        Standardise each row first (:class:`StandardizedPooling`).
-
-    Returns
-    -------
-    (K,) float array summing to 1.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> sims = np.array([[[0.9, 0.1], [0.2, 0.3]], [[0.5, 0.5], [0.8, 0.1]]])
-    >>> source_shares(sims)  # query 0's best is in set 0, query 1's in set 1
-    array([0.5, 0.5])
-    """
-    s = standardize_scores(similarities) if standardize else np.asarray(similarities)
-    if s.ndim != 3:
-        raise ValueError(f"similarities must be a (K, Q, M) array; got shape {s.shape}")
-    n_sets, n_queries, n_places = s.shape
-    best = s.transpose(1, 0, 2).reshape(n_queries, -1).argmax(axis=1) // n_places
-    return np.bincount(best, minlength=n_sets) / n_queries
-
-
-def _unit_rows(x: np.ndarray) -> np.ndarray:
-    return x / np.linalg.norm(x, axis=1, keepdims=True)
-
-
-class ReferenceGeometry:
-    """Dot products of one world's queries with its references and with perturbations of them.
-
-    A perturbed reference ``r + size * g`` (``g`` a Gaussian row scaled to ``|r| / sqrt(D)``
-    per coordinate, so ``|g| ~ |r|``) has cosine ``(q.r + size q.g) / |r + size g|`` with a
-    unit query q, so every perturbation size costs O(QM) once ``q.r`` and ``q.g`` are known:
-    they are computed once per (query, reference) pair and kept.
-
-    Parameters
-    ----------
-    descriptors : mapping {condition: (M, D) array}
-    seed : int
-        Seed of the perturbation draws; condition c's independent draw and the common
-        draw are fixed by (seed, c's position) and seed.
-    """
-
-    def __init__(self, descriptors: Mapping[str, np.ndarray], seed: int = 0):
-        self.seed = check_seed(seed)
-        self.names = list(descriptors)
-        self.refs = {c: np.asarray(x, dtype=np.float32) for c, x in descriptors.items()}
-        shapes = {x.shape for x in self.refs.values()}
-        if len(shapes) != 1 or len(next(iter(shapes))) != 2:
-            raise ValueError(
-                f"descriptors must be (M, D) arrays of one shape; got {sorted(shapes)}"
-            )
-        self.n_places, self.dim = next(iter(shapes))
-        self.norms = {c: np.linalg.norm(x, axis=1) for c, x in self.refs.items()}
-        self._units = {c: _unit_rows(x) for c, x in self.refs.items()}
-        self._noise: dict = {}
-        self._dots: dict = {}
-
-    def noise(self, condition: str, common: bool, draw: int = 0) -> np.ndarray:
-        """Perturbation rows of a reference condition, (M, D), ``|row| ~ |r_i|``.
-
-        The common draw is one Gaussian matrix for all conditions, scaled by each
-        condition's own row norms; the independent draw is one per condition.
-        """
-        key = (condition, common, draw)
-        if key not in self._noise:
-            stream = [self.seed, draw] + ([] if common else [1 + self.names.index(condition)])
-            g = np.random.default_rng(stream).standard_normal(
-                (self.n_places, self.dim), dtype=np.float32
-            )
-            self._noise[key] = g * (self.norms[condition] / np.sqrt(self.dim))[:, None].astype(
-                np.float32
-            )
-        return self._noise[key]
-
-    def _dot(self, query: str, condition: str, what: str, draw: int = 0) -> np.ndarray:
-        key = (query, condition, what, 0 if what == "ref" else draw)
-        if key not in self._dots:
-            other = (
-                self.refs[condition]
-                if what == "ref"
-                else self.noise(condition, what == "common", draw)
-            )
-            self._dots[key] = self._units[query] @ other.T
-        return self._dots[key]
-
-    def references(
-        self,
-        query: str,
-        references: Sequence[str],
-        size: float = 0.0,
-        common: bool = False,
-        scales=None,
-        draw: int = 0,
-    ):
-        """Cosine stack, reference norms and HOPS signature norms of perturbed, scaled references.
-
-        Returns
-        -------
-        similarities : (K, Q, M) float32, cos(query j, reference place i of set k)
-        reference_norms : (K, M) float32
-        signature_norms : (M,) float32, ``|sum_k scale_k (r_k + size g_k)|``
-        """
-        scales = (
-            np.ones(len(references)) if scales is None else np.asarray(scales, dtype=np.float64)
-        )
-        what = "common" if common else "independent"
-        sims, norms, signature = [], [], np.zeros((self.n_places, self.dim), np.float32)
-        for c, scale in zip(references, scales):
-            vectors = self.refs[c] + size * self.noise(c, common, draw) if size else self.refs[c]
-            n = np.linalg.norm(vectors, axis=1)
-            dots = self._dot(query, c, "ref") + (
-                size * self._dot(query, c, what, draw) if size else 0.0
-            )
-            sims.append((dots / n[None, :]).astype(np.float32))
-            norms.append((scale * n).astype(np.float32))
-            signature += np.float32(scale) * vectors
-        return (
-            np.stack(sims),
-            np.stack(norms),
-            np.linalg.norm(signature, axis=1).astype(np.float32),
-        )
 
 
 def _recall(scores: np.ndarray, tolerance: int) -> float:
@@ -351,7 +180,8 @@ def world_rmse(
 ) -> float:
     """RMSE (points) of a world's single-reference Recall@1 against the paper's NetVLAD matrix.
 
-    With ``size > 0`` the references are perturbed as in :class:`ReferenceGeometry`
+    With ``size > 0`` the references are perturbed as in
+    :class:`~hopslite.experiments.reference_geometry.ReferenceGeometry`
     (the queries never are). ``world`` is ``"urban"``, ``"railway"`` or ``"forest"``.
     """
     if world not in PAPER_DATASET:
