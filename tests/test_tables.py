@@ -669,3 +669,30 @@ def test_multi_seed_wins_errors():
         multi_seed_wins(3)
     with pytest.raises(ValueError, match="no win counts"):
         multi_seed_wins(_views, seeds=[0], methods=["single", "pooling"])
+
+
+def test_cached_table_equals_the_computed_one_and_is_read_back(rng, monkeypatch):
+    import hopslite.experiments.tables as tables
+
+    places = rng.standard_normal((40, 16))
+    d = {c: (places + 0.9 * rng.standard_normal((40, 16))).astype(np.float32) for c in "abcd"}
+    computed = tables.multi_reference_table(d, 1, n=2)
+    for _ in range(2):  # computed and stored, then read back
+        cached = tables.multi_reference_table(d, 1, n=2, cache=True)
+        pd.testing.assert_frame_equal(cached.recall, computed.recall, check_exact=True)
+        pd.testing.assert_series_equal(cached.oracle, computed.oracle, check_exact=True)
+        assert (cached.single_rows, cached.multi_rows) == (
+            computed.single_rows,
+            computed.multi_rows,
+        )
+        assert (cached.n, cached.tolerance) == (computed.n, computed.tolerance)
+        assert cached.hits.keys() == computed.hits.keys()
+        for row, by_query in computed.hits.items():
+            for q, h in by_query.items():
+                assert cached.hits[row][q].dtype == bool
+                np.testing.assert_array_equal(cached.hits[row][q], h)
+        assert cached.paired_tests().equals(computed.paired_tests())
+    monkeypatch.setattr(tables, "_multi_scores", lambda *a: 1 / 0)  # a hit computes nothing
+    tables.multi_reference_table(d, 1, n=2, cache=True)
+    with pytest.raises(ZeroDivisionError):  # another tolerance is another entry
+        tables.multi_reference_table(d, 2, n=2, cache=True)

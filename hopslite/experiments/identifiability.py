@@ -38,7 +38,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..data.cache import atomic_path, cache_dir, content_key, entry_lock
+from ..data.cache import cached_json, content_key
 from ..maps import DistanceMatrixAggregation, Pooling
 from ..metrics import recall_at_n
 from . import paper
@@ -402,7 +402,6 @@ def identifiability_study(
     -------
     Identifiability
     """
-    import json
 
     pd = _pandas()
     if not seeded or any(set(ws) - set(PAPER_DATASET) for ws in seeded.values()):
@@ -424,18 +423,8 @@ def identifiability_study(
             for w, (d, tol) in sorted(ws.items())
         ],
     )
-    path = cache_dir("identifiability") / f"{key[:24]}.json"
-    found = None
-    if cache:
-        with entry_lock(path):
-            if path.exists():
-                found = json.loads(path.read_text())
-            else:
-                found = _compute(seeded, sizes, seed)
-                with atomic_path(path) as tmp:
-                    tmp.write_text(json.dumps(found))
-    else:
-        found = _compute(seeded, sizes, seed)
+    compute = lambda: _compute(seeded, sizes, seed)  # noqa: E731
+    found = cached_json("identifiability", key[:24], compute) if cache else compute()
     rmse = (
         pd.DataFrame(found["rmse"], columns=["world", "seed", "RMSE"])
         .pivot(index="world", columns="seed", values="RMSE")

@@ -388,6 +388,59 @@ class MultiReferenceTable:
         frame.index.name = self.recall.index.name
         return frame
 
+    def to_record(self) -> dict:
+        """The table as JSON-serialisable data; :meth:`from_record` rebuilds it exactly.
+
+        Recalls and oracle values are floats (NaN kept), the per-query hit masks are
+        packed bits in hex. What the result cache of :func:`multi_reference_table`
+        stores.
+        """
+        return {
+            "rows": list(self.recall.index),
+            "queries": list(self.recall.columns),
+            "recall": self.recall.to_numpy().tolist(),
+            "oracle": self.oracle.reindex(self.recall.columns).tolist(),
+            "single_rows": self.single_rows,
+            "multi_rows": self.multi_rows,
+            "n": self.n,
+            "tolerance": self.tolerance,
+            "hits": {
+                row: {q: [len(h), np.packbits(h).tobytes().hex()] for q, h in by_query.items()}
+                for row, by_query in self.hits.items()
+            },
+        }
+
+    @classmethod
+    def from_record(cls, record: dict) -> MultiReferenceTable:
+        """The table :meth:`to_record` wrote (KeyError, TypeError or ValueError if malformed)."""
+        pd = optional_import("pandas")
+        rows, queries = list(record["rows"]), list(record["queries"])
+        values = np.array(record["recall"], dtype=float).reshape(len(rows), len(queries))
+        recall = pd.DataFrame(
+            values, index=pd.Index(rows, name="reference"), columns=pd.Index(queries, name="query")
+        )
+        oracle = pd.Series(
+            np.array(record["oracle"], dtype=float), index=recall.columns, name="oracle"
+        )
+        hits = {
+            row: {
+                q: np.unpackbits(np.frombuffer(bytes.fromhex(bits), dtype=np.uint8))[
+                    : int(length)
+                ].astype(bool)
+                for q, (length, bits) in by_query.items()
+            }
+            for row, by_query in record["hits"].items()
+        }
+        return cls(
+            recall,
+            single_rows=record["single_rows"],
+            multi_rows=record["multi_rows"],
+            oracle=oracle,
+            n=int(record["n"]),
+            tolerance=int(record["tolerance"]),
+            hits=hits,
+        )
+
     def to_csv(self, path: str | os.PathLike | None = None) -> str | None:
         """The recall DataFrame as CSV at full precision (NaN as an empty field).
 

@@ -35,6 +35,7 @@ near-exact ties (the maps compute their similarities block by block).
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
@@ -47,6 +48,7 @@ from .._validation import (
     check_positive_int,
     check_tolerance,
 )
+from ..data.cache import cached_json, content_key, source_key
 from ..maps import HOPS, METHODS, method_label
 from ..metrics import recall_at_n
 from ..similarity import DEFAULT_BLOCK_BYTES, block_rows, iter_blocks, select_top_k
@@ -134,6 +136,25 @@ def _multi_scores(sims: _Similarities, query: str, refs: list[str], multi: list[
 
 
 # -- the table ------------------------------------------------------------------------
+def _table_key(descs: dict, tolerance: int, multi: list[str], args: dict) -> str:
+    """Cache key of a table: the computing modules' and methods' source, every input."""
+    import inspect
+
+    from .. import maps, methods, metrics, similarity
+    from . import recall_table
+
+    code = source_key(sys.modules[__name__], recall_table, maps, metrics, methods, similarity)
+    classes = []
+    for m in multi:
+        cls = METHODS[m].cls
+        try:
+            classes.append([m, inspect.getsource(cls)])
+        except (OSError, TypeError):  # defined where its source is not kept
+            classes.append([m, f"{cls.__module__}.{cls.__qualname__}"])
+    arrays = [[c, np.ascontiguousarray(x)] for c, x in descs.items()]
+    return content_key("multi-reference-table", code, classes, arrays, tolerance, args)
+
+
 def multi_reference_table(
     descriptors: Mapping[str, np.ndarray],
     tolerance: int = 0,
@@ -142,6 +163,7 @@ def multi_reference_table(
     methods: Sequence[str] = DEFAULT_METHODS,
     queries: Sequence[str] | None = None,
     references: Sequence[str] | None = None,
+    cache: bool = False,
 ) -> MultiReferenceTable:
     """Recall@n of single and multi-reference maps for every query condition (Tables 1-3).
 
@@ -167,6 +189,11 @@ def multi_reference_table(
     references : sequence of str, optional
         Conditions available as references (default all). The single rows are these
         conditions; a multi-reference method for query q fuses all of them but q.
+    cache : bool
+        Keep the table in the hopslite cache (``results/<key>.json``), keyed by every
+        descriptor (in order), every other argument, the source of the modules that
+        compute it and of each method's class; a later call with the same inputs reads
+        it back (:meth:`MultiReferenceTable.from_record`).
 
     Returns
     -------
@@ -219,6 +246,15 @@ def multi_reference_table(
                     f"query condition {q!r} has no reference condition but itself "
                     f"(references = {ref_conds}); the multi-reference methods need one"
                 )
+    if cache:
+        args = dict(n=n, methods=methods, queries=query_conds, references=ref_conds)
+        key = _table_key(descs, tolerance, multi, args)
+        return cached_json(
+            "results",
+            key,
+            lambda: multi_reference_table(descs, tolerance, **args).to_record(),
+            decode=MultiReferenceTable.from_record,
+        )
 
     single_rows = list(ref_conds) if "single" in methods else []
     row_labels: list[str] = []
