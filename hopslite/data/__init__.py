@@ -3,7 +3,9 @@
 Everything before the method: images and the descriptor arrays made from them.
 
 - :mod:`~hopslite.data.datasets`: the on-disk dataset layout (``docs/data_layout.md``)
-  and its loader, :func:`load_dataset`;
+  and its loader, :func:`load_dataset`, with the folder's checks in
+  :mod:`~hopslite.data.layout`, image decoding in :mod:`~hopslite.data.images` and the
+  data roots in :mod:`~hopslite.data.roots`;
 - :mod:`~hopslite.data.world`: the procedural multi-condition worlds the book renders
   when no real data is present;
 - :mod:`~hopslite.data.features`: image descriptors (EfficientNet-Lite0, PatchNorm),

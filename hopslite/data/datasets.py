@@ -22,13 +22,15 @@ files and ``descriptors/<method>/`` inside the dataset folder. Condition and met
 that leave the folder (``..``, a path) are refused, and so is a symbolic link (folder,
 image, descriptor file) that resolves outside it, unless the dataset is opened with
 ``allow_external_links=True``. Image headers are checked before decoding: a file that
-is not a PNG or JPEG, or claims more than :data:`MAX_IMAGE_PIXELS` pixels, is refused
-with a ValueError naming it.
+is not a PNG or JPEG, or claims more than
+:data:`~hopslite.data.images.MAX_IMAGE_PIXELS` pixels, is refused with a ValueError
+naming it. The checks of the folder are :mod:`~hopslite.data.layout`'s, the decoding
+:mod:`~hopslite.data.images`'.
 
-Datasets are found by name in the *data roots*: the ``root`` argument when given, else
-the folders listed in ``$HOPSLITE_DATA`` (separated by ``os.pathsep``), else
-``~/.local/share/hopslite``; rendered procedural worlds in ``cache_dir("worlds")`` are
-always searched last.
+Datasets are found by name in the *data roots* (:mod:`~hopslite.data.roots`): the
+``root`` argument when given, else the folders listed in ``$HOPSLITE_DATA`` (separated
+by ``os.pathsep``), else ``~/.local/share/hopslite``; rendered procedural worlds in
+``cache_dir("worlds")`` are always searched last.
 """
 
 from __future__ import annotations
@@ -37,237 +39,29 @@ import json
 import os
 import re
 from collections import OrderedDict
-from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from .._optional import optional_import
-from .cache import atomic_path, cache_dir, save_npy_atomic
+from .cache import atomic_path, save_npy_atomic
+from .images import MAX_IMAGE_PIXELS, decode_image  # noqa: F401 (the limit, re-exported)
+from .layout import (  # noqa: F401 (KINDS, IMAGE_SUFFIXES, re-exported)
+    DESCRIPTORS,
+    IMAGE_SUFFIXES,
+    KINDS,
+    check_inside,
+    check_plain_name,
+    image_files,
+    natural_key,
+    read_dataset_json,
+)
+from .roots import DEFAULT_DATA_ROOT, data_roots, dataset_folders, list_datasets
 
 __all__ = ["Dataset", "load_dataset", "list_datasets", "data_roots", "DEFAULT_DATA_ROOT"]
 
-#: Data root used when neither ``root`` nor ``$HOPSLITE_DATA`` is given.
-DEFAULT_DATA_ROOT = Path("~/.local/share/hopslite")
-
-KINDS = ("sequence", "landmarks")
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
-_REQUIRED_KEYS = {"name": str, "kind": str, "conditions": list, "tolerance": int}
-_DESCRIPTORS = "descriptors"
 _CACHE_ENTRIES = 4  # decoded conditions kept in memory per Dataset
-#: Largest image (width x height) the loader decodes; larger headers are refused.
-MAX_IMAGE_PIXELS = 2**26
-
-
-def check_plain_name(value, what: str) -> str:
-    """Return ``value`` if it names one entry inside a folder, else raise ValueError.
-
-    Refused: non-strings, empty names, ``.`` and ``..``, and names holding a path
-    separator or a NUL byte (they would leave the folder).
-    """
-    if not isinstance(value, str) or not value:
-        raise ValueError(f"{what} must be a non-empty folder name; got {value!r}")
-    if (
-        value in (".", "..")
-        or any(c in value for c in ("/", "\\", "\0"))
-        or (os.altsep and os.altsep in value)
-    ):
-        raise ValueError(f"{what} must be a plain folder name inside the dataset; got {value!r}")
-    return value
-
-
-def _check_inside(path: Path, root: Path, allow_external_links: bool) -> Path:
-    """Refuse ``path`` when it resolves outside ``root`` (a link), unless allowed."""
-    if allow_external_links:
-        return path
-    real = path.resolve()
-    if real != root and root not in real.parents:
-        raise ValueError(
-            f"{path} resolves to {real}, outside the dataset folder {root}; the loader "
-            "does not follow links out of a dataset (open it with allow_external_links=True "
-            "to allow them)"
-        )
-    return path
-
-
-def data_roots(root: str | os.PathLike | Sequence[str | os.PathLike] | None = None) -> list[Path]:
-    """Return the folders searched for datasets, in search order.
-
-    Parameters
-    ----------
-    root : path or sequence of paths, optional
-        Use these instead of ``$HOPSLITE_DATA`` / the default root.
-
-    Returns
-    -------
-    list of Path: ``root`` if given, else the entries of ``$HOPSLITE_DATA``
-    (``os.pathsep``-separated), else ``~/.local/share/hopslite``; then
-    ``cache_dir("worlds")``, where :mod:`hopslite.data.world` renders.
-    """
-    if root is not None:
-        roots = [root] if isinstance(root, (str, os.PathLike)) else list(root)
-    else:
-        env = os.environ.get("HOPSLITE_DATA", "")
-        roots = [p for p in env.split(os.pathsep) if p.strip()] or [DEFAULT_DATA_ROOT]
-    out = [Path(p).expanduser() for p in roots]
-    worlds = cache_dir("worlds")
-    if worlds not in out:
-        out.append(worlds)
-    return out
-
-
-def _natural_key(name: str):
-    # ASCII digits only: "²" is a digit to str.isdigit but not to int()
-    return [int(t) if t.isascii() and t.isdigit() else t for t in re.split(r"([0-9]+)", name)]
-
-
-def _image_files(
-    folder: Path, root: Path | None = None, allow_external_links: bool = True
-) -> list[Path]:
-    """Image files of ``folder``; symbolic links must resolve inside ``root``."""
-    out = []
-    with os.scandir(folder) as entries:
-        for e in entries:
-            if e.name.startswith(".") or Path(e.name).suffix.lower() not in IMAGE_SUFFIXES:
-                continue
-            p = Path(e.path)
-            if e.is_symlink() and root is not None:
-                _check_inside(p, root, allow_external_links)
-            if e.is_file():
-                out.append(p)
-    return out
-
-
-def _read_json(path: Path) -> dict:
-    if not path.is_file():
-        raise FileNotFoundError(f"no dataset.json in {path.parent}: expected {path}")
-    try:
-        meta = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path} is not valid JSON: {exc}") from None
-    if not isinstance(meta, dict):
-        raise ValueError(f"{path} must hold a JSON object; got {type(meta).__name__}")
-    for key, typ in _REQUIRED_KEYS.items():
-        if key not in meta:
-            raise ValueError(f"{path} lacks the key {key!r} (required: {sorted(_REQUIRED_KEYS)})")
-        value = meta[key]
-        if not isinstance(value, typ) or isinstance(value, bool):
-            raise ValueError(f"{path}: {key!r} must be a JSON {typ.__name__}; got {value!r}")
-    if meta["kind"] not in KINDS:
-        raise ValueError(f"{path}: 'kind' must be one of {KINDS}; got {meta['kind']!r}")
-    conds = meta["conditions"]
-    if not conds or not isinstance(conds, list):
-        raise ValueError(
-            f"{path}: 'conditions' must be a non-empty list of folder names; got {conds!r}"
-        )
-    for c in conds:
-        try:
-            check_plain_name(c, "condition")
-        except ValueError:
-            raise ValueError(
-                f"{path}: 'conditions' must be a non-empty list of plain folder names inside "
-                f"the dataset; got {c!r} in {conds!r}"
-            ) from None
-    if len(set(conds)) != len(conds):
-        raise ValueError(f"{path}: 'conditions' lists a folder twice: {conds!r}")
-    if _DESCRIPTORS in conds:
-        raise ValueError(f"{path}: {_DESCRIPTORS!r} is reserved and cannot be a condition")
-    if meta["tolerance"] < 0:
-        raise ValueError(f"{path}: 'tolerance' must be >= 0; got {meta['tolerance']}")
-    size = meta.get("image_size")
-    if size is not None and not (
-        isinstance(size, list)
-        and len(size) == 2
-        and all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in size)
-    ):
-        raise ValueError(f"{path}: 'image_size' must be [width, height]; got {size!r}")
-    places = meta.get("places")
-    if places is not None and (
-        not isinstance(places, int) or isinstance(places, bool) or places < 1
-    ):
-        raise ValueError(f"{path}: 'places' must be a positive integer; got {places!r}")
-    return meta
-
-
-def _header_size(buf: np.ndarray) -> tuple[str, int, int] | None:
-    """(format, width, height) from a PNG or JPEG header, or None if neither."""
-    data = buf[: 1 << 16].tobytes()
-    if data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) >= 24 and data[12:16] == b"IHDR":
-        return "PNG", int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
-    if data[:2] != b"\xff\xd8":
-        return None
-    i = 2
-    data = buf.tobytes() if buf.size > len(data) else data  # markers may run past 64 KiB
-    while i + 4 <= len(data):
-        if data[i] != 0xFF:
-            return "JPEG", 0, 0  # not a marker: let the decoder judge
-        marker = data[i + 1]
-        if marker == 0xFF:
-            i += 1
-            continue
-        if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7:
-            i += 2
-            continue
-        length = int.from_bytes(data[i + 2 : i + 4], "big")
-        if marker in (
-            0xC0,
-            0xC1,
-            0xC2,
-            0xC3,
-            0xC5,
-            0xC6,
-            0xC7,
-            0xC9,
-            0xCA,
-            0xCB,
-            0xCD,
-            0xCE,
-            0xCF,
-        ):
-            if i + 9 > len(data):
-                break
-            height = int.from_bytes(data[i + 5 : i + 7], "big")
-            width = int.from_bytes(data[i + 7 : i + 9], "big")
-            return "JPEG", width, height
-        if marker == 0xDA or length < 2:
-            break
-        i += 2 + length
-    return "JPEG", 0, 0
-
-
-def _decode(path: Path) -> np.ndarray:
-    """Read one image as RGB uint8 (H, W, 3); greyscale becomes 3 equal channels.
-
-    The header is checked first: a file that is not a PNG or JPEG, or whose header
-    claims more than :data:`MAX_IMAGE_PIXELS` pixels, is refused before any large
-    allocation. Every failure is a ValueError naming the file.
-    """
-    cv2 = optional_import("cv2")
-
-    try:
-        buf = np.fromfile(path, dtype=np.uint8)
-    except OSError as exc:
-        raise ValueError(f"cannot read image {path}: {exc}") from None
-    if buf.size:
-        header = _header_size(buf)
-        if header is None:
-            raise ValueError(f"cannot decode image {path}: not a PNG or JPEG file")
-        fmt, width, height = header
-        if width * height > MAX_IMAGE_PIXELS:
-            raise ValueError(
-                f"image {path}: its {fmt} header claims {width} x {height} pixels, more than "
-                f"the loader's limit of {MAX_IMAGE_PIXELS} (hopslite.data.datasets.MAX_IMAGE_PIXELS)"
-            )
-    try:
-        img = cv2.imdecode(buf, cv2.IMREAD_COLOR) if buf.size else None
-    except cv2.error as exc:
-        raise ValueError(
-            f"cannot decode image {path}: {str(exc).strip().splitlines()[-1]}"
-        ) from None
-    if img is None:
-        raise ValueError(f"cannot decode image {path} (corrupt, empty or not an image)")
-    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
 class Dataset:
@@ -311,7 +105,7 @@ class Dataset:
             raise FileNotFoundError(f"dataset folder {self.path} does not exist")
         if (self.path / "dataset.json").is_symlink():
             self._inside(self.path / "dataset.json")
-        meta = _read_json(self.path / "dataset.json")
+        meta = read_dataset_json(self.path / "dataset.json")
         self.meta = meta
         self.name: str = meta["name"]
         self.kind: str = meta["kind"]
@@ -333,10 +127,10 @@ class Dataset:
             self._index_landmarks()
 
     def _inside(self, path: Path) -> Path:
-        return _check_inside(path, self.path, self.allow_external_links)
+        return check_inside(path, self.path, self.allow_external_links)
 
     def _images_of(self, folder: Path) -> list[Path]:
-        return _image_files(folder, self.path, self.allow_external_links)
+        return image_files(folder, self.path, self.allow_external_links)
 
     # -- indexing -------------------------------------------------------------------
     def _index_sequence(self) -> None:
@@ -402,19 +196,19 @@ class Dataset:
             ):
                 if sub.is_symlink():
                     self._inside(sub)
-                files = sorted(self._images_of(sub), key=lambda p: _natural_key(p.name))
+                files = sorted(self._images_of(sub), key=lambda p: natural_key(p.name))
                 if files:
                     groups[cond][sub.name] = files
             if not groups[cond]:
                 raise ValueError(
                     f"condition folder {folder} holds no <label>/ folders with images"
                 )
-        names = sorted({n for g in groups.values() for n in g}, key=_natural_key)
+        names = sorted({n for g in groups.values() for n in g}, key=natural_key)
         numeric = all(re.fullmatch(r"[0-9]+", n) for n in names)
         code = {n: (int(n) if numeric else k) for k, n in enumerate(names)}
         self._label_names = tuple(names)
         for cond in self.conditions:
-            order = sorted(groups[cond], key=_natural_key)
+            order = sorted(groups[cond], key=natural_key)
             files, labels = [], []
             for n in order:
                 files += groups[cond][n]
@@ -508,9 +302,9 @@ class Dataset:
         workers = min(4, os.cpu_count() or 1)
         if len(paths) > 64 and workers > 1:
             with ThreadPoolExecutor(workers) as pool:  # cv2 decodes without the GIL
-                imgs = list(pool.map(_decode, paths, chunksize=64))
+                imgs = list(pool.map(decode_image, paths, chunksize=64))
         else:
-            imgs = [_decode(p) for p in paths]
+            imgs = [decode_image(p) for p in paths]
         if size is not None:
             imgs = [
                 im
@@ -533,7 +327,7 @@ class Dataset:
 
     def descriptor_methods(self) -> list[str]:
         """Return the sorted names of methods with stored descriptors (any condition)."""
-        folder = self.path / _DESCRIPTORS
+        folder = self.path / DESCRIPTORS
         if not folder.is_dir():
             return []
         return sorted(p.name for p in folder.iterdir() if p.is_dir() and any(p.glob("*.npy")))
@@ -561,7 +355,7 @@ class Dataset:
         """
         self._check_condition(condition)
         check_plain_name(method, "method")
-        path = self.path / _DESCRIPTORS / method / f"{condition}.npy"
+        path = self.path / DESCRIPTORS / method / f"{condition}.npy"
         if not path.is_file():
             return None
         self._inside(path)
@@ -589,7 +383,7 @@ class Dataset:
     def descriptor_meta(self, method: str) -> dict:
         """Return ``descriptors/<method>/meta.json`` as a dict ({} when absent)."""
         check_plain_name(method, "method")
-        path = self.path / _DESCRIPTORS / method / "meta.json"
+        path = self.path / DESCRIPTORS / method / "meta.json"
         if not path.is_file():
             return {}
         self._inside(path)
@@ -618,7 +412,7 @@ class Dataset:
             raise ValueError(
                 f"descriptors has {arr.shape[0]} rows; expected {n}, one per image of {condition!r}"
             )
-        folder = self.path / _DESCRIPTORS / method
+        folder = self.path / DESCRIPTORS / method
         path = save_npy_atomic(folder / f"{condition}.npy", arr)
         if meta is not None:
             with atomic_path(folder / "meta.json") as tmp:
@@ -642,24 +436,6 @@ class Dataset:
             f"Dataset({self.name!r}, kind={self.kind!r}, places={self.n_places}, "
             f"tolerance={self.tolerance}, images: {counts}, path='{self.path}')"
         )
-
-
-def _candidates(root: Path) -> list[Path]:
-    if not root.is_dir():
-        return []
-    return sorted(p for p in root.iterdir() if (p / "dataset.json").is_file())
-
-
-def list_datasets(root=None) -> list[str]:
-    """Return the sorted folder names of the datasets in the data roots.
-
-    Parameters
-    ----------
-    root : path or sequence of paths, optional
-        Search these instead of ``$HOPSLITE_DATA`` / ``~/.local/share/hopslite``
-        (rendered worlds in ``cache_dir("worlds")`` are always included).
-    """
-    return sorted({p.name for r in data_roots(root) for p in _candidates(r)})
 
 
 def load_dataset(
@@ -715,14 +491,14 @@ def load_dataset(
         if (r / text / "dataset.json").is_file():
             return Dataset(r / text, allow_external_links=allow_external_links)
     for r in roots:  # fall back to the name declared inside dataset.json
-        for p in _candidates(r):
+        for p in dataset_folders(r):
             try:
                 declared = json.loads((p / "dataset.json").read_text(encoding="utf-8")).get("name")
             except (OSError, ValueError, AttributeError):
                 continue
             if declared == text:
                 return Dataset(p, allow_external_links=allow_external_links)
-    found = sorted({p.name for r in roots for p in _candidates(r)})
+    found = sorted({p.name for r in roots for p in dataset_folders(r)})
     raise FileNotFoundError(
         f"dataset {text!r} not found; searched {[str(r) for r in roots]} "
         f"(set HOPSLITE_DATA or pass root=); datasets found: {found or 'none'}"
