@@ -19,7 +19,7 @@ import pytest
 from _loopback import LoopbackServer
 
 from hopslite.__main__ import main as cli
-from hopslite.data import features, mirror
+from hopslite.data import download, features, mirror
 from hopslite.data.mirror import MirrorWarning
 from hopslite.data.world import render as world  # the module that renders and caches a world
 
@@ -110,7 +110,7 @@ def test_publish_lists_complete_entries_only(filled):
         "file": NPY,
         "kind": "npy",
         "size": (source / NPY).stat().st_size,
-        "sha256": mirror.sha256_file(source / NPY),
+        "sha256": download.sha256_file(source / NPY),
     }
     assert folder["file"] == WORLD + ".tar" and folder["kind"] == "folder"
     assert folder["size"] == (published / folder["file"]).stat().st_size
@@ -387,7 +387,7 @@ def _publish_tar(published: Path, build) -> None:
         build(tar)
     _rewrite_manifest(
         published,
-        lambda e: e[WORLD].update(size=path.stat().st_size, sha256=mirror.sha256_file(path)),
+        lambda e: e[WORLD].update(size=path.stat().st_size, sha256=download.sha256_file(path)),
     )
 
 
@@ -432,7 +432,7 @@ def test_a_corrupt_archive_is_refused(filled, server, monkeypatch):
     path.write_bytes(b"\x00" * 10 + b"not a tar" * 100)
     _rewrite_manifest(
         filled[1],
-        lambda e: e[WORLD].update(size=path.stat().st_size, sha256=mirror.sha256_file(path)),
+        lambda e: e[WORLD].update(size=path.stat().st_size, sha256=download.sha256_file(path)),
     )
     cold = _use(monkeypatch, server.url())
     with pytest.warns(MirrorWarning, match="cannot be read as an uncompressed tar"):
@@ -522,7 +522,7 @@ def test_a_fetched_entry_is_read_back_like_any_entry_and_recomputed_when_wrong(
         root,
         lambda e: e[rel].update(
             size=(root / entry["file"]).stat().st_size,
-            sha256=mirror.sha256_file(root / entry["file"]),
+            sha256=download.sha256_file(root / entry["file"]),
         ),
     )
     _use(monkeypatch, srv.url())

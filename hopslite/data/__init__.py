@@ -16,7 +16,8 @@ Everything before the method: images and the descriptor arrays made from them.
 - :mod:`~hopslite.data.cache`: the content-keyed cache (``~/.cache/hopslite``), written
   atomically;
 - :mod:`~hopslite.data.mirror`: the published copy of a filled cache, which a cold
-  machine downloads entry by entry on a miss (``$HOPSLITE_CACHE_URL``);
+  machine downloads entry by entry on a miss (``$HOPSLITE_CACHE_URL``), written by
+  :mod:`~hopslite.data.publish`;
 - :mod:`~hopslite.data.download`: resumable, verified downloads and safe extraction,
   each bounded in time by :mod:`~hopslite.data.deadline`.
 
