@@ -225,7 +225,7 @@ def test_modules_stay_small():
         f"over {MAX_LINES} lines: {sorted(long)}; listed: {sorted(LONG_MODULES)}"
     )
     world = {name: n for name, n in lengths.items() if name.startswith("hopslite.data.world.")}
-    assert len(world) == 5 and max(world.values()) <= MAX_WORLD_LINES, world
+    assert len(world) == 8 and max(world.values()) <= MAX_WORLD_LINES, world
 
 
 _BLOCK = textwrap.dedent(f"""

@@ -11,6 +11,7 @@ from hopslite.data.world import IMAGE_SIZE, PRESETS, render_landmarks, render_wo
 from hopslite.data.world import landmarks as world_landmarks
 from hopslite.data.world import render as world_render
 from hopslite.data.world import scenes as world_scenes
+from hopslite.data.world import traverse as world_traverse
 
 W, H = IMAGE_SIZE
 
@@ -239,7 +240,7 @@ def test_change_hides_objects_but_never_the_terrain():
     mid = scene.layers[1]
     cond = world.PRESETS["forest"]["params"]["dry"]
     alpha = {
-        c: world_render._bake(mid, dict(cond, change=c), salt=11)[0][..., 3]
+        c: world_traverse._bake(mid, dict(cond, change=c), salt=11)[0][..., 3]
         for c in (0.0, 0.5, 1.0)
     }
     opaque = {c: 255 - a for c, a in alpha.items()}  # channel 3 stores 255 - alpha
@@ -262,7 +263,7 @@ def test_change_hides_objects_but_never_the_terrain():
 def test_change_draws_other_objects_for_another_traverse():
     mid = _tiny_scene().layers[1]
     cond = dict(world.PRESETS["forest"]["params"]["dry"], change=0.5)
-    a, b, again = (world_render._bake(mid, cond, salt=s)[0][..., 3] for s in (11, 12, 11))
+    a, b, again = (world_traverse._bake(mid, cond, salt=s)[0][..., 3] for s in (11, 12, 11))
     assert np.array_equal(a, again)
     assert not np.array_equal(a, b)
 
@@ -271,11 +272,13 @@ def test_pose_moves_the_camera():
     scene = _tiny_scene("urban", 3, 0)
     cond = world.PRESETS["urban"]["params"]["overcast"]
     base = np.stack(
-        list(world_render._traverse_views(scene, "overcast", dict(cond, noise=0.0), 0))
+        list(world_traverse._traverse_views(scene, "overcast", dict(cond, noise=0.0), 0))
     )
     down = np.stack(
         list(
-            world_render._traverse_views(scene, "overcast", dict(cond, noise=0.0, pose_dy=6.0), 0)
+            world_traverse._traverse_views(
+                scene, "overcast", dict(cond, noise=0.0, pose_dy=6.0), 0
+            )
         )
     )
     g, d = base.astype(np.float32).mean(axis=(0, 3)), down.astype(np.float32).mean(axis=(0, 3))

@@ -43,9 +43,14 @@ The package's modules:
 
 - :mod:`~hopslite.data.world.presets`: the calibrated settings (:data:`PRESETS`);
 - :mod:`~hopslite.data.world.canvas`: image size, materials and the painting layers;
-- :mod:`~hopslite.data.world.scenes`: the urban, railway and forest scene generators;
-- :mod:`~hopslite.data.world.render`: the renderer, and :func:`render_world`, which
-  writes and caches a route;
+- :mod:`~hopslite.data.world.urban` and :mod:`~hopslite.data.world.landscapes`: the
+  urban, railway and forest scene generators;
+- :mod:`~hopslite.data.world.scenes`: a route's scene, built once, and a traverse's
+  transient objects;
+- :mod:`~hopslite.data.world.traverse`: a condition's colours and light, and the camera
+  views of one traverse with their per-frame effects;
+- :mod:`~hopslite.data.world.render`: :func:`render_world`, which writes and caches a
+  route;
 - :mod:`~hopslite.data.world.landmarks`: :func:`render_landmarks` and
   :func:`landmark_views`.
 

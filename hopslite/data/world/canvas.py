@@ -3,7 +3,7 @@
 A :class:`_Layer` is one depth layer of a scene strip; every pixel stores a base colour,
 an alpha, a *material* (``M_WALL``, ``M_FOLIAGE``, ...; a condition re-colours and
 lights pixels by material) and the id of the object it belongs to. The helpers below
-draw trees and window grids into a layer.
+draw trees and window grids into a layer; ``_SIGNS`` is the paint every scene shares.
 """
 
 from __future__ import annotations
@@ -49,6 +49,19 @@ _SNOW_CATCH = (M_GROUND, M_GRASS, M_ROOF, M_HILL, M_SNOWCAP, M_ROCK)
 _NO_SNOW_EDGE = (M_WINDOW, M_LAMP, M_LIGHT, M_WATER)
 # materials of the terrain itself: never part of the objects a traverse may miss
 _FIXED = (M_GROUND, M_GRASS, M_HILL, M_SNOWCAP, M_WATER)
+
+
+# paint of signs, shop fronts, cars and clothes, shared by every scene
+_SIGNS = [
+    (200, 40, 40),
+    (40, 90, 180),
+    (240, 200, 40),
+    (40, 150, 80),
+    (230, 120, 30),
+    (150, 50, 150),
+    (250, 250, 250),
+    (30, 30, 30),
+]
 
 
 # ---------------------------------------------------------------------------------------

@@ -20,13 +20,13 @@ from .presets import PRESETS
 from .render import (
     GENERATOR_VERSION,
     _render_once,
-    _Renderer,
     _run_parallel,
     _target,
     _write_image,
     _write_meta,
 )
 from .scenes import _Scene, _seed
+from .traverse import _Renderer
 
 _LANDMARK_REF_CONDITIONS = {
     "urban": ("sunny", "overcast", "overcast2", "dusk", "rain"),
