@@ -211,7 +211,7 @@ def test_the_core_is_small():
 
 
 #: Library modules longer than MAX_LINES today, to split (the list may only shrink).
-LONG_MODULES = {"hopslite.data.features", "hopslite.data.datasets"}
+LONG_MODULES = {"hopslite.data.features"}
 # Lines as `ruff format` writes them (it spreads a long call over one line per argument,
 # about 14 % more lines than the same code wrapped by hand, against which 600 and 450 were set).
 MAX_LINES = 660  # one idea per module; the world package's parts stay near 450
@@ -225,7 +225,7 @@ def test_modules_stay_small():
         f"over {MAX_LINES} lines: {sorted(long)}; listed: {sorted(LONG_MODULES)}"
     )
     world = {name: n for name, n in lengths.items() if name.startswith("hopslite.data.world.")}
-    assert len(world) == 5 and max(world.values()) <= MAX_WORLD_LINES, world
+    assert len(world) == 8 and max(world.values()) <= MAX_WORLD_LINES, world
 
 
 _BLOCK = textwrap.dedent(f"""

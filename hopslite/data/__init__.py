@@ -3,7 +3,9 @@
 Everything before the method: images and the descriptor arrays made from them.
 
 - :mod:`~hopslite.data.datasets`: the on-disk dataset layout (``docs/data_layout.md``)
-  and its loader, :func:`load_dataset`;
+  and its loader, :func:`load_dataset`, with the folder's checks in
+  :mod:`~hopslite.data.layout`, image decoding in :mod:`~hopslite.data.images` and the
+  data roots in :mod:`~hopslite.data.roots`;
 - :mod:`~hopslite.data.world`: the procedural multi-condition worlds the book renders
   when no real data is present;
 - :mod:`~hopslite.data.features`: image descriptors (EfficientNet-Lite0, PatchNorm),
@@ -14,7 +16,8 @@ Everything before the method: images and the descriptor arrays made from them.
 - :mod:`~hopslite.data.cache`: the content-keyed cache (``~/.cache/hopslite``), written
   atomically;
 - :mod:`~hopslite.data.mirror`: the published copy of a filled cache, which a cold
-  machine downloads entry by entry on a miss (``$HOPSLITE_CACHE_URL``);
+  machine downloads entry by entry on a miss (``$HOPSLITE_CACHE_URL``), written by
+  :mod:`~hopslite.data.publish`;
 - :mod:`~hopslite.data.download`: resumable, verified downloads and safe extraction,
   each bounded in time by :mod:`~hopslite.data.deadline`.
 
