@@ -297,9 +297,8 @@ def projection_sweep(
                             {f"single: {c}": (c, SingleReference(projected[c])) for c in others}
                         )
                 for method, (reference, ref_map) in maps.items():
-                    if (
-                        o == full and seed != seeds[0]
-                    ):  # no projection: every seed gives the same recall
+                    # no projection: every seed gives the same recall
+                    if o == full and seed != seeds[0]:
                         recall = next(
                             r["recall"]
                             for r in rows
@@ -324,9 +323,8 @@ def projection_sweep(
                         }
                     )
     out = pd.DataFrame(rows)
-    order = {
-        o: i for i, o in enumerate(dims)
-    }  # rows by dimension (as given), then seed, query, method
+    # rows by dimension (as given), then seed, query, method
+    order = {o: i for i, o in enumerate(dims)}
     return out.sort_values("dim", key=lambda d: d.map(order), kind="stable").reset_index(drop=True)
 
 
