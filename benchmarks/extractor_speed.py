@@ -42,7 +42,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 
 import _results  # noqa: E402
 
-from hopslite.data import features  # noqa: E402
+from hopslite.data import efficientnet, features  # noqa: E402
 
 
 def sample_images(n: int) -> tuple[list[np.ndarray], str]:
@@ -98,7 +98,7 @@ def main(argv=None) -> dict:
         ex._prepare(images[s : s + args.batch_size])
         for s in range(0, len(images), args.batch_size)
     ]
-    reference, fused = features._network(), features._fused_network()
+    reference, fused = efficientnet.reference_network(), efficientnet.fused_network()
     block = ex.block
 
     old = np.concatenate([ex._forward(x, reference) for x in batches])

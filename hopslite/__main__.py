@@ -212,11 +212,9 @@ def cache_key() -> str:
     it) makes the cached renders or descriptors unreachable, so a saved copy of the
     cache is only worth restoring when this string is unchanged.
     """
-    from .data import features, synthetic, world
+    from .data import extractors, synthetic, world
 
-    return (
-        f"world{world.GENERATOR_VERSION}-features{features.VERSION}-synthetic{synthetic._VERSION}"
-    )
+    return f"world{world.GENERATOR_VERSION}-features{extractors.VERSION}-synthetic{synthetic._VERSION}"
 
 
 def _cache_key(args) -> str:

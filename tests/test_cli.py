@@ -187,7 +187,7 @@ def test_python_dash_m(npy_files):
 
 @pytest.mark.parametrize(
     "module, attr",
-    [("world", "GENERATOR_VERSION"), ("features", "VERSION"), ("synthetic", "_VERSION")],
+    [("world", "GENERATOR_VERSION"), ("extractors", "VERSION"), ("synthetic", "_VERSION")],
 )
 def test_cache_key_follows_every_version(module, attr, monkeypatch, capsys):
     """CI keys its saved cache on this line: bumping any version must change it."""

@@ -8,16 +8,16 @@ from hopslite.data.world import render_world
 
 def _spy_extraction(monkeypatch):
     """Record the number of images the extractor itself runs on (cache misses)."""
-    import hopslite.data.features as features
+    import hopslite.data.descriptor_cache as descriptor_cache
 
     computed = []
-    original_call = features._call
+    original_call = descriptor_cache._call
 
     def call_spy(extractor, images, *args, **kw):
         computed.append(len(images))
         return original_call(extractor, images, *args, **kw)
 
-    monkeypatch.setattr(features, "_call", call_spy)
+    monkeypatch.setattr(descriptor_cache, "_call", call_spy)
     return computed
 
 

@@ -4,7 +4,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hopslite.data import features
+from hopslite.data import efficientnet, extractors, features
 from hopslite.data.features import (
     DEFAULT_CONFIG,
     EfficientNetLite0Extractor,
@@ -138,8 +138,8 @@ def test_fused_network_matches_the_published_one(kwargs):
     ex = get_extractor("default", **kwargs)
     ims = features.as_image_list(_images(5, 40, 70, seed=3))
     x = ex._prepare(ims)
-    reference = ex._forward(x, features._network())
-    fused = ex._forward(x, features._fused_network())
+    reference = ex._forward(x, efficientnet.reference_network())
+    fused = ex._forward(x, efficientnet.fused_network())
     assert fused.shape == reference.shape == (5, ex.dim)
     scale = np.abs(reference).max()
     assert np.abs(fused - reference).max() <= 1e-5 * scale
@@ -157,23 +157,23 @@ def test_thread_count_restored(default):
 
 
 def test_default_threads_share_the_cpus_among_workers(monkeypatch):
-    monkeypatch.setattr(features.os, "cpu_count", lambda: 8)
+    monkeypatch.setattr(extractors.os, "cpu_count", lambda: 8)
     monkeypatch.delenv("HOPSLITE_THREADS", raising=False)
     monkeypatch.delenv("PYTEST_XDIST_WORKER_COUNT", raising=False)
-    assert features.default_threads() == 8  # alone: every CPU
+    assert extractors.default_threads() == 8  # alone: every CPU
     monkeypatch.setenv("PYTEST_XDIST_WORKER_COUNT", "2")
-    assert features.default_threads() == 4
+    assert extractors.default_threads() == 4
     monkeypatch.setenv("PYTEST_XDIST_WORKER_COUNT", "16")
-    assert features.default_threads() == 1  # never 0
+    assert extractors.default_threads() == 1  # never 0
     monkeypatch.setenv("HOPSLITE_THREADS", "3")
-    assert features.default_threads() == 3  # the explicit setting wins
-    monkeypatch.setattr(features.os, "cpu_count", lambda: None)
+    assert extractors.default_threads() == 3  # the explicit setting wins
+    monkeypatch.setattr(extractors.os, "cpu_count", lambda: None)
     monkeypatch.delenv("HOPSLITE_THREADS")
-    assert features.default_threads() == 1
+    assert extractors.default_threads() == 1
     for bad in ("0", "-2", "two", "1.5"):
         monkeypatch.setenv("HOPSLITE_THREADS", bad)
         with pytest.raises(ValueError, match="HOPSLITE_THREADS"):
-            features.default_threads()
+            extractors.default_threads()
 
 
 #: How far descriptors computed with different torch thread counts may differ: the
@@ -371,7 +371,7 @@ def test_cache_key_covers_version_and_weights(monkeypatch):
         ex, "_forward", lambda x: calls.append(1) or np.ones((len(x), ex.dim), np.float32)
     )
     describe(ims, ex, cache=True)
-    monkeypatch.setattr(features, "VERSION", features.VERSION + 1)
+    monkeypatch.setattr(extractors, "VERSION", extractors.VERSION + 1)
     describe(ims, ex, cache=True)
     assert len(calls) == 2
 

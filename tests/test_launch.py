@@ -294,8 +294,8 @@ def test_binder_environment_builds_offline_and_imports_what_the_chapters_import(
     code = (
         "import importlib, hopslite\n"
         f"for m in {modules!r}: importlib.import_module(m)\n"
-        "from hopslite.data import features\n"
-        "features._fused_network()\n"  # torch, the network package and its bundled weights
+        "from hopslite.data import efficientnet\n"
+        "efficientnet.fused_network()\n"  # torch, the network package and its bundled weights
         "print(hopslite.__file__)"
     )
     out = subprocess.run(

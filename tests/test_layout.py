@@ -211,7 +211,7 @@ def test_the_core_is_small():
 
 
 #: Library modules longer than MAX_LINES today, to split (the list may only shrink).
-LONG_MODULES = {"hopslite.data.features", "hopslite.data.datasets", "hopslite.experiments.tables"}
+LONG_MODULES = {"hopslite.data.datasets", "hopslite.experiments.tables"}
 # Lines as `ruff format` writes them (it spreads a long call over one line per argument,
 # about 14 % more lines than the same code wrapped by hand, against which 600 and 450 were set).
 MAX_LINES = 660  # one idea per module; the world package's parts stay near 450

@@ -19,7 +19,7 @@ import pytest
 from _loopback import LoopbackServer
 
 from hopslite.__main__ import main as cli
-from hopslite.data import features, mirror
+from hopslite.data import descriptor_cache, mirror
 from hopslite.data.mirror import MirrorWarning
 from hopslite.data.world import render as world  # the module that renders and caches a world
 
@@ -210,7 +210,7 @@ def described(tmp_path, monkeypatch):
     """A published cache holding the descriptors of _images(0); then an empty cache."""
     source = tmp_path / "described"
     monkeypatch.setenv("HOPSLITE_CACHE", str(source))
-    expected = features.describe(_images(0), _CountingExtractor(), cache=True)
+    expected = descriptor_cache.describe(_images(0), _CountingExtractor(), cache=True)
     mirror.publish(tmp_path / "pub-described", cache=source)
     monkeypatch.setenv("HOPSLITE_CACHE", str(tmp_path / "cold-described"))
     monkeypatch.setattr(mirror, "_manifests", {})
@@ -225,9 +225,10 @@ def test_describe_reads_the_mirror_instead_of_computing(described, monkeypatch):
     extractor = _CountingExtractor()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        got = features.describe(_images(0), extractor, cache=True)
+        got = descriptor_cache.describe(_images(0), extractor, cache=True)
     assert extractor.calls == 0 and np.array_equal(got, expected)
-    other = features.describe(_images(1), extractor, cache=True)  # not in the mirror: computed
+    # not in the mirror: computed
+    other = descriptor_cache.describe(_images(1), extractor, cache=True)
     assert extractor.calls == 1 and np.array_equal(other, _CountingExtractor()(_images(1)))
 
 
@@ -242,7 +243,7 @@ def test_a_checksum_mismatch_warns_and_computes_locally(described, monkeypatch):
     with pytest.warns(
         MirrorWarning, match=r"cannot fetch the cache entry descriptors/fake-.*does not match"
     ):
-        got = features.describe(_images(0), extractor, cache=True)
+        got = descriptor_cache.describe(_images(0), extractor, cache=True)
     assert extractor.calls == 1 and np.array_equal(got, expected)
 
 
@@ -255,8 +256,8 @@ def test_a_server_that_is_down_gives_one_warning_and_local_compute(described, mo
     extractor = _CountingExtractor()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        got = features.describe(_images(0), extractor, cache=True)
-        features.describe(_images(1), extractor, cache=True)
+        got = descriptor_cache.describe(_images(0), extractor, cache=True)
+        descriptor_cache.describe(_images(1), extractor, cache=True)
     mirror_warnings = [str(w.message) for w in caught if issubclass(w.category, MirrorWarning)]
     assert (
         len(mirror_warnings) == 1
@@ -498,7 +499,7 @@ def test_a_fetched_world_and_its_descriptors_are_the_published_ones(tmp_path, mo
     def compute(*args, **kwargs):
         raise AssertionError("computed although the mirror has it")
 
-    monkeypatch.setattr(features, "_call", compute)
+    monkeypatch.setattr(descriptor_cache, "_call", compute)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         fetched = world._render_once(cold / WORLD, compute)
@@ -528,7 +529,7 @@ def test_a_fetched_entry_is_read_back_like_any_entry_and_recomputed_when_wrong(
     _use(monkeypatch, srv.url())
     extractor = _CountingExtractor()
     with pytest.warns(CacheWarning, match="has 2 rows, not 3"):
-        got = features.describe(_images(0), extractor, cache=True)
+        got = descriptor_cache.describe(_images(0), extractor, cache=True)
     assert extractor.calls == 1 and np.array_equal(got, expected)
     assert srv.requests(entry["file"]) == [None]  # fetched once, then computed
 
@@ -811,7 +812,9 @@ def test_two_describers_missing_one_published_entry_download_it_once(described, 
     extractor, results = _CountingExtractor(), []
     threads = [
         threading.Thread(
-            target=lambda: results.append(features.describe(_images(0), extractor, cache=True))
+            target=lambda: results.append(
+                descriptor_cache.describe(_images(0), extractor, cache=True)
+            )
         )
         for _ in range(2)
     ]

@@ -7,7 +7,9 @@ Everything before the method: images and the descriptor arrays made from them.
 - :mod:`~hopslite.data.world`: the procedural multi-condition worlds the book renders
   when no real data is present;
 - :mod:`~hopslite.data.features`: image descriptors (EfficientNet-Lite0, PatchNorm),
-  cached by content;
+  cached by content: the names of :mod:`~hopslite.data.extractors` (the extractors),
+  :mod:`~hopslite.data.efficientnet` (the CNN and its weights) and
+  :mod:`~hopslite.data.descriptor_cache` (descriptors kept on disk) in one place;
 - :mod:`~hopslite.data.augment` and :mod:`~hopslite.data.synthetic`: the synthetic
   reference sets of the paper's Table 4 (darkening, photon noise, resolution loss);
 - :mod:`~hopslite.data.corpus`: the book's worlds and real datasets, as descriptors;

@@ -81,7 +81,7 @@ def dataset_descriptors(
     -------
     dict condition -> (N, D) float32 array, row i = image i of that condition.
     """
-    from .features import describe, describe_cached
+    from .descriptor_cache import describe, describe_cached
 
     conditions = list(dataset.conditions if conditions is None else conditions)
     out = {}

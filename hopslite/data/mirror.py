@@ -6,7 +6,7 @@ cores). The book's build computes all of it anyway, so it also publishes it:
 :func:`publish` writes one file per complete cache entry and a ``manifest.json`` that
 lists them, and a machine with ``$HOPSLITE_CACHE_URL`` set to where that folder is
 served fetches each entry it misses, one at a time, when it misses it
-(:func:`fetch_entry`, called by :mod:`hopslite.data.features` and
+(:func:`fetch_entry`, called by :mod:`hopslite.data.descriptor_cache` and
 :mod:`hopslite.data.world` inside their per-entry locks), like pooch's registry-based
 lazy fetching.
 

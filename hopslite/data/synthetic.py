@@ -26,7 +26,8 @@ import numpy as np
 from .._validation import check_seed
 from . import augment
 from .cache import content_key
-from .features import as_image_list, describe, describe_cached
+from .descriptor_cache import describe, describe_cached
+from .extractors import as_image_list
 
 __all__ = [
     "AUGMENTATIONS",
