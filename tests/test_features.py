@@ -1,10 +1,12 @@
 import json
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from hopslite.data import efficientnet, extractors, features
+from hopslite.data.descriptor_cache import describe_files
 from hopslite.data.features import (
     DEFAULT_CONFIG,
     EfficientNetLite0Extractor,
@@ -574,3 +576,122 @@ def test_a_cache_folder_that_is_a_file_is_named(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(ValueError, match="cache must be True or a folder; .*file is a file"):
         describe(_images(1), Counting(), cache=tmp_path / "file")
+
+
+# ------------------------------------------------------------- describe_files
+
+
+def _png_files(folder, images):
+    """``images`` written as PNG files (lossless) into ``folder``; their paths in order."""
+    cv2 = pytest.importorskip("cv2")
+    folder.mkdir(exist_ok=True)
+    paths = []
+    for i, im in enumerate(images):
+        path = folder / f"{i:02d}.png"
+        assert cv2.imwrite(str(path), im)
+        paths.append(path)
+    return paths
+
+
+def _decoder(paths, calls):
+    """A function of no arguments decoding ``paths``; appends to ``calls`` when called."""
+    import cv2
+
+    def decode():
+        calls.append(len(paths))
+        return np.stack([cv2.imread(str(p), cv2.IMREAD_COLOR) for p in paths])
+
+    return decode
+
+
+def test_describe_files_decodes_only_when_a_file_changed(tmp_path):
+    paths = _png_files(tmp_path / "ims", _images(3, 16, 24, seed=7))
+    calls, ex = [], Counting()
+    decode = _decoder(paths, calls)
+    first = describe_files(decode, ex, files=paths)
+    assert calls == [3] and ex.calls == 1
+    entries = _cache_files(tmp_path / "cache" / "descriptors")
+    assert len(entries) == 1
+    # the entry of describe itself: describe hits it, and no second entry appears
+    np.testing.assert_array_equal(describe(decode(), ex, cache=True), first)
+    assert ex.calls == 1 and _cache_files(tmp_path / "cache" / "descriptors") == entries
+    assert len(list((tmp_path / "cache" / "file-keys").glob("*.json"))) == 1
+    calls.clear()
+    np.testing.assert_array_equal(describe_files(decode, ex, files=paths), first)
+    assert calls == []  # files unchanged: nothing decoded
+
+    st = paths[1].stat()  # a newer modification time, the same pixels
+    os.utime(paths[1], ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+    np.testing.assert_array_equal(describe_files(decode, ex, files=paths), first)
+    assert calls == [3] and ex.calls == 1  # decoded, and keyed by the same pixels
+    describe_files(decode, ex, files=paths)
+    assert calls == [3]  # remembered again
+
+    changed = _images(3, 16, 24, seed=8)
+    _png_files(tmp_path / "ims", changed[:1])  # another first image
+    out = describe_files(decode, ex, files=paths)
+    assert calls == [3, 3] and ex.calls == 2
+    np.testing.assert_array_equal(out, describe(decode(), ex, cache=True))
+    assert not np.array_equal(out[0], first[0]) and np.array_equal(out[1:], first[1:])
+
+
+@pytest.mark.parametrize(
+    "memo",
+    [
+        b"not json",
+        b"\xff\xfe",
+        b"[]",
+        b'{"rows": 3}',
+        b'{"key": 5, "rows": 3}',
+        b'{"key": "KEY", "rows": "3"}',
+        b'{"key": "KEY", "rows": true}',
+        b'{"key": "KEY", "rows": 4}',
+        b'{"key": "' + b"0" * 64 + b'", "rows": 3}',
+    ],
+)
+def test_describe_files_with_a_bad_memo_decodes_again(tmp_path, memo):
+    paths = _png_files(tmp_path / "ims", _images(3, 16, 24, seed=7))
+    calls, ex = [], Counting()
+    decode = _decoder(paths, calls)
+    first = describe_files(decode, ex, files=paths)
+    (path,) = (tmp_path / "cache" / "file-keys").glob("*.json")
+    key = json.loads(path.read_text())["key"]
+    path.write_bytes(memo.replace(b"KEY", key.encode()))
+    np.testing.assert_array_equal(describe_files(decode, ex, files=paths), first)
+    assert calls == [3, 3] and ex.calls == 1  # decoded again; the entry itself was a hit
+    assert json.loads(path.read_text()) == {"key": key, "rows": 3}  # and the memo rewritten
+
+
+def test_describe_files_recomputes_a_deleted_entry_and_refuses_no_cache(tmp_path):
+    paths = _png_files(tmp_path / "ims", _images(2, 16, 24, seed=9))
+    calls, ex = [], Counting()
+    decode = _decoder(paths, calls)
+    first = describe_files(decode, ex, files=paths)
+    (entry,) = (tmp_path / "cache" / "descriptors").glob("*.npy")
+    entry.unlink()  # the memo stays, naming a missing entry
+    np.testing.assert_array_equal(describe_files(decode, ex, files=paths), first)
+    assert calls == [2, 2] and ex.calls == 2 and entry.is_file()
+    for cache in (False, None):
+        with pytest.raises(ValueError, match="needs cache=True"):
+            describe_files(decode, ex, files=paths, cache=cache)
+    with pytest.raises(ValueError, match="2 files"):
+        describe_files(lambda: decode()[:1], Counting(scale=3.0), files=paths)
+    folder = tmp_path / "elsewhere"  # a cache folder of the caller's: the memo beside it
+    np.testing.assert_array_equal(describe_files(decode, ex, files=paths, cache=folder), first)
+    assert (
+        len(list(folder.glob("*.npy"))) == 1 and len(list((folder / "file-keys").glob("*"))) == 1
+    )
+
+
+def test_the_features_namespace_keeps_its_names():
+    """The names importable from hopslite.data.features before the split, the same objects."""
+    from hopslite.data import descriptor_cache
+
+    assert features.describe is descriptor_cache.describe
+    assert features.describe_cached is descriptor_cache.describe_cached
+    assert features.weights_sha256 is efficientnet.weights_sha256
+    assert features.default_threads is extractors.default_threads
+    for name in features.__all__:
+        assert getattr(features, name) is getattr(
+            extractors if hasattr(extractors, name) else descriptor_cache, name
+        )

@@ -4,9 +4,14 @@
 any callable with a ``config``) on a set of images and, with ``cache=True``, keeps the
 result under ``cache_dir("descriptors")``, keyed by the images' bytes, the extractor's
 name and full configuration, a hash of the weights file and
-:data:`hopslite.data.extractors.VERSION`. A cheaper key leads to the same kind of entry
-without decoding the images on a hit: :func:`describe_cached`, keyed by what the caller
-says identifies the images (a procedural world's generator key, say).
+:data:`hopslite.data.extractors.VERSION`. Two functions skip decoding the images on a
+hit:
+
+- :func:`describe_cached`: keyed by what the caller says identifies the images (a
+  procedural world's generator key, say) instead of the pixels;
+- :func:`describe_files`: the pixel key of :func:`describe` itself, remembered per list
+  of image files (their paths, sizes and modification times), so a hit decodes no image
+  and a changed file is decoded and keyed by its pixels again.
 
 A miss is computed once across threads and processes (the entry's lock), or fetched
 from the published cache (:func:`hopslite.data.mirror.fetch_entry`); a wrong result
@@ -15,6 +20,8 @@ from the published cache (:func:`hopslite.data.mirror.fetch_entry`); a wrong res
 
 from __future__ import annotations
 
+import json
+import os
 import re
 from pathlib import Path
 
@@ -22,10 +29,10 @@ import numpy as np
 
 from .._validation import check_positive_int
 from . import extractors
-from .cache import cache_dir, content_key, entry_lock, save_npy_atomic
+from .cache import atomic_path, cache_dir, content_key, entry_lock, save_npy_atomic
 from .mirror import fetch_entry
 
-__all__ = ["describe", "describe_cached"]
+__all__ = ["describe", "describe_cached", "describe_files"]
 
 
 def _resolve(extractor):
@@ -274,3 +281,103 @@ def describe_cached(
         return _checked_output(_call(extractor, source, batch_size, progress), n_images, extractor)
 
     return _describe_once(path, n_images, _dim(extractor), compute)
+
+
+def describe_files(
+    images,
+    extractor="default",
+    *,
+    files,
+    cache=True,
+    batch_size: int | None = None,
+    progress: bool | None = None,
+) -> np.ndarray:
+    """:func:`describe` of images read from ``files``, decoding them only when a file changed.
+
+    The result and the cache entry are those of ``describe(images(), extractor,
+    cache=cache)``: the entry is keyed by the pixels. What is saved is the decoding on
+    a hit: a small memo (``cache_dir("file-keys")/<key>.json``, or ``file-keys/`` inside
+    a ``cache`` folder) remembers, for these files with their sizes and modification
+    times, the pixel key that :func:`describe` computed for them. A call whose files
+    all have the memo's size and modification time, and whose entry loads with the
+    right shape, returns that entry without calling ``images``; any other call (no
+    memo, an unreadable one, a missing or bad entry) decodes the images, describes them
+    exactly as :func:`describe` does (same key, same entry, same lock) and writes the
+    memo again.
+
+    The memo never changes which entry a given set of pixels maps to; it only skips
+    the decoding. It assumes that a file rewritten with other pixels changes its size
+    or its modification time (to the nanosecond): a file rewritten with the same size
+    and the same modification time, e.g. by a copy that preserves timestamps of another
+    file of equal size, would not be noticed. Memos are machine-local (they name
+    resolved paths) and the published cache (:mod:`hopslite.data.mirror`) does not
+    publish them: it copies ``.npy`` entries and dataset folders only.
+
+    Parameters
+    ----------
+    images : callable of no arguments returning images as for :func:`describe`, or the
+        images themselves
+        Called only when the files changed (or were never described).
+    extractor : str or extractor object
+        As for :func:`describe`; it must have a ``config`` (or ``cache_parts()``).
+    files : sequence of path-like
+        The image files, one per row of the result and in the same order.
+    cache : True or path
+        Cache folder of the entry (``True``: ``cache_dir("descriptors")``).
+    batch_size, progress
+        As for :func:`describe`.
+
+    Returns
+    -------
+    (N, D) float32 array, N = ``len(files)``.
+
+    Raises
+    ------
+    ValueError
+        ``cache`` is None or False, or ``images`` gives another number of images than
+        ``files`` names.
+    """
+    extractor = _resolve(extractor)
+    if cache is None or cache is False:
+        raise ValueError("describe_files needs cache=True or a folder; use describe otherwise")
+    if isinstance(files, (str, bytes, os.PathLike)) or not hasattr(files, "__len__"):
+        raise TypeError(f"files must be a sequence of paths; got a {type(files).__name__}")
+    stats = [_file_stat(f) for f in files]
+    memo_key = content_key("file-keys", extractors.VERSION, *_extractor_parts(extractor), stats)
+    folder = cache_dir("file-keys") if cache is True else Path(cache) / "file-keys"
+    memo = folder / f"{memo_key[:40]}.json"
+    key = _read_memo(memo, len(stats))
+    if key is not None:
+        cached = _load(_cache_file(key, extractor, cache), len(stats), _dim(extractor))
+        if cached is not None:
+            return cached
+    lazy = callable(images) and not isinstance(images, np.ndarray)
+    imgs = extractors.as_image_list(images() if lazy else images)
+    if len(imgs) != len(stats):
+        raise ValueError(f"images gave {len(imgs)} images for {len(stats)} files")
+    key = _pixel_key(imgs, extractor)
+    out = _describe_by_pixels(imgs, key, extractor, cache, batch_size, progress)
+    with atomic_path(memo) as tmp:
+        tmp.write_text(json.dumps({"key": key, "rows": len(imgs)}))
+    return out
+
+
+def _file_stat(path) -> tuple[str, int, int]:
+    """``(resolved path, size, modification time in ns)``: what a memo's key covers."""
+    st = os.stat(path)
+    return (str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
+
+
+def _read_memo(path: Path, rows: int) -> str | None:
+    """The pixel key a memo of :func:`describe_files` holds, or None (no memo, a memo that
+    does not parse, of another row count or not naming a key: a miss, never an error)."""
+    try:
+        memo = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    if not isinstance(memo, dict) or type(memo.get("rows")) is not int or memo["rows"] != rows:
+        return None
+    key = memo.get("key")
+    if not isinstance(key, str) or not re.fullmatch(r"[0-9a-f]{64}", key):
+        return None
+    return key
