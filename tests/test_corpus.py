@@ -85,11 +85,25 @@ def test_a_dataset_without_a_generator_key_is_keyed_by_its_pixels(tmp_path, monk
     b = dataset_descriptors(plain, "patchnorm", ["dry"])["dry"]
     assert computed == [3]
     np.testing.assert_array_equal(a, b)
-    with pytest.raises(AssertionError):
-        from unittest import mock
+    from unittest import mock
 
+    from hopslite.data.descriptor_cache import describe
+
+    # keyed by the pixels: the entry is describe's own (no second one appears)
+    entries = sorted((tmp_path / "cache" / "descriptors").iterdir())
+    np.testing.assert_array_equal(describe(plain.images("dry"), "patchnorm", cache=True), a)
+    assert sorted((tmp_path / "cache" / "descriptors").iterdir()) == entries and computed == [3]
+    with mock.patch.object(Dataset, "images", side_effect=AssertionError("read")):
+        c = dataset_descriptors(Dataset(copy), "patchnorm", ["dry"])["dry"]  # files unchanged
+    np.testing.assert_array_equal(c, a)
+    path = plain.image_paths("dry")[0]
+    path.write_bytes(plain.image_paths("dry")[1].read_bytes())  # another first frame
+    with pytest.raises(AssertionError, match="read"):
         with mock.patch.object(Dataset, "images", side_effect=AssertionError("read")):
-            dataset_descriptors(plain, "patchnorm", ["dry"])  # keyed by pixels: it must read them
+            dataset_descriptors(Dataset(copy), "patchnorm", ["dry"])  # a file changed: read
+    d = dataset_descriptors(Dataset(copy), "patchnorm", ["dry"])["dry"]
+    assert computed == [3, 3]
+    np.testing.assert_allclose(d[0], a[1], atol=1e-6)
 
 
 def test_real_datasets_lists_only_real_sequence_sets(monkeypatch):

@@ -66,7 +66,9 @@ def dataset_descriptors(
     disk cache, so the second call returns in a fraction of a second. A procedural
     dataset (one whose ``dataset.json`` carries the generator's content key) is keyed
     by that key, the condition and the names and sizes of its image files, so a cache
-    hit reads no image; any other dataset is keyed by the pixels of its images.
+    hit reads no image; any other dataset is keyed by the pixels of its images, which
+    are decoded again only when an image file's size or modification time changed
+    (:func:`hopslite.data.descriptor_cache.describe_files`).
 
     Parameters
     ----------
@@ -81,7 +83,7 @@ def dataset_descriptors(
     -------
     dict condition -> (N, D) float32 array, row i = image i of that condition.
     """
-    from .descriptor_cache import describe, describe_cached
+    from .descriptor_cache import describe_cached, describe_files
 
     conditions = list(dataset.conditions if conditions is None else conditions)
     out = {}
@@ -90,8 +92,11 @@ def dataset_descriptors(
         if stored is None:
             identity = _generated_identity(dataset, condition)
             if identity is None:
-                stored = describe(
-                    dataset.images(condition), extractor, cache=True, progress=progress
+                stored = describe_files(
+                    lambda c=condition: dataset.images(c),
+                    extractor,
+                    files=dataset.image_paths(condition),
+                    progress=progress,
                 )
             else:
                 stored = describe_cached(
