@@ -210,22 +210,18 @@ def test_the_core_is_small():
     assert code < 1100, code
 
 
-#: Library modules longer than MAX_LINES today, to split (the list may only shrink).
-LONG_MODULES = {"hopslite.data.features"}
-# Lines as `ruff format` writes them (it spreads a long call over one line per argument,
-# about 14 % more lines than the same code wrapped by hand, against which 600 and 450 were set).
-MAX_LINES = 660  # one idea per module; the world package's parts stay near 450
-MAX_WORLD_LINES = 510
+#: One idea per module: no library module over MAX_LINES lines, and the world package's
+#: parts (presets, canvas, scenes, renderer, ...) near 400, as ``ruff format`` writes them.
+MAX_LINES = 600
+MAX_WORLD_LINES = 400
 
 
 def test_modules_stay_small():
     lengths = {name: len(path.read_text().splitlines()) for name, path in _modules().items()}
-    long = {name for name, n in lengths.items() if n > MAX_LINES}
-    assert long == LONG_MODULES, (
-        f"over {MAX_LINES} lines: {sorted(long)}; listed: {sorted(LONG_MODULES)}"
-    )
+    long = {name: n for name, n in lengths.items() if n > MAX_LINES}
+    assert not long, f"over {MAX_LINES} lines: {long}"
     world = {name: n for name, n in lengths.items() if name.startswith("hopslite.data.world.")}
-    assert len(world) == 8 and max(world.values()) <= MAX_WORLD_LINES, world
+    assert world and max(world.values()) <= MAX_WORLD_LINES, world
 
 
 _BLOCK = textwrap.dedent(f"""
