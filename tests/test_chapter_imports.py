@@ -58,12 +58,7 @@ EXCEPTIONS = {
         "from hopslite.report import fusion as figures",
         "from hopslite.report.plotting import use_book_style",
     ],
-    "identification": [
-        "from hopslite.experiments import paper",
-        "from hopslite.experiments.identification import identification_accuracy, identification_table, leave_one_out_signatures, paper_query_sets",
-        "from hopslite.experiments.preregistration import gardens_point_prediction",
-        "from hopslite.report.prose import listed, prediction_box",
-    ],
+    "identification": [],
     "landmarks": [
         "from hopslite.experiments import paper",
         "from hopslite.experiments.landmarks import compression_table, landmark_signatures",
