@@ -59,14 +59,7 @@ EXCEPTIONS = {
         "from hopslite.report.plotting import use_book_style",
     ],
     "identification": [],
-    "landmarks": [
-        "from hopslite.experiments import paper",
-        "from hopslite.experiments.landmarks import compression_table, landmark_signatures",
-        "from hopslite.report.prose import listed",
-        "from hopslite.data.world import landmark_views",
-        "from hopslite.experiments.chapters.landmarks import collection_factors, margin_effects, native_dimension_sweep, per_landmark_sweep",
-        "from hopslite.experiments.diagnostics import participation_ratio",
-    ],
+    "landmarks": [],
     "projection": [
         "from hopslite.experiments.preregistration import gardens_point_prediction",
         "from hopslite.experiments.reduction import pool_grid_cells, projection_sweep, reference_margins, refined_sweep, smallest_matching_dim",
