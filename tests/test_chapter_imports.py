@@ -60,12 +60,7 @@ EXCEPTIONS = {
     ],
     "identification": [],
     "landmarks": [],
-    "projection": [
-        "from hopslite.experiments.preregistration import gardens_point_prediction",
-        "from hopslite.experiments.reduction import pool_grid_cells, projection_sweep, reference_margins, refined_sweep, smallest_matching_dim",
-        "from hopslite.report.prose import listed, prediction_box",
-        "from hopslite.experiments.diagnostics import participation_ratio",
-    ],
+    "projection": [],
     "scaling": [],
     "scaling_cost": [],
     "scaling_index": [],
