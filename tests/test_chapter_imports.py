@@ -64,14 +64,7 @@ EXCEPTIONS = {
     "scaling": [],
     "scaling_cost": [],
     "scaling_index": [],
-    "synthetic": [
-        "from hopslite.data import synthetic",
-        "from hopslite.experiments import paper",
-        "from hopslite.experiments.chapters import synthetic as copies",
-        "from hopslite.experiments.preregistration import gardens_point_prediction",
-        "from hopslite.report.plotting import use_book_style",
-        "from hopslite.report.prose import listed, prediction_box",
-    ],
+    "synthetic": [],
     "vpr_retrieval": [
         "from hopslite.experiments.retrieval import paper_agreement, recall_curve, recall_vs_tolerance, world_matrix_findings",
         "from hopslite.report.plotting import PALETTE, use_book_style",
