@@ -65,11 +65,7 @@ EXCEPTIONS = {
     "scaling_cost": [],
     "scaling_index": [],
     "synthetic": [],
-    "vpr_retrieval": [
-        "from hopslite.experiments.retrieval import paper_agreement, recall_curve, recall_vs_tolerance, world_matrix_findings",
-        "from hopslite.report.plotting import PALETTE, use_book_style",
-        "from hopslite.report.prose import listed, span",
-    ],
+    "vpr_retrieval": [],
 }
 
 
