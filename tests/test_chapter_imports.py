@@ -58,42 +58,14 @@ EXCEPTIONS = {
         "from hopslite.report import fusion as figures",
         "from hopslite.report.plotting import use_book_style",
     ],
-    "identification": [
-        "from hopslite.experiments import paper",
-        "from hopslite.experiments.identification import identification_accuracy, identification_table, leave_one_out_signatures, paper_query_sets",
-        "from hopslite.experiments.preregistration import gardens_point_prediction",
-        "from hopslite.report.prose import listed, prediction_box",
-    ],
-    "landmarks": [
-        "from hopslite.experiments import paper",
-        "from hopslite.experiments.landmarks import compression_table, landmark_signatures",
-        "from hopslite.report.prose import listed",
-        "from hopslite.data.world import landmark_views",
-        "from hopslite.experiments.chapters.landmarks import collection_factors, margin_effects, native_dimension_sweep, per_landmark_sweep",
-        "from hopslite.experiments.diagnostics import participation_ratio",
-    ],
-    "projection": [
-        "from hopslite.experiments.preregistration import gardens_point_prediction",
-        "from hopslite.experiments.reduction import pool_grid_cells, projection_sweep, reference_margins, refined_sweep, smallest_matching_dim",
-        "from hopslite.report.prose import listed, prediction_box",
-        "from hopslite.experiments.diagnostics import participation_ratio",
-    ],
+    "identification": [],
+    "landmarks": [],
+    "projection": [],
     "scaling": [],
     "scaling_cost": [],
     "scaling_index": [],
-    "synthetic": [
-        "from hopslite.data import synthetic",
-        "from hopslite.experiments import paper",
-        "from hopslite.experiments.chapters import synthetic as copies",
-        "from hopslite.experiments.preregistration import gardens_point_prediction",
-        "from hopslite.report.plotting import use_book_style",
-        "from hopslite.report.prose import listed, prediction_box",
-    ],
-    "vpr_retrieval": [
-        "from hopslite.experiments.retrieval import paper_agreement, recall_curve, recall_vs_tolerance, world_matrix_findings",
-        "from hopslite.report.plotting import PALETTE, use_book_style",
-        "from hopslite.report.prose import listed, span",
-    ],
+    "synthetic": [],
+    "vpr_retrieval": [],
 }
 
 
