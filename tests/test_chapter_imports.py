@@ -27,37 +27,11 @@ IDIOM = "import hopslite as hl"
 #: Imports of hopslite that are not the idiom, per chapter, as written today (to remove).
 EXCEPTIONS = {
     "beyond": [],
-    "findings": [
-        "from hopslite.data.corpus import book_worlds, dataset_descriptors",
-        "from hopslite.experiments import gardens_point, paper, verdicts",
-        "from hopslite.experiments.chapters.findings import calibration_distance, paper_comparison, real_rows, win_summary",
-        "from hopslite.experiments.tables import multi_reference_table",
-        "from hopslite.report.plotting import use_book_style",
-        "from hopslite.data import synthetic",
-        "from hopslite.data.world import landmark_views",
-    ],
-    "hdc_basics": [
-        "from hopslite.experiments import paper_gains, theory",
-        "from hopslite.report.plotting import use_book_style",
-        "from hopslite.report.prose import compare, listed",
-    ],
-    "hops": [
-        "from hopslite.experiments import gardens_point, verdicts",
-        "from hopslite.report.plotting import use_book_style",
-    ],
-    "hops_fusion": [
-        "from hopslite.experiments import fusion, identifiability",
-        "from hopslite.experiments.frame_errors import error_summary, error_transitions",
-        "from hopslite.report import fusion as figures",
-        "from hopslite.report.plotting import use_book_style",
-        "from hopslite.experiments import paper as published",
-    ],
-    "hops_regimes": [
-        "from hopslite.experiments import fusion, identifiability",
-        "from hopslite.experiments.chapters import hops_regimes as regimes",
-        "from hopslite.report import fusion as figures",
-        "from hopslite.report.plotting import use_book_style",
-    ],
+    "findings": [],
+    "hdc_basics": [],
+    "hops": [],
+    "hops_fusion": [],
+    "hops_regimes": [],
     "identification": [
         "from hopslite.experiments import paper",
         "from hopslite.experiments.identification import identification_accuracy, identification_table, leave_one_out_signatures, paper_query_sets",
