@@ -98,7 +98,7 @@ def test_augmentations_are_the_planned_ones(calls):
     for chapter, name, node, source in calls:
         if name != "describe_augmented":
             continue
-        call = ast.unparse(node)
+        call = ast.unparse(node).removeprefix("hl.")  # hl.synthetic.describe_augmented
         if call == "synthetic.describe_augmented(urban.images('sunny'), original='sunny')":
             seen.add(("urban", "sunny"))
         elif call == "synthetic.describe_augmented(nordland.images(ref), original=ref)":
