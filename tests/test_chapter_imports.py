@@ -4,10 +4,7 @@
 written from ``hl`` by the shortest path the root offers: ``hl.book_worlds``, not
 ``hl.data.corpus.book_worlds``; ``hl.theory.signature_snr``, not
 ``hl.experiments.theory.signature_snr``; ``hl.chapters.synthetic.fusion_subsets``.
-
-The chapters written before the rule keep some other imports; :data:`EXCEPTIONS` lists
-them, chapter by chapter, and must shrink: an import that is not the idiom and not
-listed fails, and so does a listed one that a chapter no longer has.
+Any other import of hopslite in a chapter's code cells fails.
 """
 
 from __future__ import annotations
@@ -23,50 +20,6 @@ import hopslite as hl
 ROOT = Path(__file__).resolve().parents[1]
 CHAPTERS = sorted((ROOT / "book").glob("*.ipynb"))
 IDIOM = "import hopslite as hl"
-
-#: Imports of hopslite that are not the idiom, per chapter, as written today (to remove).
-EXCEPTIONS = {
-    "beyond": [],
-    "findings": [
-        "from hopslite.data.corpus import book_worlds, dataset_descriptors",
-        "from hopslite.experiments import gardens_point, paper, verdicts",
-        "from hopslite.experiments.chapters.findings import calibration_distance, paper_comparison, real_rows, win_summary",
-        "from hopslite.experiments.tables import multi_reference_table",
-        "from hopslite.report.plotting import use_book_style",
-        "from hopslite.data import synthetic",
-        "from hopslite.data.world import landmark_views",
-    ],
-    "hdc_basics": [
-        "from hopslite.experiments import paper_gains, theory",
-        "from hopslite.report.plotting import use_book_style",
-        "from hopslite.report.prose import compare, listed",
-    ],
-    "hops": [
-        "from hopslite.experiments import gardens_point, verdicts",
-        "from hopslite.report.plotting import use_book_style",
-    ],
-    "hops_fusion": [
-        "from hopslite.experiments import fusion, identifiability",
-        "from hopslite.experiments.frame_errors import error_summary, error_transitions",
-        "from hopslite.report import fusion as figures",
-        "from hopslite.report.plotting import use_book_style",
-        "from hopslite.experiments import paper as published",
-    ],
-    "hops_regimes": [
-        "from hopslite.experiments import fusion, identifiability",
-        "from hopslite.experiments.chapters import hops_regimes as regimes",
-        "from hopslite.report import fusion as figures",
-        "from hopslite.report.plotting import use_book_style",
-    ],
-    "identification": [],
-    "landmarks": [],
-    "projection": [],
-    "scaling": [],
-    "scaling_cost": [],
-    "scaling_index": [],
-    "synthetic": [],
-    "vpr_retrieval": [],
-}
 
 
 def _code_trees(path: Path):
@@ -145,20 +98,13 @@ def test_shortest_spelling():
     assert shortest(["HOPS"]) == ["HOPS"] and shortest(["report", "table"]) == ["report", "table"]
 
 
-def test_every_chapter_has_its_exceptions_listed():
-    assert sorted(EXCEPTIONS) == [p.stem for p in CHAPTERS]
-
-
 @pytest.mark.parametrize("path", CHAPTERS, ids=lambda p: p.stem)
 def test_chapter_follows_the_import_idiom(path):
     trees = list(_code_trees(path))
     imports = [s for tree in trees for s in _hopslite_imports(tree)]
     assert IDIOM in imports, f"{path.name} does not import hopslite as hl"
     others = [s for s in imports if s != IDIOM]
-    new = [s for s in others if s not in EXCEPTIONS[path.stem]]
-    assert not new, f"{path.name}: reach these through hl (docs/writing_chapters.md): {new}"
-    gone = [s for s in EXCEPTIONS[path.stem] if s not in others]
-    assert not gone, f"{path.name} no longer has {gone}: remove them from EXCEPTIONS"
+    assert not others, f"{path.name}: reach these through hl (docs/writing_chapters.md): {others}"
     longer = sorted(
         {".".join(["hl", *c]) for tree in trees for c in _hl_chains(tree) if shortest(c) != c}
     )
