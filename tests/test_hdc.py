@@ -231,3 +231,46 @@ def test_hdc_errors_name_their_argument():
     np.testing.assert_array_equal(
         gaussian_projection(8, 4), gaussian_projection(8, 4, seed=0)
     )  # seed 0 by default
+
+
+def test_bind_and_permute_reject_bad_hypervectors_by_name_without_warnings():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning on the way to the errors
+        for a, b, message in (
+            ([np.nan, 1.0], [1.0, 1.0], "^a holds NaN or inf$"),
+            ([1.0, 1.0], [1.0, -np.inf], "^b holds NaN or inf$"),
+            ([1e39, 1.0], [1.0, 1.0], "^a holds values beyond the float32 range$"),
+            ([1.0, 1.0], [1.0, -1e39], "^b holds values beyond the float32 range$"),
+        ):
+            with pytest.raises(ValueError, match=message):
+                bind(a, b)
+        with pytest.raises(TypeError, match="^a must hold real numbers; got dtype <U1$"):
+            bind(["a"], [1.0])
+        with pytest.raises(TypeError, match="^b must hold real numbers; got dtype complex128$"):
+            bind([1.0], [1j])
+        with pytest.raises(
+            ValueError,
+            match=re.escape(
+                "bind overflows float32 (entries of a up to 3e+20, of b up to 2e+20); "
+                "rescale the inputs"
+            ),
+        ):
+            bind([1.0, -3e20], [1.0, 2e20])
+        with pytest.raises(ValueError, match="^x holds NaN or inf$"):
+            permute([[1.0, np.inf]])
+        with pytest.raises(ValueError, match="^x holds values beyond the float32 range$"):
+            permute([[1.0, 1e39]])
+    # a product near the float32 limit is not an overflow: 2**63 * 2**63 = 2**126
+    np.testing.assert_array_equal(bind([2.0**63, 2.0], [-(2.0**63), 3.0]), [-(2.0**126), 6.0])
+
+
+def test_permute_takes_only_integer_shifts():
+    x = [[1.0, 2.0, 3.0]]
+    for shifts in (np.int64(2), np.array(2), -1):
+        np.testing.assert_array_equal(permute(x, shifts), [[2.0, 3.0, 1.0]])
+    for shifts, shown in ((True, "True"), (np.True_, "np.True_"), (1.7, "1.7"), ("1", "'1'")):
+        with pytest.raises(
+            TypeError,
+            match=f"^shifts must be an integer number of positions; got {re.escape(shown)}$",
+        ):
+            permute(x, shifts)

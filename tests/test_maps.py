@@ -359,8 +359,9 @@ def test_zero_reference_rows_name_the_argument():
         ValueError, match=r"^the HOPS signatures \(the reference sets cancel out\) has all-zero"
     ):
         HOPS([np.ones((2, 3)), -np.ones((2, 3))])
-    with pytest.raises(ValueError, match="^block_bytes must be >= 1; got 0"):
-        DistanceMatrixAggregation(np.ones((2, 3, 2)), block_bytes=0)
+    for cls in (Pooling, DistanceMatrixAggregation):
+        with pytest.raises(ValueError, match="^block_bytes must be >= 1; got 0$"):
+            cls(np.ones((2, 3, 2)), block_bytes=0)
     with pytest.raises(
         ValueError, match=r"^reduce must be one of \['mean', 'min', 'max', 'median'\]; got 'sum'"
     ):

@@ -193,3 +193,21 @@ def test_holm_matches_its_definition_and_keeps_nan():
     np.testing.assert_allclose(holm([0.6, 0.7]), [1.0, 1.0])  # capped at 1
     with pytest.raises(ValueError, match=r"pvalues must lie in \[0, 1\]; got \[1.5\]"):
         holm([0.1, 1.5])
+
+
+def test_holm_bounds_and_float32_input():
+    from hopslite.metrics import holm
+
+    # 0 and 1 are p-values: 0 * 3, then max(0, 0.25 * 2), then max(0.5, 1 * 1)
+    np.testing.assert_array_equal(holm([1.0, 0.0, 0.25]), [1.0, 0.0, 0.5])
+    # the message lists the first three values outside [0, 1], and only those
+    with pytest.raises(
+        ValueError, match=r"^pvalues must lie in \[0, 1\]; got \[-0.5, 2.0, 1.5\]$"
+    ):
+        holm([0.0, -0.5, 1.0, 2.0, 1.5, -1.0])
+    # float32 p-values are adjusted in float64: 3 * float32(0.1), not its float32 rounding
+    p32 = np.array([0.1, 0.5, 0.9], dtype=np.float32)
+    adjusted = holm(p32)
+    assert adjusted.dtype == np.float64
+    np.testing.assert_array_equal(adjusted, [3 * np.float64(p32[0]), 1.0, 1.0])
+    assert adjusted[0] != np.float64(np.float32(adjusted[0]))  # the two differ

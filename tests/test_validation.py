@@ -198,6 +198,28 @@ def test_check_condition_sets():
         check_condition_sets({"day": np.ones((2, 2)), "night": [[1, 1], [0, 0]]})
 
 
+def test_check_condition_names():
+    from hopslite._validation import check_condition_names
+
+    known = {"sunny": 0, "dusk": 1}  # any container of names: the keys of a dict of sets
+    assert check_condition_names("dusk", known, "queries") == ["dusk"]  # one name, not letters
+    assert check_condition_names(("dusk", "sunny"), known, "queries") == ["dusk", "sunny"]
+    with pytest.raises(
+        ValueError, match=r"^queries is empty; give at least one condition of \['sunny', 'dusk'\]$"
+    ):
+        check_condition_names([], known, "queries")
+    with pytest.raises(
+        ValueError,
+        match=r"^order must name conditions of \['sunny', 'dusk'\]; "
+        r"got unknown condition\(s\) \['fog', 'rain'\]$",
+    ):
+        check_condition_names(["sunny", "fog", "rain"], known, "order")
+    with pytest.raises(
+        ValueError, match=r"^queries lists a condition twice: \['dusk', 'sunny', 'dusk'\]$"
+    ):
+        check_condition_names(["dusk", "sunny", "dusk"], known, "queries")
+
+
 def test_check_tolerance():
     from hopslite._validation import check_tolerance
 
@@ -487,6 +509,19 @@ def test_assume_checked_still_rescales_extreme_rows():
         scaled = check_matrix(huge, "x", scaled=True)
     np.testing.assert_array_equal(scaled, check_matrix(huge, "x", scaled=True))
     assert float(scaled.max()) < 1
+    # float64 rows beyond float32 are rescaled from their float64 values, as outside:
+    # the largest magnitude 2**201 = 0.5 * 2**202, so the row is divided by 2**202
+    wide = np.array([[2.0**200, -(2.0**201)], [1.0, 2.0]])
+    with assume_checked():
+        scaled = check_matrix(wide, "x", scaled=True)
+    np.testing.assert_array_equal(scaled, [[0.25, -0.5], [1.0, 2.0]])
+    np.testing.assert_array_equal(scaled, check_matrix(wide, "x", scaled=True))
+    # without scaled=True the rows keep their values, as outside the block
+    tiny = np.full((2, 2), 1e-30, dtype=np.float32)
+    with assume_checked():
+        same = check_matrix(tiny, "x")
+    np.testing.assert_array_equal(same, tiny)
+    np.testing.assert_array_equal(same, check_matrix(tiny, "x"))
 
 
 def test_the_maps_and_the_sweeps_reject_bad_input_after_using_the_checked_path():
