@@ -1,3 +1,5 @@
+import hashlib
+import json
 import subprocess
 import sys
 import time
@@ -180,3 +182,17 @@ def test_source_key_changes_with_the_source(tmp_path, monkeypatch):
     assert source_key(module) == before
     path.write_text("X = 2\n")
     assert source_key(module) != before
+
+
+def test_content_key_covers_arrays_inside_lists_and_dicts():
+    a = np.zeros((100, 100), dtype=np.float32)  # numpy's repr elides most of these values
+    b = a.copy()
+    b[50, 50] = 1.0
+    assert content_key([["x", a]]) != content_key([["x", b]])
+    assert content_key({"x": [a]}) != content_key({"x": [b]})
+    assert content_key([["x", a]]) == content_key([["x", a.copy()]])
+    assert content_key([a, b]) != content_key([b, a])  # order of a sequence matters
+    # parts without arrays hash as their sorted JSON, as they always have
+    plain = {"b": [1, 2.5], "a": "w"}
+    expected = hashlib.sha256(json.dumps(plain, sort_keys=True).encode() + b"\x00").hexdigest()
+    assert content_key(plain) == expected

@@ -189,3 +189,97 @@ def test_figures_draw_one_line_per_row():
     fig = hl.report.beyond.forgetting_gain_figure(points, "gain", "x")
     assert len(fig.axes[0].collections) == 2  # one scatter per world
     plt.close("all")
+
+
+def _world(seed=0, m=60, d=64, conditions=("a", "b", "c", "d")):
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    places = rng.standard_normal((m, d))
+    return {
+        c: (places + s * rng.standard_normal((m, d))).astype(np.float32)
+        for c, s in zip(conditions, (0.8, 1.0, 1.2, 1.4))
+    }
+
+
+def _r1(ref_map, queries, tol):
+    import numpy as np
+
+    ranked = ref_map.rank(queries, 1)
+    return 100 * hl.recall_at_n(ranked, np.arange(len(queries)), 1, tol)[1]
+
+
+def test_variant_recalls_against_the_maps_built_by_hand(monkeypatch):
+    import numpy as np
+
+    d = _world()
+    table = hl.multi_reference_table(d, 1, methods=("single", "hops"))
+    frame = beyond.variant_recalls(d, 1, table)
+    assert list(frame.columns) == list(d) and beyond.TRANSDUCTIVE_ROW in frame.index
+    names = ["a", "b", "c"]
+    sets = np.stack([d[c] for c in names])
+    w = beyond.rule_weights(d, "d", table)
+    assert list(w.index) == names
+    np.testing.assert_allclose(w["quality"], table.recall.loc[names, names].mean(axis=1))
+    weighted = hl.SingleReference(hl.variants.weighted_bundle(sets, w.quality))
+    assert frame.loc["quality-weighted", "d"] == _r1(weighted, d["d"], 1)
+    assert frame.loc[beyond.HOPS_ROW, "d"] == table.recall.loc["HOPS", "d"]
+    assert frame.loc[beyond.BEST_ROW, "d"] == table.best_single["d"]
+    centred, means = hl.variants.center_sets(sets)
+    assert frame.loc["centred", "d"] == _r1(hl.HOPS(centred), d["d"] - means.mean(0), 1)
+    for _ in range(2):  # computed and stored, then read back
+        pd.testing.assert_frame_equal(
+            beyond.variant_recalls(d, 1, table, cache=True), frame, check_exact=True
+        )
+    monkeypatch.setattr(beyond, "_variants", lambda *a: 1 / 0)
+    beyond.variant_recalls(d, 1, table, cache=True)  # a hit computes nothing
+    with pytest.raises(ZeroDivisionError):  # another tolerance is another entry
+        beyond.variant_recalls(d, 2, table, cache=True)
+
+
+def test_compressed_recalls_rows_and_cache():
+    import numpy as np
+
+    d = _world(1)
+    table = hl.multi_reference_table(d, 1, methods=("single", "hops"))
+    frame = beyond.compressed_recalls(d, 1, table)
+    assert list(frame.index) == [
+        ("float32", "best single"),
+        ("float32", "HOPS"),
+        ("int8", "best single"),
+        ("int8", "HOPS"),
+        ("1 bit", "best single"),
+        ("1 bit", "HOPS"),
+        ("1 bit", "majority vote"),
+    ]
+    assert (frame.loc[("float32", "HOPS")] == table.recall.loc["HOPS"]).all()
+    sets = np.stack([d[c] for c in "abc"])
+    binary = hl.variants.BinaryHOPS(sets, bundling="majority")
+    assert frame.loc[("1 bit", "majority vote"), "d"] == _r1(binary, d["d"], 1)
+    for _ in range(2):
+        pd.testing.assert_frame_equal(
+            beyond.compressed_recalls(d, 1, table, cache=True), frame, check_exact=True
+        )
+
+
+def test_stacking_recalls_one_map_is_its_own_hops_and_keys_unbind():
+    import numpy as np
+
+    stacks = {"w": _world(2, conditions="abc"), "v": _world(3, conditions="abc")}
+    full = {n: hl.l2_normalize(hl.bundle(list(s.values()))) for n, s in stacks.items()}
+    keys = hl.random_hypervectors(2, 64, kind="bipolar", seed=0)
+    frame = beyond.stacking_recalls(stacks, full, {"w": 1, "v": 1}, keys)
+    assert list(frame.index) == [("w", "plain"), ("w", "bound"), ("v", "plain"), ("v", "bound")]
+    assert list(frame.columns) == [1, 2]
+    own = np.mean(
+        [
+            _r1(
+                hl.SingleReference(hl.bundle([x for c, x in stacks["w"].items() if c != q])), qd, 1
+            )
+            for q, qd in stacks["w"].items()
+        ]
+    )
+    assert frame.loc[("w", "plain"), 1] == pytest.approx(own)
+    assert frame.loc[("w", "bound"), 1] == pytest.approx(own)  # one bound map: unbinding undoes it
+    cached = beyond.stacking_recalls(stacks, full, {"w": 1, "v": 1}, keys, cache=True)
+    pd.testing.assert_frame_equal(cached, frame, check_exact=True)

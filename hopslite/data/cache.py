@@ -74,6 +74,14 @@ def cache_dir(*parts: str) -> Path:
     return path
 
 
+def _holds_array(part) -> bool:
+    if isinstance(part, np.ndarray):
+        return True
+    if isinstance(part, dict):
+        return any(_holds_array(v) for v in part.values())
+    return isinstance(part, (list, tuple)) and any(_holds_array(v) for v in part)
+
+
 def _feed(h, part) -> None:
     if isinstance(part, np.ndarray):
         h.update(f"ndarray{part.dtype.str}{part.shape}".encode())
@@ -84,6 +92,15 @@ def _feed(h, part) -> None:
     elif isinstance(part, Path):
         h.update(b"path")
         h.update(str(part).encode())
+    elif isinstance(part, dict) and _holds_array(part):  # arrays inside: by their bytes
+        h.update(f"dict{len(part)}".encode())
+        for name in sorted(part, key=str):
+            _feed(h, str(name))
+            _feed(h, part[name])
+    elif isinstance(part, (list, tuple)) and _holds_array(part):
+        h.update(f"sequence{len(part)}".encode())
+        for item in part:
+            _feed(h, item)
     else:
         h.update(json.dumps(part, sort_keys=True, default=repr).encode())
     h.update(b"\x00")
@@ -92,8 +109,9 @@ def _feed(h, part) -> None:
 def content_key(*parts) -> str:
     """Hex SHA-256 of ``parts`` (JSON-serialisable values, bytes or NumPy arrays).
 
-    Arrays contribute their dtype, shape and bytes; dicts are serialised with sorted
-    keys, so ``content_key({"a": 1, "b": 2}) == content_key({"b": 2, "a": 1})``.
+    Arrays contribute their dtype, shape and bytes, also inside lists, tuples and dicts
+    (at any depth); dicts are serialised with sorted keys, so
+    ``content_key({"a": 1, "b": 2}) == content_key({"b": 2, "a": 1})``.
     """
     h = hashlib.sha256()
     for part in parts:

@@ -1,9 +1,16 @@
-"""The verdicts of the chapter beyond the paper, as numbers and words for its sentences.
+"""The chapter beyond the paper: its three evaluations, and its verdicts as words.
 
-Each function reads the tables the chapter has computed (pandas frames of Recall@1 in
-percent) and returns a flat ``{name: value}`` dict whose entries the chapter's prose
+Three functions compute the chapter's larger tables of Recall@1 (%), with the other
+conditions of a world as each query condition's references, optionally through the
+hopslite cache (keyed by every input and the source of the computing modules):
+:func:`variant_recalls` (the bundle variants, weighted by :func:`rule_weights` or
+centred), :func:`compressed_recalls` (float32, int8 and 1-bit signatures) and
+:func:`stacking_recalls` (several datasets' maps superposed, plain and bound).
+
+The other functions read the tables the chapter has computed (pandas frames of Recall@1
+in percent) and return a flat ``{name: value}`` dict whose entries the chapter's prose
 quotes: ranges, counts and the verdict words that follow from them, so that every
-sentence stays true when the worlds change. Nothing here computes a recall.
+sentence stays true when the worlds change.
 
 - :func:`normalisation_summary`: the scaled-reference demonstration (raw sum against
   the sum of normalised inputs);
@@ -22,9 +29,17 @@ are drawn from the same tables by :mod:`hopslite.report.beyond`.
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
+from ...data.cache import cached_json, content_key, source_key
+
 __all__ = [
+    "rule_weights",
+    "variant_recalls",
+    "compressed_recalls",
+    "stacking_recalls",
     "HOPS_ROW",
     "BEST_ROW",
     "TRANSDUCTIVE_ROW",
@@ -46,6 +61,265 @@ BEST_ROW = "best single"
 TRANSDUCTIVE_ROW = "centred, query-set mean*"
 MARGIN = 0.5
 """Points of Recall@1 a variant must gain (lose) to count as a win (loss)."""
+
+
+def _recall1(ref_map, queries, tolerance: int) -> float:
+    """Recall@1 in percent of a map; query i is place i."""
+    from ...metrics import recall_at_n
+
+    ranked = ref_map.rank(queries, 1)
+    return 100 * recall_at_n(ranked, np.arange(len(queries)), 1, tolerance)[1]
+
+
+def _others(descriptors, query: str) -> list[str]:
+    """The reference conditions of ``query``: every other condition, in order."""
+    return [c for c in descriptors if c != query]
+
+
+def _key(kind: str, *parts) -> str:
+    """Cache key of an evaluation: its kind, the computing modules' source, its inputs."""
+    from ... import hdc, maps, metrics, similarity
+    from .. import recall_table, tables, variants
+
+    modules = (sys.modules[__name__], hdc, maps, metrics, similarity, recall_table, tables)
+    return content_key(kind, source_key(*modules, variants), *parts)
+
+
+def rule_weights(descriptors, query: str, table):
+    """The two rules' weights of the K reference sets of one query condition (K rows).
+
+    quality = ``hl.variants.reference_quality(sets, tol)``, read from the table (reference
+    rows and columns only); consensus = ``hl.variants.consensus_weights(sets)``,
+    normalised to sum to K.
+
+    Parameters
+    ----------
+    descriptors : mapping {condition: (M, D) array}
+    query : the query condition; the others are the reference sets
+    table : :class:`~hopslite.experiments.tables.MultiReferenceTable` of the descriptors
+        with its single rows
+
+    Returns
+    -------
+    DataFrame indexed by the reference conditions, columns ``quality`` and ``consensus``.
+    """
+    from ..._optional import optional_import
+    from .. import variants
+
+    pd = optional_import("pandas")
+    names = _others(descriptors, query)
+    return pd.DataFrame(
+        {
+            "quality": table.recall.loc[names, names].mean(axis=1),
+            "consensus": variants.consensus_weights(np.stack([descriptors[c] for c in names])),
+        },
+        index=names,
+    )
+
+
+def _variants(descriptors, query: str, tolerance: int, table) -> dict[str, float]:
+    from ...maps import HOPS, SingleReference
+    from .. import variants
+
+    names = _others(descriptors, query)
+    sets, qd = np.stack([descriptors[c] for c in names]), descriptors[query]
+    centred, means = variants.center_sets(sets)
+    weights = rule_weights(descriptors, query, table)
+    out = {
+        BEST_ROW: table.best_single[query],
+        HOPS_ROW: table.recall.loc["HOPS", query],
+        "quality-weighted": _recall1(
+            SingleReference(variants.weighted_bundle(sets, weights.quality)), qd, tolerance
+        ),
+        "consensus-weighted": _recall1(
+            SingleReference(variants.weighted_bundle(sets, weights.consensus)), qd, tolerance
+        ),
+        "centred": _recall1(HOPS(centred), qd - means.mean(axis=0), tolerance),
+        TRANSDUCTIVE_ROW: _recall1(HOPS(centred), qd - qd.mean(axis=0), tolerance),
+    }
+    return {k: float(v) for k, v in out.items()}
+
+
+def variant_recalls(descriptors, tolerance: int, table, *, cache: bool = False):
+    """Recall@1 (%) of the bundle variants for every query condition of a world.
+
+    For each query condition the references are the other conditions: the best single
+    set and plain HOPS (read from ``table``), the bundles weighted by each rule of
+    :func:`rule_weights` (``hl.variants.weighted_bundle``), the bundle of the sets
+    centred with their own means (``hl.variants.center_sets``; the query centred with
+    the mean of the references' means) and, transductively, the same with each query
+    centred with the mean of its own condition's queries.
+
+    Parameters
+    ----------
+    descriptors : mapping {condition: (M, D) array}, row i = place i everywhere
+    tolerance : frames of slack
+    table : its :class:`~hopslite.experiments.tables.MultiReferenceTable` (single rows
+        and HOPS)
+    cache : keep the result in the hopslite cache (``results/<key>.json``)
+
+    Returns
+    -------
+    DataFrame, one row per variant, one column per query condition.
+    """
+    from ..._optional import optional_import
+
+    pd = optional_import("pandas")
+    descriptors = dict(descriptors)
+
+    def compute():
+        return {c: _variants(descriptors, c, tolerance, table) for c in descriptors}
+
+    if not cache:
+        return pd.DataFrame(compute())
+    key = _key("beyond-variants", descriptors, tolerance, table.to_record())
+    return pd.DataFrame(cached_json("results", key, compute))
+
+
+def _compressed(descriptors, tolerance: int, table, cache: bool) -> dict[str, list]:
+    from ...maps import SingleReference
+    from .. import variants
+    from ..tables import multi_reference_table
+
+    def int8(x):
+        return variants.dequantize_int8(*variants.quantize_int8(x))
+
+    d, tol = descriptors, tolerance
+    int8_table = multi_reference_table(
+        {c: int8(x) for c, x in d.items()}, tol, methods=("single",), cache=cache
+    )
+    signs = multi_reference_table(
+        {c: np.where(x > 0, 1.0, -1.0) for c, x in d.items()},
+        tol,
+        methods=("single",),
+        cache=cache,
+    )
+    out = {}
+    for query, qd in d.items():
+        sets = np.stack([d[c] for c in _others(d, query)])
+        cells = [
+            ("float32", "best single", table.best_single[query]),
+            ("float32", "HOPS", table.recall.loc["HOPS", query]),
+            ("int8", "best single", int8_table.best_single[query]),
+            ("int8", "HOPS", _recall1(SingleReference(int8(sets.sum(0))), qd, tol)),
+            ("1 bit", "best single", signs.best_single[query]),
+            ("1 bit", "HOPS", _recall1(variants.BinaryHOPS(sets, bundling="sum"), qd, tol)),
+            (
+                "1 bit",
+                "majority vote",
+                _recall1(variants.BinaryHOPS(sets, bundling="majority"), qd, tol),
+            ),
+        ]
+        out[query] = [[fmt, method, float(value)] for fmt, method, value in cells]
+    return out
+
+
+def compressed_recalls(descriptors, tolerance: int, table, *, cache: bool = False):
+    """Recall@1 (%) of float32, int8 and 1-bit signatures for every query condition.
+
+    Rows ``(format, method)``: the best single set and HOPS in float32 (read from
+    ``table``), in int8 (every set quantised with its own per-dimension steps,
+    ``hl.variants.quantize_int8``, and compared dequantised; the HOPS sum quantised
+    after summing) and in sign bits (the single sets' sign vectors, and
+    ``hl.variants.BinaryHOPS`` of the sum and of the majority vote).
+
+    Parameters
+    ----------
+    descriptors, tolerance, table, cache
+        As for :func:`variant_recalls` (``table`` with its single rows and HOPS).
+
+    Returns
+    -------
+    DataFrame with a (format, method) row index and one column per query condition.
+    """
+    from ..._optional import optional_import
+
+    pd = optional_import("pandas")
+    descriptors = dict(descriptors)
+    if cache:
+        key = _key("beyond-compressed", descriptors, tolerance, table.to_record())
+        found = cached_json(
+            "results", key, lambda: _compressed(descriptors, tolerance, table, cache)
+        )
+    else:
+        found = _compressed(descriptors, tolerance, table, cache)
+    return pd.DataFrame(
+        {q: {(fmt, method): value for fmt, method, value in cells} for q, cells in found.items()}
+    )
+
+
+def _stacking(stacks, full, tolerances, keys) -> list:
+    from ... import hdc
+    from ...maps import SingleReference
+    from .. import variants
+
+    names = list(full)
+    key = dict(zip(names, keys))
+
+    def stacked_recall(target, n_maps, bound):
+        others = [w for w in names if w != target][: n_maps - 1]
+        order = [target] + others
+        out = []
+        for query, qd in stacks[target].items():
+            own = hdc.bundle([x for c, x in stacks[target].items() if c != query])
+            sigs = [own] + [full[w] for w in others]
+            k = np.stack([key[w] for w in order]) if bound else None
+            stacked = variants.superpose_maps(sigs, k)
+            out.append(
+                _recall1(
+                    SingleReference(stacked), qd * key[target] if bound else qd, tolerances[target]
+                )
+            )
+        return float(np.mean(out))
+
+    return [
+        [t, "bound" if b else "plain", [stacked_recall(t, n, b) for n in range(1, len(names) + 1)]]
+        for t in names
+        for b in (False, True)
+    ]
+
+
+def stacking_recalls(stacks, full, tolerances, keys, *, cache: bool = False):
+    """Mean Recall@1 (%) of each dataset's queries as other datasets' maps are superposed.
+
+    For dataset ``t`` and ``n`` maps, each query condition of ``t`` is matched against
+    the superposition (``hl.variants.superpose_maps``) of ``t``'s own HOPS map of its
+    other conditions and the full maps of the next ``n - 1`` datasets (in the order of
+    ``full``, skipping ``t``); "bound": each map bound to its dataset's key and the
+    query unbound with ``t``'s.
+
+    Parameters
+    ----------
+    stacks : {dataset: {condition: (M, D) array}}, the same M places in every dataset
+    full : {dataset: (M, D) array}, each dataset's map of all its conditions
+    tolerances : {dataset: frames of slack}
+    keys : (len(full), D) bipolar array, one key per dataset in ``full``'s order
+    cache : keep the result in the hopslite cache (``results/<key>.json``)
+
+    Returns
+    -------
+    DataFrame indexed by (dataset, "plain" | "bound"), columns 1..len(full) (maps
+    superposed).
+    """
+    from ..._optional import optional_import
+
+    pd = optional_import("pandas")
+    if cache:
+        key = _key(
+            "beyond-stacking",
+            [[name, d] for name, d in stacks.items()],
+            full,
+            {name: tolerances[name] for name in full},
+            np.ascontiguousarray(keys),
+        )
+        rows = cached_json("results", key, lambda: _stacking(stacks, full, tolerances, keys))
+    else:
+        rows = _stacking(stacks, full, tolerances, keys)
+    n = len(full)
+    return pd.DataFrame(
+        {(t, kind): values for t, kind, values in rows},
+        index=pd.Index(range(1, n + 1), name="maps superposed"),
+    ).T
 
 
 def _check_rows(frame, rows, name: str):
