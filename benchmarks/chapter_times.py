@@ -8,6 +8,7 @@ Usage (from the repository root)::
     .venv/bin/python -m hopslite publish-cache /tmp/pub                # a filled cache, published
     .venv/bin/python benchmarks/chapter_times.py --mirror /tmp/pub     # cold, fetching from it
     .venv/bin/python benchmarks/chapter_times.py --json    # also benchmarks/results/chapter_times.json
+    .venv/bin/python benchmarks/chapter_times.py --against adeb75e projection  # ratios to a commit
 
 A chapter is executed the way Jupyter runs it (a fresh kernel, ``nbclient``, working
 folder ``book/``), once with ``HOPSLITE_CACHE`` set to a new empty folder (what a
@@ -24,10 +25,15 @@ run and executes each chapter once, cold, with ``HOPSLITE_CACHE_URL`` pointing a
 (what a student on Colab waits for when the book's Pages site serves the cache), and
 prints the megabytes the chapter downloaded beside its seconds; the other runs unset
 ``HOPSLITE_CACHE_URL``, so that cold stays cold. The printed load average says how busy
-the machine was; chapters are timed one after the other, never in parallel. ``--json``
-writes the seconds to ``benchmarks/results/chapter_times.json`` (``chapter_times_warm``
-with ``--warm-only``, ``chapter_times_mirror`` with ``--mirror``) for
-``tools/performance_page.py``.
+the machine was; chapters are timed one after the other, never in parallel.
+``--against REV`` times each chapter warm, alternately in this tree and at the git
+revision REV (a temporary worktree: its chapters, with its own hopslite first on the
+kernel's ``PYTHONPATH``), ``--pairs`` times after one warm-up run of each, and reports
+the ratios here / REV pair by pair (wall, and CPU seconds of the kernel), so that a
+before/after figure holds on a machine whose speed drifts. ``--json`` writes the seconds
+to ``benchmarks/results/chapter_times.json`` (``chapter_times_warm`` with
+``--warm-only``, ``chapter_times_mirror`` with ``--mirror``, ``chapter_times_against``
+with ``--against``) for ``tools/performance_page.py``.
 """
 
 from __future__ import annotations
@@ -58,6 +64,12 @@ MODES = {
         "_warm",
         "Each chapter executed alone in a fresh kernel against the filled cache "
         "of the environment (e.g. after `make cache`).",
+    ),
+    "against": (
+        "_against",
+        "Each chapter executed warm in a fresh kernel, alternately in this tree and at an "
+        "earlier commit (its chapters and its hopslite), after one warm-up run of each; "
+        "the ratios are this tree's seconds over the commit's, pair by pair.",
     ),
     "mirror": (
         "_mirror",
@@ -117,6 +129,81 @@ def run_chapter(
         start = time.perf_counter()
         client.execute()
         return time.perf_counter() - start
+
+
+def run_timed(path: Path, pythonpath: str | None = None) -> tuple[float, float]:
+    """Wall and CPU seconds of :func:`run_chapter` (warm), the kernel's CPU included.
+
+    ``pythonpath`` goes first on the kernel's ``PYTHONPATH`` (another hopslite).
+    """
+    import resource
+
+    paths = [pythonpath, os.environ.get("PYTHONPATH")]
+    env = {"PYTHONPATH": os.pathsep.join(p for p in paths if p) or None}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    with _environment(env):
+        wall = run_chapter(path, None)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    return wall, cpu
+
+
+@contextlib.contextmanager
+def worktree(book: Path, rev: str):
+    """A temporary detached git worktree of ``rev`` of the repository holding ``book``.
+
+    Yields ``(root, the book folder in it)``; the worktree is removed afterwards.
+    """
+    import subprocess
+
+    def git(*args, cwd=book):
+        return subprocess.run(
+            ["git", *args], cwd=cwd, check=True, capture_output=True, text=True
+        ).stdout.strip()
+
+    top = Path(git("rev-parse", "--show-toplevel"))
+    root = Path(tempfile.mkdtemp(prefix="hopslite-against-")) / "tree"
+    git("worktree", "add", "--detach", str(root), rev, cwd=top)
+    try:
+        yield root, root / book.resolve().relative_to(top.resolve())
+    finally:
+        git("worktree", "remove", "--force", str(root), cwd=top)
+        shutil.rmtree(root.parent, ignore_errors=True)
+
+
+def against(paths: list[Path], old_book: Path, old_root: Path, pairs: int) -> dict:
+    """Per chapter: warm wall and CPU seconds here and in ``old_book`` (medians of
+    ``pairs`` runs each, in turn, after one warm-up run of each) and their ratios."""
+    import statistics
+
+    out = {}
+    for path in paths:
+        old = old_book / path.name
+        if not old.is_file():
+            raise SystemExit(f"{path.stem}: no {path.name} at that revision")
+        run_timed(path), run_timed(old, str(old_root))  # warm-ups, not counted
+        here, there = [], []
+        for _ in range(pairs):
+            here.append(run_timed(path))
+            there.append(run_timed(old, str(old_root)))
+        wall = [a[0] / b[0] for a, b in zip(here, there)]
+        cpu = [a[1] / b[1] for a, b in zip(here, there)]
+        row = {
+            "here": statistics.median(a[0] for a in here),
+            "there": statistics.median(b[0] for b in there),
+            "wall": statistics.median(wall),
+            "wall min": min(wall),
+            "wall max": max(wall),
+            "cpu": statistics.median(cpu),
+        }
+        out[path.stem] = row
+        print(
+            f"{path.stem:16s} here {row['here']:6.1f} s, there {row['there']:6.1f} s: "
+            f"wall ratio {row['wall']:.2f} ({row['wall min']:.2f}-{row['wall max']:.2f}), "
+            f"CPU ratio {row['cpu']:.2f}  (load {os.getloadavg()[0]:.1f})",
+            flush=True,
+        )
+    return out
 
 
 @contextlib.contextmanager
@@ -196,8 +283,16 @@ def main(argv=None) -> dict:
         help="serve the published cache DIR on loopback and run each chapter cold "
         "with HOPSLITE_CACHE_URL pointing at it; print the MB downloaded",
     )
+    parser.add_argument(
+        "--against",
+        metavar="REV",
+        help="warm, alternately here and at git revision REV: the ratios pair by pair",
+    )
+    parser.add_argument("--pairs", type=int, default=3, help="counted runs with --against")
     _results.add_json_argument(parser)
     args = parser.parse_args(argv)
+    if args.against is not None and (args.mirror is not None or args.pairs < 1):
+        parser.error("--against needs --pairs >= 1 and cannot be combined with --mirror")
     if args.mirror is not None and not (args.mirror / "manifest.json").is_file():
         parser.error(
             f"--mirror {args.mirror}: no manifest.json there (python -m hopslite publish-cache DIR)"
@@ -217,6 +312,38 @@ def main(argv=None) -> dict:
         f"HOPSLITE_DATA={os.environ.get('HOPSLITE_DATA', '(unset)')}",
         flush=True,
     )
+    if args.against is not None:
+        with worktree(args.book, args.against) as (root, old_book):
+            ratios = against(selected, old_book, root, args.pairs)
+        columns = ["here (s)", f"{args.against} (s)", "wall ratio", "min", "max", "CPU ratio"]
+        _results.write(
+            args.json,
+            benchmark="chapter_times_against",
+            script="chapter_times.py",
+            argv=argv,
+            title=f"Chapter times against commit {args.against}, warm cache",
+            description=MODES["against"][1],
+            settings={
+                "revision": args.against,
+                "pairs": args.pairs,
+                "real data (HOPSLITE_DATA)": "HOPSLITE_DATA" in os.environ,
+            },
+            tables=[
+                {
+                    "caption": f"Warm seconds (medians) and ratios here / {args.against} "
+                    "(wall: median, min, max over the pairs)",
+                    "columns": ["chapter", *columns],
+                    "rows": [
+                        [
+                            name,
+                            *(round(v, 1 if k in ("here", "there") else 3) for k, v in r.items()),
+                        ]
+                        for name, r in ratios.items()
+                    ],
+                }
+            ],
+        )
+        return ratios
     with contextlib.ExitStack() as stack:
         url, sent = stack.enter_context(serve_folder(args.mirror)) if args.mirror else (None, [])
         for path in selected:

@@ -203,3 +203,47 @@ def test_bench_index_writes_ratios_for_every_map_and_index(tmp_path, capsys):
         r for r in stored["records"] if (r["method"], r["index"]) == ("single", "exact")
     )
     assert exact_single["memory_ratio"] == exact_single["time_ratio"] == 1.0
+
+
+def test_chapter_times_against_a_revision_runs_both_trees_in_turn(tmp_path):
+    """Here and at the revision alternate (a warm-up each, then the pairs); the revision's
+    chapter runs in its own worktree with that tree first on the kernel's PYTHONPATH."""
+    import subprocess
+
+    import nbformat
+
+    repo, log = tmp_path / "repo", tmp_path / "runs.txt"
+    (repo / "book").mkdir(parents=True)
+
+    def chapter(version):
+        code = (
+            "import os\n"
+            f"first = os.environ.get('PYTHONPATH', '').split(os.pathsep)[0]\n"
+            f"open({str(log)!r}, 'a').write(f'{version} {{first}} {{os.getcwd()}}\\n')"
+        )
+        nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(code)])
+        nbformat.write(nb, repo / "book" / "tiny.ipynb")
+
+    def git(*args):
+        return subprocess.run(
+            ["git", "-c", "user.name=t", "-c", "user.email=t@t", *args],
+            cwd=repo,
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+
+    chapter("old")
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-qm", "old")
+    chapter("new")  # the working tree: "here"
+    module = runpy.run_path(str(BENCH / "chapter_times.py"), run_name="bench")
+    ratios = module["main"](["--book", str(repo / "book"), "--against", "HEAD", "--pairs", "2"])
+    runs = [line.split() for line in log.read_text().splitlines()]
+    assert [r[0] for r in runs] == ["new", "old"] * 3  # one warm-up each, then two pairs
+    old_runs = [r for r in runs if r[0] == "old"]
+    assert all(r[2] == str(Path(r[1]) / "book") and r[1] != str(repo) for r in old_runs)
+    row = ratios["tiny"]
+    assert row["wall min"] <= row["wall"] <= row["wall max"] and row["cpu"] > 0
+    assert len(git("worktree", "list").splitlines()) == 1  # the temporary worktree is gone
