@@ -283,3 +283,17 @@ def test_stacking_recalls_one_map_is_its_own_hops_and_keys_unbind():
     assert frame.loc[("w", "bound"), 1] == pytest.approx(own)  # one bound map: unbinding undoes it
     cached = beyond.stacking_recalls(stacks, full, {"w": 1, "v": 1}, keys, cache=True)
     pd.testing.assert_frame_equal(cached, frame, check_exact=True)
+
+
+def test_cached_evaluations_keep_the_order_of_the_datasets():
+    stacks = {"w": _world(2, conditions="abc"), "v": _world(3, conditions="abc")}
+    full = {n: hl.l2_normalize(hl.bundle(list(s.values()))) for n, s in stacks.items()}
+    keys = hl.random_hypervectors(2, 64, kind="bipolar", seed=0)
+    tols = {"w": 1, "v": 1}
+    beyond.stacking_recalls(stacks, full, tols, keys, cache=True)
+    flipped = {n: full[n] for n in reversed(list(full))}  # another order: another result
+    again = beyond.stacking_recalls(stacks, flipped, tols, keys, cache=True)
+    pd.testing.assert_frame_equal(
+        again, beyond.stacking_recalls(stacks, flipped, tols, keys), check_exact=True
+    )
+    assert [t for t, _ in again.index[::2]] == ["v", "w"]

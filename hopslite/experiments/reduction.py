@@ -147,7 +147,7 @@ def _sweep_key(kind: str, sets: dict, queries, dims, seeds, **args) -> str:
     from .. import hdc, maps, metrics, similarity
 
     code = source_key(sys.modules[__name__], hdc, maps, metrics, similarity)
-    arrays = [[c, np.ascontiguousarray(x)] for c, x in sets.items()]
+    arrays = list(sets.items())  # in order: the order of the sets changes the sums
     return content_key(kind, code, arrays, list(queries), [int(o) for o in dims], seeds, args)
 
 

@@ -151,7 +151,7 @@ def _table_key(descs: dict, tolerance: int, multi: list[str], args: dict) -> str
             classes.append([m, inspect.getsource(cls)])
         except (OSError, TypeError):  # defined where its source is not kept
             classes.append([m, f"{cls.__module__}.{cls.__qualname__}"])
-    arrays = [[c, np.ascontiguousarray(x)] for c, x in descs.items()]
+    arrays = list(descs.items())  # in order: the order of the sets changes the sums
     return content_key("multi-reference-table", code, classes, arrays, tolerance, args)
 
 

@@ -77,7 +77,8 @@ def _others(descriptors, query: str) -> list[str]:
 
 
 def _key(kind: str, *parts) -> str:
-    """Cache key of an evaluation: its kind, the computing modules' source, its inputs."""
+    """Cache key of an evaluation: its kind, the computing modules' source, its inputs
+    (mappings as ``list(m.items())``: their order matters, and content_key sorts dicts)."""
     from ... import hdc, maps, metrics, similarity
     from .. import recall_table, tables, variants
 
@@ -172,7 +173,7 @@ def variant_recalls(descriptors, tolerance: int, table, *, cache: bool = False):
 
     if not cache:
         return pd.DataFrame(compute())
-    key = _key("beyond-variants", descriptors, tolerance, table.to_record())
+    key = _key("beyond-variants", list(descriptors.items()), tolerance, table.to_record())
     return pd.DataFrame(cached_json("results", key, compute))
 
 
@@ -237,7 +238,7 @@ def compressed_recalls(descriptors, tolerance: int, table, *, cache: bool = Fals
     pd = optional_import("pandas")
     descriptors = dict(descriptors)
     if cache:
-        key = _key("beyond-compressed", descriptors, tolerance, table.to_record())
+        key = _key("beyond-compressed", list(descriptors.items()), tolerance, table.to_record())
         found = cached_json(
             "results", key, lambda: _compressed(descriptors, tolerance, table, cache)
         )
@@ -307,8 +308,8 @@ def stacking_recalls(stacks, full, tolerances, keys, *, cache: bool = False):
     if cache:
         key = _key(
             "beyond-stacking",
-            [[name, d] for name, d in stacks.items()],
-            full,
+            [[name, list(d.items())] for name, d in stacks.items()],
+            list(full.items()),
             {name: tolerances[name] for name in full},
             np.ascontiguousarray(keys),
         )
