@@ -233,3 +233,17 @@ def test_why_figure_draws_a_line_per_query_and_marks_copies_and_real_sets():
     assert [line.get_label() for line in fig.axes[0].lines][:2] == ["a", "b"]  # then y = 0
     assert len(fig.axes[1].collections) == 4  # per query: the copies, the other real set
     plt.close("all")
+
+
+def test_augmentations_figure_shows_each_image_under_its_title():
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    images = [np.full((4, 6, 3), v, dtype=np.uint8) for v in (0, 128, 255)]
+    row = list(zip(["original", "darken", "real night"], images))
+    fig = hl.report.synthetic.augmentations_figure(row)
+    assert [ax.get_title() for ax in fig.axes] == ["original", "darken", "real night"]
+    assert [int(ax.images[0].get_array()[0, 0, 0]) for ax in fig.axes] == [0, 128, 255]
+    assert not any(ax.axison for ax in fig.axes)
+    plt.close("all")

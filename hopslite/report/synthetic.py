@@ -2,8 +2,9 @@
 
 The computations are in :mod:`hopslite.experiments.chapters.synthetic`; these functions
 put their results into the words of the chapter (:func:`nordland_sentence`,
-:func:`gardens_point_sentence`, :func:`summary_bullets`) and draw the figure of the
-factors behind the book's disagreements with the paper (:func:`why_figure`).
+:func:`gardens_point_sentence`, :func:`summary_bullets`) and draw its figures: one place
+under each augmentation (:func:`augmentations_figure`) and the factors behind the book's
+disagreements with the paper (:func:`why_figure`).
 """
 
 from __future__ import annotations
@@ -12,7 +13,13 @@ from .._optional import optional_import
 from .plotting import palette
 from .prose import count_of, listed, signed
 
-__all__ = ["nordland_sentence", "gardens_point_sentence", "summary_bullets", "why_figure"]
+__all__ = [
+    "nordland_sentence",
+    "gardens_point_sentence",
+    "summary_bullets",
+    "augmentations_figure",
+    "why_figure",
+]
 
 
 def _plt():
@@ -85,6 +92,18 @@ def summary_bullets(wins: int, n_queries: int, paper_wins: int, gardens=None) ->
             f"{signed(gardens['with_real'])}."
         )
     return bullet
+
+
+def augmentations_figure(row):
+    """One place's images side by side, each under its title: ``row`` is a sequence of
+    ``(title, (H, W, 3) uint8 image)`` pairs (five in the chapter). Returns the figure."""
+    fig, axes = _plt().subplots(1, len(row), figsize=(9, 2.3), squeeze=False)
+    for ax, (title, image) in zip(axes[0], row):
+        ax.imshow(image)
+        ax.set_title(title)
+        ax.set_axis_off()
+    fig.tight_layout()
+    return fig
 
 
 def why_figure(by_k, margin_corr, copies, real):
