@@ -80,39 +80,30 @@ def shift_noise_runs(
     """
     pd = optional_import("pandas")
     shifts, noises = np.asarray(shifts, dtype=float), np.asarray(noises, dtype=float)
+
+    def hops(sigma_shift: float, noise: float, seed: int, **opts) -> float:
+        """HOPS's simulated Recall@1 (each point seeded by its swept sigma)."""
+        return scaling.simulated_recall_at_1(
+            n_places,
+            n_sets,
+            dim,
+            methods=("hops",),
+            sigma_shift=sigma_shift,
+            sigma_noise=noise,
+            seed=seed,
+            **opts,
+        )["hops"]
+
     runs = {}
     for label, opts in SHIFT_CASES.items():
-        sim = [
-            scaling.simulated_recall_at_1(
-                n_places,
-                n_sets,
-                dim,
-                methods=("hops",),
-                sigma_shift=ss,
-                sigma_noise=sigma_noise,
-                seed=int(10 * ss),
-                **opts,
-            )["hops"]
-            for ss in shifts
-        ]
+        sim = [hops(ss, sigma_noise, int(10 * ss), **opts) for ss in shifts]
         uncentred = opts["query_shift"] and not opts.get("center_queries", False)
         sd = np.hypot(shifts, sigma_noise) if uncentred else sigma_noise + 0 * shifts
         pred = theory.predicted_recall_at_1(n_sets, dim, n_places, 1.0, sigma_noise, sd)
         runs[label] = pd.DataFrame(
             {"sigma": shifts, "simulated": 100 * np.array(sim), "theory": 100 * pred}
         )
-    sim = [
-        scaling.simulated_recall_at_1(
-            n_places,
-            n_sets,
-            dim,
-            methods=("hops",),
-            sigma_shift=0.0,
-            sigma_noise=se,
-            seed=int(10 * se),
-        )["hops"]
-        for se in noises
-    ]
+    sim = [hops(0.0, se, int(10 * se)) for se in noises]
     pred = theory.predicted_recall_at_1(n_sets, dim, n_places, 1.0, noises)
     runs["noise"] = pd.DataFrame(
         {"sigma": noises, "simulated": 100 * np.array(sim), "theory": 100 * pred}
